@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.20)
+project(thermosph VERSION 0.1.0 LANGUAGES CXX)
+
+# Options -------------------------------------------------------------------
+option(THERMOSPH_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
+option(THERMOSPH_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(THERMOSPH_BUILD_BENCH "Build the benchmarks in bench/" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(THERMOSPH_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+# Dependencies (Debian packages, no vendored copies) -------------------------
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(SUNDIALS REQUIRED COMPONENTS cvode sunlinsolklu sunmatrixsparse nvecserial)
+find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/sph/version.hpp.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/thermosph_version.hpp @ONLY)
+
+# One library per folder; dependencies point one way:
+# sph <- mechanics, thermal <- coupling <- io, app
+add_subdirectory(sph)
+add_subdirectory(mechanics)
+add_subdirectory(thermal)
+add_subdirectory(coupling)
+add_subdirectory(io)
+add_subdirectory(app)
+
+if(THERMOSPH_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(THERMOSPH_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,4 @@
+add_library(thermosph_runner build_state.cpp runner.cpp)
+target_link_libraries(thermosph_runner PUBLIC thermosph_io thermosph_mechanics)
+add_executable(thermosph main.cpp)
+target_link_libraries(thermosph PRIVATE thermosph_runner CLI11::CLI11)

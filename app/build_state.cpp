@@ -1,0 +1,80 @@
+#include "app/build_state.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "mechanics/plan.hpp"
+#include "sph/errors.hpp"
+
+namespace thermosph {
+
+void build_mechanics_state(const Scene& scene, MechanicsState<2>& s) {
+  s.options = scene.mechanics;
+  s.materials = scene.materials;
+  s.walls = scene.walls;
+  allocate_mechanics_fields(s);
+  int total = 0;
+  for (const auto& b : scene.bodies) total += b.cells[0] * b.cells[1];
+  s.particles.resize(total, 0);
+  auto& p = s.particles;
+  auto& x = p.get<Field::Position>();
+  auto& x0 = p.get<Field::ReferencePosition>();
+  auto& v = p.get<Field::Velocity>();
+  auto& m = p.get<Field::Mass>();
+  auto& rho = p.get<Field::Density>();
+  auto& h = p.get<Field::SmoothingLength>();
+  auto& body = p.get<Field::BodyId>();
+  auto& id = p.get<Field::ParticleId>();
+  int j = 0;
+  for (int b = 0; b < static_cast<int>(scene.bodies.size()); ++b) {
+    const BodySpec& spec = scene.bodies[b];
+    const Material& mat = scene.materials[spec.material];
+    const double dx = spec.size[0] / spec.cells[0], dy = spec.size[1] / spec.cells[1];
+    Body<2> body_info;
+    body_info.name = spec.name;
+    body_info.material = spec.material;
+    body_info.initial_velocity = Vec<2>(spec.velocity[0], spec.velocity[1]);
+    body_info.spacing = Vec<2>(dx, dy);
+    body_info.particle_count = spec.cells[0] * spec.cells[1];
+    s.bodies.push_back(body_info);
+    for (int iy = 0; iy < spec.cells[1]; ++iy)
+      for (int ix = 0; ix < spec.cells[0]; ++ix, ++j) {
+        x[j] = Vec<2>(spec.min[0] + (ix + 0.5) * dx, spec.min[1] + (iy + 0.5) * dy);
+        x0[j] = x[j];
+        v[j] = body_info.initial_velocity;
+        m[j] = mat.density * dx * dy;  // per unit depth (plane strain)
+        rho[j] = mat.density;
+        h[j] = scene.mechanics.h_factor * std::sqrt(dx * dy);
+        body[j] = b;
+        id[j] = j;
+      }
+  }
+  s.index_of_id.resize(total);
+  for (int i = 0; i < total; ++i) s.index_of_id[i] = i;
+  // Walls: no particle may start inside a wall's solid half-space.
+  for (int w = 0; w < static_cast<int>(s.walls.size()); ++w)
+    for (int i = 0; i < total; ++i)
+      if ((x[i] - s.walls[w].point).dot(s.walls[w].normal) <= 0.0)
+        throw ConfigError("wall." + std::to_string(w) + ".point", "",
+                          "body '" + s.bodies[body[i]].name + "' starts inside wall '" + s.walls[w].name +
+                              "': particle centres must lie on the normal's side",
+                          scene.file, 0);
+}
+
+std::vector<int> locate_probes(const Scene& scene, const MechanicsState<2>& s) {
+  std::vector<int> ids;
+  const auto& x = s.particles.get<Field::Position>();
+  const auto& body = s.particles.get<Field::BodyId>();
+  const auto& id = s.particles.get<Field::ParticleId>();
+  for (const auto& probe : scene.probes) {
+    const Vec<2> target(probe.position[0], probe.position[1]);
+    int best = -1;
+    double best_d = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < s.particles.real_count(); ++j)
+      if (body[j] == probe.body && (x[j] - target).norm() < best_d) { best_d = (x[j] - target).norm(); best = j; }
+    ids.push_back(id[best]);
+  }
+  return ids;
+}
+
+}  // namespace thermosph

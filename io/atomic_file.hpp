@@ -1,0 +1,14 @@
+#pragma once
+// Files are written to "<name>.tmp" and renamed into place, so a crash or a kill
+// never leaves a half-written file that ParaView or a script would choke on.
+#include <string>
+
+namespace thermosph {
+
+/// Write `content` to `path` atomically (temp file + rename). Throws std::runtime_error.
+void write_file_atomic(const std::string& path, const std::string& content);
+
+/// Rename `tmp` onto `path` (POSIX rename is atomic). Throws std::runtime_error.
+void commit_file(const std::string& tmp, const std::string& path);
+
+}  // namespace thermosph

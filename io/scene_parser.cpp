@@ -1,0 +1,437 @@
+// Scene files are TOML (toml++). Every key read is recorded so that an unknown key
+// (a typo) is an error, not silently ignored; every error names file, line, key,
+// value and the accepted range.
+#include <toml++/toml.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "io/scene.hpp"
+#include "sph/errors.hpp"
+
+namespace thermosph {
+
+namespace {
+
+struct Source {
+  std::string file;
+  std::set<std::string> overridden;  // full dotted keys set by --set
+};
+
+std::string to_text(const toml::node& n) {
+  std::ostringstream s;
+  if (auto v = n.value<double>(); v && !n.is_string()) s << *v;
+  else if (auto str = n.value<std::string>()) s << '"' << *str << '"';
+  else if (n.is_boolean()) s << (*n.value<bool>() ? "true" : "false");
+  else if (n.is_array()) s << "[...]";
+  else if (n.is_table()) s << "{...}";
+  return s.str();
+}
+
+/// Reads one TOML table, remembering which keys were consumed.
+class Reader {
+ public:
+  Reader(const toml::table& t, std::string path, const Source& src, int line)
+      : table_(t), path_(std::move(path)), src_(src), line_(line) {}
+
+  std::string full(std::string_view key) const { return path_.empty() ? std::string(key) : path_ + "." + std::string(key); }
+
+  int line_of(std::string_view key) const {
+    if (const toml::node* n = table_.get(key)) return static_cast<int>(n->source().begin.line);
+    return line_;
+  }
+
+  [[noreturn]] void fail(std::string_view key, const std::string& value, const std::string& expected) const {
+    const std::string k = full(key);
+    if (src_.overridden.count(k)) throw ConfigError(k, value, expected + " (set on the command line with --set)", src_.file, 0);
+    throw ConfigError(k, value, expected, src_.file, line_of(key));
+  }
+
+  bool has(std::string_view key) const { return table_.get(key) != nullptr; }
+
+  double number(std::string_view key, std::optional<double> fallback, const std::string& unit) {
+    used_.insert(std::string(key));
+    const toml::node* n = table_.get(key);
+    if (!n) {
+      if (fallback) return *fallback;
+      fail(key, "", "is required: a number (" + unit + ")");
+    }
+    if (!n->is_number()) fail(key, to_text(*n), "wrong type: expected a number (" + unit + ")");
+    const double v = *n->value<double>();
+    if (!std::isfinite(v)) fail(key, to_text(*n), "expected a finite number (" + unit + ")");
+    return v;
+  }
+  double positive(std::string_view key, std::optional<double> fallback, const std::string& unit) {
+    const double v = number(key, fallback, unit);
+    if (!(v > 0.0)) fail(key, num(v), "expected a value > 0 (" + unit + ")");
+    return v;
+  }
+  double non_negative(std::string_view key, std::optional<double> fallback, const std::string& unit) {
+    const double v = number(key, fallback, unit);
+    if (!(v >= 0.0)) fail(key, num(v), "expected a value >= 0 (" + unit + ")");
+    return v;
+  }
+  double in_range(std::string_view key, std::optional<double> fallback, double lo, double hi, const std::string& unit) {
+    const double v = number(key, fallback, unit);
+    if (!(v >= lo && v <= hi)) fail(key, num(v), "expected " + num(lo) + " <= value <= " + num(hi) + " (" + unit + ")");
+    return v;
+  }
+  long integer(std::string_view key, std::optional<long> fallback, long lo, long hi) {
+    used_.insert(std::string(key));
+    const toml::node* n = table_.get(key);
+    if (!n) {
+      if (fallback) return *fallback;
+      fail(key, "", "is required: an integer");
+    }
+    if (!n->is_integer()) fail(key, to_text(*n), "wrong type: expected an integer");
+    const long v = static_cast<long>(*n->value<int64_t>());
+    if (v < lo || v > hi) fail(key, std::to_string(v), "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return v;
+  }
+  bool boolean(std::string_view key, bool fallback) {
+    used_.insert(std::string(key));
+    const toml::node* n = table_.get(key);
+    if (!n) return fallback;
+    if (!n->is_boolean()) fail(key, to_text(*n), "wrong type: expected true or false");
+    return *n->value<bool>();
+  }
+  std::string string(std::string_view key, std::optional<std::string> fallback) {
+    used_.insert(std::string(key));
+    const toml::node* n = table_.get(key);
+    if (!n) {
+      if (fallback) return *fallback;
+      fail(key, "", "is required: a string");
+    }
+    if (!n->is_string()) fail(key, to_text(*n), "wrong type: expected a string");
+    return *n->value<std::string>();
+  }
+  template <class E>
+  E choice(std::string_view key, E fallback, const std::vector<std::pair<std::string, E>>& options) {
+    if (!has(key)) { used_.insert(std::string(key)); return fallback; }
+    const std::string v = string(key, std::nullopt);
+    std::string list;
+    for (const auto& [name, e] : options) {
+      if (name == v) return e;
+      list += (list.empty() ? "" : ", ") + name;
+    }
+    fail(key, '"' + v + '"', "expected one of: " + list);
+  }
+  std::array<double, 2> pair(std::string_view key, std::optional<std::array<double, 2>> fallback, const std::string& unit) {
+    used_.insert(std::string(key));
+    const toml::node* n = table_.get(key);
+    if (!n) {
+      if (fallback) return *fallback;
+      fail(key, "", "is required: an array of 2 numbers (" + unit + ")");
+    }
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 2 || !(*a)[0].is_number() || !(*a)[1].is_number())
+      fail(key, to_text(*n), "wrong type: expected an array of 2 numbers (" + unit + ")");
+    return {*(*a)[0].value<double>(), *(*a)[1].value<double>()};
+  }
+
+  /// Sub-table (optional): an empty reader if absent.
+  Reader table(std::string_view key) {
+    used_.insert(std::string(key));
+    const toml::node* n = table_.get(key);
+    if (!n) return Reader(empty_, full(key), src_, line_);
+    if (!n->is_table()) fail(key, to_text(*n), "wrong type: expected a table [" + full(key) + "]");
+    return Reader(*n->as_table(), full(key), src_, static_cast<int>(n->source().begin.line));
+  }
+  /// Array of tables ([[key]]), possibly empty.
+  std::vector<Reader> tables(std::string_view key) {
+    used_.insert(std::string(key));
+    std::vector<Reader> out;
+    const toml::node* n = table_.get(key);
+    if (!n) return out;
+    const toml::array* a = n->as_array();
+    if (!a) fail(key, to_text(*n), "wrong type: expected an array of tables [[" + full(key) + "]]");
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::table* t = (*a)[i].as_table();
+      if (!t) fail(key, to_text((*a)[i]), "wrong type: expected an array of tables [[" + full(key) + "]]");
+      out.emplace_back(*t, full(key) + "." + std::to_string(i), src_, static_cast<int>(t->source().begin.line));
+    }
+    return out;
+  }
+
+  /// Every key present must have been read.
+  void finish() const {
+    for (auto&& [k, v] : table_) {
+      if (!used_.count(std::string(k.str()))) {
+        std::string known;
+        for (const auto& u : used_) known += (known.empty() ? "" : ", ") + u;
+        fail(k.str(), to_text(v), "unknown key (known keys here: " + known + ")");
+      }
+    }
+  }
+  int line() const { return line_; }
+  const std::string& path() const { return path_; }
+
+  static std::string num(double v) { std::ostringstream s; s << v; return s.str(); }
+
+ private:
+  const toml::table& table_;
+  std::string path_;
+  const Source& src_;
+  int line_;
+  std::set<std::string> used_;
+  static inline const toml::table empty_{};
+};
+
+// Apply "a.b.0.c=value" to the document: navigate tables and array indices,
+// replace or add the leaf. The value is TOML ("1e-5", "[1, 2]", "true",
+// "\"text\"") or, if it does not parse as TOML, a bare string.
+void apply_override(toml::table& doc, const std::string& spec, Source& src) {
+  const auto eq = spec.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ConfigError(spec, "", "--set expects key=value, e.g. --set scene.end_time=1e-5", "--set", 0);
+  const std::string key = spec.substr(0, eq), value = spec.substr(eq + 1);
+  std::vector<std::string> parts;
+  for (std::size_t start = 0;;) {
+    const auto dot = key.find('.', start);
+    parts.push_back(key.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  toml::node* cur = &doc;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    if (auto* t = cur->as_table()) {
+      toml::node* next = t->get(parts[i]);
+      if (!next) {
+        t->insert(parts[i], toml::table{});
+        next = t->get(parts[i]);
+      }
+      cur = next;
+    } else if (auto* a = cur->as_array()) {
+      char* end = nullptr;
+      const long idx = std::strtol(parts[i].c_str(), &end, 10);
+      if (*end || idx < 0 || idx >= static_cast<long>(a->size()))
+        throw ConfigError(key, value, "no element '" + parts[i] + "' in that array (it has " + std::to_string(a->size()) + ")", "--set", 0);
+      cur = a->get(static_cast<std::size_t>(idx));
+    } else {
+      throw ConfigError(key, value, "'" + parts[i] + "' is not a table", "--set", 0);
+    }
+  }
+  toml::table* parent = cur->as_table();
+  if (!parent) throw ConfigError(key, value, "the parent of the last key is not a table", "--set", 0);
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + value);
+  } catch (const toml::parse_error&) {
+    parsed = toml::table{{"v", value}};
+  }
+  parent->insert_or_assign(parts.back(), *parsed.get("v"));
+  src.overridden.insert(key);
+}
+
+Material read_material(Reader& r) {
+  Material m;
+  m.name = r.string("name", std::nullopt);
+  m.density = r.number("density", std::nullopt, "kg/m^3");
+  m.youngs_modulus = r.number("youngs_modulus", std::nullopt, "Pa");
+  m.poisson_ratio = r.number("poisson_ratio", std::nullopt, "dimensionless");
+  m.yield_stress = r.number("yield_stress", std::nullopt, "Pa");
+  m.tangent_modulus = r.number("tangent_modulus", 0.0, "Pa");
+  m.eos = r.choice<EosKind>("eos", EosKind::Linear, {{"linear", EosKind::Linear}, {"mie_gruneisen", EosKind::MieGruneisen}});
+  Reader mg = r.table("mie_gruneisen");
+  if (m.eos == EosKind::MieGruneisen) {
+    m.mg_sound_speed = mg.number("c0", std::nullopt, "m/s");
+    m.mg_slope = mg.number("s", std::nullopt, "dimensionless");
+    m.mg_gamma = mg.number("gamma0", std::nullopt, "dimensionless");
+  }
+  mg.finish();
+  try {
+    m.validate();
+  } catch (const ConfigError& e) {
+    r.fail(e.key(), e.value(), e.expected());
+  }
+  r.finish();
+  return m;
+}
+
+Scene read_scene(const toml::table& doc, Source& src) {
+  Scene sc;
+  sc.file = src.file;
+  Reader root(doc, "", src, 1);
+
+  Reader scene = root.table("scene");
+  sc.name = scene.string("name", "scene");
+  sc.description = scene.string("description", "");
+  sc.dimension = static_cast<int>(scene.integer("dimension", 2, 2, 3));
+  if (sc.dimension != 2) scene.fail("dimension", std::to_string(sc.dimension), "only dimension = 2 (plane strain) scenes are supported by the scene reader so far");
+  sc.end_time = scene.positive("end_time", std::nullopt, "s");
+  sc.max_steps = scene.integer("max_steps", 10'000'000, 1, 2'000'000'000);
+  scene.finish();
+
+  Reader sph = root.table("sph");
+  auto& mo = sc.mechanics;
+  {
+    const std::string k = sph.string("kernel", "cubic_spline");
+    if (!parse_kernel_kind(k, mo.kernel))
+      sph.fail("kernel", '"' + k + '"', "expected one of: cubic_spline, quadratic_spline, gaussian, super_gaussian, wendland_c2, wendland_c4");
+  }
+  mo.h_factor = sph.in_range("h_factor", 1.3, 0.8, 3.0, "h / particle spacing");
+  mo.skin = sph.in_range("skin", 0.1, 0.0, 1.0, "fraction of the support radius");
+  mo.reorder_every = static_cast<int>(sph.integer("reorder_every", 20, 0, 1'000'000));
+  sc.resolution = sph.in_range("resolution", 1.0, 0.05, 20.0, "multiplier of the cells per axis");
+  sph.finish();
+
+  Reader mech = root.table("mechanics");
+  mo.density = mech.choice<DensityMode>("density", DensityMode::Continuity,
+                                         {{"continuity", DensityMode::Continuity}, {"summation", DensityMode::Summation}});
+  mo.contact = mech.choice<ContactMode>("contact", ContactMode::Unilateral,
+                                         {{"unilateral", ContactMode::Unilateral}, {"fused", ContactMode::Fused}});
+  mo.kernel_correction = mech.boolean("kernel_correction", false);
+  mo.xsph_epsilon = mech.in_range("xsph", 0.0, 0.0, 1.0, "XSPH epsilon, dimensionless");
+  mo.cfl = mech.in_range("cfl", 0.3, 1e-3, 1.0, "dimensionless");
+  mo.cfl_acceleration = mech.in_range("cfl_acceleration", 0.25, 1e-3, 1.0, "dimensionless");
+  mo.dt_floor = mech.positive("dt_floor", 1e-14, "s");
+  mo.max_density_ratio = mech.in_range("max_density_ratio", 3.0, 1.01, 100.0, "dimensionless");
+  {
+    Reader av = mech.table("artificial_viscosity");
+    mo.viscosity.alpha = av.in_range("alpha", 1.0, 0.0, 10.0, "dimensionless");
+    mo.viscosity.beta = av.in_range("beta", 1.0, 0.0, 20.0, "dimensionless");
+    mo.viscosity.eta = av.in_range("eta", 0.1, 1e-4, 1.0, "fraction of h");
+    av.finish();
+    Reader as = mech.table("artificial_stress");
+    mo.artificial_stress.epsilon = as.in_range("epsilon", 0.3, 0.0, 1.0, "dimensionless");
+    mo.artificial_stress.exponent = as.in_range("exponent", 4.0, 1.0, 12.0, "dimensionless");
+    as.finish();
+    Reader ah = mech.table("artificial_heat");
+    mo.artificial_heat.g1 = ah.in_range("g1", 0.0, 0.0, 10.0, "dimensionless");
+    mo.artificial_heat.g2 = ah.in_range("g2", 0.0, 0.0, 10.0, "dimensionless");
+    ah.finish();
+  }
+  mech.finish();
+
+  std::map<std::string, int> material_index;
+  auto mats = root.tables("material");
+  if (mats.empty()) root.fail("material", "", "at least one [[material]] is required");
+  for (auto& m : mats) {
+    sc.materials.push_back(read_material(m));
+    if (material_index.count(sc.materials.back().name)) m.fail("name", sc.materials.back().name, "duplicate material name");
+    material_index[sc.materials.back().name] = static_cast<int>(sc.materials.size()) - 1;
+  }
+
+  std::map<std::string, int> body_index;
+  auto bodies = root.tables("body");
+  if (bodies.empty()) root.fail("body", "", "at least one [[body]] is required (zero particles)");
+  for (auto& b : bodies) {
+    BodySpec spec;
+    spec.line = b.line();
+    spec.name = b.string("name", "body" + std::to_string(sc.bodies.size()));
+    const std::string mat = b.string("material", std::nullopt);
+    if (!material_index.count(mat)) {
+      std::string list;
+      for (const auto& [n, i] : material_index) list += (list.empty() ? "" : ", ") + n;
+      b.fail("material", '"' + mat + '"', "no such material; defined: " + list);
+    }
+    spec.material = material_index[mat];
+    spec.min = b.pair("min", std::nullopt, "m");
+    spec.size = b.pair("size", std::nullopt, "m");
+    if (!(spec.size[0] > 0 && spec.size[1] > 0)) b.fail("size", "", "expected both extents > 0 (m)");
+    {
+      const auto cells = b.pair("cells", std::nullopt, "particles per axis");
+      for (double c : cells)
+        if (!(c >= 1 && c == std::floor(c) && c < 1e6))
+          b.fail("cells", Reader::num(c), "expected two integers >= 1 (particles per axis); zero particles is not a body");
+      spec.cells = {static_cast<int>(std::lround(cells[0] * sc.resolution)),
+                    static_cast<int>(std::lround(cells[1] * sc.resolution))};
+      if (spec.cells[0] < 1 || spec.cells[1] < 1)
+        b.fail("cells", "", "sph.resolution leaves zero particles on an axis");
+    }
+    spec.velocity = b.pair("velocity", std::array<double, 2>{0.0, 0.0}, "m/s");
+    if (body_index.count(spec.name)) b.fail("name", spec.name, "duplicate body name");
+    body_index[spec.name] = static_cast<int>(sc.bodies.size());
+    b.finish();
+    sc.bodies.push_back(spec);
+  }
+  // Overlapping bodies: rectangles whose interiors intersect.
+  for (std::size_t i = 0; i < sc.bodies.size(); ++i)
+    for (std::size_t j = i + 1; j < sc.bodies.size(); ++j) {
+      const auto &a = sc.bodies[i], &b = sc.bodies[j];
+      bool overlap = true;
+      for (int d = 0; d < 2; ++d) {
+        const double lo = std::max(a.min[d], b.min[d]);
+        const double hi = std::min(a.min[d] + a.size[d], b.min[d] + b.size[d]);
+        const double tol = 1e-9 * std::max(a.size[d], b.size[d]);
+        if (hi - lo <= tol) overlap = false;
+      }
+      if (overlap)
+        throw ConfigError("body." + std::to_string(j) + ".min", "body '" + b.name + "'",
+                          "overlaps body '" + a.name + "' (line " + std::to_string(a.line) + "): bodies must not share volume",
+                          src.file, b.line);
+    }
+
+  for (auto& w : root.tables("wall")) {
+    Wall<2> wall;
+    wall.name = w.string("name", "wall" + std::to_string(sc.walls.size()));
+    const std::string kind = w.string("kind", "ghost");
+    if (kind == "ghost") wall.kind = WallKind::Ghost;
+    else if (kind == "repulsive") wall.kind = WallKind::Repulsive;
+    else if (kind == "symmetry") { wall.kind = WallKind::Ghost; }
+    else w.fail("kind", '"' + kind + '"', "expected one of: ghost, repulsive, symmetry");
+    const auto pt = w.pair("point", std::nullopt, "m");
+    const auto nr = w.pair("normal", std::nullopt, "unit vector into the material");
+    const double len = std::hypot(nr[0], nr[1]);
+    if (!(len > 0.0)) w.fail("normal", "", "expected a non-zero vector");
+    wall.point = Vec<2>(pt[0], pt[1]);
+    wall.normal = Vec<2>(nr[0] / len, nr[1] / len);
+    wall.slip = kind == "symmetry" ? true : w.boolean("slip", true);
+    if (kind == "symmetry" && w.has("slip")) w.fail("slip", "", "a symmetry plane is always free-slip; remove the key");
+    wall.strength = w.non_negative("strength", 0.0, "m^2/s^2, 0 = (0.1 c)^2");
+    wall.range = w.non_negative("range", 0.0, "m, 0 = half the particle spacing");
+    if (wall.kind != WallKind::Repulsive && (w.has("strength") || w.has("range")))
+      w.fail(w.has("strength") ? "strength" : "range", "", "only a repulsive wall takes strength and range");
+    w.finish();
+    sc.walls.push_back(wall);
+  }
+
+  for (auto& p : root.tables("probe")) {
+    ProbeSpec probe;
+    probe.line = p.line();
+    probe.name = p.string("name", std::nullopt);
+    const std::string body = p.string("body", std::nullopt);
+    if (!body_index.count(body)) p.fail("body", '"' + body + '"', "no such body");
+    probe.body = body_index[body];
+    probe.position = p.pair("position", std::nullopt, "m");
+    p.finish();
+    sc.probes.push_back(probe);
+  }
+
+  Reader out = root.table("output");
+  sc.output.interval = out.non_negative("interval", 0.0, "s, 0 = end_time/20");
+  sc.output.history_interval = out.non_negative("history_interval", 0.0, "s, 0 = every 10 steps");
+  sc.output.vtk = out.boolean("vtk", true);
+  out.finish();
+  if (sc.output.interval == 0.0) sc.output.interval = sc.end_time / 20.0;
+
+  root.finish();
+  return sc;
+}
+
+}  // namespace
+
+Scene parse_scene(const std::string& text, const std::string& name, const std::vector<std::string>& overrides) {
+  Source src{name, {}};
+  toml::table doc;
+  try {
+    doc = toml::parse(text, name);
+  } catch (const toml::parse_error& e) {
+    throw ConfigError("(syntax)", "", std::string(e.description()), name, static_cast<int>(e.source().begin.line));
+  }
+  for (const auto& o : overrides) apply_override(doc, o, src);
+  return read_scene(doc, src);
+}
+
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError("(file)", path, "cannot open the scene file", path, 0);
+  std::stringstream buf;
+  buf << in.rdbuf();
+  return parse_scene(buf.str(), path, overrides);
+}
+
+}  // namespace thermosph

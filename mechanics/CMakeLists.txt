@@ -1,0 +1,2 @@
+add_library(thermosph_mechanics material.cpp integrator.cpp walls.cpp continuum.cpp forces.cpp plan.cpp)
+target_link_libraries(thermosph_mechanics PUBLIC thermosph_sph)

@@ -1,0 +1,131 @@
+// Kernel evaluation, velocity gradient, density and constitutive update.
+#include <cmath>
+
+#include "mechanics/passes.hpp"
+
+namespace thermosph {
+
+template <int D>
+void evaluate_kernels(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  evaluate_pair_kernel<D>(s.options.kernel, p.template get<Field::Position>(), p.template get<Field::SmoothingLength>(),
+                          s.neighbours, s.kernel);
+  if (s.options.kernel_correction) {
+    const auto& m = p.template get<Field::Mass>();
+    const auto& rho = p.template get<Field::Density>();
+    std::vector<double> volume(p.size());
+    for (int j = 0; j < p.size(); ++j) volume[j] = m[j] / rho[j];
+    Array<Mat<D>> corr;
+    kernel_gradient_correction<D>(p.template get<Field::Position>(), volume, s.neighbours, s.kernel, corr);
+    auto& out = p.template get<Field::KernelCorrection>();
+    std::copy(corr.begin(), corr.end(), out.begin());
+  }
+}
+
+template <int D>
+void velocity_gradient(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  const auto& x = p.template get<Field::Position>();
+  const auto& v = p.template get<Field::Velocity>();
+  const auto& m = p.template get<Field::Mass>();
+  const auto& rho = p.template get<Field::Density>();
+  const auto& body = p.template get<Field::BodyId>();
+  auto& grad = p.template get<Field::VelocityGradient>();
+  auto& drho = p.template get<Field::DensityRate>();
+  const auto& list = s.neighbours;
+  const int n = p.real_count();
+  const bool unilateral = s.options.contact == ContactMode::Unilateral && s.bodies.size() > 1;
+  const bool corrected = s.options.kernel_correction;
+  const Array<Mat<D>>* corr = corrected ? &p.template get<Field::KernelCorrection>() : nullptr;
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < n; ++j) {
+    Mat<D> l = Mat<D>::Zero();
+    double rate = 0.0;
+    for (int e = list.begin(j); e < list.end(j); ++e) {
+      const int k = list.neighbours[e];
+      const Vec<D> vjk = v[j] - v[k];
+      // Unilateral contact: another body's particle contributes only while the
+      // pair closes (compression), never while it opens (that would be tension).
+      if (unilateral && k < n && body[k] != body[j] && vjk.dot(x[j] - x[k]) >= 0.0) continue;
+      const Vec<D>& gw = s.kernel.grad_w[e];
+      l -= (m[k] / rho[k]) * vjk * gw.transpose();
+      rate += m[k] * vjk.dot(gw);
+    }
+    grad[j] = corrected ? Mat<D>(l * (*corr)[j]) : l;
+    drho[j] = rate;
+  }
+}
+
+template <int D>
+void integrate_density(MechanicsState<D>& s) {
+  auto& rho = s.particles.template get<Field::Density>();
+  const auto& drho = s.particles.template get<Field::DensityRate>();
+  const int n = s.particles.real_count();
+  const double dt = s.dt;
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < n; ++j) rho[j] += dt * drho[j];
+}
+
+template <int D>
+void density_summation(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  auto& rho = p.template get<Field::Density>();
+  const auto& m = p.template get<Field::Mass>();
+  const auto& list = s.neighbours;
+  const int n = p.real_count();
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < n; ++j) {
+    double sum = m[j] * s.kernel.w_self[j];
+    for (int e = list.begin(j); e < list.end(j); ++e) sum += m[list.neighbours[e]] * s.kernel.w[e];
+    rho[j] = sum;
+  }
+}
+
+template <int D>
+void update_stress(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  const auto& rho = p.template get<Field::Density>();
+  const auto& body = p.template get<Field::BodyId>();
+  const auto& grad = p.template get<Field::VelocityGradient>();
+  auto& pressure = p.template get<Field::Pressure>();
+  auto& S = p.template get<Field::DeviatoricStress>();
+  auto& eps_p = p.template get<Field::EffectivePlasticStrain>();
+  auto& wp = p.template get<Field::PlasticWork>();
+  auto& wp_rate = p.template get<Field::PlasticWorkRate>();
+  auto& e = p.template get<Field::InternalEnergy>();
+  auto& c = p.template get<Field::SoundSpeed>();
+  const int n = p.real_count();
+  const double dt = s.dt;
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < n; ++j) {
+    const Material& mat = s.materials[s.bodies[body[j]].material];
+    const Mat3 l = embed3<D>(grad[j]);  // plane strain: L_zz = 0, s_zz still evolves
+    const Mat3 d = 0.5 * (l + l.transpose());
+    const Mat3 sigma_old = S[j] - pressure[j] * Mat3::Identity();
+
+    const Mat3 trial = jaumann_trial_stress(S[j], l, mat.shear_modulus(), dt);
+    const ReturnMapping r = j2_radial_return(trial, eps_p[j], mat);
+    S[j] = r.deviatoric_stress;
+    eps_p[j] += r.plastic_strain_increment;
+    wp[j] += r.plastic_work_density / rho[j];
+    wp_rate[j] = r.plastic_work_density / (rho[j] * dt);
+
+    // The EOS sees the energy at the start of the step (explicit in e).
+    pressure[j] = eos_pressure(mat, rho[j], e[j]);
+    const Mat3 sigma_new = S[j] - pressure[j] * Mat3::Identity();
+    e[j] += dt * (0.5 * (sigma_old + sigma_new)).cwiseProduct(d).sum() / rho[j];
+    c[j] = mat.longitudinal_speed(rho[j]);
+  }
+}
+
+#define THERMOSPH_INSTANTIATE(D)                             \
+  template void evaluate_kernels<D>(MechanicsState<D>&);     \
+  template void velocity_gradient<D>(MechanicsState<D>&);    \
+  template void integrate_density<D>(MechanicsState<D>&);    \
+  template void density_summation<D>(MechanicsState<D>&);    \
+  template void update_stress<D>(MechanicsState<D>&);
+THERMOSPH_INSTANTIATE(2)
+THERMOSPH_INSTANTIATE(3)
+#undef THERMOSPH_INSTANTIATE
+
+}  // namespace thermosph

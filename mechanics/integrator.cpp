@@ -1,0 +1,135 @@
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "mechanics/passes.hpp"
+#include "sph/errors.hpp"
+
+namespace thermosph {
+
+template <int D>
+void half_kick(MechanicsState<D>& s) {
+  auto& v = s.particles.template get<Field::Velocity>();
+  const auto& a = s.particles.template get<Field::Acceleration>();
+  const double half = 0.5 * s.dt;
+  const int n = s.particles.real_count();
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < n; ++j) v[j] += half * a[j];
+}
+
+template <int D>
+void xsph_velocity(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  const auto& v = p.template get<Field::Velocity>();
+  const auto& m = p.template get<Field::Mass>();
+  const auto& rho = p.template get<Field::Density>();
+  auto& vx = p.template get<Field::XsphVelocity>();
+  const auto& list = s.neighbours;
+  const double eps = s.options.xsph_epsilon;
+  const int n = p.real_count();
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < n; ++j) {
+    Vec<D> corr = Vec<D>::Zero();
+    for (int e = list.begin(j); e < list.end(j); ++e) {
+      const int k = list.neighbours[e];
+      corr += (m[k] * s.kernel.w[e] / (0.5 * (rho[j] + rho[k]))) * (v[k] - v[j]);
+    }
+    vx[j] = v[j] + eps * corr;
+  }
+}
+
+template <int D>
+void drift(MechanicsState<D>& s) {
+  auto& x = s.particles.template get<Field::Position>();
+  const bool xsph = s.options.xsph_epsilon > 0.0;
+  const auto& v = xsph ? s.particles.template get<Field::XsphVelocity>() : s.particles.template get<Field::Velocity>();
+  const int n = s.particles.real_count();
+  const double dt = s.dt;
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < n; ++j) x[j] += dt * v[j];
+  s.time += dt;
+  ++s.step;
+}
+
+template <int D>
+void compute_time_step(MechanicsState<D>& s) {
+  const auto& p = s.particles;
+  const auto& v = p.template get<Field::Velocity>();
+  const auto& a = p.template get<Field::Acceleration>();
+  const auto& c = p.template get<Field::SoundSpeed>();
+  const auto& h = p.template get<Field::SmoothingLength>();
+  const int n = p.real_count();
+  double dt = std::numeric_limits<double>::infinity();
+#pragma omp parallel for schedule(static) reduction(min : dt)
+  for (int j = 0; j < n; ++j) {
+    double local = s.options.cfl * h[j] / (c[j] + v[j].norm());
+    const double an = a[j].norm();
+    if (an > 0.0) local = std::min(local, s.options.cfl_acceleration * std::sqrt(h[j] / an));
+    dt = std::min(dt, local);
+  }
+  s.dt = dt;  // min is order-independent: reproducible
+}
+
+template <int D>
+void check_health(MechanicsState<D>& s) {
+  const auto& p = s.particles;
+  const auto& x = p.template get<Field::Position>();
+  const auto& v = p.template get<Field::Velocity>();
+  const auto& rho = p.template get<Field::Density>();
+  const auto& pr = p.template get<Field::Pressure>();
+  const auto& S = p.template get<Field::DeviatoricStress>();
+  const auto& body = p.template get<Field::BodyId>();
+  const auto& id = p.template get<Field::ParticleId>();
+  const int n = p.real_count();
+  int bad = -1;
+  std::string reason;
+  for (int j = 0; j < n && bad < 0; ++j) {
+    const double rho0 = s.materials[s.bodies[body[j]].material].density;
+    if (!x[j].allFinite() || !v[j].allFinite() || !std::isfinite(rho[j]) || !std::isfinite(pr[j]) || !S[j].allFinite()) {
+      bad = j;
+      reason = "non-finite position, velocity, density or stress";
+    } else if (rho[j] > s.options.max_density_ratio * rho0 || rho[j] * s.options.max_density_ratio < rho0) {
+      bad = j;
+      std::ostringstream r;
+      r << "density collapse: rho/rho0 = " << rho[j] / rho0 << " outside [1/" << s.options.max_density_ratio << ", "
+        << s.options.max_density_ratio << "]";
+      reason = r.str();
+    }
+  }
+  if (bad >= 0) {
+    std::ostringstream msg;
+    msg << "unstable at step " << s.step << ", t = " << s.time << " s, particle id " << id[bad] << " (body '"
+        << s.bodies[body[bad]].name << "', x = " << x[bad].transpose() << " m): " << reason;
+    throw InstabilityError(msg.str(), s.step, s.time, id[bad]);
+  }
+  if (!(s.dt >= s.options.dt_floor)) {
+    std::ostringstream msg;
+    msg << "unstable at step " << s.step << ", t = " << s.time << " s: time step " << s.dt << " s fell below the floor "
+        << s.options.dt_floor << " s";
+    // Name the particle that limits dt.
+    const auto& c = p.template get<Field::SoundSpeed>();
+    const auto& h = p.template get<Field::SmoothingLength>();
+    const auto& a = p.template get<Field::Acceleration>();
+    int worst = 0;
+    double worst_dt = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < n; ++j) {
+      double local = s.options.cfl * h[j] / (c[j] + v[j].norm());
+      if (a[j].norm() > 0) local = std::min(local, s.options.cfl_acceleration * std::sqrt(h[j] / a[j].norm()));
+      if (local < worst_dt) { worst_dt = local; worst = j; }
+    }
+    msg << " (limited by particle id " << (n > 0 ? id[worst] : -1) << ")";
+    throw InstabilityError(msg.str(), s.step, s.time, n > 0 ? id[worst] : -1);
+  }
+}
+
+#define THERMOSPH_INSTANTIATE(D)                               \
+  template void half_kick<D>(MechanicsState<D>&);              \
+  template void xsph_velocity<D>(MechanicsState<D>&);          \
+  template void drift<D>(MechanicsState<D>&);                  \
+  template void compute_time_step<D>(MechanicsState<D>&);      \
+  template void check_health<D>(MechanicsState<D>&);
+THERMOSPH_INSTANTIATE(2)
+THERMOSPH_INSTANTIATE(3)
+#undef THERMOSPH_INSTANTIATE
+
+}  // namespace thermosph

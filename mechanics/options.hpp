@@ -1,0 +1,77 @@
+#pragma once
+// Numerical options of the explicit SPH solid solver, with the defaults a scene
+// gets when it does not set them. SI units.
+#include <string>
+#include <vector>
+
+#include "sph/kernels.hpp"
+#include "sph/vec.hpp"
+
+namespace thermosph {
+
+enum class DensityMode { Continuity, Summation };
+enum class ContactMode {
+  Fused,      ///< plain SPH across bodies: they weld on contact
+  Unilateral  ///< inter-body pairs only push (compress), never pull: bodies can separate
+};
+
+/// Monaghan & Gingold (1983) artificial viscosity, for approaching pairs (v_jk . r_jk < 0):
+///   mu_jk = hbar v_jk.r_jk / (r_jk^2 + eta^2 hbar^2),  Pi_jk = (-alpha cbar mu_jk + beta mu_jk^2) / rhobar.
+struct ArtificialViscosity {
+  double alpha = 1.0;  ///< linear (bulk) coefficient, -
+  double beta = 1.0;   ///< quadratic (von Neumann-Richtmyer) coefficient, -
+  double eta = 0.1;    ///< singularity guard as a fraction of h, -
+};
+
+/// Monaghan (2000) / Gray, Monaghan & Swift (2001) artificial stress against the
+/// tensile instability: R = -epsilon sigma'/rho^2 on tensile principal stresses,
+/// pair term f^n (R_j + R_k), f = W(r)/W(dp). epsilon = 0 switches it off.
+struct ArtificialStress {
+  double epsilon = 0.3;  ///< -
+  double exponent = 4.0; ///< n, -
+};
+
+/// Artificial heat flux (Monaghan 1992; Noh 1987):
+///   de_j/dt += sum_k m_k (zeta_j + zeta_k)(e_j - e_k) r_jk.grad_j W_jk / (rhobar (r^2 + eta^2 hbar^2)),
+///   zeta = g1 h c + g2 h^2 |div v|.  g1 = g2 = 0 switches it off (the default).
+struct ArtificialHeat {
+  double g1 = 0.0;  ///< -
+  double g2 = 0.0;  ///< -
+};
+
+struct MechanicsOptions {
+  KernelKind kernel = KernelKind::CubicSpline;
+  double h_factor = 1.3;            ///< h = h_factor * initial particle spacing, -
+  double skin = 0.1;                ///< Verlet skin as a fraction of the support radius, -
+  int reorder_every = 20;           ///< space-filling-curve reorder every N neighbour rebuilds
+  DensityMode density = DensityMode::Continuity;
+  ContactMode contact = ContactMode::Unilateral;
+  bool kernel_correction = false;   ///< corrected gradient in the velocity gradient (Randles-Libersky)
+  double xsph_epsilon = 0.0;        ///< XSPH (Monaghan 1989) transport smoothing, 0 = off
+  ArtificialViscosity viscosity;
+  ArtificialStress artificial_stress;
+  ArtificialHeat artificial_heat;
+  double cfl = 0.3;                 ///< dt <= cfl * min h/(c + |v|)
+  double cfl_acceleration = 0.25;   ///< dt <= cfl_acceleration * min sqrt(h/|a|)
+  double dt_floor = 1e-14;          ///< a step below this is instability, s
+  double max_density_ratio = 3.0;   ///< rho/rho0 outside [1/ratio, ratio] is a density collapse
+};
+
+enum class WallKind {
+  Ghost,     ///< mirror (ghost) particles, Randles & Libersky (1996)
+  Repulsive  ///< Monaghan (1994) Lennard-Jones boundary force
+};
+
+/// A rigid, stationary, planar wall: the half-space (x - point).normal < 0 is solid.
+template <int D>
+struct Wall {
+  std::string name;
+  Vec<D> point = Vec<D>::Zero();
+  Vec<D> normal = Vec<D>::Zero();  ///< unit, pointing into the material
+  WallKind kind = WallKind::Ghost;
+  bool slip = true;                ///< free slip (mirror velocity) or no slip (reverse velocity)
+  double strength = 0.0;           ///< repulsive: D of the LJ force, m^2/s^2 (0: (0.1 c)^2)
+  double range = 0.0;              ///< repulsive: r0, m (0: half the particle spacing)
+};
+
+}  // namespace thermosph

@@ -1,0 +1,162 @@
+#include "mechanics/plan.hpp"
+
+#include <cmath>
+
+namespace thermosph {
+
+std::set<Field> mechanics_initial_fields() {
+  return {Field::Position, Field::ReferencePosition, Field::Velocity, Field::Mass, Field::Density,
+          Field::SmoothingLength, Field::BodyId, Field::ParticleId, Field::DeviatoricStress,
+          Field::InternalEnergy, Field::Acceleration, Field::SoundSpeed, Field::Pressure};
+}
+
+template <int D>
+void allocate_mechanics_fields(MechanicsState<D>& s) {
+  for (Field f : {Field::Position, Field::ReferencePosition, Field::Velocity, Field::Acceleration, Field::Mass,
+                  Field::Density, Field::DensityRate, Field::SmoothingLength, Field::Pressure,
+                  Field::DeviatoricStress, Field::SoundSpeed, Field::VelocityGradient, Field::InternalEnergy,
+                  Field::EffectivePlasticStrain, Field::PlasticWork, Field::PlasticWorkRate,
+                  Field::ViscousHeatingRate, Field::ViscousWork, Field::StressOverRho2, Field::WallPower,
+                  Field::BodyId, Field::ParticleId})
+    s.particles.allocate(f);
+  if (s.options.artificial_stress.epsilon > 0.0) s.particles.allocate(Field::ArtificialStress);
+  if (s.options.kernel_correction) s.particles.allocate(Field::KernelCorrection);
+  if (s.options.xsph_epsilon > 0.0) s.particles.allocate(Field::XsphVelocity);
+}
+
+template <int D>
+std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
+  using F = Field;
+  std::vector<MechanicsStep<D>> plan;
+  const auto& o = s.options;
+  bool ghost_walls = false, repulsive = false;
+  for (const auto& w : s.walls) (w.kind == WallKind::Ghost ? ghost_walls : repulsive) = true;
+
+  plan.push_back({"half kick (v^n -> v^{n+1/2})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
+  if (o.xsph_epsilon > 0.0)
+    plan.push_back({"XSPH transport velocity", {F::Velocity, F::Mass, F::Density}, {F::XsphVelocity}, xsph_velocity<D>});
+  plan.push_back({"drift (x^n -> x^{n+1})", {F::Position, o.xsph_epsilon > 0.0 ? F::XsphVelocity : F::Velocity},
+                  {F::Position}, drift<D>});
+  plan.push_back({"neighbour list (Verlet skin, cell list)" + std::string(ghost_walls ? " + ghost set" : ""),
+                  {F::Position, F::SmoothingLength}, {}, update_neighbours<D>});
+  std::vector<F> kernel_writes;
+  if (o.kernel_correction) kernel_writes.push_back(F::KernelCorrection);
+  plan.push_back({o.kernel_correction ? "kernel values + gradient correction" : "kernel values",
+                  {F::Position, F::SmoothingLength}, kernel_writes, evaluate_kernels<D>});
+  std::vector<F> grad_reads{F::Position, F::Velocity, F::Mass, F::Density, F::BodyId};
+  if (o.kernel_correction) grad_reads.push_back(F::KernelCorrection);
+  plan.push_back({"velocity gradient + continuity rate (eq 13)", grad_reads, {F::VelocityGradient, F::DensityRate},
+                  velocity_gradient<D>});
+  if (o.density == DensityMode::Continuity)
+    plan.push_back({"density (continuity)", {F::Density, F::DensityRate}, {F::Density}, integrate_density<D>});
+  else
+    plan.push_back({"density (summation)", {F::Mass}, {F::Density}, density_summation<D>});
+  plan.push_back({"stress: EOS + Jaumann + J2 radial return, energy (eq 15)",
+                  {F::Density, F::VelocityGradient, F::DeviatoricStress, F::EffectivePlasticStrain, F::InternalEnergy},
+                  {F::Pressure, F::DeviatoricStress, F::EffectivePlasticStrain, F::PlasticWork, F::PlasticWorkRate,
+                   F::InternalEnergy, F::SoundSpeed},
+                  update_stress<D>});
+  if (ghost_walls)
+    plan.push_back({"ghost particles: mirror state", {F::Position, F::Velocity, F::DeviatoricStress}, {},
+                    refresh_ghosts<D>});
+  std::vector<F> force_writes{F::Acceleration, F::StressOverRho2, F::ViscousHeatingRate, F::ViscousWork,
+                              F::InternalEnergy, F::WallPower};
+  if (o.artificial_stress.epsilon > 0.0) force_writes.push_back(F::ArtificialStress);
+  plan.push_back({std::string("momentum (eq 14) + artificial viscosity") +
+                      (o.artificial_stress.epsilon > 0.0 ? " + artificial stress" : ""),
+                  {F::Position, F::Velocity, F::Mass, F::Density, F::SmoothingLength, F::SoundSpeed, F::Pressure,
+                   F::DeviatoricStress, F::BodyId},
+                  force_writes, compute_forces<D>});
+  if (o.artificial_heat.g1 > 0.0 || o.artificial_heat.g2 > 0.0)
+    plan.push_back({"artificial heat flux", {F::InternalEnergy, F::VelocityGradient, F::SoundSpeed}, {F::InternalEnergy},
+                    artificial_heat_flux<D>});
+  if (repulsive)
+    plan.push_back({"repulsive walls (Monaghan 1994)", {F::Position, F::Velocity, F::Mass}, {F::Acceleration, F::WallPower},
+                    repulsive_walls<D>});
+  if (ghost_walls || repulsive)
+    plan.push_back({"wall work", {F::WallPower}, {}, account_wall_work<D>});
+  plan.push_back({"half kick (v^{n+1/2} -> v^{n+1})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
+  plan.push_back({"time step (CFL + acceleration)", {F::Velocity, F::Acceleration, F::SoundSpeed, F::SmoothingLength}, {},
+                  compute_time_step<D>});
+  plan.push_back({"health check", {F::Position, F::Velocity, F::Density, F::Pressure, F::DeviatoricStress}, {},
+                  check_health<D>});
+  validate_plan(plan, mechanics_initial_fields(), [&](Field f) { return s.particles.has(f); });
+  return plan;
+}
+
+template <int D>
+void initialise_mechanics(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  const int n = p.real_count();
+  // Kernel value at the initial spacing, in units where h = 1 (for f = W(r)/W(dp)).
+  s.kernel_at_spacing_unit = with_kernel<D>(s.options.kernel, [&](auto k) {
+    return decltype(k)::w(1.0 / s.options.h_factor, 1.0);
+  });
+  // Complete the repulsive walls' defaults from the materials.
+  double c_max = 0.0, dp_min = 1e300;
+  for (const auto& b : s.bodies) {
+    c_max = std::max(c_max, s.materials[b.material].longitudinal_speed(s.materials[b.material].density));
+    dp_min = std::min(dp_min, b.spacing.minCoeff());
+  }
+  for (auto& w : s.walls) {
+    if (w.kind != WallKind::Repulsive) continue;
+    if (w.strength <= 0.0) w.strength = 0.01 * c_max * c_max;
+    if (w.range <= 0.0) w.range = 0.5 * dp_min;
+  }
+  {
+    const auto& body = p.template get<Field::BodyId>();
+    const auto& rho = p.template get<Field::Density>();
+    const auto& e = p.template get<Field::InternalEnergy>();
+    auto& pr = p.template get<Field::Pressure>();
+    auto& c = p.template get<Field::SoundSpeed>();
+    for (int j = 0; j < n; ++j) {
+      const Material& mat = s.materials[s.bodies[body[j]].material];
+      pr[j] = eos_pressure(mat, rho[j], e[j]);
+      c[j] = mat.longitudinal_speed(rho[j]);
+    }
+  }
+  s.force_rebuild = true;
+  s.dt = 0.0;
+  update_neighbours(s);
+  evaluate_kernels(s);
+  compute_forces(s);
+  bool repulsive = false;
+  for (const auto& w : s.walls) repulsive |= w.kind == WallKind::Repulsive;
+  if (repulsive) repulsive_walls(s);
+  compute_time_step(s);
+  const EnergyReport e0 = energy_report(s);
+  s.energy.initial_total = e0.kinetic + e0.internal;
+}
+
+template <int D>
+EnergyReport energy_report(const MechanicsState<D>& s) {
+  const auto& p = s.particles;
+  const auto& v = p.template get<Field::Velocity>();
+  const auto& m = p.template get<Field::Mass>();
+  const auto& e = p.template get<Field::InternalEnergy>();
+  const auto& wp = p.template get<Field::PlasticWork>();
+  const auto& wv = p.template get<Field::ViscousWork>();
+  EnergyReport r;
+  for (int j = 0; j < p.real_count(); ++j) {  // serial: independent of threads
+    r.kinetic += 0.5 * m[j] * v[j].squaredNorm();
+    r.internal += m[j] * e[j];
+    r.plastic += m[j] * wp[j];
+    r.viscous += m[j] * wv[j];
+  }
+  r.wall_work = s.energy.wall_work;
+  r.total = r.kinetic + r.internal - r.wall_work;
+  const double scale = std::abs(s.energy.initial_total) > 0.0 ? std::abs(s.energy.initial_total) : 1.0;
+  r.drift = (r.total - s.energy.initial_total) / scale;
+  return r;
+}
+
+#define THERMOSPH_INSTANTIATE(D)                                                      \
+  template void allocate_mechanics_fields<D>(MechanicsState<D>&);                     \
+  template std::vector<MechanicsStep<D>> build_mechanics_plan<D>(MechanicsState<D>&); \
+  template void initialise_mechanics<D>(MechanicsState<D>&);                          \
+  template EnergyReport energy_report<D>(const MechanicsState<D>&);
+THERMOSPH_INSTANTIATE(2)
+THERMOSPH_INSTANTIATE(3)
+#undef THERMOSPH_INSTANTIATE
+
+}  // namespace thermosph

@@ -1,0 +1,64 @@
+#pragma once
+// Everything the explicit mechanics steps share: particles, neighbour list,
+// cached kernel values, materials, walls and ghosts, clocks, energy ledger.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "mechanics/material.hpp"
+#include "mechanics/options.hpp"
+#include "sph/neighbour_list.hpp"
+#include "sph/pair_kernel.hpp"
+#include "sph/particle_store.hpp"
+
+namespace thermosph {
+
+/// One body: a block of particles of one material.
+template <int D>
+struct Body {
+  std::string name;
+  int material = 0;                          ///< index into MechanicsState::materials
+  Vec<D> initial_velocity = Vec<D>::Zero();  ///< m/s
+  Vec<D> spacing = Vec<D>::Zero();           ///< initial particle spacing per axis, m
+  int particle_count = 0;
+};
+
+/// Running energy integrals, J (per unit depth in 2D).
+struct EnergyAccounts {
+  double wall_work = 0.0;        ///< work done by walls on the material
+  double initial_total = 0.0;    ///< kinetic + internal at t = 0
+};
+
+template <int D>
+struct MechanicsState {
+  ParticleStore<D> particles;
+  NeighbourList neighbours;
+  PairKernel<D> kernel;
+  std::vector<Material> materials;
+  std::vector<Body<D>> bodies;
+  std::vector<Wall<D>> walls;
+  MechanicsOptions options;
+
+  // Ghost bookkeeping: ghost row g = real_count + i mirrors real row ghost_parent[i]
+  // in wall ghost_wall[i].
+  std::vector<int> ghost_parent;
+  std::vector<int> ghost_wall;
+
+  // Verlet-skin neighbour maintenance.
+  Array<Vec<D>> position_at_build;
+  double search_radius = 0.0;  ///< support * h_max + skin, m
+  double skin_distance = 0.0;  ///< m
+  long rebuilds = 0;
+  bool force_rebuild = true;
+  double kernel_at_spacing_unit = 0.0;  ///< W(1/h_factor, h = 1): W(dp, h) = this / h^D
+
+  // Clocks.
+  double time = 0.0;
+  double dt = 0.0;
+  long step = 0;
+
+  EnergyAccounts energy;
+  std::vector<int> index_of_id;  ///< particle id -> current row (rebuilt after reorders)
+};
+
+}  // namespace thermosph

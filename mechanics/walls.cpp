@@ -1,0 +1,141 @@
+#include <algorithm>
+#include <cmath>
+
+#include "mechanics/passes.hpp"
+
+namespace thermosph {
+
+template <int D>
+void refresh_ghosts(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  const int n = p.real_count();
+  auto& x = p.template get<Field::Position>();
+  auto& v = p.template get<Field::Velocity>();
+  auto& S = p.template get<Field::DeviatoricStress>();
+  auto& id = p.template get<Field::ParticleId>();
+  const int ghosts = static_cast<int>(s.ghost_parent.size());
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < ghosts; ++i) {
+    const int g = n + i, j = s.ghost_parent[i];
+    const Wall<D>& w = s.walls[s.ghost_wall[i]];
+    p.copy_row(j, g);
+    const double d = (x[j] - w.point).dot(w.normal);
+    x[g] = x[j] - 2.0 * d * w.normal;
+    const Mat<D> reflect = Mat<D>::Identity() - 2.0 * w.normal * w.normal.transpose();
+    v[g] = w.slip ? Vec<D>(reflect * v[j]) : Vec<D>(-v[j]);
+    const Mat3 r3 = [&] {
+      Mat3 r = Mat3::Identity();
+      r.template topLeftCorner<D, D>() = reflect;
+      return r;
+    }();
+    S[g] = r3 * S[j] * r3;
+    id[g] = -1 - id[j];  // ghosts are marked by negative ids
+  }
+}
+
+template <int D>
+void update_neighbours(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  const int n = p.real_count();
+  const auto& h = p.template get<Field::SmoothingLength>();
+  bool rebuild = s.force_rebuild || static_cast<int>(s.position_at_build.size()) != n;
+  if (!rebuild) {
+    const auto& x = p.template get<Field::Position>();
+    double max2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : max2)
+    for (int j = 0; j < n; ++j) max2 = std::max(max2, (x[j] - s.position_at_build[j]).squaredNorm());
+    rebuild = 4.0 * max2 > s.skin_distance * s.skin_distance;  // moved more than skin/2
+  }
+  if (!rebuild) {
+    refresh_ghosts(s);
+    return;
+  }
+  const double support = kernel_support(s.options.kernel);
+  const double h_max = *std::max_element(h.begin(), h.begin() + n);
+  s.skin_distance = s.options.skin * support * h_max;
+  s.search_radius = support * h_max + s.skin_distance;
+
+  // Reorder along a Morton curve for cache locality (rows that are close in
+  // space are close in memory), on the first build and every reorder_every builds.
+  if (s.options.reorder_every > 0 && s.rebuilds % s.options.reorder_every == 0) {
+    const auto perm = space_filling_curve_order<D>(p.template get<Field::Position>(), n, s.search_radius);
+    p.permute_real(perm);
+    const auto& id = p.template get<Field::ParticleId>();
+    int max_id = 0;
+    for (int j = 0; j < n; ++j) max_id = std::max(max_id, id[j]);
+    s.index_of_id.assign(max_id + 1, -1);
+    for (int j = 0; j < n; ++j) s.index_of_id[id[j]] = j;
+  }
+
+  // Ghost set: a particle needs a mirror while 2 d < support h; with the skin the
+  // set stays valid until the next rebuild.
+  s.ghost_parent.clear();
+  s.ghost_wall.clear();
+  {
+    const auto& x = p.template get<Field::Position>();
+    for (int w = 0; w < static_cast<int>(s.walls.size()); ++w) {
+      const Wall<D>& wall = s.walls[w];
+      if (wall.kind != WallKind::Ghost) continue;
+      for (int j = 0; j < n; ++j) {
+        const double d = (x[j] - wall.point).dot(wall.normal);
+        if (2.0 * d < support * h[j] + s.skin_distance) {
+          s.ghost_parent.push_back(j);
+          s.ghost_wall.push_back(w);
+        }
+      }
+    }
+  }
+  p.resize(n, static_cast<int>(s.ghost_parent.size()));
+  refresh_ghosts(s);
+  const auto& x = p.template get<Field::Position>();
+  build_neighbour_list<D>(x, n, s.search_radius, s.neighbours);
+  s.position_at_build.assign(x.begin(), x.begin() + n);
+  ++s.rebuilds;
+  s.force_rebuild = false;
+}
+
+template <int D>
+void repulsive_walls(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  const int n = p.real_count();
+  const auto& x = p.template get<Field::Position>();
+  const auto& v = p.template get<Field::Velocity>();
+  const auto& m = p.template get<Field::Mass>();
+  auto& a = p.template get<Field::Acceleration>();
+  auto& power = p.template get<Field::WallPower>();
+  for (const Wall<D>& w : s.walls) {
+    if (w.kind != WallKind::Repulsive) continue;
+    const double r0 = w.range, strength = w.strength;
+#pragma omp parallel for schedule(static)
+    for (int j = 0; j < n; ++j) {
+      const double d = (x[j] - w.point).dot(w.normal);
+      if (d >= r0) continue;
+      // Beyond the wall plane the force is capped at its value at d = r0/2 so a
+      // deeply penetrated particle is pushed back instead of producing infinity.
+      const double dd = std::max(d, 0.5 * r0);
+      const double q = r0 / dd, q2 = q * q, q4 = q2 * q2;
+      const Vec<D> acc = (strength * (q4 * q4 * q4 - q4) / dd) * w.normal;
+      a[j] += acc;
+      power[j] += m[j] * acc.dot(v[j]);
+    }
+  }
+}
+
+template <int D>
+void account_wall_work(MechanicsState<D>& s) {
+  const auto& power = s.particles.template get<Field::WallPower>();
+  double total = 0.0;
+  for (int j = 0; j < s.particles.real_count(); ++j) total += power[j];
+  s.energy.wall_work += s.dt * total;
+}
+
+#define THERMOSPH_INSTANTIATE(D)                            \
+  template void refresh_ghosts<D>(MechanicsState<D>&);      \
+  template void update_neighbours<D>(MechanicsState<D>&);   \
+  template void repulsive_walls<D>(MechanicsState<D>&);     \
+  template void account_wall_work<D>(MechanicsState<D>&);
+THERMOSPH_INSTANTIATE(2)
+THERMOSPH_INSTANTIATE(3)
+#undef THERMOSPH_INSTANTIATE
+
+}  // namespace thermosph

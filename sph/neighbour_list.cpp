@@ -1,0 +1,163 @@
+#include "sph/neighbour_list.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+namespace thermosph {
+
+namespace {
+
+template <int D>
+struct CellGrid {
+  Vec<D> origin;
+  std::array<int, D> dims{};
+  double cell = 1.0;
+  std::vector<int> cell_start;  // size ncells+1
+  std::vector<int> sorted;      // particle indices grouped by cell
+
+  int cell_coord(double x, int axis) const {
+    int c = static_cast<int>(std::floor((x - origin[axis]) / cell));
+    return std::clamp(c, 0, dims[axis] - 1);
+  }
+  int linear(const std::array<int, D>& c) const {
+    int id = 0;
+    for (int a = D - 1; a >= 0; --a) id = id * dims[a] + c[a];
+    return id;
+  }
+  std::array<int, D> coords(const Vec<D>& x) const {
+    std::array<int, D> c{};
+    for (int a = 0; a < D; ++a) c[a] = cell_coord(x[a], a);
+    return c;
+  }
+
+  void build(const Array<Vec<D>>& x, double radius) {
+    const int n = static_cast<int>(x.size());
+    Vec<D> lo = Vec<D>::Constant(0.0), hi = Vec<D>::Constant(0.0);
+    if (n > 0) { lo = x[0]; hi = x[0]; }
+    for (int i = 1; i < n; ++i) { lo = lo.cwiseMin(x[i]); hi = hi.cwiseMax(x[i]); }
+    for (int i = 0; i < n; ++i)
+      for (int a = 0; a < D; ++a)
+        if (!std::isfinite(x[i][a])) throw std::runtime_error("non-finite particle position in neighbour search");
+    cell = radius;
+    origin = lo;
+    long total = 1;
+    for (int a = 0; a < D; ++a) {
+      dims[a] = std::max(1, static_cast<int>(std::floor((hi[a] - lo[a]) / cell)) + 1);
+      total *= dims[a];
+    }
+    if (total > 200'000'000L) throw std::runtime_error("neighbour grid too large: particles spread too far for the search radius");
+    cell_start.assign(total + 1, 0);
+    std::vector<int> cell_of(n);
+    for (int i = 0; i < n; ++i) { cell_of[i] = linear(coords(x[i])); ++cell_start[cell_of[i] + 1]; }
+    for (long c = 0; c < total; ++c) cell_start[c + 1] += cell_start[c];
+    sorted.resize(n);
+    std::vector<int> fill(cell_start.begin(), cell_start.end() - 1);
+    for (int i = 0; i < n; ++i) sorted[fill[cell_of[i]]++] = i;  // stable: index order within a cell
+  }
+
+  // Visit each candidate index in the 3^D block around x, cells in fixed order.
+  template <class F>
+  void for_each_candidate(const Vec<D>& x, F&& f) const {
+    const auto c = coords(x);
+    std::array<int, D> lo{}, hi{};
+    for (int a = 0; a < D; ++a) { lo[a] = std::max(0, c[a] - 1); hi[a] = std::min(dims[a] - 1, c[a] + 1); }
+    if constexpr (D == 1) {
+      for (int i = lo[0]; i <= hi[0]; ++i) visit_cell(linear({i}), f);
+    } else if constexpr (D == 2) {
+      for (int jy = lo[1]; jy <= hi[1]; ++jy)
+        for (int ix = lo[0]; ix <= hi[0]; ++ix) visit_cell(linear({ix, jy}), f);
+    } else {
+      for (int kz = lo[2]; kz <= hi[2]; ++kz)
+        for (int jy = lo[1]; jy <= hi[1]; ++jy)
+          for (int ix = lo[0]; ix <= hi[0]; ++ix) visit_cell(linear({ix, jy, kz}), f);
+    }
+  }
+  template <class F>
+  void visit_cell(int id, F& f) const {
+    for (int s = cell_start[id]; s < cell_start[id + 1]; ++s) f(sorted[s]);
+  }
+};
+
+}  // namespace
+
+template <int D>
+void build_neighbour_list(const Array<Vec<D>>& x, int rows, double radius, NeighbourList& out) {
+  if (!(radius > 0.0)) throw std::invalid_argument("neighbour search radius must be positive");
+  CellGrid<D> grid;
+  grid.build(x, radius);
+  const double r2 = radius * radius;
+  out.offsets.assign(rows + 1, 0);
+  // Pass 1: count. Pass 2: fill. Both are per row, so no races and no dependence
+  // on the thread schedule.
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < rows; ++j) {
+    int count = 0;
+    grid.for_each_candidate(x[j], [&](int k) { if (k != j && (x[j] - x[k]).squaredNorm() < r2) ++count; });
+    out.offsets[j + 1] = count;
+  }
+  for (int j = 0; j < rows; ++j) out.offsets[j + 1] += out.offsets[j];
+  out.neighbours.resize(out.offsets[rows]);
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < rows; ++j) {
+    int pos = out.offsets[j];
+    grid.for_each_candidate(x[j], [&](int k) { if (k != j && (x[j] - x[k]).squaredNorm() < r2) out.neighbours[pos++] = k; });
+    std::sort(out.neighbours.begin() + out.offsets[j], out.neighbours.begin() + out.offsets[j + 1]);
+  }
+  out.radius = radius;
+  ++out.version;
+}
+
+template <int D>
+void build_neighbour_list_brute_force(const Array<Vec<D>>& x, int rows, double radius, NeighbourList& out) {
+  const int n = static_cast<int>(x.size());
+  out.offsets.assign(1, 0);
+  out.neighbours.clear();
+  for (int j = 0; j < rows; ++j) {
+    for (int k = 0; k < n; ++k)
+      if (k != j && (x[j] - x[k]).squaredNorm() < radius * radius) out.neighbours.push_back(k);
+    out.offsets.push_back(static_cast<int>(out.neighbours.size()));
+  }
+  out.radius = radius;
+  ++out.version;
+}
+
+namespace {
+// Interleave the bits of up to three 21-bit cell coordinates.
+std::uint64_t morton_key(const int* c, int d) {
+  std::uint64_t key = 0;
+  for (int bit = 0; bit < 21; ++bit)
+    for (int a = 0; a < d; ++a) key |= static_cast<std::uint64_t>((c[a] >> bit) & 1) << (bit * d + a);
+  return key;
+}
+}  // namespace
+
+template <int D>
+std::vector<int> space_filling_curve_order(const Array<Vec<D>>& x, int count, double cell) {
+  std::vector<int> perm(count);
+  std::iota(perm.begin(), perm.end(), 0);
+  if (count == 0) return perm;
+  Vec<D> lo = x[0];
+  for (int i = 1; i < count; ++i) lo = lo.cwiseMin(x[i]);
+  std::vector<std::uint64_t> key(count);
+  for (int i = 0; i < count; ++i) {
+    int c[3] = {0, 0, 0};
+    for (int a = 0; a < D; ++a) c[a] = std::clamp(static_cast<int>((x[i][a] - lo[a]) / cell), 0, (1 << 21) - 1);
+    key[i] = morton_key(c, D);
+  }
+  std::stable_sort(perm.begin(), perm.end(), [&](int a, int b) { return key[a] < key[b]; });
+  return perm;
+}
+
+#define THERMOSPH_INSTANTIATE(D)                                                                         \
+  template void build_neighbour_list<D>(const Array<Vec<D>>&, int, double, NeighbourList&);             \
+  template void build_neighbour_list_brute_force<D>(const Array<Vec<D>>&, int, double, NeighbourList&); \
+  template std::vector<int> space_filling_curve_order<D>(const Array<Vec<D>>&, int, double);
+THERMOSPH_INSTANTIATE(1)
+THERMOSPH_INSTANTIATE(2)
+THERMOSPH_INSTANTIATE(3)
+#undef THERMOSPH_INSTANTIATE
+
+}  // namespace thermosph

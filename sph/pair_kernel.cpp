@@ -1,0 +1,63 @@
+#include "sph/pair_kernel.hpp"
+
+#include <cmath>
+
+namespace thermosph {
+
+template <int D>
+void evaluate_pair_kernel(KernelKind kind, const Array<Vec<D>>& x, const std::vector<double>& h,
+                          const NeighbourList& list, PairKernel<D>& out) {
+  const int rows = list.rows();
+  out.w.resize(list.entries());
+  out.grad_w.resize(list.entries());
+  out.w_self.resize(rows);
+  with_kernel<D>(kind, [&](auto kernel) {
+    using K = decltype(kernel);
+    out.support = K::support;
+#pragma omp parallel for schedule(static)
+    for (int j = 0; j < rows; ++j) {
+      out.w_self[j] = K::w(0.0, h[j]);
+      for (int e = list.begin(j); e < list.end(j); ++e) {
+        const int k = list.neighbours[e];
+        const Vec<D> r = x[j] - x[k];
+        const double dist = r.norm();
+        const double hbar = 0.5 * (h[j] + h[k]);
+        if (dist >= K::support * hbar) {  // listed through the Verlet skin only
+          out.w[e] = 0.0;
+          out.grad_w[e].setZero();
+          continue;
+        }
+        out.w[e] = K::w(dist, hbar);
+        out.grad_w[e] = dist > 0.0 ? Vec<D>(r * (K::dw_dr(dist, hbar) / dist)) : Vec<D>::Zero();
+      }
+    }
+  });
+}
+
+template <int D>
+void kernel_gradient_correction(const Array<Vec<D>>& x, const std::vector<double>& volume,
+                                const NeighbourList& list, const PairKernel<D>& kernel, Array<Mat<D>>& correction) {
+  const int rows = list.rows();
+  correction.resize(rows);
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < rows; ++j) {
+    Mat<D> m = Mat<D>::Zero();
+    for (int e = list.begin(j); e < list.end(j); ++e) {
+      const int k = list.neighbours[e];
+      m += volume[k] * kernel.grad_w[e] * (x[k] - x[j]).transpose();
+    }
+    // For a full lattice neighbourhood M = I; a free surface halves the relevant
+    // eigenvalue. Below 1e-3 the inverse would amplify noise: leave uncorrected.
+    const double det = m.determinant();
+    correction[j] = std::abs(det) > 1e-3 ? Mat<D>(m.inverse()) : Mat<D>::Identity();
+  }
+}
+
+template void evaluate_pair_kernel<1>(KernelKind, const Array<Vec<1>>&, const std::vector<double>&, const NeighbourList&, PairKernel<1>&);
+template void evaluate_pair_kernel<2>(KernelKind, const Array<Vec<2>>&, const std::vector<double>&, const NeighbourList&, PairKernel<2>&);
+template void evaluate_pair_kernel<3>(KernelKind, const Array<Vec<3>>&, const std::vector<double>&, const NeighbourList&, PairKernel<3>&);
+template void kernel_gradient_correction<1>(const Array<Vec<1>>&, const std::vector<double>&, const NeighbourList&, const PairKernel<1>&, Array<Mat<1>>&);
+template void kernel_gradient_correction<2>(const Array<Vec<2>>&, const std::vector<double>&, const NeighbourList&, const PairKernel<2>&, Array<Mat<2>>&);
+template void kernel_gradient_correction<3>(const Array<Vec<3>>&, const std::vector<double>&, const NeighbourList&, const PairKernel<3>&, Array<Mat<3>>&);
+
+}  // namespace thermosph
