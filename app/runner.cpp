@@ -162,6 +162,7 @@ int run_scene(const RunOptions& opt) {
     write_file_atomic(opt.out_dir + "/energy.csv", energy.str());
   };
 
+  std::vector<double> step_seconds(plan.size(), 0.0);
   const auto wall_start = Clock::now();
   std::string status = "completed", message;
   int exit_code = 0;
@@ -181,7 +182,11 @@ int run_scene(const RunOptions& opt) {
       }
       // Land exactly on the end time (the leapfrog accepts a variable dt).
       if (state.time + state.dt > end) state.dt = end - state.time;
-      for (auto& step : plan) step.run(state);
+      for (std::size_t i = 0; i < plan.size(); ++i) {
+        const auto t0 = Clock::now();
+        plan[i].run(state);
+        step_seconds[i] += std::chrono::duration<double>(Clock::now() - t0).count();
+      }
       const bool record_now = scene.output.history_interval > 0.0 ? state.time >= next_record * (1.0 - 1e-12)
                                                                   : state.step % 10 == 0;
       if (record_now) {
@@ -242,6 +247,9 @@ int run_scene(const RunOptions& opt) {
                       {"max_effective_plastic_strain", shape.max_plastic_strain}});
   }
   summary["bodies"] = bodies;
+  nlohmann::json timing = nlohmann::json::array();
+  for (std::size_t i = 0; i < plan.size(); ++i) timing.push_back({{"step", plan[i].name}, {"seconds", step_seconds[i]}});
+  summary["plan_timing"] = timing;
   summary["max_effective_plastic_strain"] = max_eps;
   summary["max_abs_energy_drift"] = max_drift;
   const EnergyReport r = energy_report(state);

@@ -133,6 +133,7 @@ void VtkSeries::write(const ParticleStore<D>& p, double time) {
   writer->SetInputData(grid);
   writer->SetDataModeToBinary();
   writer->SetCompressorTypeToZLib();
+  writer->SetCompressionLevel(1);  // fastest zlib level: snapshot writes sit on the time loop
   if (writer->Write() != 1) throw std::runtime_error("VTK could not write " + tmp);
   commit_file(tmp, path);
   entries_.emplace_back(time, name);

@@ -30,27 +30,49 @@ void velocity_gradient(MechanicsState<D>& s) {
   const auto& m = p.template get<Field::Mass>();
   const auto& rho = p.template get<Field::Density>();
   const auto& body = p.template get<Field::BodyId>();
+  const auto& pressure = p.template get<Field::Pressure>();
+  const auto& S = p.template get<Field::DeviatoricStress>();
   auto& grad = p.template get<Field::VelocityGradient>();
   auto& drho = p.template get<Field::DensityRate>();
   const auto& list = s.neighbours;
   const int n = p.real_count();
   const bool unilateral = s.options.contact == ContactMode::Unilateral && s.bodies.size() > 1;
+  if (unilateral) s.contact_active.assign(list.entries(), 1);
   const bool corrected = s.options.kernel_correction;
   const Array<Mat<D>>* corr = corrected ? &p.template get<Field::KernelCorrection>() : nullptr;
 #pragma omp parallel for schedule(static)
   for (int j = 0; j < n; ++j) {
-    Mat<D> l = Mat<D>::Zero();
+    // Plain scalar accumulators: an Eigen 2x2 accumulator here compiles (GCC 12,
+    // AVX-512) to a store-forwarding stall that made this pass 3x slower.
+    double l_acc[D][D] = {};
     double rate = 0.0;
     for (int e = list.begin(j); e < list.end(j); ++e) {
       const int k = list.neighbours[e];
       const Vec<D> vjk = v[j] - v[k];
-      // Unilateral contact: another body's particle contributes only while the
-      // pair closes (compression), never while it opens (that would be tension).
-      if (unilateral && k < n && body[k] != body[j] && vjk.dot(x[j] - x[k]) >= 0.0) continue;
+      if (unilateral && k < n && body[k] != body[j]) {
+        // Unilateral contact: a pair of different bodies is in contact while it
+        // closes or while the normal stress across it (mean of the two, at the
+        // start of the step) is compressive; otherwise the faces are free. The
+        // same flag gates the momentum pair term, so work and energy stay consistent.
+        const Vec<D> r = x[j] - x[k];
+        const Mat3 sigma_mean = 0.5 * (S[j] + S[k]) - 0.5 * (pressure[j] + pressure[k]) * Mat3::Identity();
+        const double normal_stress = r.dot(sigma_mean.template topLeftCorner<D, D>() * r);
+        const bool active = vjk.dot(r) < 0.0 || normal_stress < 0.0;
+        s.contact_active[e] = active;
+        if (!active) continue;
+      }
       const Vec<D>& gw = s.kernel.grad_w[e];
-      l -= (m[k] / rho[k]) * vjk * gw.transpose();
+      for (int a = 0; a < D; ++a)
+        for (int b = 0; b < D; ++b) l_acc[a][b] -= m[k] * vjk[a] * gw[b];
       rate += m[k] * vjk.dot(gw);
     }
+    Mat<D> l;
+    for (int a = 0; a < D; ++a)
+      for (int b = 0; b < D; ++b) l(a, b) = l_acc[a][b];
+    // L_j = (1/rho_j) sum_k m_k (v_k - v_j) (x) grad_j W_jk: the weighting of eq 15,
+    // so that the stress power sigma:L/rho matches the momentum equation's work
+    // pair by pair, and tr L = -(drho/dt)/rho matches eq 13.
+    l /= rho[j];
     grad[j] = corrected ? Mat<D>(l * (*corr)[j]) : l;
     drho[j] = rate;
   }

@@ -13,11 +13,40 @@ namespace {
 // axes, R'_aa = -eps sigma'_aa / rho^2 where sigma'_aa > 0 (tension), rotate back.
 template <int D>
 Mat<D> artificial_stress_of(const Mat<D>& sigma, double rho, double epsilon) {
-  Eigen::SelfAdjointEigenSolver<Mat<D>> eig(sigma);
-  Vec<D> rp = Vec<D>::Zero();
-  for (int a = 0; a < D; ++a)
-    if (eig.eigenvalues()[a] > 0.0) rp[a] = -epsilon * eig.eigenvalues()[a] / (rho * rho);
-  return eig.eigenvectors() * rp.asDiagonal() * eig.eigenvectors().transpose();
+  if constexpr (D == 2) {
+    // Closed-form 2x2 eigen-decomposition: principal angle theta with
+    // tan(2 theta) = 2 s_xy / (s_xx - s_yy).
+    const double sxx = sigma(0, 0), syy = sigma(1, 1), sxy = sigma(0, 1);
+    const double mean = 0.5 * (sxx + syy), radius = std::hypot(0.5 * (sxx - syy), sxy);
+    const double s1 = mean + radius, s2 = mean - radius;
+    if (s1 <= 0.0) return Mat<D>::Zero();  // both principal stresses compressive
+    const double theta = 0.5 * std::atan2(2.0 * sxy, sxx - syy);
+    const double c = std::cos(theta), s = std::sin(theta);
+    const double k = -epsilon / (rho * rho);
+    const double r1 = k * s1, r2 = s2 > 0.0 ? k * s2 : 0.0;
+    Mat<D> r;
+    r(0, 0) = c * c * r1 + s * s * r2;
+    r(1, 1) = s * s * r1 + c * c * r2;
+    r(0, 1) = r(1, 0) = c * s * (r1 - r2);
+    return r;
+  } else {
+    Eigen::SelfAdjointEigenSolver<Mat<D>> eig(sigma);
+    Vec<D> rp = Vec<D>::Zero();
+    for (int a = 0; a < D; ++a)
+      if (eig.eigenvalues()[a] > 0.0) rp[a] = -epsilon * eig.eigenvalues()[a] / (rho * rho);
+    return eig.eigenvectors() * rp.asDiagonal() * eig.eigenvectors().transpose();
+  }
+}
+
+// f^n for the artificial-stress weight; integer exponents (the usual n = 4)
+// by repeated multiplication instead of pow.
+inline double weight_power(double f, double exponent, int integer_exponent) {
+  if (integer_exponent > 0) {
+    double r = f;
+    for (int i = 1; i < integer_exponent; ++i) r *= f;
+    return r;
+  }
+  return std::pow(f, exponent);
 }
 
 }  // namespace
@@ -46,14 +75,20 @@ void compute_forces(MechanicsState<D>& s) {
   const double eps_as = s.options.artificial_stress.epsilon;
   const bool use_as = eps_as > 0.0;
   const double n_as = s.options.artificial_stress.exponent;
+  const int n_as_int = n_as == std::floor(n_as) ? static_cast<int>(n_as) : 0;
   Array<Mat<D>>* R = use_as ? &p.template get<Field::ArtificialStress>() : nullptr;
 
   // Per-particle pre-pass (real and ghost rows): A = sigma/rho^2 in the D x D plane.
+  std::vector<unsigned char>& tensile = s.scratch_flags;
+  tensile.assign(all, 0);
 #pragma omp parallel for schedule(static)
   for (int j = 0; j < all; ++j) {
     const Mat<D> sigma = S[j].template topLeftCorner<D, D>() - pressure[j] * Mat<D>::Identity();
     A[j] = sigma / (rho[j] * rho[j]);
-    if (use_as) (*R)[j] = artificial_stress_of<D>(sigma, rho[j], eps_as);
+    if (use_as) {
+      (*R)[j] = artificial_stress_of<D>(sigma, rho[j], eps_as);
+      tensile[j] = !(*R)[j].isZero(0.0);
+    }
   }
 
   const double alpha = s.options.viscosity.alpha, beta = s.options.viscosity.beta;
@@ -64,49 +99,86 @@ void compute_forces(MechanicsState<D>& s) {
 
 #pragma omp parallel for schedule(static)
   for (int j = 0; j < n; ++j) {
-    Vec<D> acc = Vec<D>::Zero();
-    double visc_heat = 0.0, wall_power = 0.0;
+    // Scalar accumulators and explicit component loops (unrolled for D = 2, 3):
+    // Eigen fixed-size temporaries in this loop compiled to store-forwarding stalls.
+    double acc[D] = {};
+    double visc_heat = 0.0, art_heat = 0.0, wall_power = 0.0;
+    const double rho_j = rho[j], c_j = c[j], h_j = h[j];
+    const Mat<D>& A_j = A[j];
     for (int e_ = list.begin(j); e_ < list.end(j); ++e_) {
       const int k = list.neighbours[e_];
       const Vec<D>& gw = s.kernel.grad_w[e_];
-      const Vec<D> r = x[j] - x[k];
-      const Vec<D> vjk = v[j] - v[k];
-      const double vr = vjk.dot(r);
-      const double hbar = 0.5 * (h[j] + h[k]);
+      double r[D], vjk[D], r2 = 0.0, vr = 0.0, vg = 0.0;
+      for (int a = 0; a < D; ++a) {
+        r[a] = x[j][a] - x[k][a];
+        vjk[a] = v[j][a] - v[k][a];
+        r2 += r[a] * r[a];
+        vr += vjk[a] * r[a];
+        vg += vjk[a] * gw[a];
+      }
+      const double hbar = 0.5 * (h_j + h[k]);
 
       double pi = 0.0;
       if (vr < 0.0) {
-        const double mu = hbar * vr / (r.squaredNorm() + eta2 * hbar * hbar);
-        pi = (-alpha * 0.5 * (c[j] + c[k]) * mu + beta * mu * mu) / (0.5 * (rho[j] + rho[k]));
+        const double mu = hbar * vr / (r2 + eta2 * hbar * hbar);
+        pi = (-alpha * 0.5 * (c_j + c[k]) * mu + beta * mu * mu) / (0.5 * (rho_j + rho[k]));
       }
-      Mat<D> t = A[j] + A[k];
-      if (use_as) {
+      // t = sigma_j/rho_j^2 + sigma_k/rho_k^2 (+ f^n (R_j + R_k)), applied to grad W.
+      double tg[D];
+      const Mat<D>& A_k = A[k];
+      for (int a = 0; a < D; ++a) {
+        double sum = 0.0;
+        for (int b = 0; b < D; ++b) sum += (A_j(a, b) + A_k(a, b)) * gw[b];
+        tg[a] = sum;
+      }
+      double as_heat = 0.0;
+      if (use_as && (tensile[j] || tensile[k])) {  // R = 0 for particles without tension
         double hd = hbar;
         for (int d = 1; d < D; ++d) hd *= hbar;
         const double f = s.kernel.w[e_] * hd / w_unit;  // W(r)/W(dp)
-        t += std::pow(f, n_as) * ((*R)[j] + (*R)[k]);
+        const double fn = weight_power(f, n_as, n_as_int);
+        const Mat<D>& R_j = (*R)[j];
+        const Mat<D>& R_k = (*R)[k];
+        // The artificial-stress force does work; its energy counterpart keeps
+        // the pairwise balance exact: de_j/dt -= 1/2 m_k v_jk . f^n (R_j + R_k) grad W.
+        for (int a = 0; a < D; ++a) {
+          double sum = 0.0;
+          for (int b = 0; b < D; ++b) sum += (R_j(a, b) + R_k(a, b)) * gw[b];
+          tg[a] += fn * sum;
+          as_heat -= 0.5 * m[k] * vjk[a] * fn * sum;
+        }
       }
-      Vec<D> stress_force = t * gw;
-      // Unilateral contact: bodies push, never pull: an attractive inter-body
-      // stress term (force on j pointing towards k) is dropped.
-      if (unilateral && k < n && body[k] != body[j] && stress_force.dot(r) < 0.0) stress_force.setZero();
-      const Vec<D> pair = m[k] * (stress_force - pi * gw);
-      acc += pair;
-      const double heat_jk = 0.5 * m[k] * pi * vjk.dot(gw);
+      // Unilateral contact: an inter-body pair that is not in contact (flag set
+      // by the velocity-gradient pass) exchanges no stress, only viscosity while closing.
+      const bool stress_on = !unilateral || k >= n || body[k] == body[j] || s.contact_active[e_];
+      const double stress_scale = stress_on ? 1.0 : 0.0;
+      double pair[D];
+      for (int a = 0; a < D; ++a) {
+        pair[a] = m[k] * (stress_scale * tg[a] - pi * gw[a]);
+        acc[a] += pair[a];
+      }
+      const double heat_jk = 0.5 * m[k] * pi * vg;
       visc_heat += heat_jk;
+      art_heat += stress_scale * as_heat;
       if (k >= n) {
         // Ghost pair: energy the wall exchanges with j, i.e. what is left of the
         // pairwise-antisymmetric momentum + energy sums when k is not integrated:
-        // m_j [v_j . pair + sigma_j : (V_k/rho_j)(v_k - v_j) (x) gw + heat_jk].
-        const Mat<D> sigma_j = A[j] * (rho[j] * rho[j]);
-        const double ie = (m[k] / (rho[k] * rho[j])) * ((-vjk) .dot(sigma_j * gw));
-        wall_power += m[j] * (v[j].dot(pair) + ie + heat_jk);
+        // m_j [v_j . pair + sigma_j : (m_k/rho_j^2)(v_k - v_j) (x) gw + heat_jk],
+        // and sigma_j / rho_j^2 = A_j.
+        double vp = 0.0, ie = 0.0;
+        for (int a = 0; a < D; ++a) {
+          vp += v[j][a] * pair[a];
+          double sg = 0.0;
+          for (int b = 0; b < D; ++b) sg += A_j(a, b) * gw[b];
+          ie -= m[k] * vjk[a] * sg;
+        }
+        wall_power += m[j] * (vp + ie + heat_jk + stress_scale * as_heat);
       }
     }
-    a[j] = acc;
+    for (int d = 0; d < D; ++d) a[j][d] = acc[d];
     heat[j] = visc_heat;
     power[j] = wall_power;
-    e[j] += dt * visc_heat;
+    e[j] += dt * (visc_heat + art_heat);
     wv[j] += dt * visc_heat;
   }
 }

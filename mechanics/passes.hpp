@@ -29,9 +29,10 @@ template <int D> void refresh_ghosts(MechanicsState<D>& s);
 template <int D> void evaluate_kernels(MechanicsState<D>& s);
 
 /// Velocity gradient and continuity rate (eq 13):
-///   L_j = sum_k V_k (v_k - v_j) (x) G_jk,   G = grad_j W_jk (or L_j^corr grad_j W_jk),
+///   L_j = (1/rho_j) sum_k m_k (v_k - v_j) (x) G_jk,   G = grad_j W_jk (or with L_j^corr),
 ///   drho_j/dt = sum_k m_k (v_j - v_k) . grad_j W_jk.
-/// Under unilateral contact a pair of different bodies counts only while it approaches.
+/// Under unilateral contact a pair of different bodies counts only while in contact
+/// (closing, or compressive normal stress); the flag is kept for compute_forces.
 template <int D> void velocity_gradient(MechanicsState<D>& s);
 
 /// rho += dt drho/dt (continuity) or rho_j = m_j W_jj + sum_k m_k W_jk (summation).
@@ -46,8 +47,9 @@ template <int D> void update_stress(MechanicsState<D>& s);
 /// Momentum (eq 14) with artificial viscosity and artificial stress:
 ///   dv_j/dt = sum_k m_k (sigma_j/rho_j^2 + sigma_k/rho_k^2 - Pi_jk I + f_jk^n (R_j + R_k)) . grad_j W_jk,
 /// viscous heating de_j/dt = 1/2 sum_k m_k Pi_jk v_jk . grad_j W_jk (added over dt),
-/// and the power exchanged with ghost walls. Under unilateral contact an
-/// inter-body stress term that would pull the pair together is dropped.
+/// the artificial stress's energy counterpart -1/2 sum_k m_k f^n v_jk.(R_j + R_k) grad_j W_jk,
+/// and the power exchanged with ghost walls. Under unilateral contact the stress
+/// term of an inter-body pair counts only where velocity_gradient found contact.
 template <int D> void compute_forces(MechanicsState<D>& s);
 
 /// Artificial heat flux (see ArtificialHeat), added to e over dt.

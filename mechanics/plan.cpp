@@ -43,7 +43,7 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
   if (o.kernel_correction) kernel_writes.push_back(F::KernelCorrection);
   plan.push_back({o.kernel_correction ? "kernel values + gradient correction" : "kernel values",
                   {F::Position, F::SmoothingLength}, kernel_writes, evaluate_kernels<D>});
-  std::vector<F> grad_reads{F::Position, F::Velocity, F::Mass, F::Density, F::BodyId};
+  std::vector<F> grad_reads{F::Position, F::Velocity, F::Mass, F::Density, F::BodyId, F::Pressure, F::DeviatoricStress};
   if (o.kernel_correction) grad_reads.push_back(F::KernelCorrection);
   plan.push_back({"velocity gradient + continuity rate (eq 13)", grad_reads, {F::VelocityGradient, F::DensityRate},
                   velocity_gradient<D>});
@@ -119,6 +119,7 @@ void initialise_mechanics(MechanicsState<D>& s) {
   s.dt = 0.0;
   update_neighbours(s);
   evaluate_kernels(s);
+  velocity_gradient(s);  // sets the contact flags the force pass reads
   compute_forces(s);
   bool repulsive = false;
   for (const auto& w : s.walls) repulsive |= w.kind == WallKind::Repulsive;

@@ -57,6 +57,11 @@ struct MechanicsState {
   double dt = 0.0;
   long step = 0;
 
+  /// Unilateral contact: per neighbour entry, 1 if the inter-body pair is in contact.
+  std::vector<unsigned char> contact_active;
+  /// Per-row work flags of the force pass (particles with a tensile principal stress).
+  std::vector<unsigned char> scratch_flags;
+
   EnergyAccounts energy;
   std::vector<int> index_of_id;  ///< particle id -> current row (rebuilt after reorders)
 };

@@ -45,6 +45,21 @@ struct CubicSpline {
     if (q < 2.0) { const double t = 2.0 - q; return -s * 0.75 * t * t; }
     return 0.0;
   }
+  /// W and dW/dr together (one division, shared powers): the hot path.
+  static void w_and_dw_dr(double r, double h, double& w, double& dw) {
+    const double inv_h = 1.0 / h, q = r * inv_h;
+    const double s = sigma * kernel_detail::h_power<D>(inv_h);
+    if (q < 1.0) {
+      w = s * (1.0 - 1.5 * q * q + 0.75 * q * q * q);
+      dw = s * inv_h * (-3.0 * q + 2.25 * q * q);
+    } else if (q < 2.0) {
+      const double t = 2.0 - q;
+      w = s * 0.25 * t * t * t;
+      dw = -s * inv_h * 0.75 * t * t;
+    } else {
+      w = dw = 0.0;
+    }
+  }
 };
 
 /// Quadratic spline of Johnson & Beissel (1996), support 2h, dW/dr < 0 for all
@@ -178,6 +193,17 @@ struct WendlandC4 {
     else return s * (-14.0 / 3.0 * q) * (1.0 + 2.5 * q) * t4 * t;
   }
 };
+
+/// W and dW/dr in one call: the kernel's fused version where it has one.
+template <class K>
+inline void kernel_w_and_dw_dr(double r, double h, double& w, double& dw) {
+  if constexpr (requires { K::w_and_dw_dr(r, h, w, dw); }) {
+    K::w_and_dw_dr(r, h, w, dw);
+  } else {
+    w = K::w(r, h);
+    dw = K::dw_dr(r, h);
+  }
+}
 
 /// Run-time kernel choice (scene key `sph.kernel`).
 enum class KernelKind { CubicSpline, QuadraticSpline, Gaussian, SuperGaussian, WendlandC2, WendlandC4 };

@@ -19,16 +19,19 @@ void evaluate_pair_kernel(KernelKind kind, const Array<Vec<D>>& x, const std::ve
       out.w_self[j] = K::w(0.0, h[j]);
       for (int e = list.begin(j); e < list.end(j); ++e) {
         const int k = list.neighbours[e];
-        const Vec<D> r = x[j] - x[k];
-        const double dist = r.norm();
+        // Scalar components: Eigen temporaries here compiled to stack round trips.
+        double r[D], r2 = 0.0;
+        for (int a = 0; a < D; ++a) { r[a] = x[j][a] - x[k][a]; r2 += r[a] * r[a]; }
         const double hbar = 0.5 * (h[j] + h[k]);
-        if (dist >= K::support * hbar) {  // listed through the Verlet skin only
-          out.w[e] = 0.0;
-          out.grad_w[e].setZero();
-          continue;
+        const double reach = K::support * hbar;
+        double w = 0.0, dw = 0.0, dist = 0.0;
+        if (r2 < reach * reach) {  // else listed through the Verlet skin only
+          dist = std::sqrt(r2);
+          kernel_w_and_dw_dr<K>(dist, hbar, w, dw);
         }
-        out.w[e] = K::w(dist, hbar);
-        out.grad_w[e] = dist > 0.0 ? Vec<D>(r * (K::dw_dr(dist, hbar) / dist)) : Vec<D>::Zero();
+        const double f = dist > 0.0 ? dw / dist : 0.0;
+        out.w[e] = w;
+        for (int a = 0; a < D; ++a) out.grad_w[e][a] = r[a] * f;
       }
     }
   });
