@@ -371,7 +371,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
     const std::string kind = w.string("kind", "ghost");
     if (kind == "ghost") wall.kind = WallKind::Ghost;
     else if (kind == "repulsive") wall.kind = WallKind::Repulsive;
-    else if (kind == "symmetry") { wall.kind = WallKind::Ghost; }
+    else if (kind == "symmetry") { wall.kind = WallKind::Ghost; wall.symmetry = true; }
     else w.fail("kind", '"' + kind + '"', "expected one of: ghost, repulsive, symmetry");
     const auto pt = w.pair("point", std::nullopt, "m");
     const auto nr = w.pair("normal", std::nullopt, "unit vector into the material");

@@ -37,7 +37,7 @@ void velocity_gradient(MechanicsState<D>& s) {
   const auto& list = s.neighbours;
   const int n = p.real_count();
   const bool unilateral = s.options.contact == ContactMode::Unilateral && s.bodies.size() > 1;
-  if (unilateral) s.contact_active.assign(list.entries(), 1);
+  s.contact_active.assign(list.entries(), 1);
   const bool corrected = s.options.kernel_correction;
   const Array<Mat<D>>* corr = corrected ? &p.template get<Field::KernelCorrection>() : nullptr;
 #pragma omp parallel for schedule(static)
@@ -49,11 +49,13 @@ void velocity_gradient(MechanicsState<D>& s) {
     for (int e = list.begin(j); e < list.end(j); ++e) {
       const int k = list.neighbours[e];
       const Vec<D> vjk = v[j] - v[k];
-      if (unilateral && k < n && body[k] != body[j]) {
-        // Unilateral contact: a pair of different bodies is in contact while it
-        // closes or while the normal stress across it (mean of the two, at the
-        // start of the step) is compressive; otherwise the faces are free. The
-        // same flag gates the momentum pair term, so work and energy stay consistent.
+      const bool contact_pair = k < n ? unilateral && body[k] != body[j] : !s.walls[s.ghost_wall[k - n]].symmetry;
+      if (contact_pair) {
+        // Unilateral contact (between bodies, and with a rigid wall's ghosts): the
+        // pair is in contact while it closes or while the normal stress across it
+        // (mean of the two, at the start of the step) is compressive; otherwise the
+        // faces are free and can separate. The same flag gates the momentum pair
+        // term, so work and energy stay consistent. Symmetry planes hold tension.
         const Vec<D> r = x[j] - x[k];
         const Mat3 sigma_mean = 0.5 * (S[j] + S[k]) - 0.5 * (pressure[j] + pressure[k]) * Mat3::Identity();
         const double normal_stress = r.dot(sigma_mean.template topLeftCorner<D, D>() * r);

@@ -63,7 +63,6 @@ void compute_forces(MechanicsState<D>& s) {
   const auto& c = p.template get<Field::SoundSpeed>();
   const auto& pressure = p.template get<Field::Pressure>();
   const auto& S = p.template get<Field::DeviatoricStress>();
-  const auto& body = p.template get<Field::BodyId>();
   auto& A = p.template get<Field::StressOverRho2>();
   auto& a = p.template get<Field::Acceleration>();
   auto& heat = p.template get<Field::ViscousHeatingRate>();
@@ -93,7 +92,6 @@ void compute_forces(MechanicsState<D>& s) {
 
   const double alpha = s.options.viscosity.alpha, beta = s.options.viscosity.beta;
   const double eta2 = s.options.viscosity.eta * s.options.viscosity.eta;
-  const bool unilateral = s.options.contact == ContactMode::Unilateral && s.bodies.size() > 1;
   const double w_unit = s.kernel_at_spacing_unit;
   const double dt = s.dt;
 
@@ -148,9 +146,9 @@ void compute_forces(MechanicsState<D>& s) {
           as_heat -= 0.5 * m[k] * vjk[a] * fn * sum;
         }
       }
-      // Unilateral contact: an inter-body pair that is not in contact (flag set
-      // by the velocity-gradient pass) exchanges no stress, only viscosity while closing.
-      const bool stress_on = !unilateral || k >= n || body[k] == body[j] || s.contact_active[e_];
+      // Unilateral contact: an inter-body or wall pair that is not in contact (flag
+      // set by the velocity-gradient pass) exchanges no stress, only viscosity while closing.
+      const bool stress_on = s.contact_active[e_];
       const double stress_scale = stress_on ? 1.0 : 0.0;
       double pair[D];
       for (int a = 0; a < D; ++a) {
@@ -172,7 +170,8 @@ void compute_forces(MechanicsState<D>& s) {
           for (int b = 0; b < D; ++b) sg += A_j(a, b) * gw[b];
           ie -= m[k] * vjk[a] * sg;
         }
-        wall_power += m[j] * (vp + ie + heat_jk + stress_scale * as_heat);
+        // (the velocity gradient skipped this pair when it was out of contact: so does ie)
+        wall_power += m[j] * (vp + stress_scale * (ie + as_heat) + heat_jk);
       }
     }
     for (int d = 0; d < D; ++d) a[j][d] = acc[d];

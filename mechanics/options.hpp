@@ -70,6 +70,7 @@ struct Wall {
   Vec<D> normal = Vec<D>::Zero();  ///< unit, pointing into the material
   WallKind kind = WallKind::Ghost;
   bool slip = true;                ///< free slip (mirror velocity) or no slip (reverse velocity)
+  bool symmetry = false;           ///< symmetry plane: the mirror holds tension; a rigid wall only pushes
   double strength = 0.0;           ///< repulsive: D of the LJ force, m^2/s^2 (0: (0.1 c)^2)
   double range = 0.0;              ///< repulsive: r0, m (0: half the particle spacing)
 };

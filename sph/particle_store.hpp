@@ -52,13 +52,19 @@ class ParticleStore {
   int real_count() const { return real_count_; }
   int ghost_count() const { return size_ - real_count_; }
 
-  /// Resize every allocated field to `real + ghosts` rows (new rows zero).
+  /// Resize every allocated field to `real + ghosts` rows. New rows are zero
+  /// (Eigen types are not zero-initialised by default: say so explicitly).
   void resize(int real, int ghosts) {
     real_count_ = real;
     size_ = real + ghosts;
     for (auto& c : columns_)
       std::visit([&](auto& v) {
-        if constexpr (is_storage<std::decay_t<decltype(v)>>) v.resize(size_);
+        using V = std::decay_t<decltype(v)>;
+        if constexpr (is_storage<V>) {
+          using T = typename V::value_type;
+          if constexpr (std::is_arithmetic_v<T>) v.resize(size_, T(0));
+          else v.resize(size_, T::Zero());
+        }
       }, c);
   }
 

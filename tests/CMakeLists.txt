@@ -1,1 +1,3 @@
 add_subdirectory(unit)
+add_subdirectory(verification)
+add_subdirectory(regression)

@@ -1,0 +1,1 @@
+# regression tests: see test_cli.cmake

@@ -1,0 +1,44 @@
+#pragma once
+// Helpers shared by the mechanics tests: build a state from scene text and step it.
+#include <string>
+
+#include "app/build_state.hpp"
+#include "io/scene.hpp"
+#include "mechanics/plan.hpp"
+
+namespace thermosph::testing {
+
+struct Simulation {
+  Scene scene;
+  MechanicsState<2> state;
+  std::vector<MechanicsStep<2>> plan;
+
+  explicit Simulation(const std::string& toml, const std::vector<std::string>& overrides = {}) {
+    scene = parse_scene(toml, "test.toml", overrides);
+    build_mechanics_state(scene, state);
+    plan = build_mechanics_plan(state);
+    initialise_mechanics(state);
+  }
+  void step() {
+    for (auto& s : plan) s.run(state);
+  }
+  void run_until(double t) {
+    while (state.time < t) step();
+  }
+  int row_of(int id) const { return state.index_of_id[id]; }
+};
+
+/// An elastic aluminium-like material block (yield far above any stress reached).
+inline std::string elastic_material() {
+  return R"(
+[[material]]
+name = "al"
+density = 2700.0
+youngs_modulus = 68.9e9
+poisson_ratio = 0.33
+yield_stress = 1.0e12
+tangent_modulus = 0.0
+)";
+}
+
+}  // namespace thermosph::testing

@@ -1,0 +1,120 @@
+// Scene errors name file, line, key and the accepted range; --set overrides work.
+#include <gtest/gtest.h>
+
+#include "io/scene.hpp"
+#include "sph/errors.hpp"
+
+using namespace thermosph;
+
+namespace {
+
+const std::string good = R"([scene]
+name = "t"
+end_time = 1e-6
+
+[[material]]
+name = "al"
+density = 2700.0
+youngs_modulus = 68.9e9
+poisson_ratio = 0.33
+yield_stress = 0.117e9
+tangent_modulus = 0.0068e9
+
+[[body]]
+name = "bar"
+material = "al"
+min = [0.0, 0.0]
+size = [0.01, 0.002]
+cells = [20, 4]
+velocity = [-10.0, 0.0]
+)";
+
+// Parse `text`; expect a ConfigError at `line` about `key`, whose message contains `needle`.
+void expect_error(const std::string& text, int line, const std::string& key, const std::string& needle,
+                  const std::vector<std::string>& overrides = {}) {
+  try {
+    parse_scene(text, "case.toml", overrides);
+    ADD_FAILURE() << "no error; expected one about " << key;
+  } catch (const ConfigError& e) {
+    if (overrides.empty()) {
+      EXPECT_EQ(e.file(), "case.toml");
+    }
+    if (line >= 0) {
+      EXPECT_EQ(e.line(), line) << e.what();
+    }
+    EXPECT_EQ(e.key(), key) << e.what();
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
+std::string replace(std::string s, const std::string& from, const std::string& to) {
+  const auto pos = s.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  return s.replace(pos, from.size(), to);
+}
+
+}  // namespace
+
+TEST(SceneParser, ReadsAGoodScene) {
+  const Scene s = parse_scene(good, "case.toml");
+  ASSERT_EQ(s.bodies.size(), 1u);
+  EXPECT_EQ(s.bodies[0].cells[0], 20);
+  EXPECT_DOUBLE_EQ(s.materials[0].youngs_modulus, 68.9e9);
+  EXPECT_DOUBLE_EQ(s.mechanics.viscosity.alpha, 1.0);  // default
+  EXPECT_EQ(s.mechanics.kernel, KernelKind::CubicSpline);
+}
+
+TEST(SceneParser, SyntaxErrorHasFileAndLine) {
+  expect_error(replace(good, "density = 2700.0", "density = = 2700.0"), 7, "(syntax)", "case.toml:7");
+}
+
+TEST(SceneParser, UnknownKeyIsAnError) {
+  expect_error(replace(good, "density = 2700.0", "density = 2700.0\ndensty = 1.0"), 8, "material.0.densty", "unknown key");
+}
+
+TEST(SceneParser, WrongType) {
+  expect_error(replace(good, "youngs_modulus = 68.9e9", "youngs_modulus = \"stiff\""), 8, "material.0.youngs_modulus",
+               "expected a number");
+}
+
+TEST(SceneParser, NonPhysicalMaterialValues) {
+  expect_error(replace(good, "density = 2700.0", "density = -1.0"), 7, "material.0.density", "density > 0");
+  expect_error(replace(good, "poisson_ratio = 0.33", "poisson_ratio = 0.5"), 9, "material.0.poisson_ratio", "nu < 0.5");
+  expect_error(replace(good, "tangent_modulus = 0.0068e9", "tangent_modulus = 70e9"), 11, "material.0.tangent_modulus",
+               "E_T < E");
+}
+
+TEST(SceneParser, ZeroParticles) {
+  expect_error(replace(good, "cells = [20, 4]", "cells = [20, 0]"), 18, "body.0.cells", "zero particles");
+}
+
+TEST(SceneParser, OverlappingBodies) {
+  const std::string two = good + R"(
+[[body]]
+name = "second"
+material = "al"
+min = [0.005, 0.001]
+size = [0.01, 0.002]
+cells = [20, 4]
+)";
+  expect_error(two, 21, "body.1.min", "overlaps body 'bar'");
+}
+
+TEST(SceneParser, UnknownKernelListsTheChoices) {
+  expect_error(good + "\n[sph]\nkernel = \"cubic\"\n", 22, "sph.kernel", "wendland_c2");
+}
+
+TEST(SceneParser, OverridesReplaceAndAreChecked) {
+  const Scene s = parse_scene(good, "case.toml", {"scene.end_time=2e-6", "sph.kernel=wendland_c4", "body.0.cells=[40, 8]"});
+  EXPECT_DOUBLE_EQ(s.end_time, 2e-6);
+  EXPECT_EQ(s.mechanics.kernel, KernelKind::WendlandC4);
+  EXPECT_EQ(s.bodies[0].cells[1], 8);
+  expect_error(good, -1, "material.0.poisson_ratio", "--set", {"material.0.poisson_ratio=0.7"});
+  expect_error(good, -1, "scene.end_tme", "unknown key", {"scene.end_tme=1"});
+}
+
+TEST(SceneParser, ResolutionScalesCells) {
+  const Scene s = parse_scene(good, "case.toml", {"sph.resolution=2"});
+  EXPECT_EQ(s.bodies[0].cells[0], 40);
+  EXPECT_EQ(s.bodies[0].cells[1], 8);
+}
