@@ -1,1 +1,1 @@
-# benchmarks: see bench/README.md
+# Benchmarks live in bench/ and are run by hand: see bench/README.md.

@@ -288,7 +288,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
   mo.cfl = mech.in_range("cfl", 0.3, 1e-3, 1.0, "dimensionless");
   mo.cfl_acceleration = mech.in_range("cfl_acceleration", 0.25, 1e-3, 1.0, "dimensionless");
   mo.dt_floor = mech.positive("dt_floor", 1e-14, "s");
-  mo.max_density_ratio = mech.in_range("max_density_ratio", 3.0, 1.01, 100.0, "dimensionless");
+  mo.max_density_ratio = mech.in_range("max_density_ratio", 3.0, 1.001, 100.0, "dimensionless");
   {
     Reader av = mech.table("artificial_viscosity");
     mo.viscosity.alpha = av.in_range("alpha", 1.0, 0.0, 10.0, "dimensionless");

@@ -132,8 +132,9 @@ void VtkSeries::write(const ParticleStore<D>& p, double time) {
   writer->SetFileName(tmp.c_str());
   writer->SetInputData(grid);
   writer->SetDataModeToBinary();
-  writer->SetCompressorTypeToZLib();
-  writer->SetCompressionLevel(1);  // fastest zlib level: snapshot writes sit on the time loop
+  // LZ4: snapshot writes sit on the time loop; LZ4 is several times faster than
+  // zlib for a similar ratio on these arrays, and ParaView reads it natively.
+  writer->SetCompressorTypeToLZ4();
   if (writer->Write() != 1) throw std::runtime_error("VTK could not write " + tmp);
   commit_file(tmp, path);
   entries_.emplace_back(time, name);

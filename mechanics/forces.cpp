@@ -1,6 +1,8 @@
 // Momentum equation, artificial viscosity, artificial stress, wall power,
 // artificial heat flux.
 #include <Eigen/Eigenvalues>
+#include <omp.h>
+
 #include <cmath>
 
 #include "mechanics/passes.hpp"
@@ -95,90 +97,119 @@ void compute_forces(MechanicsState<D>& s) {
   const double w_unit = s.kernel_at_spacing_unit;
   const double dt = s.dt;
 
-#pragma omp parallel for schedule(static)
-  for (int j = 0; j < n; ++j) {
-    // Scalar accumulators and explicit component loops (unrolled for D = 2, 3):
-    // Eigen fixed-size temporaries in this loop compiled to store-forwarding stalls.
-    double acc[D] = {};
-    double visc_heat = 0.0, art_heat = 0.0, wall_power = 0.0;
-    const double rho_j = rho[j], c_j = c[j], h_j = h[j];
-    const Mat<D>& A_j = A[j];
-    for (int e_ = list.begin(j); e_ < list.end(j); ++e_) {
-      const int k = list.neighbours[e_];
-      const Vec<D>& gw = s.kernel.grad_w[e_];
-      double r[D], vjk[D], r2 = 0.0, vr = 0.0, vg = 0.0;
-      for (int a = 0; a < D; ++a) {
-        r[a] = x[j][a] - x[k][a];
-        vjk[a] = v[j][a] - v[k][a];
-        r2 += r[a] * r[a];
-        vr += vjk[a] * r[a];
-        vg += vjk[a] * gw[a];
-      }
-      const double hbar = 0.5 * (h_j + h[k]);
+  // Half list with per-thread accumulation buffers: each pair (j, k > j) is
+  // computed once and its equal-and-opposite force applied to both particles, so
+  // momentum balance holds pair by pair. Thread t owns a private buffer; the
+  // buffers are summed in thread order, so the result depends only on the thread
+  // count, never on scheduling.
+  constexpr int stride = D + 2;  // acceleration (D), viscous heating, artificial-stress heating
+  const int threads = omp_get_max_threads();
+  std::vector<double>& buffer = s.scratch_buffer;
+  buffer.assign(static_cast<std::size_t>(threads) * n * stride, 0.0);
+  std::fill(power.begin(), power.begin() + n, 0.0);
 
-      double pi = 0.0;
-      if (vr < 0.0) {
-        const double mu = hbar * vr / (r2 + eta2 * hbar * hbar);
-        pi = (-alpha * 0.5 * (c_j + c[k]) * mu + beta * mu * mu) / (0.5 * (rho_j + rho[k]));
-      }
-      // t = sigma_j/rho_j^2 + sigma_k/rho_k^2 (+ f^n (R_j + R_k)), applied to grad W.
-      double tg[D];
-      const Mat<D>& A_k = A[k];
-      for (int a = 0; a < D; ++a) {
-        double sum = 0.0;
-        for (int b = 0; b < D; ++b) sum += (A_j(a, b) + A_k(a, b)) * gw[b];
-        tg[a] = sum;
-      }
-      double as_heat = 0.0;
-      if (use_as && (tensile[j] || tensile[k])) {  // R = 0 for particles without tension
-        double hd = hbar;
-        for (int d = 1; d < D; ++d) hd *= hbar;
-        const double f = s.kernel.w[e_] * hd / w_unit;  // W(r)/W(dp)
-        const double fn = weight_power(f, n_as, n_as_int);
-        const Mat<D>& R_j = (*R)[j];
-        const Mat<D>& R_k = (*R)[k];
-        // The artificial-stress force does work; its energy counterpart keeps
-        // the pairwise balance exact: de_j/dt -= 1/2 m_k v_jk . f^n (R_j + R_k) grad W.
+#pragma omp parallel
+  {
+    double* mine = buffer.data() + static_cast<std::size_t>(omp_get_thread_num()) * n * stride;
+#pragma omp for schedule(static)
+    for (int j = 0; j < n; ++j) {
+      const double rho_j = rho[j], c_j = c[j], h_j = h[j], m_j = m[j];
+      const Mat<D>& A_j = A[j];
+      double* out_j = mine + static_cast<std::size_t>(j) * stride;
+      double wall_power = 0.0;
+      for (int e_ = list.upper[j]; e_ < list.end(j); ++e_) {
+        const int k = list.neighbours[e_];
+        const Vec<D>& gw = s.kernel.grad_w[e_];
+        // Scalar components and explicit loops (unrolled for D = 2, 3): Eigen
+        // fixed-size temporaries here compiled to store-forwarding stalls.
+        double r[D], vjk[D], r2 = 0.0, vr = 0.0, vg = 0.0;
+        for (int a = 0; a < D; ++a) {
+          r[a] = x[j][a] - x[k][a];
+          vjk[a] = v[j][a] - v[k][a];
+          r2 += r[a] * r[a];
+          vr += vjk[a] * r[a];
+          vg += vjk[a] * gw[a];
+        }
+        const double hbar = 0.5 * (h_j + h[k]);
+        double pi = 0.0;
+        if (vr < 0.0) {
+          const double mu = hbar * vr / (r2 + eta2 * hbar * hbar);
+          pi = (-alpha * 0.5 * (c_j + c[k]) * mu + beta * mu * mu) / (0.5 * (rho_j + rho[k]));
+        }
+        // X = sigma_j/rho_j^2 + sigma_k/rho_k^2 (+ f^n (R_j + R_k)), applied to grad W.
+        double tg[D];
+        const Mat<D>& A_k = A[k];
         for (int a = 0; a < D; ++a) {
           double sum = 0.0;
-          for (int b = 0; b < D; ++b) sum += (R_j(a, b) + R_k(a, b)) * gw[b];
-          tg[a] += fn * sum;
-          as_heat -= 0.5 * m[k] * vjk[a] * fn * sum;
+          for (int b = 0; b < D; ++b) sum += (A_j(a, b) + A_k(a, b)) * gw[b];
+          tg[a] = sum;
+        }
+        double as_power = 0.0;  // v_jk . f^n (R_j + R_k) grad W
+        if (use_as && (tensile[j] || tensile[k])) {  // R = 0 for particles without tension
+          double hd = hbar;
+          for (int d = 1; d < D; ++d) hd *= hbar;
+          const double f = s.kernel.w[e_] * hd / w_unit;  // W(r)/W(dp)
+          const double fn = weight_power(f, n_as, n_as_int);
+          const Mat<D>& R_j = (*R)[j];
+          const Mat<D>& R_k = (*R)[k];
+          for (int a = 0; a < D; ++a) {
+            double sum = 0.0;
+            for (int b = 0; b < D; ++b) sum += (R_j(a, b) + R_k(a, b)) * gw[b];
+            tg[a] += fn * sum;
+            as_power += vjk[a] * fn * sum;
+          }
+        }
+        // Unilateral contact: an inter-body or wall pair that is not in contact (flag
+        // set by the velocity-gradient pass) exchanges no stress, only viscosity while closing.
+        const double stress_scale = s.contact_active[e_] ? 1.0 : 0.0;
+        // Pair terms per unit m_j m_k: force on j is m_k q, on k it is -m_j q.
+        // Heating of each side: 1/2 m_other (Pi v_jk.gw) and -1/2 m_other (v_jk . f^n R gw):
+        // the artificial stress does work, and this counterpart keeps the balance exact.
+        double q[D];
+        for (int a = 0; a < D; ++a) q[a] = stress_scale * tg[a] - pi * gw[a];
+        const double visc = 0.5 * pi * vg, art = -0.5 * stress_scale * as_power;
+        for (int a = 0; a < D; ++a) out_j[a] += m[k] * q[a];
+        out_j[D] += m[k] * visc;
+        out_j[D + 1] += m[k] * art;
+        if (k < n) {
+          double* out_k = mine + static_cast<std::size_t>(k) * stride;
+          for (int a = 0; a < D; ++a) out_k[a] -= m_j * q[a];
+          out_k[D] += m_j * visc;
+          out_k[D + 1] += m_j * art;
+        } else {
+          // Ghost pair: energy the wall exchanges with j, i.e. what is left of the
+          // pairwise-antisymmetric momentum + energy sums when k is not integrated:
+          // m_j [v_j . m_k q + sigma_j : (m_k/rho_j^2)(v_k - v_j) (x) gw + heats],
+          // with sigma_j / rho_j^2 = A_j (the velocity gradient skipped this pair when
+          // it was out of contact: so does the internal-energy term).
+          double vp = 0.0, ie = 0.0;
+          for (int a = 0; a < D; ++a) {
+            vp += v[j][a] * q[a];
+            double sg = 0.0;
+            for (int b = 0; b < D; ++b) sg += A_j(a, b) * gw[b];
+            ie -= vjk[a] * sg;
+          }
+          wall_power += m_j * m[k] * (vp + stress_scale * ie + visc + art);
         }
       }
-      // Unilateral contact: an inter-body or wall pair that is not in contact (flag
-      // set by the velocity-gradient pass) exchanges no stress, only viscosity while closing.
-      const bool stress_on = s.contact_active[e_];
-      const double stress_scale = stress_on ? 1.0 : 0.0;
-      double pair[D];
-      for (int a = 0; a < D; ++a) {
-        pair[a] = m[k] * (stress_scale * tg[a] - pi * gw[a]);
-        acc[a] += pair[a];
-      }
-      const double heat_jk = 0.5 * m[k] * pi * vg;
-      visc_heat += heat_jk;
-      art_heat += stress_scale * as_heat;
-      if (k >= n) {
-        // Ghost pair: energy the wall exchanges with j, i.e. what is left of the
-        // pairwise-antisymmetric momentum + energy sums when k is not integrated:
-        // m_j [v_j . pair + sigma_j : (m_k/rho_j^2)(v_k - v_j) (x) gw + heat_jk],
-        // and sigma_j / rho_j^2 = A_j.
-        double vp = 0.0, ie = 0.0;
-        for (int a = 0; a < D; ++a) {
-          vp += v[j][a] * pair[a];
-          double sg = 0.0;
-          for (int b = 0; b < D; ++b) sg += A_j(a, b) * gw[b];
-          ie -= m[k] * vjk[a] * sg;
-        }
-        // (the velocity gradient skipped this pair when it was out of contact: so does ie)
-        wall_power += m[j] * (vp + stress_scale * (ie + as_heat) + heat_jk);
-      }
+      power[j] = wall_power;
+    }
+  }
+
+  // Ordered reduction over the thread buffers.
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < n; ++j) {
+    double acc[D] = {}, visc = 0.0, art = 0.0;
+    for (int t = 0; t < threads; ++t) {
+      const double* b = buffer.data() + (static_cast<std::size_t>(t) * n + j) * stride;
+      for (int d = 0; d < D; ++d) acc[d] += b[d];
+      visc += b[D];
+      art += b[D + 1];
     }
     for (int d = 0; d < D; ++d) a[j][d] = acc[d];
-    heat[j] = visc_heat;
-    power[j] = wall_power;
-    e[j] += dt * (visc_heat + art_heat);
-    wv[j] += dt * visc_heat;
+    heat[j] = visc;
+    e[j] += dt * (visc + art);
+    wv[j] += dt * visc;
   }
 }
 

@@ -61,6 +61,8 @@ struct MechanicsState {
   std::vector<unsigned char> contact_active;
   /// Per-row work flags of the force pass (particles with a tensile principal stress).
   std::vector<unsigned char> scratch_flags;
+  /// Per-thread accumulation buffers of the force pass.
+  std::vector<double> scratch_buffer;
 
   EnergyAccounts energy;
   std::vector<int> index_of_id;  ///< particle id -> current row (rebuilt after reorders)

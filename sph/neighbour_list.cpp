@@ -83,6 +83,24 @@ struct CellGrid {
 
 }  // namespace
 
+void index_half_list(NeighbourList& list) {
+  const int rows = list.rows();
+  list.upper.resize(rows);
+  list.mirror.assign(list.entries(), -1);
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < rows; ++j) {
+    const auto first = list.neighbours.begin() + list.begin(j), last = list.neighbours.begin() + list.end(j);
+    list.upper[j] = static_cast<int>(std::upper_bound(first, last, j) - list.neighbours.begin());
+    for (int e = list.begin(j); e < list.end(j); ++e) {
+      const int k = list.neighbours[e];
+      if (k >= rows) continue;
+      const auto kf = list.neighbours.begin() + list.begin(k), kl = list.neighbours.begin() + list.end(k);
+      const auto it = std::lower_bound(kf, kl, j);
+      list.mirror[e] = (it != kl && *it == j) ? static_cast<int>(it - list.neighbours.begin()) : -1;
+    }
+  }
+}
+
 template <int D>
 void build_neighbour_list(const Array<Vec<D>>& x, int rows, double radius, NeighbourList& out) {
   if (!(radius > 0.0)) throw std::invalid_argument("neighbour search radius must be positive");
@@ -107,6 +125,7 @@ void build_neighbour_list(const Array<Vec<D>>& x, int rows, double radius, Neigh
     std::sort(out.neighbours.begin() + out.offsets[j], out.neighbours.begin() + out.offsets[j + 1]);
   }
   out.radius = radius;
+  index_half_list(out);
   ++out.version;
 }
 
@@ -121,6 +140,7 @@ void build_neighbour_list_brute_force(const Array<Vec<D>>& x, int rows, double r
     out.offsets.push_back(static_cast<int>(out.neighbours.size()));
   }
   out.radius = radius;
+  index_half_list(out);
   ++out.version;
 }
 

@@ -13,7 +13,9 @@ namespace thermosph {
 
 struct NeighbourList {
   std::vector<int> offsets;     ///< size rows+1; neighbours of row j are [offsets[j], offsets[j+1])
-  std::vector<int> neighbours;  ///< column indices (may include ghost rows >= rows)
+  std::vector<int> neighbours;  ///< column indices, ascending per row (may include ghost rows >= rows)
+  std::vector<int> upper;       ///< per row, first entry with column > row (the half list is [upper[j], end(j)))
+  std::vector<int> mirror;      ///< per entry (j,k), the entry (k,j); -1 when k is not a row (ghost)
   std::uint64_t version = 0;    ///< incremented on each rebuild
   double radius = 0.0;          ///< search radius used for the build, m
   int rows() const { return offsets.empty() ? 0 : static_cast<int>(offsets.size()) - 1; }
@@ -27,6 +29,9 @@ struct NeighbourList {
 /// not depend on the thread count.
 template <int D>
 void build_neighbour_list(const Array<Vec<D>>& positions, int rows, double radius, NeighbourList& out);
+
+/// Fill `upper` and `mirror` from offsets and neighbours (called by the builders).
+void index_half_list(NeighbourList& list);
 
 /// O(N^2) reference used by the tests.
 template <int D>

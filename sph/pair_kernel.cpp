@@ -14,10 +14,13 @@ void evaluate_pair_kernel(KernelKind kind, const Array<Vec<D>>& x, const std::ve
   with_kernel<D>(kind, [&](auto kernel) {
     using K = decltype(kernel);
     out.support = K::support;
+    // Half list: each pair (j, k > j) is evaluated once and written to both its
+    // entries (W symmetric, grad W antisymmetric, exactly). Every lower entry has
+    // exactly one upper partner, so the scattered writes never collide.
 #pragma omp parallel for schedule(static)
     for (int j = 0; j < rows; ++j) {
       out.w_self[j] = K::w(0.0, h[j]);
-      for (int e = list.begin(j); e < list.end(j); ++e) {
+      for (int e = list.upper[j]; e < list.end(j); ++e) {
         const int k = list.neighbours[e];
         // Scalar components: Eigen temporaries here compiled to stack round trips.
         double r[D], r2 = 0.0;
@@ -32,6 +35,11 @@ void evaluate_pair_kernel(KernelKind kind, const Array<Vec<D>>& x, const std::ve
         const double f = dist > 0.0 ? dw / dist : 0.0;
         out.w[e] = w;
         for (int a = 0; a < D; ++a) out.grad_w[e][a] = r[a] * f;
+        const int m = list.mirror[e];
+        if (m >= 0) {
+          out.w[m] = w;
+          for (int a = 0; a < D; ++a) out.grad_w[m][a] = -r[a] * f;
+        }
       }
     }
   });

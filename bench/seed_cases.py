@@ -1,0 +1,106 @@
+#!/usr/bin/python3
+"""Benchmarks and studies of the seed cases (never part of ctest).
+
+usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick]  -> bench/results/*.csv
+
+- speed: both seed cases on 1 and 2 threads, OMP_WAIT_POLICY active and passive,
+  also with a competing busy process on one core ("loaded"), as wall time and
+  particle-steps/s (plane strain, full output as a user runs it);
+- resolution: bar_wall at 1200, 4800, 19200 particles (final length, face width,
+  corner displacement, max effective plastic strain);
+- --pysph: the PySPH 1.0b1 peer (../shared/peers/pysph_wall.py, j2 model, serial)
+  on the same machine in the same session, for a side-by-side speed ratio.
+"""
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+EXE = os.path.join(ROOT, "build", "app", "thermosph")
+OUT = os.path.join(ROOT, "bench", "results")
+os.makedirs(OUT, exist_ok=True)
+quick = "--quick" in sys.argv
+
+
+def run_case(case, threads, policy, sets=(), load=False):
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, OMP_WAIT_POLICY=policy)
+        hog = subprocess.Popen(["/usr/bin/python3", "-c", "while True: pass"]) if load else None
+        try:
+            args = [EXE, "run", os.path.join(ROOT, "cases", case + ".toml"), "--out", d, "-q", "--threads", str(threads)]
+            for s in sets:
+                args += ["--set", s]
+            subprocess.run(args, check=True, env=env)
+        finally:
+            if hog:
+                hog.kill()
+        s = json.load(open(os.path.join(d, "summary.json")))
+        with open(os.path.join(d, "history.csv")) as f:
+            last = list(csv.DictReader(f))[-1]
+        s["corner_ux"] = float(last["corner_ux"])
+        s["corner_uy"] = float(last["corner_uy"])
+        s["corner_eps_p"] = float(last["corner_eps_p"])
+        s["centre_eps_p"] = float(last["centre_eps_p"])
+        return s
+
+
+rows = []
+for case in ["bar_wall", "two_bars"]:
+    for load in [False, True]:
+        for policy in ["active", "passive"]:
+            for threads in [1, 2]:
+                s = run_case(case, threads, policy, load=load)
+                rows.append(dict(case=case, threads=threads, wait_policy=policy, loaded=load, particles=s["particles"],
+                                 steps=s["steps"], wall_s=round(s["wall_time_s"], 3),
+                                 particle_steps_per_s=round(s["particle_steps_per_second"])))
+                print(rows[-1], flush=True)
+with open(os.path.join(OUT, "speed.csv"), "w", newline="") as f:
+    w = csv.DictWriter(f, fieldnames=rows[0].keys())
+    w.writeheader()
+    w.writerows(rows)
+
+res = []
+for r in ([0.5, 1.0] if quick else [0.5, 1.0, 2.0]):
+    s = run_case("bar_wall", 2, "active", sets=["sph.resolution=%g" % r, "output.vtk=false"])
+    b = s["bodies"][0]
+    res.append(dict(resolution=r, particles=s["particles"], steps=s["steps"], wall_s=round(s["wall_time_s"], 2),
+                    final_length_mm=round(b["final_length_m"] * 1e3, 4),
+                    face_width_mm=round(b["impact_face_width_m"] * 1e3, 4),
+                    corner_ux_mm=round(s["corner_ux"] * 1e3, 4), corner_uy_mm=round(s["corner_uy"] * 1e3, 4),
+                    max_eps_p=round(b["max_effective_plastic_strain"], 4),
+                    centre_eps_p=round(s["centre_eps_p"], 4), corner_eps_p=round(s["corner_eps_p"], 4),
+                    energy_drift=round(s["max_abs_energy_drift"], 5)))
+    print(res[-1], flush=True)
+with open(os.path.join(OUT, "resolution_bar_wall.csv"), "w", newline="") as f:
+    w = csv.DictWriter(f, fieldnames=res[0].keys())
+    w.writeheader()
+    w.writerows(res)
+
+if "--pysph" in sys.argv:
+    peer = os.path.join(ROOT, "..", "shared", "peers", "pysph_wall.py")
+    with tempfile.TemporaryDirectory() as d:
+        tf = "5e-6"
+        # first call compiles (cached afterwards); time the second
+        for attempt in range(2):
+            t0 = time.time()
+            r = subprocess.run(["/usr/bin/python3", peer, "--model", "j2", "--tf", tf, "--disable-output", "-d", d],
+                               capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
+            elapsed = time.time() - t0
+        took = [l for l in r.stdout.splitlines() if "Run took" in l]
+        secs = float(took[-1].split()[2]) if took else elapsed
+        steps = round(float(tf) / 1e-8)
+        ps = 5017 * steps / secs
+    ours = run_case("bar_wall", 1, "active", sets=["scene.end_time=" + tf])
+    row = dict(pysph_particles=5017, pysph_steps=steps, pysph_s=round(secs, 2), pysph_particle_steps_per_s=round(ps),
+               thermosph_particles=ours["particles"], thermosph_steps=ours["steps"], thermosph_s=round(ours["wall_time_s"], 2),
+               thermosph_particle_steps_per_s=round(ours["particle_steps_per_second"]),
+               ratio=round(ours["particle_steps_per_second"] / ps, 1))
+    print(row, flush=True)
+    with open(os.path.join(OUT, "pysph_side_by_side.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=row.keys())
+        w.writeheader()
+        w.writerow(row)

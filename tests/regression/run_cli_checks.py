@@ -1,0 +1,88 @@
+#!/usr/bin/env python3
+"""Regression checks of the thermosph program (run by ctest, label `regression`).
+
+1. A malformed scene exits 2 with file:line and key, and creates no output folder.
+2. A run that goes unstable exits 3, names step/time/particle, keeps its last good
+   output and leaves no *.tmp file.
+3. bar_wall at resolution 0.5 (1200 particles) to 10 us reproduces the stored
+   observables in tests/data/bar_wall_r05_10us.json (regenerate with
+   tests/data/regenerate.sh after an intended change) and conserves energy.
+"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+exe, cases, data = sys.argv[1], sys.argv[2], sys.argv[3]
+failures = []
+
+
+def check(cond, what):
+    print(("ok   " if cond else "FAIL ") + what)
+    if not cond:
+        failures.append(what)
+
+
+def run(args):
+    return subprocess.run([exe] + args, capture_output=True, text=True)
+
+
+with tempfile.TemporaryDirectory() as tmp:
+    # 1. bad input
+    bad = os.path.join(tmp, "bad.toml")
+    with open(os.path.join(cases, "bar_wall.toml")) as f:
+        text = f.read()
+    with open(bad, "w") as f:
+        f.write(text.replace("poisson_ratio = 0.33", "poisson_ratio = 0.55"))
+    out = os.path.join(tmp, "bad_out")
+    r = run(["run", bad, "--out", out])
+    check(r.returncode == 2, "non-physical nu exits 2 (got %d)" % r.returncode)
+    line = next(i + 1 for i, l in enumerate(text.splitlines()) if l.startswith("poisson_ratio"))
+    check(("bad.toml:%d" % line) in r.stderr and "poisson_ratio" in r.stderr and "0.5" in r.stderr,
+          "message names file:line, key and range: " + r.stderr.strip())
+    check(not os.path.exists(out), "no output folder for a bad scene")
+    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "--set", "sph.kernal=gaussian"])
+    check(r.returncode == 2 and "sph.kernal" in r.stderr and "unknown key" in r.stderr, "unknown --set key exits 2")
+
+    # 2. instability: a density-collapse bound no impact can satisfy
+    out = os.path.join(tmp, "unstable")
+    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q",
+             "--set", "mechanics.max_density_ratio=1.002", "--set", "output.interval=0.2e-6"])
+    check(r.returncode == 3, "instability exits 3 (got %d)" % r.returncode)
+    check("step" in r.stderr and "t = " in r.stderr and "particle id" in r.stderr, "names step, time, particle: " + r.stderr.strip()[:200])
+    files = os.listdir(out)
+    check(not any(f.endswith(".tmp") for f in files), "no half-written files")
+    check("particles.pvd" in files and any(f.endswith(".vtu") for f in files), "last good output kept")
+    s = json.load(open(os.path.join(out, "summary.json")))
+    check(s["status"] == "unstable", "summary says unstable")
+
+    # 3. small bar_wall against the stored observables
+    out = os.path.join(tmp, "bw")
+    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q",
+             "--set", "sph.resolution=0.5", "--set", "scene.end_time=10e-6", "--set", "output.vtk=false"])
+    check(r.returncode == 0, "bar_wall r=0.5 runs")
+    s = json.load(open(os.path.join(out, "summary.json")))
+    ref = json.load(open(os.path.join(data, "bar_wall_r05_10us.json")))
+    b, rb = s["bodies"][0], ref["bodies"][0]
+    # Same code, same inputs: results agree to ~1e-12 across thread counts; the
+    # tolerances (0.2% of the shortening, 1% of eps_p) allow compiler/CPU changes
+    # (FMA contraction) but catch any change of physics.
+    shortening, ref_shortening = 25e-3 - b["final_length_m"], 25e-3 - rb["final_length_m"]
+    check(abs(shortening - ref_shortening) < 2e-3 * ref_shortening + 1e-7,
+          "shortening %.6e m vs reference %.6e m" % (shortening, ref_shortening))
+    check(abs(b["max_effective_plastic_strain"] - rb["max_effective_plastic_strain"]) < 1e-2 * rb["max_effective_plastic_strain"],
+          "max eps_p %.5f vs reference %.5f" % (b["max_effective_plastic_strain"], rb["max_effective_plastic_strain"]))
+    check(s["max_abs_energy_drift"] < 5e-3, "energy drift %.2e < 0.5%%" % s["max_abs_energy_drift"])
+    check(b["impact_face_width_m"] > 7.5e-3, "impact face widened (mushrooming): %.4e m" % b["impact_face_width_m"])
+
+    # 4. reproducible for a fixed thread count
+    out2 = os.path.join(tmp, "bw2")
+    run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out2, "-q", "--set", "sph.resolution=0.5",
+         "--set", "scene.end_time=10e-6", "--set", "output.vtk=false"])
+    e1 = open(os.path.join(out, "energy.csv")).read()
+    e2 = open(os.path.join(out2, "energy.csv")).read()
+    check(e1 == e2, "two runs with the same thread count give identical energy.csv")
+
+print("%d failure(s)" % len(failures))
+sys.exit(1 if failures else 0)
