@@ -2,6 +2,7 @@
 #include <cmath>
 
 #include "mechanics/passes.hpp"
+#include "sph/parallel.hpp"
 
 namespace thermosph {
 
@@ -97,7 +98,7 @@ void density_summation(MechanicsState<D>& s) {
   const auto& m = p.template get<Field::Mass>();
   const auto& list = s.neighbours;
   const int n = p.real_count();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
   for (int j = 0; j < n; ++j) {
     double sum = m[j] * s.kernel.w_self[j];
     for (int e = list.begin(j); e < list.end(j); ++e) sum += m[list.neighbours[e]] * s.kernel.w[e];

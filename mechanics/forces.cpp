@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "mechanics/passes.hpp"
+#include "sph/parallel.hpp"
 
 namespace thermosph {
 
@@ -230,7 +231,7 @@ void artificial_heat_flux(MechanicsState<D>& s) {
   std::vector<double> zeta(p.size()), rate(n);
   // Ghost rows carry their parent's velocity gradient (copied by refresh_ghosts).
   for (int j = 0; j < p.size(); ++j) zeta[j] = g1 * h[j] * c[j] + g2 * h[j] * h[j] * std::abs(grad[j].trace());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
   for (int j = 0; j < n; ++j) {
     double r_sum = 0.0;
     for (int e_ = list.begin(j); e_ < list.end(j); ++e_) {

@@ -3,6 +3,7 @@
 #include <sstream>
 
 #include "mechanics/passes.hpp"
+#include "sph/parallel.hpp"
 #include "sph/errors.hpp"
 
 namespace thermosph {
@@ -13,7 +14,7 @@ void half_kick(MechanicsState<D>& s) {
   const auto& a = s.particles.template get<Field::Acceleration>();
   const double half = 0.5 * s.dt;
   const int n = s.particles.real_count();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
   for (int j = 0; j < n; ++j) v[j] += half * a[j];
 }
 
@@ -45,7 +46,7 @@ void drift(MechanicsState<D>& s) {
   const auto& v = xsph ? s.particles.template get<Field::XsphVelocity>() : s.particles.template get<Field::Velocity>();
   const int n = s.particles.real_count();
   const double dt = s.dt;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
   for (int j = 0; j < n; ++j) x[j] += dt * v[j];
   s.time += dt;
   ++s.step;
@@ -60,7 +61,7 @@ void compute_time_step(MechanicsState<D>& s) {
   const auto& h = p.template get<Field::SmoothingLength>();
   const int n = p.real_count();
   double dt = std::numeric_limits<double>::infinity();
-#pragma omp parallel for schedule(static) reduction(min : dt)
+#pragma omp parallel for schedule(static) reduction(min : dt) if (n > streaming_parallel_min)
   for (int j = 0; j < n; ++j) {
     double local = s.options.cfl * h[j] / (c[j] + v[j].norm());
     const double an = a[j].norm();

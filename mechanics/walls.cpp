@@ -2,6 +2,7 @@
 #include <cmath>
 
 #include "mechanics/passes.hpp"
+#include "sph/parallel.hpp"
 
 namespace thermosph {
 
@@ -14,7 +15,7 @@ void refresh_ghosts(MechanicsState<D>& s) {
   auto& S = p.template get<Field::DeviatoricStress>();
   auto& id = p.template get<Field::ParticleId>();
   const int ghosts = static_cast<int>(s.ghost_parent.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (ghosts > streaming_parallel_min)
   for (int i = 0; i < ghosts; ++i) {
     const int g = n + i, j = s.ghost_parent[i];
     const Wall<D>& w = s.walls[s.ghost_wall[i]];
@@ -42,7 +43,7 @@ void update_neighbours(MechanicsState<D>& s) {
   if (!rebuild) {
     const auto& x = p.template get<Field::Position>();
     double max2 = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : max2)
+#pragma omp parallel for schedule(static) reduction(max : max2) if (n > streaming_parallel_min)
     for (int j = 0; j < n; ++j) max2 = std::max(max2, (x[j] - s.position_at_build[j]).squaredNorm());
     rebuild = 4.0 * max2 > s.skin_distance * s.skin_distance;  // moved more than skin/2
   }
@@ -106,7 +107,7 @@ void repulsive_walls(MechanicsState<D>& s) {
   for (const Wall<D>& w : s.walls) {
     if (w.kind != WallKind::Repulsive) continue;
     const double r0 = w.range, strength = w.strength;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
     for (int j = 0; j < n; ++j) {
       const double d = (x[j] - w.point).dot(w.normal);
       if (d >= r0) continue;
