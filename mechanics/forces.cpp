@@ -1,45 +1,16 @@
 // Momentum equation, artificial viscosity, artificial stress, wall power,
 // artificial heat flux.
-#include <Eigen/Eigenvalues>
 #include <omp.h>
 
 #include <cmath>
 
+#include "mechanics/artificial_stress.hpp"
 #include "mechanics/passes.hpp"
 #include "sph/parallel.hpp"
 
 namespace thermosph {
 
 namespace {
-
-// Monaghan (2000) artificial stress for one particle: rotate sigma to principal
-// axes, R'_aa = -eps sigma'_aa / rho^2 where sigma'_aa > 0 (tension), rotate back.
-template <int D>
-Mat<D> artificial_stress_of(const Mat<D>& sigma, double rho, double epsilon) {
-  if constexpr (D == 2) {
-    // Closed-form 2x2 eigen-decomposition: principal angle theta with
-    // tan(2 theta) = 2 s_xy / (s_xx - s_yy).
-    const double sxx = sigma(0, 0), syy = sigma(1, 1), sxy = sigma(0, 1);
-    const double mean = 0.5 * (sxx + syy), radius = std::hypot(0.5 * (sxx - syy), sxy);
-    const double s1 = mean + radius, s2 = mean - radius;
-    if (s1 <= 0.0) return Mat<D>::Zero();  // both principal stresses compressive
-    const double theta = 0.5 * std::atan2(2.0 * sxy, sxx - syy);
-    const double c = std::cos(theta), s = std::sin(theta);
-    const double k = -epsilon / (rho * rho);
-    const double r1 = k * s1, r2 = s2 > 0.0 ? k * s2 : 0.0;
-    Mat<D> r;
-    r(0, 0) = c * c * r1 + s * s * r2;
-    r(1, 1) = s * s * r1 + c * c * r2;
-    r(0, 1) = r(1, 0) = c * s * (r1 - r2);
-    return r;
-  } else {
-    Eigen::SelfAdjointEigenSolver<Mat<D>> eig(sigma);
-    Vec<D> rp = Vec<D>::Zero();
-    for (int a = 0; a < D; ++a)
-      if (eig.eigenvalues()[a] > 0.0) rp[a] = -epsilon * eig.eigenvalues()[a] / (rho * rho);
-    return eig.eigenvectors() * rp.asDiagonal() * eig.eigenvectors().transpose();
-  }
-}
 
 // f^n for the artificial-stress weight; integer exponents (the usual n = 4)
 // by repeated multiplication instead of pow.
@@ -116,7 +87,7 @@ void compute_forces(MechanicsState<D>& s) {
     for (int j = 0; j < n; ++j) {
       const double rho_j = rho[j], c_j = c[j], h_j = h[j], m_j = m[j];
       const Mat<D>& A_j = A[j];
-      double* out_j = mine + static_cast<std::size_t>(j) * stride;
+      double out_j[stride] = {};  // row j in registers; k rows go to the thread buffer
       double wall_power = 0.0;
       for (int e_ = list.upper[j]; e_ < list.end(j); ++e_) {
         const int k = list.neighbours[e_];
@@ -193,6 +164,8 @@ void compute_forces(MechanicsState<D>& s) {
           wall_power += m_j * m[k] * (vp + stress_scale * ie + visc + art);
         }
       }
+      double* row = mine + static_cast<std::size_t>(j) * stride;
+      for (int i = 0; i < stride; ++i) row[i] += out_j[i];
       power[j] = wall_power;
     }
   }

@@ -178,3 +178,36 @@ TEST(MaterialValidation, RefusesNonPhysicalParameters) {
   Material e = m; e.eos = EosKind::MieGruneisen; expect_key(e, "mie_gruneisen.c0");
   EXPECT_NEAR(m.hardening_modulus(), 68.9e9 * 0.0068e9 / (68.9e9 - 0.0068e9), 1.0);
 }
+
+#include <random>
+
+#include "mechanics/artificial_stress.hpp"
+
+TEST(ArtificialStress, ClosedForm2DMatchesEigenDecomposition) {
+  // R = -eps sigma'/rho^2 on tensile principal values, 0 on compressive ones.
+  std::mt19937 gen(3);
+  std::uniform_real_distribution<double> u(-1e8, 1e8);
+  const double eps = 0.3, rho = 2700.0;
+  for (int i = 0; i < 1000; ++i) {
+    Mat<2> s;
+    s(0, 0) = u(gen);
+    s(1, 1) = u(gen);
+    s(0, 1) = s(1, 0) = u(gen);
+    Eigen::SelfAdjointEigenSolver<Mat<2>> eig;
+    eig.computeDirect(s);
+    Vec<2> rp;
+    for (int a = 0; a < 2; ++a) rp[a] = eig.eigenvalues()[a] > 0 ? -eps * eig.eigenvalues()[a] / (rho * rho) : 0.0;
+    const Mat<2> expected = eig.eigenvectors() * rp.asDiagonal() * eig.eigenvectors().transpose();
+    const Mat<2> got = artificial_stress_of<2>(s, rho, eps);
+    ASSERT_NEAR((got - expected).norm(), 0.0, 1e-12 * (1e8 * eps / (rho * rho))) << s;
+  }
+  // Isotropic tension and pure compression.
+  EXPECT_NEAR(artificial_stress_of<2>(Mat<2>::Identity() * 1e6, rho, eps)(0, 0), -eps * 1e6 / (rho * rho), 1e-15);
+  EXPECT_EQ(artificial_stress_of<2>(-Mat<2>::Identity() * 1e6, rho, eps).norm(), 0.0);
+  // 3D path: uniaxial tension along x.
+  Mat<3> s3 = Mat<3>::Zero();
+  s3(0, 0) = 2e6;
+  s3(1, 1) = -1e6;
+  EXPECT_NEAR(artificial_stress_of<3>(s3, rho, eps)(0, 0), -eps * 2e6 / (rho * rho), 1e-15);
+  EXPECT_NEAR(artificial_stress_of<3>(s3, rho, eps)(1, 1), 0.0, 1e-15);
+}
