@@ -3,7 +3,8 @@
 
 usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick]  -> bench/results/*.csv
 
-- speed: both seed cases on 1 and 2 threads, OMP_WAIT_POLICY active and passive,
+- speed: both seed cases on 1 and 2 threads, OMP wait policy thermosph's default
+  (passive) and active, best and median of 3,
   also with a competing busy process on one core ("loaded"), as wall time and
   particle-steps/s (plane strain, full output as a user runs it);
 - resolution: bar_wall at 1200, 4800, 19200 particles (final length, face width,
@@ -28,7 +29,9 @@ quick = "--quick" in sys.argv
 
 def run_case(case, threads, policy, sets=(), load=False):
     with tempfile.TemporaryDirectory() as d:
-        env = dict(os.environ, OMP_WAIT_POLICY=policy)
+        env = dict(os.environ)
+        if policy != "default":
+            env["OMP_WAIT_POLICY"] = policy  # "default": thermosph's own choice (passive)
         hog = subprocess.Popen(["/usr/bin/python3", "-c", "while True: pass"]) if load else None
         try:
             args = [EXE, "run", os.path.join(ROOT, "cases", case + ".toml"), "--out", d, "-q", "--threads", str(threads)]
@@ -51,11 +54,14 @@ def run_case(case, threads, policy, sets=(), load=False):
 rows = []
 for case in ["bar_wall", "two_bars"]:
     for load in [False, True]:
-        for policy in ["active", "passive"]:
+        for policy in ["default", "active"]:
             for threads in [1, 2]:
-                s = run_case(case, threads, policy, load=load)
+                # best of 3: these machines are shared and noisy
+                runs = [run_case(case, threads, policy, load=load) for _ in range(3)]
+                s = min(runs, key=lambda r: r["wall_time_s"])
                 rows.append(dict(case=case, threads=threads, wait_policy=policy, loaded=load, particles=s["particles"],
                                  steps=s["steps"], wall_s=round(s["wall_time_s"], 3),
+                                 wall_s_median=round(sorted(r["wall_time_s"] for r in runs)[1], 3),
                                  particle_steps_per_s=round(s["particle_steps_per_second"])))
                 print(rows[-1], flush=True)
 with open(os.path.join(OUT, "speed.csv"), "w", newline="") as f:
@@ -65,7 +71,7 @@ with open(os.path.join(OUT, "speed.csv"), "w", newline="") as f:
 
 res = []
 for r in ([0.5, 1.0] if quick else [0.5, 1.0, 2.0]):
-    s = run_case("bar_wall", 2, "active", sets=["sph.resolution=%g" % r, "output.vtk=false"])
+    s = run_case("bar_wall", 2, "default", sets=["sph.resolution=%g" % r, "output.vtk=false"])
     b = s["bodies"][0]
     res.append(dict(resolution=r, particles=s["particles"], steps=s["steps"], wall_s=round(s["wall_time_s"], 2),
                     final_length_mm=round(b["final_length_m"] * 1e3, 4),
@@ -94,11 +100,14 @@ if "--pysph" in sys.argv:
         secs = float(took[-1].split()[2]) if took else elapsed
         steps = round(float(tf) / 1e-8)
         ps = 5017 * steps / secs
-    ours = run_case("bar_wall", 1, "active", sets=["scene.end_time=" + tf])
+    ours = run_case("bar_wall", 1, "default", sets=["scene.end_time=" + tf])
+    ours2 = run_case("bar_wall", 2, "default", sets=["scene.end_time=" + tf])
     row = dict(pysph_particles=5017, pysph_steps=steps, pysph_s=round(secs, 2), pysph_particle_steps_per_s=round(ps),
                thermosph_particles=ours["particles"], thermosph_steps=ours["steps"], thermosph_s=round(ours["wall_time_s"], 2),
                thermosph_particle_steps_per_s=round(ours["particle_steps_per_second"]),
-               ratio=round(ours["particle_steps_per_second"] / ps, 1))
+               ratio_serial=round(ours["particle_steps_per_second"] / ps, 1),
+               thermosph_2threads_particle_steps_per_s=round(ours2["particle_steps_per_second"]),
+               ratio_2threads_vs_pysph_serial=round(ours2["particle_steps_per_second"] / ps, 1))
     print(row, flush=True)
     with open(os.path.join(OUT, "pysph_side_by_side.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=row.keys())
