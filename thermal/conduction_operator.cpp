@@ -1,0 +1,172 @@
+#include "thermal/conduction_operator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace thermosph {
+
+namespace {
+// First entry of row j whose column is a ghost (>= n): rows are sorted and ghosts
+// come after every real particle.
+int real_end(const NeighbourList& list, int j, int n) {
+  const auto first = list.neighbours.begin() + list.begin(j), last = list.neighbours.begin() + list.end(j);
+  return static_cast<int>(std::lower_bound(first, last, n) - list.neighbours.begin());
+}
+}  // namespace
+
+template <int D>
+void ConductionOperator<D>::build_pattern(const NeighbourList& list) {
+  const int n = list.rows();
+  std::vector<std::int64_t> col_start(n + 1, 0);
+  for (int j = 0; j < n; ++j) col_start[j + 1] = col_start[j] + (real_end(list, j, n) - list.begin(j)) + 1;
+  matrix_.resize(n, n);
+  matrix_.resizeNonZeros(col_start[n]);
+  std::copy(col_start.begin(), col_start.end(), matrix_.outerIndexPtr());
+  diagonal_.resize(n);
+  std::int64_t* rows = matrix_.innerIndexPtr();
+  for (int j = 0; j < n; ++j) {
+    std::int64_t pos = col_start[j];
+    bool diagonal_done = false;
+    for (int e = list.begin(j); e < real_end(list, j, n); ++e) {
+      const int k = list.neighbours[e];
+      if (!diagonal_done && k > j) { diagonal_[j] = pos; rows[pos++] = j; diagonal_done = true; }
+      rows[pos++] = k;
+    }
+    if (!diagonal_done) { diagonal_[j] = pos; rows[pos++] = j; }
+  }
+  version_ = list.version;
+}
+
+template <int D>
+void ConductionOperator<D>::assemble(const NeighbourList& list, const PairKernel<D>& kernel, const Inputs& in) {
+  const int n = list.rows();
+  pattern_changed_ = list.version != version_ || matrix_.rows() != n;
+  if (pattern_changed_) build_pattern(list);
+  const auto& x = *in.position;
+  const auto& m = *in.mass;
+  const auto& rho = *in.density;
+  const auto& h = *in.smoothing_length;
+  const auto& k_cond = *in.conductivity;
+  const auto& c = *in.specific_heat;
+  const ThermalBoundary* bc = in.boundary;
+  auto fixed = [&](int i) { return bc && i < n && bc->fixed[i]; };
+  double* values = matrix_.valuePtr();
+  const std::int64_t* col_start = matrix_.outerIndexPtr();
+  b_.assign(n, 0.0);
+
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < n; ++j) {
+    // Column j: entries (k, j) = L_kj = -a_kj, diagonal L_jj = sum_k a_jk.
+    double diag = 0.0, bj = 0.0;
+    std::int64_t pos = col_start[j];
+    for (int e = list.begin(j); e < list.end(j); ++e) {
+      const int k = list.neighbours[e];
+      const Vec<D> r = x[j] - x[k];
+      const double hbar = 0.5 * (h[j] + h[k]);
+      const double eta = eta_factor_ * hbar;
+      const double f = r.dot(kernel.grad_w[e]) / (r.squaredNorm() + eta * eta);  // F_jk <= 0
+      const int kk = k < n ? k : (*in.ghost_parent)[k - n];
+      const double kj = k_cond[j], kk_cond = k_cond[kk];
+      const double kbar = mean_ == ConductivityMean::Harmonic ? (kj + kk_cond > 0 ? 4.0 * kj * kk_cond / (kj + kk_cond) : 0.0)
+                                                              : kj + kk_cond;
+      const double common = kbar * f / (rho[j] * rho[k < n ? k : kk]);
+      const double a_jk = m[k < n ? k : kk] * common / c[j];
+      if (k < n) {
+        if (e == list.upper[j] && pos == diagonal_[j]) ++pos;  // skip the diagonal slot
+        if (pos == diagonal_[j]) ++pos;
+        const double a_kj = m[j] * common / c[k];
+        values[pos++] = fixed(k) ? 0.0 : -a_kj;
+        diag += a_jk;
+      } else {
+        // Mirror wall at fixed temperature: T_g = 2 T_w - T_p (antisymmetric), so
+        // a_jg (T_j - T_g) = a_jg T_j + a_jg T_p - 2 a_jg T_w. The T_p part is in
+        // column p (handled below, after the pattern pass), T_w goes to b.
+        diag += a_jk;
+        const double tw = (*in.walls)[(*in.ghost_wall)[k - n]].temperature;
+        bj -= 2.0 * a_jk * tw;
+      }
+    }
+    if (bc) {
+      const double per_heat_capacity = bc->surface_length[j] / (m[j] * c[j]);
+      diag -= bc->convection_h[j] * per_heat_capacity;
+      bj += (bc->convection_h[j] * bc->convection_t_inf[j] + bc->flux[j]) * per_heat_capacity;
+    }
+    if (in.source) bj += (*in.source)[j] / c[j];
+    values[diagonal_[j]] = fixed(j) ? 0.0 : diag;
+    b_[j] = fixed(j) ? 0.0 : bj;
+  }
+
+  // Mirror-wall coupling to the parent: L_jp += a_jg. Serial: several ghosts of
+  // one row may share a parent column entry.
+  if (in.ghost_parent && !in.ghost_parent->empty()) {
+    for (int j = 0; j < n; ++j) {
+      if (fixed(j)) continue;
+      for (int e = real_end(list, j, n); e < list.end(j); ++e) {
+        const int g = list.neighbours[e], p = (*in.ghost_parent)[g - n];
+        const Vec<D> r = x[j] - x[g];
+        const double hbar = 0.5 * (h[j] + h[g]);
+        const double eta = eta_factor_ * hbar;
+        const double f = r.dot(kernel.grad_w[e]) / (r.squaredNorm() + eta * eta);
+        const double kj = k_cond[j], kp = k_cond[p];
+        const double kbar = mean_ == ConductivityMean::Harmonic ? (kj + kp > 0 ? 4.0 * kj * kp / (kj + kp) : 0.0) : kj + kp;
+        const double a_jg = m[p] * kbar * f / (rho[j] * rho[p] * c[j]);
+        // Entry (row j, column p).
+        std::int64_t where = -1;
+        if (p == j) {
+          where = diagonal_[j];
+        } else {
+          const std::int64_t* rows = matrix_.innerIndexPtr();
+          const auto first = rows + col_start[p], last = rows + col_start[p + 1];
+          const auto it = std::lower_bound(first, last, static_cast<std::int64_t>(j));
+          if (it == last || *it != j) throw std::logic_error("conduction operator: mirror parent outside the pattern");
+          where = it - rows;
+        }
+        values[where] += a_jg;
+      }
+    }
+  }
+}
+
+template <int D>
+void ConductionOperator<D>::apply(const double* temperature, double* rate) const {
+  const int n = static_cast<int>(matrix_.rows());
+  Eigen::Map<const Eigen::VectorXd> t(temperature, n);
+  Eigen::Map<Eigen::VectorXd> out(rate, n);
+  Eigen::Map<const Eigen::VectorXd> b(b_.data(), n);
+  out.noalias() = matrix_ * t;
+  out += b;
+}
+
+template <int D>
+double ConductionOperator<D>::spectral_bound() const {
+  double bound = 0.0;
+  for (int j = 0; j < matrix_.outerSize(); ++j) {
+    double s = 0.0;
+    for (SparseMatrixCsc::InnerIterator it(matrix_, j); it; ++it) s += std::abs(it.value());
+    bound = std::max(bound, s);
+  }
+  return bound;
+}
+
+template <int D>
+std::vector<unsigned char> detect_surface(const NeighbourList& list, const PairKernel<D>& kernel,
+                                          const std::vector<double>& volume, const std::vector<double>& h,
+                                          double threshold) {
+  std::vector<unsigned char> surface(list.rows(), 0);
+  for (int j = 0; j < list.rows(); ++j) {
+    Vec<D> g = Vec<D>::Zero();
+    for (int e = list.begin(j); e < list.end(j); ++e) g += volume[list.neighbours[e]] * kernel.grad_w[e];
+    surface[j] = g.norm() * h[j] > threshold;
+  }
+  return surface;
+}
+
+template class ConductionOperator<1>;
+template class ConductionOperator<2>;
+template class ConductionOperator<3>;
+template std::vector<unsigned char> detect_surface<1>(const NeighbourList&, const PairKernel<1>&, const std::vector<double>&, const std::vector<double>&, double);
+template std::vector<unsigned char> detect_surface<2>(const NeighbourList&, const PairKernel<2>&, const std::vector<double>&, const std::vector<double>&, double);
+template std::vector<unsigned char> detect_surface<3>(const NeighbourList&, const PairKernel<3>&, const std::vector<double>&, const std::vector<double>&, double);
+
+}  // namespace thermosph

@@ -1,0 +1,111 @@
+#pragma once
+// The SPH heat-conduction operator as a sparse matrix (digest section 4; Brookshaw
+// 1985; Cleary & Monaghan 1999):
+//
+//   dT_j/dt = 1/c_j sum_k m_k/(rho_j rho_k) kbar_jk (T_j - T_k) F_jk + s_j/c_j,
+//   F_jk = r_jk . grad_j W_jk / (r_jk^2 + eta^2)  (<= 0),  eta = eta_factor hbar,
+//   kbar_jk = 4 k_j k_k/(k_j + k_k) (harmonic, default) or k_j + k_k (arithmetic),
+//
+// written T' = L T + b. With a_jk = m_k kbar F /(c_j rho_j rho_k) <= 0 the rows are
+// L_jj = sum_k a_jk, L_jk = -a_jk: an M-matrix, and the pairwise form conserves
+// sum_j m_j c_j T_j exactly when no boundary adds flux (m_j c_j a_jk is symmetric).
+//
+// Boundary conditions change rows (see ThermalBoundary): fixed-temperature
+// particles get an empty row; mirror (ghost) walls add T_g = 2 T_wall - T_parent,
+// second-order Dirichlet; convection h (T - T_inf) and prescribed flux act on a
+// surface particle's row and b through its surface length (per unit depth).
+//
+// The matrix is CSC (column-major, 64-bit indices) with the pattern of the
+// neighbour list plus the diagonal; the pattern is rebuilt only when the
+// neighbour list's version changes, otherwise only values are refreshed.
+#include <Eigen/SparseCore>
+#include <cstdint>
+#include <vector>
+
+#include "sph/neighbour_list.hpp"
+#include "sph/pair_kernel.hpp"
+
+namespace thermosph {
+
+enum class ConductivityMean { Harmonic, Arithmetic };
+
+/// A wall held at a fixed temperature by antisymmetric mirror particles.
+template <int D>
+struct DirichletWall {
+  Vec<D> point = Vec<D>::Zero();
+  Vec<D> normal = Vec<D>::Zero();  ///< unit, into the material
+  double temperature = 0.0;        ///< K
+};
+
+/// Per-particle boundary data of the conduction problem.
+struct ThermalBoundary {
+  std::vector<unsigned char> fixed;        ///< 1: temperature held (Dirichlet particle)
+  std::vector<double> convection_h;        ///< h, W/m^2/K, 0 where none
+  std::vector<double> convection_t_inf;    ///< ambient temperature, K
+  std::vector<double> flux;                ///< prescribed flux into the body, W/m^2
+  std::vector<double> surface_length;      ///< boundary length (2D, per depth) or area carried, m^(D-1)
+  void resize(int n) {
+    fixed.assign(n, 0);
+    convection_h.assign(n, 0.0);
+    convection_t_inf.assign(n, 0.0);
+    flux.assign(n, 0.0);
+    surface_length.assign(n, 0.0);
+  }
+};
+
+using SparseMatrixCsc = Eigen::SparseMatrix<double, Eigen::ColMajor, std::int64_t>;
+
+template <int D>
+class ConductionOperator {
+ public:
+  struct Inputs {
+    const Array<Vec<D>>* position = nullptr;  ///< all rows (ghost rows of a mirror wall included)
+    const std::vector<double>* mass = nullptr;
+    const std::vector<double>* density = nullptr;
+    const std::vector<double>* smoothing_length = nullptr;
+    const std::vector<double>* conductivity = nullptr;   ///< W/m/K
+    const std::vector<double>* specific_heat = nullptr;  ///< J/kg/K
+    const std::vector<double>* source = nullptr;         ///< specific heat source s, W/kg (optional)
+    const std::vector<int>* ghost_parent = nullptr;      ///< for rows >= n: the mirrored particle
+    const std::vector<int>* ghost_wall = nullptr;        ///< and its Dirichlet wall
+    const std::vector<DirichletWall<D>>* walls = nullptr;
+    const ThermalBoundary* boundary = nullptr;
+  };
+
+  ConductionOperator(ConductivityMean mean, double eta_factor) : mean_(mean), eta_factor_(eta_factor) {}
+
+  /// Assemble L and b for the real rows of `list` (its rows are the unknowns).
+  void assemble(const NeighbourList& list, const PairKernel<D>& kernel, const Inputs& in);
+
+  const SparseMatrixCsc& matrix() const { return matrix_; }
+  const std::vector<double>& constant() const { return b_; }
+  /// True if the last assemble rebuilt the sparsity pattern.
+  bool pattern_changed() const { return pattern_changed_; }
+  std::uint64_t pattern_version() const { return version_; }
+
+  /// f = L T + b.
+  void apply(const double* temperature, double* rate) const;
+
+  /// Upper bound of the spectral radius of L (Gershgorin), 1/s: the explicit
+  /// (forward Euler) stability limit is dt < 2 / this.
+  double spectral_bound() const;
+
+ private:
+  void build_pattern(const NeighbourList& list);
+  ConductivityMean mean_;
+  double eta_factor_;
+  SparseMatrixCsc matrix_;
+  std::vector<double> b_;
+  std::vector<std::int64_t> diagonal_;  ///< CSC position of (j, j)
+  std::uint64_t version_ = ~std::uint64_t(0);
+  bool pattern_changed_ = false;
+};
+
+/// Particles of a regular block whose kernel neighbourhood is cut by a free
+/// surface: |sum_k V_k grad_j W_jk| above `threshold` / h (0 in the interior).
+template <int D>
+std::vector<unsigned char> detect_surface(const NeighbourList& list, const PairKernel<D>& kernel,
+                                          const std::vector<double>& volume, const std::vector<double>& h,
+                                          double threshold = 0.25);
+
+}  // namespace thermosph

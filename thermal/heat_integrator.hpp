@@ -1,0 +1,79 @@
+#pragma once
+// Time integration of the heat equation T' = f(t, T) = L(T) T + b(t): the
+// interface the coupling and the thermal-only runner use. Implementations:
+// CVODE (BDF + Newton + KLU, or a Krylov solver) in solver/, and an explicit
+// forward-Euler integrator at its stability limit for comparison.
+#include <memory>
+#include <string>
+
+#include "thermal/conduction_operator.hpp"
+
+namespace thermosph {
+
+/// The ODE system a heat integrator advances.
+class HeatSystem {
+ public:
+  virtual ~HeatSystem() = default;
+  virtual int size() const = 0;
+  /// dT/dt at (t, T).
+  virtual void rhs(double t, const double* temperature, double* rate) = 0;
+  /// d f / d T at (t, T): the conduction matrix, reassembled if it depends on T.
+  virtual const SparseMatrixCsc& jacobian(double t, const double* temperature) = 0;
+};
+
+enum class HeatSolverKind { CvodeKlu, CvodeSpgmr, CvodePcg, Explicit };
+
+/// Validated scene parameters (scene table [thermal]).
+struct HeatSolverOptions {
+  HeatSolverKind kind = HeatSolverKind::CvodeKlu;
+  double relative_tolerance = 1e-6;
+  double absolute_tolerance = 1e-6;  ///< K
+  int max_order = 5;                 ///< BDF order 1..5
+  long max_steps = 1'000'000;        ///< per advance_to call
+  int krylov_dimension = 20;         ///< SPGMR/PCG maximum Krylov subspace
+  double explicit_safety = 0.9;      ///< dt = safety * 2 / spectral bound of L
+};
+
+/// Solver statistics, as CVODE counts them (the explicit integrator fills steps and rhs).
+struct HeatSolverStats {
+  long steps = 0, rhs_evaluations = 0, jacobian_evaluations = 0, linear_setups = 0;
+  long nonlinear_iterations = 0, linear_iterations = 0;
+  long error_test_failures = 0, nonlinear_convergence_failures = 0, linear_convergence_failures = 0;
+  long reinitialisations = 0;
+  double last_step = 0.0;  ///< s
+};
+
+class HeatIntegrator {
+ public:
+  virtual ~HeatIntegrator() = default;
+  /// Advance the state from its current time to `t_out`; `temperature` holds the
+  /// state in and out (size system.size()).
+  virtual void advance_to(double t_out, double* temperature) = 0;
+  /// Restart from (t, T): call when the system's sparsity pattern changed
+  /// (neighbour list rebuilt) or the state was modified from outside.
+  virtual void restart(double t, const double* temperature) = 0;
+  virtual HeatSolverStats stats() const = 0;
+  virtual std::string name() const = 0;
+};
+
+/// Make the integrator the options ask for; `t0` and `temperature` are the initial state.
+std::unique_ptr<HeatIntegrator> make_heat_integrator(HeatSystem& system, const HeatSolverOptions& options, double t0,
+                                                     const double* temperature);
+
+/// Forward Euler at dt = safety * 2 / (Gershgorin bound of L), re-evaluated each step.
+class ExplicitHeatIntegrator final : public HeatIntegrator {
+ public:
+  ExplicitHeatIntegrator(HeatSystem& system, const HeatSolverOptions& options, double t0);
+  void advance_to(double t_out, double* temperature) override;
+  void restart(double t, const double*) override { t_ = t; }
+  HeatSolverStats stats() const override { return stats_; }
+  std::string name() const override { return "explicit (forward Euler at its stability limit)"; }
+
+ private:
+  HeatSystem& system_;
+  HeatSolverOptions options_;
+  double t_;
+  HeatSolverStats stats_;
+};
+
+}  // namespace thermosph

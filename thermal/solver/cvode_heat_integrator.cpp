@@ -1,0 +1,228 @@
+#include "thermal/solver/cvode_heat_integrator.hpp"
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_klu.h>
+#include <sunlinsol/sunlinsol_pcg.h>
+#include <sunlinsol/sunlinsol_spgmr.h>
+#include <sunmatrix/sunmatrix_sparse.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <exception>
+#include <stdexcept>
+#include <string>
+
+namespace thermosph {
+
+namespace {
+
+static_assert(sizeof(sunindextype) == sizeof(std::int64_t), "SUNDIALS must use 64-bit indices like SparseMatrixCsc");
+
+// One checker for every SUNDIALS call: throws with the call's name and the flag name.
+void check(int flag, const char* call) {
+  if (flag >= 0) return;
+  char* name = CVodeGetReturnFlagName(flag);
+  std::string text = std::string(call) + " failed: " + (name ? name : "?") + " (" + std::to_string(flag) + ")";
+  std::free(name);
+  throw std::runtime_error(text);
+}
+template <class T>
+T* check_ptr(T* p, const char* call) {
+  if (!p) throw std::runtime_error(std::string(call) + " returned NULL");
+  return p;
+}
+
+struct ContextDeleter { void operator()(SUNContext c) const { SUNContext_Free(&c); } };
+struct VectorDeleter { void operator()(N_Vector v) const { N_VDestroy(v); } };
+struct MatrixDeleter { void operator()(SUNMatrix m) const { SUNMatDestroy(m); } };
+struct SolverDeleter { void operator()(SUNLinearSolver s) const { SUNLinSolFree(s); } };
+struct CvodeDeleter { void operator()(void* mem) const { CVodeFree(&mem); } };
+
+using ContextPtr = std::unique_ptr<std::remove_pointer_t<SUNContext>, ContextDeleter>;
+using VectorPtr = std::unique_ptr<std::remove_pointer_t<N_Vector>, VectorDeleter>;
+using MatrixPtr = std::unique_ptr<std::remove_pointer_t<SUNMatrix>, MatrixDeleter>;
+using SolverPtr = std::unique_ptr<std::remove_pointer_t<SUNLinearSolver>, SolverDeleter>;
+using CvodePtr = std::unique_ptr<void, CvodeDeleter>;
+
+}  // namespace
+
+struct CvodeHeatIntegrator::Impl {
+  HeatSystem& system;
+  HeatSolverOptions options;
+  // Declaration order = construction order; destruction runs in reverse, so the
+  // context (first) is destroyed last.
+  ContextPtr context;
+  VectorPtr state;
+  MatrixPtr jacobian;
+  SolverPtr linear_solver;
+  CvodePtr cvode;
+  std::exception_ptr callback_error;
+  double t = 0.0;
+  long reinitialisations = 0;
+
+  Impl(HeatSystem& s, const HeatSolverOptions& o) : system(s), options(o) {}
+
+  // Copy the CSC matrix (pattern and values) into the SUNDIALS sparse matrix,
+  // reallocating if the number of non-zeros changed.
+  void copy_matrix(const SparseMatrixCsc& l, SUNMatrix target) {
+    const sunindextype nnz = l.nonZeros();
+    if (SUNSparseMatrix_NNZ(target) < nnz) check(SUNSparseMatrix_Reallocate(target, nnz), "SUNSparseMatrix_Reallocate");
+    std::copy(l.outerIndexPtr(), l.outerIndexPtr() + l.outerSize() + 1, SUNSparseMatrix_IndexPointers(target));
+    std::copy(l.innerIndexPtr(), l.innerIndexPtr() + nnz, SUNSparseMatrix_IndexValues(target));
+    std::copy(l.valuePtr(), l.valuePtr() + nnz, SUNSparseMatrix_Data(target));
+  }
+
+  static int rhs(realtype t, N_Vector y, N_Vector ydot, void* user) {
+    auto* self = static_cast<Impl*>(user);
+    try {
+      self->system.rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+      return 0;
+    } catch (...) {
+      self->callback_error = std::current_exception();
+      return -1;  // unrecoverable: CVode returns, the error is rethrown there
+    }
+  }
+
+  static int jac(realtype t, N_Vector y, N_Vector, SUNMatrix J, void* user, N_Vector, N_Vector, N_Vector) {
+    auto* self = static_cast<Impl*>(user);
+    try {
+      self->copy_matrix(self->system.jacobian(t, N_VGetArrayPointer(y)), J);
+      return 0;
+    } catch (...) {
+      self->callback_error = std::current_exception();
+      return -1;
+    }
+  }
+
+  // J v for the Krylov solvers: the conduction matrix applied to v.
+  static int jtimes(N_Vector v, N_Vector jv, realtype t, N_Vector y, N_Vector, void* user, N_Vector) {
+    auto* self = static_cast<Impl*>(user);
+    try {
+      const SparseMatrixCsc& l = self->system.jacobian(t, N_VGetArrayPointer(y));
+      const auto n = static_cast<Eigen::Index>(l.rows());
+      Eigen::Map<const Eigen::VectorXd> vv(N_VGetArrayPointer(v), n);
+      Eigen::Map<Eigen::VectorXd> out(N_VGetArrayPointer(jv), n);
+      out.noalias() = l * vv;
+      return 0;
+    } catch (...) {
+      self->callback_error = std::current_exception();
+      return -1;
+    }
+  }
+
+  void rethrow_callback_error() {
+    if (callback_error) {
+      auto e = callback_error;
+      callback_error = nullptr;
+      std::rethrow_exception(e);
+    }
+  }
+};
+
+CvodeHeatIntegrator::CvodeHeatIntegrator(HeatSystem& system, const HeatSolverOptions& options, double t0,
+                                         const double* temperature)
+    : impl_(std::make_unique<Impl>(system, options)) {
+  Impl& m = *impl_;
+  const sunindextype n = system.size();
+  SUNContext ctx = nullptr;
+  check(SUNContext_Create(nullptr, &ctx), "SUNContext_Create");
+  m.context.reset(ctx);
+  m.state.reset(check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial"));
+  std::copy(temperature, temperature + n, N_VGetArrayPointer(m.state.get()));
+  m.cvode.reset(check_ptr(CVodeCreate(CV_BDF, ctx), "CVodeCreate"));
+  void* cv = m.cvode.get();
+  check(CVodeInit(cv, Impl::rhs, t0, m.state.get()), "CVodeInit");
+  check(CVodeSetUserData(cv, &m), "CVodeSetUserData");
+  check(CVodeSStolerances(cv, options.relative_tolerance, options.absolute_tolerance), "CVodeSStolerances");
+  check(CVodeSetMaxOrd(cv, options.max_order), "CVodeSetMaxOrd");
+  check(CVodeSetMaxNumSteps(cv, options.max_steps), "CVodeSetMaxNumSteps");
+  if (options.kind == HeatSolverKind::CvodeKlu) {
+    const SparseMatrixCsc& l = system.jacobian(t0, temperature);
+    m.jacobian.reset(check_ptr(SUNSparseMatrix(n, n, std::max<sunindextype>(1, l.nonZeros()), CSC_MAT, ctx), "SUNSparseMatrix"));
+    m.copy_matrix(l, m.jacobian.get());
+    m.linear_solver.reset(check_ptr(SUNLinSol_KLU(m.state.get(), m.jacobian.get(), ctx), "SUNLinSol_KLU"));
+    check(CVodeSetLinearSolver(cv, m.linear_solver.get(), m.jacobian.get()), "CVodeSetLinearSolver");
+    check(CVodeSetJacFn(cv, Impl::jac), "CVodeSetJacFn");
+  } else {
+    const int maxl = options.krylov_dimension;
+    if (options.kind == HeatSolverKind::CvodeSpgmr)
+      m.linear_solver.reset(check_ptr(SUNLinSol_SPGMR(m.state.get(), SUN_PREC_NONE, maxl, ctx), "SUNLinSol_SPGMR"));
+    else
+      m.linear_solver.reset(check_ptr(SUNLinSol_PCG(m.state.get(), SUN_PREC_NONE, maxl, ctx), "SUNLinSol_PCG"));
+    check(CVodeSetLinearSolver(cv, m.linear_solver.get(), nullptr), "CVodeSetLinearSolver");
+    check(CVodeSetJacTimes(cv, nullptr, Impl::jtimes), "CVodeSetJacTimes");
+  }
+  m.t = t0;
+}
+
+CvodeHeatIntegrator::~CvodeHeatIntegrator() = default;
+CvodeHeatIntegrator::CvodeHeatIntegrator(CvodeHeatIntegrator&&) noexcept = default;
+CvodeHeatIntegrator& CvodeHeatIntegrator::operator=(CvodeHeatIntegrator&&) noexcept = default;
+
+void CvodeHeatIntegrator::advance_to(double t_out, double* temperature) {
+  Impl& m = *impl_;
+  if (t_out <= m.t) return;
+  realtype t_reached = m.t;
+  const int flag = CVode(m.cvode.get(), t_out, m.state.get(), &t_reached, CV_NORMAL);
+  m.rethrow_callback_error();
+  check(flag, "CVode");
+  m.t = t_reached;
+  const double* y = N_VGetArrayPointer(m.state.get());
+  std::copy(y, y + m.system.size(), temperature);
+}
+
+void CvodeHeatIntegrator::restart(double t, const double* temperature) {
+  Impl& m = *impl_;
+  const int n = m.system.size();
+  if (N_VGetLength_Serial(m.state.get()) != n)
+    throw std::logic_error("CvodeHeatIntegrator::restart: the number of unknowns changed; make a new integrator");
+  std::copy(temperature, temperature + n, N_VGetArrayPointer(m.state.get()));
+  if (m.options.kind == HeatSolverKind::CvodeKlu) {
+    // New sparsity pattern: copy it and redo KLU's symbolic analysis.
+    const SparseMatrixCsc& l = m.system.jacobian(t, temperature);
+    m.copy_matrix(l, m.jacobian.get());
+    check(SUNLinSol_KLUReInit(m.linear_solver.get(), m.jacobian.get(), l.nonZeros(), SUNKLU_REINIT_FULL),
+          "SUNLinSol_KLUReInit");
+  }
+  check(CVodeReInit(m.cvode.get(), t, m.state.get()), "CVodeReInit");
+  m.t = t;
+  ++m.reinitialisations;
+}
+
+HeatSolverStats CvodeHeatIntegrator::stats() const {
+  void* cv = impl_->cvode.get();
+  HeatSolverStats s;
+  check(CVodeGetNumSteps(cv, &s.steps), "CVodeGetNumSteps");
+  check(CVodeGetNumRhsEvals(cv, &s.rhs_evaluations), "CVodeGetNumRhsEvals");
+  check(CVodeGetNumLinSolvSetups(cv, &s.linear_setups), "CVodeGetNumLinSolvSetups");
+  check(CVodeGetNumErrTestFails(cv, &s.error_test_failures), "CVodeGetNumErrTestFails");
+  check(CVodeGetNumNonlinSolvIters(cv, &s.nonlinear_iterations), "CVodeGetNumNonlinSolvIters");
+  check(CVodeGetNumNonlinSolvConvFails(cv, &s.nonlinear_convergence_failures), "CVodeGetNumNonlinSolvConvFails");
+  check(CVodeGetNumJacEvals(cv, &s.jacobian_evaluations), "CVodeGetNumJacEvals");
+  check(CVodeGetNumLinIters(cv, &s.linear_iterations), "CVodeGetNumLinIters");
+  check(CVodeGetNumLinConvFails(cv, &s.linear_convergence_failures), "CVodeGetNumLinConvFails");
+  realtype h = 0.0;
+  check(CVodeGetLastStep(cv, &h), "CVodeGetLastStep");
+  s.last_step = h;
+  s.reinitialisations = impl_->reinitialisations;
+  return s;
+}
+
+std::string CvodeHeatIntegrator::name() const {
+  switch (impl_->options.kind) {
+    case HeatSolverKind::CvodeKlu: return "CVODE BDF + Newton + KLU (sparse direct)";
+    case HeatSolverKind::CvodeSpgmr: return "CVODE BDF + Newton + SPGMR (matrix-free Krylov)";
+    case HeatSolverKind::CvodePcg: return "CVODE BDF + Newton + PCG (matrix-free Krylov)";
+    default: return "CVODE";
+  }
+}
+
+std::unique_ptr<HeatIntegrator> make_heat_integrator(HeatSystem& system, const HeatSolverOptions& options, double t0,
+                                                     const double* temperature) {
+  if (options.kind == HeatSolverKind::Explicit) return std::make_unique<ExplicitHeatIntegrator>(system, options, t0);
+  return std::make_unique<CvodeHeatIntegrator>(system, options, t0, temperature);
+}
+
+}  // namespace thermosph
