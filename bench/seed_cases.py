@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Benchmarks and studies of the seed cases (never part of ctest).
 
-usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick]  -> bench/results/*.csv
+usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick] [--resolution-only]  -> bench/results/*.csv
 
 - speed: both seed cases on 1 and 2 threads, OMP wait policy thermosph's default
   (passive) and active, best and median of 3,
@@ -52,7 +52,7 @@ def run_case(case, threads, policy, sets=(), load=False):
 
 
 rows = []
-for case in ["bar_wall", "two_bars"]:
+for case in ([] if "--resolution-only" in sys.argv else ["bar_wall", "two_bars"]):
     for load in [False, True]:
         for policy in ["default", "active"]:
             for threads in [1, 2]:
@@ -64,10 +64,11 @@ for case in ["bar_wall", "two_bars"]:
                                  wall_s_median=round(sorted(r["wall_time_s"] for r in runs)[1], 3),
                                  particle_steps_per_s=round(s["particle_steps_per_second"])))
                 print(rows[-1], flush=True)
-with open(os.path.join(OUT, "speed.csv"), "w", newline="") as f:
-    w = csv.DictWriter(f, fieldnames=rows[0].keys())
-    w.writeheader()
-    w.writerows(rows)
+if rows:
+    with open(os.path.join(OUT, "speed.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=rows[0].keys())
+        w.writeheader()
+        w.writerows(rows)
 
 res = []
 for r in ([0.5, 1.0] if quick else [0.5, 1.0, 2.0]):

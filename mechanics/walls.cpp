@@ -68,8 +68,9 @@ void update_neighbours(MechanicsState<D>& s) {
     for (int j = 0; j < n; ++j) s.index_of_id[id[j]] = j;
   }
 
-  // Ghost set: a particle needs a mirror while 2 d < support h; with the skin the
-  // set stays valid until the next rebuild.
+  // Ghost set: the mirror of a particle at distance d lies d behind the wall, so
+  // it is within reach of a real particle (at distance >= 0) whenever
+  // d < support h; with the skin the set stays valid until the next rebuild.
   s.ghost_parent.clear();
   s.ghost_wall.clear();
   {
@@ -79,7 +80,7 @@ void update_neighbours(MechanicsState<D>& s) {
       if (wall.kind != WallKind::Ghost) continue;
       for (int j = 0; j < n; ++j) {
         const double d = (x[j] - wall.point).dot(wall.normal);
-        if (2.0 * d < support * h[j] + s.skin_distance) {
+        if (d < support * h[j] + s.skin_distance) {
           s.ghost_parent.push_back(j);
           s.ghost_wall.push_back(w);
         }

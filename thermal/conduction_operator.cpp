@@ -54,6 +54,24 @@ void ConductionOperator<D>::assemble(const NeighbourList& list, const PairKernel
   double* values = matrix_.valuePtr();
   const std::int64_t* col_start = matrix_.outerIndexPtr();
   b_.assign(n, 0.0);
+  auto parent = [&](int k) { return k < n ? k : (*in.ghost_parent)[k - n]; };
+  auto pair_f = [&](int j, int k, int e) {
+    const Vec<D> r = x[j] - x[k];
+    const double eta = eta_factor_ * 0.5 * (h[j] + h[k]);
+    return r.dot(kernel.grad_w[e]) / (r.squaredNorm() + eta * eta);  // F_jk <= 0
+  };
+  moment_.assign(n, 1.0);
+  if (normalise_) {
+#pragma omp parallel for schedule(static)
+    for (int j = 0; j < n; ++j) {
+      double sum = 0.0;
+      for (int e = list.begin(j); e < list.end(j); ++e) {
+        const int k = list.neighbours[e], p = parent(k);
+        sum -= (m[p] / rho[p]) * (x[j] - x[k]).squaredNorm() * pair_f(j, k, e);
+      }
+      moment_[j] = sum > 0.0 ? sum / D : 1.0;
+    }
+  }
 
 #pragma omp parallel for schedule(static)
   for (int j = 0; j < n; ++j) {
@@ -62,29 +80,25 @@ void ConductionOperator<D>::assemble(const NeighbourList& list, const PairKernel
     std::int64_t pos = col_start[j];
     for (int e = list.begin(j); e < list.end(j); ++e) {
       const int k = list.neighbours[e];
-      const Vec<D> r = x[j] - x[k];
-      const double hbar = 0.5 * (h[j] + h[k]);
-      const double eta = eta_factor_ * hbar;
-      const double f = r.dot(kernel.grad_w[e]) / (r.squaredNorm() + eta * eta);  // F_jk <= 0
-      const int kk = k < n ? k : (*in.ghost_parent)[k - n];
+      const int kk = parent(k);
+      const double f = pair_f(j, k, e) * 2.0 / (moment_[j] + moment_[kk]);
       const double kj = k_cond[j], kk_cond = k_cond[kk];
       const double kbar = mean_ == ConductivityMean::Harmonic ? (kj + kk_cond > 0 ? 4.0 * kj * kk_cond / (kj + kk_cond) : 0.0)
                                                               : kj + kk_cond;
       const double common = kbar * f / (rho[j] * rho[k < n ? k : kk]);
       const double a_jk = m[k < n ? k : kk] * common / c[j];
       if (k < n) {
-        if (e == list.upper[j] && pos == diagonal_[j]) ++pos;  // skip the diagonal slot
-        if (pos == diagonal_[j]) ++pos;
+        if (pos == diagonal_[j]) ++pos;  // the diagonal slot sits before the first k > j
         const double a_kj = m[j] * common / c[k];
         values[pos++] = fixed(k) ? 0.0 : -a_kj;
         diag += a_jk;
       } else {
-        // Mirror wall at fixed temperature: T_g = 2 T_w - T_p (antisymmetric), so
-        // a_jg (T_j - T_g) = a_jg T_j + a_jg T_p - 2 a_jg T_w. The T_p part is in
-        // column p (handled below, after the pattern pass), T_w goes to b.
+        // Mirror wall. Dirichlet: T_g = 2 T_w - T_p, so a_jg (T_j - T_g) =
+        // a_jg T_j + a_jg T_p - 2 a_jg T_w. Insulated: T_g = T_p, a_jg T_j - a_jg T_p.
+        // The T_p part is in column p (added below, after this pass); T_w goes to b.
         diag += a_jk;
-        const double tw = (*in.walls)[(*in.ghost_wall)[k - n]].temperature;
-        bj -= 2.0 * a_jk * tw;
+        const ThermalWall<D>& wall = (*in.walls)[(*in.ghost_wall)[k - n]];
+        if (!wall.insulated) bj -= 2.0 * a_jk * wall.temperature;
       }
     }
     if (bc) {
@@ -103,11 +117,8 @@ void ConductionOperator<D>::assemble(const NeighbourList& list, const PairKernel
     for (int j = 0; j < n; ++j) {
       if (fixed(j)) continue;
       for (int e = real_end(list, j, n); e < list.end(j); ++e) {
-        const int g = list.neighbours[e], p = (*in.ghost_parent)[g - n];
-        const Vec<D> r = x[j] - x[g];
-        const double hbar = 0.5 * (h[j] + h[g]);
-        const double eta = eta_factor_ * hbar;
-        const double f = r.dot(kernel.grad_w[e]) / (r.squaredNorm() + eta * eta);
+        const int g = list.neighbours[e], p = parent(g);
+        const double f = pair_f(j, g, e) * 2.0 / (moment_[j] + moment_[p]);
         const double kj = k_cond[j], kp = k_cond[p];
         const double kbar = mean_ == ConductivityMean::Harmonic ? (kj + kp > 0 ? 4.0 * kj * kp / (kj + kp) : 0.0) : kj + kp;
         const double a_jg = m[p] * kbar * f / (rho[j] * rho[p] * c[j]);
@@ -122,7 +133,7 @@ void ConductionOperator<D>::assemble(const NeighbourList& list, const PairKernel
           if (it == last || *it != j) throw std::logic_error("conduction operator: mirror parent outside the pattern");
           where = it - rows;
         }
-        values[where] += a_jg;
+        values[where] += (*in.walls)[(*in.ghost_wall)[g - n]].insulated ? -a_jg : a_jg;
       }
     }
   }

@@ -11,9 +11,12 @@
 // sum_j m_j c_j T_j exactly when no boundary adds flux (m_j c_j a_jk is symmetric).
 //
 // Boundary conditions change rows (see ThermalBoundary): fixed-temperature
-// particles get an empty row; mirror (ghost) walls add T_g = 2 T_wall - T_parent,
-// second-order Dirichlet; convection h (T - T_inf) and prescribed flux act on a
-// surface particle's row and b through its surface length (per unit depth).
+// particles get an empty row; mirror (ghost) walls add T_g = 2 T_wall - T_parent
+// (second-order Dirichlet) or T_g = T_parent (insulated); convection h (T - T_inf)
+// and a prescribed flux act on a surface particle's row and b through its surface
+// length (per unit depth in 2D). Ghost rows carry their parent's h (positions and h
+// arrays span all rows); mass, density, conductivity and heat of a ghost are read
+// from its parent.
 //
 // The matrix is CSC (column-major, 64-bit indices) with the pattern of the
 // neighbour list plus the diagonal; the pattern is rebuilt only when the
@@ -29,12 +32,15 @@ namespace thermosph {
 
 enum class ConductivityMean { Harmonic, Arithmetic };
 
-/// A wall held at a fixed temperature by antisymmetric mirror particles.
+/// A planar thermal wall realised by mirror (ghost) particles. Dirichlet:
+/// T_g = 2 T_wall - T_parent (antisymmetric, second order, the wall temperature
+/// holds on the plane). Insulated: T_g = T_parent (symmetric, zero flux).
 template <int D>
-struct DirichletWall {
+struct ThermalWall {
   Vec<D> point = Vec<D>::Zero();
   Vec<D> normal = Vec<D>::Zero();  ///< unit, into the material
-  double temperature = 0.0;        ///< K
+  double temperature = 0.0;        ///< K (Dirichlet)
+  bool insulated = false;
 };
 
 /// Per-particle boundary data of the conduction problem.
@@ -68,11 +74,21 @@ class ConductionOperator {
     const std::vector<double>* source = nullptr;         ///< specific heat source s, W/kg (optional)
     const std::vector<int>* ghost_parent = nullptr;      ///< for rows >= n: the mirrored particle
     const std::vector<int>* ghost_wall = nullptr;        ///< and its Dirichlet wall
-    const std::vector<DirichletWall<D>>* walls = nullptr;
+    const std::vector<ThermalWall<D>>* walls = nullptr;
     const ThermalBoundary* boundary = nullptr;
   };
 
-  ConductionOperator(ConductivityMean mean, double eta_factor) : mean_(mean), eta_factor_(eta_factor) {}
+  /// `normalise`: scale each pair by 2/(n_j + n_k), n_j = -(1/D) sum_k V_k r_jk^2 F_jk
+  /// the discrete second moment of row j (1 for the exact kernel integral without
+  /// eta). On a lattice the raw form has an O(1) bias (eta and the lattice sum,
+  /// 1-2% at h = 1.3 dx) that stops convergence; normalised, the operator is exact
+  /// for quadratics in the interior and the error falls as dx^2. The pair factor is
+  /// symmetric, so conservation is unchanged.
+  ConductionOperator(ConductivityMean mean, double eta_factor, bool normalise = true)
+      : mean_(mean), eta_factor_(eta_factor), normalise_(normalise) {}
+
+  /// n_j of the last assembly (1 where not normalised).
+  const std::vector<double>& second_moment() const { return moment_; }
 
   /// Assemble L and b for the real rows of `list` (its rows are the unknowns).
   void assemble(const NeighbourList& list, const PairKernel<D>& kernel, const Inputs& in);
@@ -94,6 +110,8 @@ class ConductionOperator {
   void build_pattern(const NeighbourList& list);
   ConductivityMean mean_;
   double eta_factor_;
+  bool normalise_ = true;
+  std::vector<double> moment_;
   SparseMatrixCsc matrix_;
   std::vector<double> b_;
   std::vector<std::int64_t> diagonal_;  ///< CSC position of (j, j)

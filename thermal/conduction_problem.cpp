@@ -1,0 +1,119 @@
+#include "thermal/conduction_problem.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace thermosph {
+
+template <int D>
+void ConductionProblem<D>::setup(const std::vector<double>& temperature) {
+  const int n = size();
+  if (static_cast<int>(position.size()) != n || static_cast<int>(density.size()) != n ||
+      static_cast<int>(smoothing_length.size()) != n || static_cast<int>(conductivity.size()) != n ||
+      static_cast<int>(specific_heat.size()) != n || static_cast<int>(temperature.size()) != n)
+    throw std::invalid_argument("ConductionProblem::setup: particle arrays differ in size");
+  if (source.empty()) source.assign(n, 0.0);
+  if (boundary.fixed.empty()) boundary.resize(n);
+  operator_ = ConductionOperator<D>(mean, eta_factor, normalise);
+  const double support = kernel_support(kernel);
+  const double h_max = *std::max_element(smoothing_length.begin(), smoothing_length.end());
+  const double radius = support * h_max;
+  // Mirror particles: the ghost of a particle at distance d lies d behind the wall,
+  // so it is within reach of some real particle whenever d < the support radius.
+  all_position_.assign(position.begin(), position.end());
+  all_h_.assign(smoothing_length.begin(), smoothing_length.end());
+  ghost_parent_.clear();
+  ghost_wall_.clear();
+  for (int w = 0; w < static_cast<int>(walls.size()); ++w)
+    for (int j = 0; j < n; ++j) {
+      const double d = (position[j] - walls[w].point).dot(walls[w].normal);
+      if (d < radius) {
+        all_position_.push_back(position[j] - 2.0 * d * walls[w].normal);
+        all_h_.push_back(smoothing_length[j]);
+        ghost_parent_.push_back(j);
+        ghost_wall_.push_back(w);
+      }
+    }
+  build_neighbour_list<D>(all_position_, n, radius * (1.0 + 1e-12), list_);
+  evaluate_pair_kernel<D>(kernel, all_position_, all_h_, list_, kernel_);
+  update_coefficients(temperature.data());
+  assemble();
+}
+
+template <int D>
+void ConductionProblem<D>::update_coefficients(const double* temperature) {
+  const int n = size();
+  k_now_.assign(conductivity.begin(), conductivity.end());
+  c_now_.assign(specific_heat.begin(), specific_heat.end());
+  if (dependence.empty()) return;
+  for (int j = 0; j < n; ++j) {
+    const TemperatureDependence& dep = dependence[material.empty() ? 0 : material[j]];
+    if (!dep.active()) continue;
+    const double dt = temperature[j] - dep.reference_temperature;
+    k_now_[j] = conductivity[j] * std::max(1e-6, 1.0 + dep.conductivity_slope * dt);
+    c_now_[j] = specific_heat[j] * std::max(1e-6, 1.0 + dep.specific_heat_slope * dt);
+  }
+}
+
+template <int D>
+void ConductionProblem<D>::assemble() {
+  typename ConductionOperator<D>::Inputs in;
+  in.position = &all_position_;
+  in.mass = &mass;
+  in.density = &density;
+  in.smoothing_length = &all_h_;
+  in.conductivity = &k_now_;
+  in.specific_heat = &c_now_;
+  in.source = &source;
+  in.ghost_parent = &ghost_parent_;
+  in.ghost_wall = &ghost_wall_;
+  in.walls = &walls;
+  in.boundary = &boundary;
+  operator_.assemble(list_, kernel_, in);
+}
+
+template <int D>
+void ConductionProblem<D>::rhs(double, const double* temperature, double* rate) {
+  bool dependent = false;
+  for (const auto& d : dependence) dependent |= d.active();
+  if (dependent) {
+    update_coefficients(temperature);
+    assemble();
+  }
+  operator_.apply(temperature, rate);
+}
+
+template <int D>
+const SparseMatrixCsc& ConductionProblem<D>::jacobian(double, const double* temperature) {
+  bool dependent = false;
+  for (const auto& d : dependence) dependent |= d.active();
+  if (dependent) {  // refresh, never assume constant: frozen-coefficient L(T)
+    update_coefficients(temperature);
+    assemble();
+  }
+  return operator_.matrix();
+}
+
+template <int D>
+double ConductionProblem<D>::heat_content(const double* temperature) const {
+  double e = 0.0;
+  for (int j = 0; j < size(); ++j) e += mass[j] * specific_heat[j] * temperature[j];
+  return e;
+}
+
+template <int D>
+std::vector<unsigned char> ConductionProblem<D>::surface() const {
+  std::vector<double> volume(size());
+  for (int j = 0; j < size(); ++j) volume[j] = mass[j] / density[j];
+  // Mirror particles count as neighbours: a wall closes the surface it stands on.
+  std::vector<double> all_volume(all_position_.size());
+  for (std::size_t j = 0; j < all_volume.size(); ++j)
+    all_volume[j] = j < volume.size() ? volume[j] : volume[ghost_parent_[j - volume.size()]];
+  return detect_surface<D>(list_, kernel_, all_volume, all_h_);
+}
+
+template class ConductionProblem<1>;
+template class ConductionProblem<2>;
+template class ConductionProblem<3>;
+
+}  // namespace thermosph
