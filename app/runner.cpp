@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "app/build_state.hpp"
+#include "app/thermal_run.hpp"
 #include "io/atomic_file.hpp"
 #include "io/scene.hpp"
 #include "io/vtk_output.hpp"
@@ -107,6 +108,12 @@ int run_scene(const RunOptions& opt) {
   std::vector<int> probe_ids;
   try {
     scene = load_scene(opt.scene_path, opt.overrides);
+  } catch (const ConfigError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  }
+  if (scene.physics == Physics::Thermal) return run_thermal_scene(scene, opt);
+  try {
     build_mechanics_state(scene, state);
     probe_ids = locate_probes(scene, state);
     plan = build_mechanics_plan(state);

@@ -7,6 +7,8 @@
 
 #include "mechanics/material.hpp"
 #include "mechanics/options.hpp"
+#include "thermal/conduction_problem.hpp"
+#include "thermal/heat_integrator.hpp"
 
 namespace thermosph {
 
@@ -18,7 +20,45 @@ struct BodySpec {
   std::array<double, 2> size{};       ///< extent, m
   std::array<int, 2> cells{};         ///< particles per axis at resolution 1
   std::array<double, 2> velocity{};   ///< initial velocity, m/s
+  double temperature = 293.15;        ///< initial temperature, K
   int line = 0;                       ///< where [[body]] starts
+};
+
+/// Which physics a scene runs (only its steps are assembled).
+enum class Physics { Mechanics, Thermal };
+
+/// Thermal properties of a material (required when the scene conducts heat).
+struct ThermalMaterial {
+  double conductivity = 0.0;    ///< k, W/m/K
+  double specific_heat = 0.0;   ///< c, J/kg/K
+  TemperatureDependence dependence;
+};
+
+/// Initial temperature inside a circle (applied after the bodies' uniform values).
+struct TemperatureRegion {
+  std::array<double, 2> center{};  ///< m
+  double radius = 0.0;             ///< m
+  double temperature = 0.0;        ///< K
+};
+
+/// A thermal boundary condition.
+struct ThermalBcSpec {
+  enum class Kind { Dirichlet, Insulated, Convection, Flux, Fixed } kind = Kind::Dirichlet;
+  std::array<double, 2> point{}, normal{};        ///< mirror walls (dirichlet, insulated)
+  std::array<double, 2> box_min{}, box_max{};     ///< region (convection, flux: on detected surface particles; fixed)
+  bool has_box = false;
+  double temperature = 0.0;  ///< K (dirichlet, fixed)
+  double h = 0.0;            ///< W/m^2/K (convection)
+  double t_inf = 0.0;        ///< K (convection)
+  double flux = 0.0;         ///< W/m^2 into the body (flux)
+  int line = 0;
+};
+
+struct ThermalSpec {
+  HeatSolverOptions solver;
+  ConductivityMean mean = ConductivityMean::Harmonic;
+  double eta = 0.1;
+  bool normalise = true;
 };
 
 /// A tracked particle: the one of `body` nearest `position` at t = 0.
@@ -44,7 +84,12 @@ struct Scene {
   double resolution = 1.0; ///< multiplies every body's cells per axis
   long max_steps = 10'000'000;
   MechanicsOptions mechanics;
+  Physics physics = Physics::Mechanics;
   std::vector<Material> materials;
+  std::vector<ThermalMaterial> thermal_materials;  ///< parallel to materials
+  std::vector<TemperatureRegion> temperature_regions;
+  std::vector<ThermalBcSpec> thermal_bcs;
+  ThermalSpec thermal;
   std::vector<BodySpec> bodies;
   std::vector<Wall<2>> walls;
   std::vector<ProbeSpec> probes;

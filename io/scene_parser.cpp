@@ -226,13 +226,17 @@ void apply_override(toml::table& doc, const std::string& spec, Source& src) {
   src.overridden.insert(key);
 }
 
-Material read_material(Reader& r) {
+Material read_material(Reader& r, Physics physics, ThermalMaterial& thermal) {
   Material m;
+  const bool mechanics = physics == Physics::Mechanics;
+  const bool heat = physics == Physics::Thermal;
   m.name = r.string("name", std::nullopt);
-  m.density = r.number("density", std::nullopt, "kg/m^3");
-  m.youngs_modulus = r.number("youngs_modulus", std::nullopt, "Pa");
-  m.poisson_ratio = r.number("poisson_ratio", std::nullopt, "dimensionless");
-  m.yield_stress = r.number("yield_stress", std::nullopt, "Pa");
+  m.density = r.positive("density", std::nullopt, "kg/m^3");
+  // Mechanical constants are required only by scenes that run mechanics.
+  const std::optional<double> mech_default = mechanics ? std::nullopt : std::optional<double>(0.0);
+  m.youngs_modulus = r.number("youngs_modulus", mech_default, "Pa");
+  m.poisson_ratio = r.number("poisson_ratio", mech_default, "dimensionless");
+  m.yield_stress = r.number("yield_stress", mech_default, "Pa");
   m.tangent_modulus = r.number("tangent_modulus", 0.0, "Pa");
   m.eos = r.choice<EosKind>("eos", EosKind::Linear, {{"linear", EosKind::Linear}, {"mie_gruneisen", EosKind::MieGruneisen}});
   Reader mg = r.table("mie_gruneisen");
@@ -242,11 +246,21 @@ Material read_material(Reader& r) {
     m.mg_gamma = mg.number("gamma0", std::nullopt, "dimensionless");
   }
   mg.finish();
-  try {
-    m.validate();
-  } catch (const ConfigError& e) {
-    r.fail(e.key(), e.value(), e.expected());
+  if (mechanics) {
+    try {
+      m.validate();
+    } catch (const ConfigError& e) {
+      r.fail(e.key(), e.value(), e.expected());
+    }
   }
+  const std::optional<double> heat_default = heat ? std::nullopt : std::optional<double>(0.0);
+  thermal.conductivity = r.number("conductivity", heat_default, "W/m/K");
+  thermal.specific_heat = r.number("specific_heat", heat_default, "J/kg/K");
+  if (heat && !(thermal.conductivity > 0.0)) r.fail("conductivity", Reader::num(thermal.conductivity), "expected k > 0 (W/m/K)");
+  if (heat && !(thermal.specific_heat > 0.0)) r.fail("specific_heat", Reader::num(thermal.specific_heat), "expected c > 0 (J/kg/K)");
+  thermal.dependence.conductivity_slope = r.in_range("conductivity_slope", 0.0, -0.01, 0.01, "1/K: k = k0 (1 + slope (T - T_ref))");
+  thermal.dependence.specific_heat_slope = r.in_range("specific_heat_slope", 0.0, -0.01, 0.01, "1/K: c = c0 (1 + slope (T - T_ref))");
+  thermal.dependence.reference_temperature = r.non_negative("reference_temperature", 293.15, "K");
   r.finish();
   return m;
 }
@@ -262,6 +276,8 @@ Scene read_scene(const toml::table& doc, Source& src) {
   sc.dimension = static_cast<int>(scene.integer("dimension", 2, 2, 3));
   if (sc.dimension != 2) scene.fail("dimension", std::to_string(sc.dimension), "only dimension = 2 (plane strain) scenes are supported by the scene reader so far");
   sc.end_time = scene.positive("end_time", std::nullopt, "s");
+  sc.physics = scene.choice<Physics>("physics", Physics::Mechanics,
+                                     {{"mechanics", Physics::Mechanics}, {"thermal", Physics::Thermal}});
   sc.max_steps = scene.integer("max_steps", 10'000'000, 1, 2'000'000'000);
   scene.finish();
 
@@ -310,7 +326,9 @@ Scene read_scene(const toml::table& doc, Source& src) {
   auto mats = root.tables("material");
   if (mats.empty()) root.fail("material", "", "at least one [[material]] is required");
   for (auto& m : mats) {
-    sc.materials.push_back(read_material(m));
+    ThermalMaterial tm;
+    sc.materials.push_back(read_material(m, sc.physics, tm));
+    sc.thermal_materials.push_back(tm);
     if (material_index.count(sc.materials.back().name)) m.fail("name", sc.materials.back().name, "duplicate material name");
     material_index[sc.materials.back().name] = static_cast<int>(sc.materials.size()) - 1;
   }
@@ -343,6 +361,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
         b.fail("cells", "", "sph.resolution leaves zero particles on an axis");
     }
     spec.velocity = b.pair("velocity", std::array<double, 2>{0.0, 0.0}, "m/s");
+    spec.temperature = b.positive("temperature", 293.15, "K");
     if (body_index.count(spec.name)) b.fail("name", spec.name, "duplicate body name");
     body_index[spec.name] = static_cast<int>(sc.bodies.size());
     b.finish();
@@ -400,6 +419,61 @@ Scene read_scene(const toml::table& doc, Source& src) {
     p.finish();
     sc.probes.push_back(probe);
   }
+
+  {
+    Reader th = root.table("thermal");
+    auto& so = sc.thermal.solver;
+    so.kind = th.choice<HeatSolverKind>("solver", HeatSolverKind::CvodeKlu,
+                                        {{"cvode_klu", HeatSolverKind::CvodeKlu}, {"cvode_spgmr", HeatSolverKind::CvodeSpgmr},
+                                         {"cvode_pcg", HeatSolverKind::CvodePcg}, {"explicit", HeatSolverKind::Explicit}});
+    so.relative_tolerance = th.in_range("relative_tolerance", 1e-6, 1e-12, 1e-1, "dimensionless");
+    so.absolute_tolerance = th.in_range("absolute_tolerance", 1e-6, 1e-14, 10.0, "K");
+    so.max_order = static_cast<int>(th.integer("max_order", 5, 1, 5));
+    so.max_steps = th.integer("max_steps", 1'000'000, 1, 2'000'000'000);
+    so.krylov_dimension = static_cast<int>(th.integer("krylov_dimension", 20, 1, 500));
+    so.explicit_safety = th.in_range("explicit_safety", 0.9, 0.01, 1.0, "fraction of the stability limit");
+    sc.thermal.mean = th.choice<ConductivityMean>("conductivity_mean", ConductivityMean::Harmonic,
+                                                  {{"harmonic", ConductivityMean::Harmonic}, {"arithmetic", ConductivityMean::Arithmetic}});
+    sc.thermal.eta = th.in_range("eta", 0.1, 1e-4, 1.0, "fraction of h");
+    sc.thermal.normalise = th.boolean("normalise", true);
+    th.finish();
+  }
+  for (auto& r : root.tables("initial_temperature")) {
+    TemperatureRegion reg;
+    reg.center = r.pair("center", std::nullopt, "m");
+    reg.radius = r.positive("radius", std::nullopt, "m");
+    reg.temperature = r.positive("temperature", std::nullopt, "K");
+    r.finish();
+    sc.temperature_regions.push_back(reg);
+  }
+  for (auto& r : root.tables("thermal_bc")) {
+    ThermalBcSpec bc;
+    bc.line = r.line();
+    using K = ThermalBcSpec::Kind;
+    bc.kind = r.choice<K>("kind", K::Dirichlet, {{"dirichlet", K::Dirichlet}, {"insulated", K::Insulated},
+                                                 {"convection", K::Convection}, {"flux", K::Flux}, {"fixed", K::Fixed}});
+    if (bc.kind == K::Dirichlet || bc.kind == K::Insulated) {
+      bc.point = r.pair("point", std::nullopt, "m");
+      bc.normal = r.pair("normal", std::nullopt, "unit vector into the material");
+      if (std::hypot(bc.normal[0], bc.normal[1]) == 0.0) r.fail("normal", "", "expected a non-zero vector");
+    }
+    if (bc.kind == K::Dirichlet || bc.kind == K::Fixed) bc.temperature = r.positive("temperature", std::nullopt, "K");
+    if (bc.kind == K::Convection) {
+      bc.h = r.positive("h", std::nullopt, "W/m^2/K");
+      bc.t_inf = r.positive("t_inf", std::nullopt, "K");
+    }
+    if (bc.kind == K::Flux) bc.flux = r.number("flux", std::nullopt, "W/m^2, positive into the body");
+    if (bc.kind == K::Convection || bc.kind == K::Flux || bc.kind == K::Fixed) {
+      bc.has_box = r.has("min") || r.has("max") || bc.kind == K::Fixed;
+      bc.box_min = r.pair("min", std::array<double, 2>{-1e30, -1e30}, "m");
+      bc.box_max = r.pair("max", std::array<double, 2>{1e30, 1e30}, "m");
+    }
+    r.finish();
+    sc.thermal_bcs.push_back(bc);
+  }
+  if (sc.physics == Physics::Mechanics && (!sc.thermal_bcs.empty() || !sc.temperature_regions.empty()))
+    root.fail(sc.thermal_bcs.empty() ? "initial_temperature" : "thermal_bc", "",
+              "thermal keys need scene.physics = \"thermal\" (mechanics scenes do not conduct heat yet)");
 
   Reader out = root.table("output");
   sc.output.interval = out.non_negative("interval", 0.0, "s, 0 = end_time/20");
