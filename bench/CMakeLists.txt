@@ -1,1 +1,4 @@
-# Benchmarks live in bench/ and are run by hand: see bench/README.md.
+# Benchmarks and studies, run by hand (never part of ctest): see bench/README.md.
+add_executable(heat_work_precision heat_work_precision.cpp)
+target_link_libraries(heat_work_precision PRIVATE thermosph_thermal)
+target_compile_definitions(heat_work_precision PRIVATE THERMOSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

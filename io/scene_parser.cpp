@@ -231,7 +231,8 @@ Material read_material(Reader& r, Physics physics, ThermalMaterial& thermal) {
   const bool mechanics = physics == Physics::Mechanics;
   const bool heat = physics == Physics::Thermal;
   m.name = r.string("name", std::nullopt);
-  m.density = r.positive("density", std::nullopt, "kg/m^3");
+  m.density = r.number("density", std::nullopt, "kg/m^3");
+  if (!(m.density > 0.0)) r.fail("density", Reader::num(m.density), "expected density > 0 (kg/m^3)");
   // Mechanical constants are required only by scenes that run mechanics.
   const std::optional<double> mech_default = mechanics ? std::nullopt : std::optional<double>(0.0);
   m.youngs_modulus = r.number("youngs_modulus", mech_default, "Pa");
@@ -432,6 +433,9 @@ Scene read_scene(const toml::table& doc, Source& src) {
     so.max_steps = th.integer("max_steps", 1'000'000, 1, 2'000'000'000);
     so.krylov_dimension = static_cast<int>(th.integer("krylov_dimension", 20, 1, 500));
     so.explicit_safety = th.in_range("explicit_safety", 0.9, 0.01, 1.0, "fraction of the stability limit");
+    so.setup_frequency = th.integer("setup_frequency", 20, 1, 100000);
+    so.delta_gamma_max = th.in_range("delta_gamma_max", 0.3, 0.01, 10.0, "fraction");
+    so.klu_ordering = static_cast<int>(th.integer("klu_ordering", 0, 0, 1));
     sc.thermal.mean = th.choice<ConductivityMean>("conductivity_mean", ConductivityMean::Harmonic,
                                                   {{"harmonic", ConductivityMean::Harmonic}, {"arithmetic", ConductivityMean::Arithmetic}});
     sc.thermal.eta = th.in_range("eta", 0.1, 1e-4, 1.0, "fraction of h");

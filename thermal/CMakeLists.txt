@@ -1,7 +1,7 @@
 # thermal/: the SPH conduction operator and boundary conditions (Eigen only);
 # thermal/solver/: CVODE + KLU, the only code that includes SUNDIALS.
 add_library(thermosph_thermal conduction_operator.cpp conduction_problem.cpp heat_integrator.cpp
-            solver/cvode_heat_integrator.cpp)
+            solver/cvode_heat_integrator.cpp solver/klu_timing.cpp)
 target_link_libraries(thermosph_thermal PUBLIC thermosph_sph
                       PRIVATE SUNDIALS::cvode SUNDIALS::sunlinsolklu SUNDIALS::sunlinsolspgmr
                               SUNDIALS::sunlinsolpcg SUNDIALS::sunmatrixsparse SUNDIALS::nvecserial)

@@ -84,5 +84,30 @@ with tempfile.TemporaryDirectory() as tmp:
     e2 = open(os.path.join(out2, "energy.csv")).read()
     check(e1 == e2, "two runs with the same thread count give identical energy.csv")
 
+    # 5. thermal-only scene: runs without mechanics, CVODE statistics in the summary,
+    # heat content only falls (cold edge + convection to a colder ambient), far past
+    # the explicit stability limit
+    out = os.path.join(tmp, "hp")
+    r = run(["run", os.path.join(cases, "heat_plate.toml"), "--out", out, "-q", "--set", "sph.resolution=0.4",
+             "--set", "output.interval=50"])
+    check(r.returncode == 0, "heat_plate (1600 particles) runs: " + r.stderr.strip()[:200])
+    s = json.load(open(os.path.join(out, "summary.json")))
+    check(s["solver"]["steps"] > 0 and s["solver"]["jacobian_evaluations"] > 0 and "KLU" in s["solver"]["name"],
+          "summary carries the CVODE statistics")
+    check(s["end_time_over_explicit_limit"] > 1000, "end time %.0f x the explicit limit" % s["end_time_over_explicit_limit"])
+    # forward Euler would need end_time_over_explicit_limit steps; BDF needs far fewer
+    # (134 measured at this coarse resolution, ratio 1139): a factor 5 margin.
+    check(s["solver"]["steps"] < 0.2 * s["end_time_over_explicit_limit"],
+          "CVODE steps %d vs %.0f explicit steps" % (s["solver"]["steps"], s["end_time_over_explicit_limit"]))
+    check(s["heat_content_J_per_m"]["final"] < s["heat_content_J_per_m"]["initial"], "the plate loses heat")
+    check(300.0 < s["temperature_K"]["max"] < 800.0, "the hot spot spread (max %.1f K)" % s["temperature_K"]["max"])
+    check(os.path.exists(os.path.join(out, "particles.pvd")), "thermal VTK series written")
+    # thermal keys in a mechanics scene are refused
+    bad = os.path.join(tmp, "bad2.toml")
+    with open(bad, "w") as f:
+        f.write(text + "\n[[thermal_bc]]\nkind = \"fixed\"\ntemperature = 300.0\n")
+    r = run(["run", bad, "--out", os.path.join(tmp, "bad2"), "-q"])
+    check(r.returncode == 2 and "thermal_bc" in r.stderr, "thermal keys in a mechanics scene exit 2: " + r.stderr.strip()[:160])
+
 print("%d failure(s)" % len(failures))
 sys.exit(1 if failures else 0)

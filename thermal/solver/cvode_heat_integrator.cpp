@@ -138,11 +138,14 @@ CvodeHeatIntegrator::CvodeHeatIntegrator(HeatSystem& system, const HeatSolverOpt
   check(CVodeSStolerances(cv, options.relative_tolerance, options.absolute_tolerance), "CVodeSStolerances");
   check(CVodeSetMaxOrd(cv, options.max_order), "CVodeSetMaxOrd");
   check(CVodeSetMaxNumSteps(cv, options.max_steps), "CVodeSetMaxNumSteps");
+  check(CVodeSetLSetupFrequency(cv, options.setup_frequency), "CVodeSetLSetupFrequency");
+  check(CVodeSetDeltaGammaMaxLSetup(cv, options.delta_gamma_max), "CVodeSetDeltaGammaMaxLSetup");
   if (options.kind == HeatSolverKind::CvodeKlu) {
     const SparseMatrixCsc& l = system.jacobian(t0, temperature);
     m.jacobian.reset(check_ptr(SUNSparseMatrix(n, n, std::max<sunindextype>(1, l.nonZeros()), CSC_MAT, ctx), "SUNSparseMatrix"));
     m.copy_matrix(l, m.jacobian.get());
     m.linear_solver.reset(check_ptr(SUNLinSol_KLU(m.state.get(), m.jacobian.get(), ctx), "SUNLinSol_KLU"));
+    check(SUNLinSol_KLUSetOrdering(m.linear_solver.get(), options.klu_ordering), "SUNLinSol_KLUSetOrdering");
     check(CVodeSetLinearSolver(cv, m.linear_solver.get(), m.jacobian.get()), "CVodeSetLinearSolver");
     check(CVodeSetJacFn(cv, Impl::jac), "CVodeSetJacFn");
   } else {

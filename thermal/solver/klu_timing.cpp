@@ -1,0 +1,70 @@
+#include "thermal/solver/klu_timing.hpp"
+
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_klu.h>
+#include <sunmatrix/sunmatrix_sparse.h>
+
+#include <algorithm>
+#include <chrono>
+#include <stdexcept>
+#include <string>
+
+namespace thermosph {
+
+namespace {
+void check(int flag, const char* call) {
+  if (flag != 0) throw std::runtime_error(std::string(call) + " failed with flag " + std::to_string(flag));
+}
+template <class T>
+T* check_ptr(T* p, const char* call) {
+  if (!p) throw std::runtime_error(std::string(call) + " returned NULL");
+  return p;
+}
+}  // namespace
+
+KluTiming time_klu(const SparseMatrixCsc& l, double gamma) {
+  using Clock = std::chrono::steady_clock;
+  SparseMatrixCsc a = -gamma * l;
+  for (int j = 0; j < a.outerSize(); ++j) a.coeffRef(j, j) += 1.0;  // diagonal is in the pattern
+  a.makeCompressed();
+  const sunindextype n = a.rows(), nnz = a.nonZeros();
+  SUNContext ctx = nullptr;
+  check(SUNContext_Create(nullptr, &ctx), "SUNContext_Create");
+  // RAII for the handles of this short function: release in reverse order on every path.
+  struct Handles {
+    SUNContext ctx;
+    N_Vector x = nullptr, b = nullptr;
+    SUNMatrix m = nullptr;
+    SUNLinearSolver s = nullptr;
+    ~Handles() {
+      if (s) SUNLinSolFree(s);
+      if (m) SUNMatDestroy(m);
+      if (b) N_VDestroy(b);
+      if (x) N_VDestroy(x);
+      SUNContext_Free(&ctx);
+    }
+  } h{ctx};
+  h.x = check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial");
+  h.b = check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial");
+  N_VConst(1.0, h.b);
+  h.m = check_ptr(SUNSparseMatrix(n, n, nnz, CSC_MAT, ctx), "SUNSparseMatrix");
+  std::copy(a.outerIndexPtr(), a.outerIndexPtr() + n + 1, SUNSparseMatrix_IndexPointers(h.m));
+  std::copy(a.innerIndexPtr(), a.innerIndexPtr() + nnz, SUNSparseMatrix_IndexValues(h.m));
+  std::copy(a.valuePtr(), a.valuePtr() + nnz, SUNSparseMatrix_Data(h.m));
+  h.s = check_ptr(SUNLinSol_KLU(h.x, h.m, ctx), "SUNLinSol_KLU");
+  check(SUNLinSolInitialize(h.s), "SUNLinSolInitialize");
+  KluTiming t;
+  auto t0 = Clock::now();
+  check(SUNLinSolSetup(h.s, h.m), "SUNLinSolSetup (first)");
+  t.first_setup_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  t0 = Clock::now();
+  check(SUNLinSolSetup(h.s, h.m), "SUNLinSolSetup (refactor)");
+  t.refactor_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  t0 = Clock::now();
+  check(SUNLinSolSolve(h.s, h.m, h.x, h.b, 0.0), "SUNLinSolSolve");
+  t.solve_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  return t;
+}
+
+}  // namespace thermosph

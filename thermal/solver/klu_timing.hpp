@@ -1,0 +1,17 @@
+#pragma once
+// Timing of KLU on the Newton matrix I - gamma L of a conduction operator (for
+// bench/): the first setup (symbolic analysis + numeric factorisation) and a
+// numeric refactorisation with the same pattern.
+#include "thermal/conduction_operator.hpp"
+
+namespace thermosph {
+
+struct KluTiming {
+  double first_setup_s = 0.0;   ///< symbolic + numeric
+  double refactor_s = 0.0;      ///< numeric only, same pattern
+  double solve_s = 0.0;         ///< one forward/backward solve
+};
+
+KluTiming time_klu(const SparseMatrixCsc& l, double gamma);
+
+}  // namespace thermosph
