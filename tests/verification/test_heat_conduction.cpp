@@ -395,3 +395,32 @@ TEST(HeatConduction, TemperatureDependentConductivityRefreshesTheJacobian) {
   EXPECT_LT(worst, 2e-3);
   EXPECT_GT(integ->stats().jacobian_evaluations, 1);
 }
+
+TEST(HeatConduction, PrescribedFluxAddsHeatAtTheExactRate) {
+  // 1D rod, flux q into the particle at x = 0 (surface length 1 per unit area),
+  // insulated at x = 1: d/dt sum m c T = q exactly; at late times the profile is
+  // the quadratic T(x,t) = q t/(rho c L) + q/(k) (x^2/(2L) - x + L/3) + T0.
+  const double q = 500.0, k = 10.0, rho = 100.0, c = 2.0, length = 1.0;
+  auto p = lattice<1>({50}, {length}, {k, rho, c});
+  p.walls = {wall<1>(1.0, 0, -1.0, 0.0, true)};
+  std::vector<double> t(50, 300.0);
+  p.boundary.resize(50);
+  p.boundary.flux[0] = q;
+  p.boundary.surface_length[0] = 1.0;
+  p.setup(t);
+  const double e0 = p.heat_content(t.data());
+  auto integ = make_heat_integrator(p, tight(), 0.0, t.data());
+  const double time = 100.0;  // 20 diffusion times L^2/alpha
+  integ->advance_to(time, t.data());
+  EXPECT_NEAR((p.heat_content(t.data()) - e0) / (q * time), 1.0, 1e-9);
+  double worst = 0.0;
+  for (int j = 0; j < 50; ++j) {
+    const double x = p.position[j][0];
+    const double ex = 300.0 + q * time / (rho * c * length) + q / k * (x * x / (2 * length) - x + length / 3);
+    worst = std::max(worst, std::abs(t[j] - ex));
+  }
+  std::printf("flux: max error %.3e K of a %.1f K profile\n", worst, q / k * length / 2);
+  // The flux enters through the first particle, not at x = 0: O(dx) offset of the
+  // profile near the heated end (dx = 0.02 of a 25 K profile).
+  EXPECT_LT(worst, 0.03 * q / k * length / 2);
+}
