@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Benchmarks and studies of the seed cases (never part of ctest).
 
-usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick] [--resolution-only]  -> bench/results/*.csv
+usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick] [--resolution-only] [--pysph-only]  -> bench/results/*.csv
 
 - speed: both seed cases on 1 and 2 threads, OMP wait policy thermosph's default
   (passive) and active, best and median of 3,
@@ -52,7 +52,8 @@ def run_case(case, threads, policy, sets=(), load=False):
 
 
 rows = []
-for case in ([] if "--resolution-only" in sys.argv else ["bar_wall", "two_bars"]):
+only = "--resolution-only" in sys.argv or "--pysph-only" in sys.argv
+for case in ([] if only else ["bar_wall", "two_bars"]):
     for load in [False, True]:
         for policy in ["default", "active"]:
             for threads in [1, 2]:
@@ -71,7 +72,7 @@ if rows:
         w.writerows(rows)
 
 res = []
-for r in ([0.5, 1.0] if quick else [0.5, 1.0, 2.0]):
+for r in ([] if "--pysph-only" in sys.argv else [0.5, 1.0] if quick else [0.5, 1.0, 2.0]):
     s = run_case("bar_wall", 2, "default", sets=["sph.resolution=%g" % r, "output.vtk=false"])
     b = s["bodies"][0]
     res.append(dict(resolution=r, particles=s["particles"], steps=s["steps"], wall_s=round(s["wall_time_s"], 2),
@@ -82,27 +83,34 @@ for r in ([0.5, 1.0] if quick else [0.5, 1.0, 2.0]):
                     centre_eps_p=round(s["centre_eps_p"], 4), corner_eps_p=round(s["corner_eps_p"], 4),
                     energy_drift=round(s["max_abs_energy_drift"], 5)))
     print(res[-1], flush=True)
-with open(os.path.join(OUT, "resolution_bar_wall.csv"), "w", newline="") as f:
-    w = csv.DictWriter(f, fieldnames=res[0].keys())
-    w.writeheader()
-    w.writerows(res)
+if res:
+    with open(os.path.join(OUT, "resolution_bar_wall.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=res[0].keys())
+        w.writeheader()
+        w.writerows(res)
 
-if "--pysph" in sys.argv:
+if "--pysph" in sys.argv or "--pysph-only" in sys.argv:
     peer = os.path.join(ROOT, "..", "shared", "peers", "pysph_wall.py")
     with tempfile.TemporaryDirectory() as d:
         tf = "5e-6"
-        # first call compiles (cached afterwards); time the second
-        for attempt in range(2):
+        # first call compiles (cached afterwards); then best of 3 timed runs, like ours
+        times = []
+        for attempt in range(4):
             t0 = time.time()
             r = subprocess.run(["/usr/bin/python3", peer, "--model", "j2", "--tf", tf, "--disable-output", "-d", d],
                                capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
             elapsed = time.time() - t0
-        took = [l for l in r.stdout.splitlines() if "Run took" in l]
-        secs = float(took[-1].split()[2]) if took else elapsed
+            took = [l for l in r.stdout.splitlines() if "Run took" in l]
+            if attempt > 0:
+                times.append(float(took[-1].split()[2]) if took else elapsed)
+        secs = min(times)
         steps = round(float(tf) / 1e-8)
         ps = 5017 * steps / secs
-    ours = run_case("bar_wall", 1, "default", sets=["scene.end_time=" + tf])
-    ours2 = run_case("bar_wall", 2, "default", sets=["scene.end_time=" + tf])
+    # like for like: PySPH runs with --disable-output, so thermosph writes no VTK here
+    # (history/energy tables are still written); best of 3
+    same = ["scene.end_time=" + tf, "output.vtk=false"]
+    ours = min((run_case("bar_wall", 1, "default", sets=same) for _ in range(3)), key=lambda r: r["wall_time_s"])
+    ours2 = min((run_case("bar_wall", 2, "default", sets=same) for _ in range(3)), key=lambda r: r["wall_time_s"])
     row = dict(pysph_particles=5017, pysph_steps=steps, pysph_s=round(secs, 2), pysph_particle_steps_per_s=round(ps),
                thermosph_particles=ours["particles"], thermosph_steps=ours["steps"], thermosph_s=round(ours["wall_time_s"], 2),
                thermosph_particle_steps_per_s=round(ours["particle_steps_per_second"]),

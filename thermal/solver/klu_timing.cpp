@@ -23,7 +23,7 @@ T* check_ptr(T* p, const char* call) {
 }
 }  // namespace
 
-KluTiming time_klu(const SparseMatrixCsc& l, double gamma) {
+KluTiming time_klu(const SparseMatrixCsc& l, double gamma, int ordering) {
   using Clock = std::chrono::steady_clock;
   SparseMatrixCsc a = -gamma * l;
   for (int j = 0; j < a.outerSize(); ++j) a.coeffRef(j, j) += 1.0;  // diagonal is in the pattern
@@ -53,6 +53,7 @@ KluTiming time_klu(const SparseMatrixCsc& l, double gamma) {
   std::copy(a.innerIndexPtr(), a.innerIndexPtr() + nnz, SUNSparseMatrix_IndexValues(h.m));
   std::copy(a.valuePtr(), a.valuePtr() + nnz, SUNSparseMatrix_Data(h.m));
   h.s = check_ptr(SUNLinSol_KLU(h.x, h.m, ctx), "SUNLinSol_KLU");
+  check(SUNLinSol_KLUSetOrdering(h.s, ordering), "SUNLinSol_KLUSetOrdering");
   check(SUNLinSolInitialize(h.s), "SUNLinSolInitialize");
   KluTiming t;
   auto t0 = Clock::now();

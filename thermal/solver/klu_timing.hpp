@@ -12,6 +12,7 @@ struct KluTiming {
   double solve_s = 0.0;         ///< one forward/backward solve
 };
 
-KluTiming time_klu(const SparseMatrixCsc& l, double gamma);
+/// `ordering`: KLU's fill-reducing ordering, 0 AMD (default), 1 COLAMD, 2 natural.
+KluTiming time_klu(const SparseMatrixCsc& l, double gamma, int ordering = 0);
 
 }  // namespace thermosph
