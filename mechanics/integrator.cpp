@@ -52,6 +52,20 @@ void drift(MechanicsState<D>& s) {
   ++s.step;
 }
 
+namespace {
+// The stable step of one particle: min(cfl h/(c + |v|), cfl_a sqrt(h/|a|)).
+struct StableStep {
+  const MechanicsOptions& o;
+  template <int D>
+  double operator()(double h, double c, const Vec<D>& v, const Vec<D>& a) const {
+    double local = o.cfl * h / (c + v.norm());
+    const double an = a.norm();
+    if (an > 0.0) local = std::min(local, o.cfl_acceleration * std::sqrt(h / an));
+    return local;
+  }
+};
+}  // namespace
+
 template <int D>
 void compute_time_step(MechanicsState<D>& s) {
   const auto& p = s.particles;
@@ -60,14 +74,10 @@ void compute_time_step(MechanicsState<D>& s) {
   const auto& c = p.template get<Field::SoundSpeed>();
   const auto& h = p.template get<Field::SmoothingLength>();
   const int n = p.real_count();
+  const StableStep step{s.options};
   double dt = std::numeric_limits<double>::infinity();
 #pragma omp parallel for schedule(static) reduction(min : dt) if (n > streaming_parallel_min)
-  for (int j = 0; j < n; ++j) {
-    double local = s.options.cfl * h[j] / (c[j] + v[j].norm());
-    const double an = a[j].norm();
-    if (an > 0.0) local = std::min(local, s.options.cfl_acceleration * std::sqrt(h[j] / an));
-    dt = std::min(dt, local);
-  }
+  for (int j = 0; j < n; ++j) dt = std::min(dt, step(h[j], c[j], v[j], a[j]));
   s.dt = dt;  // min is order-independent: reproducible
 }
 
@@ -113,9 +123,9 @@ void check_health(MechanicsState<D>& s) {
     const auto& a = p.template get<Field::Acceleration>();
     int worst = 0;
     double worst_dt = std::numeric_limits<double>::infinity();
+    const StableStep step{s.options};
     for (int j = 0; j < n; ++j) {
-      double local = s.options.cfl * h[j] / (c[j] + v[j].norm());
-      if (a[j].norm() > 0) local = std::min(local, s.options.cfl_acceleration * std::sqrt(h[j] / a[j].norm()));
+      const double local = step(h[j], c[j], v[j], a[j]);
       if (local < worst_dt) { worst_dt = local; worst = j; }
     }
     msg << " (limited by particle id " << (n > 0 ? id[worst] : -1) << ")";

@@ -57,6 +57,12 @@ with tempfile.TemporaryDirectory() as tmp:
     s = json.load(open(os.path.join(out, "summary.json")))
     check(s["status"] == "unstable", "summary says unstable")
 
+    # dt below the floor: also exit 3, naming the particle that limits the step
+    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", os.path.join(tmp, "floor"), "-q",
+             "--set", "mechanics.dt_floor=1.0"])
+    check(r.returncode == 3 and "fell below the floor" in r.stderr and "limited by particle id" in r.stderr,
+          "dt floor exits 3 and names the limiting particle: " + r.stderr.strip()[:160])
+
     # 3. small bar_wall against the stored observables
     out = os.path.join(tmp, "bw")
     r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q",
