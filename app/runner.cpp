@@ -14,6 +14,7 @@
 
 #include "app/build_state.hpp"
 #include "app/thermal_run.hpp"
+#include "app/run_summary.hpp"
 #include "io/atomic_file.hpp"
 #include "io/scene.hpp"
 #include "io/vtk_output.hpp"
@@ -227,14 +228,7 @@ int run_scene(const RunOptions& opt) {
   progress.done();
   const double wall = std::chrono::duration<double>(Clock::now() - wall_start).count();
 
-  nlohmann::json summary;
-  summary["thermosph_version"] = THERMOSPH_VERSION;
-  summary["scene"] = scene.name;
-  summary["scene_file"] = scene.file;
-  summary["overrides"] = opt.overrides;
-  summary["status"] = status;
-  if (!message.empty()) summary["message"] = message;
-  summary["model"] = "2D plane strain";
+  nlohmann::json summary = summary_header(scene, opt, status, message, "2D plane strain");
   summary["particles"] = state.particles.real_count();
   summary["steps"] = state.step;
   summary["simulated_time_s"] = state.time;

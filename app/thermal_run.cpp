@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "app/run_summary.hpp"
 #include "io/atomic_file.hpp"
 #include "io/vtk_output.hpp"
 #include "sph/errors.hpp"
@@ -219,14 +220,7 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
     code = 3;
   }
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
-  nlohmann::json s;
-  s["thermosph_version"] = THERMOSPH_VERSION;
-  s["scene"] = scene.name;
-  s["scene_file"] = scene.file;
-  s["overrides"] = opt.overrides;
-  s["status"] = status;
-  if (!message.empty()) s["message"] = message;
-  s["model"] = "2D heat conduction (per unit depth), particles fixed";
+  nlohmann::json s = summary_header(scene, opt, status, message, "2D heat conduction (per unit depth), particles fixed");
   s["particles"] = n;
   s["simulated_time_s"] = t;
   s["wall_time_s"] = wall;
