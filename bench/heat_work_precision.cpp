@@ -79,13 +79,14 @@ int main(int argc, char** argv) {
   for (int nx : {32, 64, 128, 256}) {
     if (skip_wp) break;
     const int ny = nx / 4;
-    struct Run { HeatSolverKind kind; double tol; const char* name; };
+    struct Run { HeatSolverKind kind; double tol; const char* name; bool jacobi = false; };
     std::vector<Run> runs;
     const bool big = nx == 256;
     for (double tol : {1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9})
       if (!big || tol == 1e-3 || tol == 1e-5 || tol == 1e-7) runs.push_back({HeatSolverKind::CvodeKlu, tol, "cvode_klu"});
     for (double tol : {1e-3, 1e-5, 1e-7})
       if (!big) runs.push_back({HeatSolverKind::CvodeSpgmr, tol, "cvode_spgmr"});
+    for (double tol : {1e-3, 1e-5, 1e-7}) runs.push_back({HeatSolverKind::CvodePcg, tol, "cvode_pcg_jacobi", true});
     for (double safety : {0.9, 0.45, 0.225})
       if (!big || safety == 0.9) runs.push_back({HeatSolverKind::Explicit, safety, "explicit"});
     // Reference with the same spatial operator: KLU at rtol 1e-11 (isolates the
@@ -109,6 +110,7 @@ int main(int argc, char** argv) {
       o.relative_tolerance = r.kind == HeatSolverKind::Explicit ? 1e-6 : r.tol;
       o.absolute_tolerance = r.kind == HeatSolverKind::Explicit ? 1e-8 : 1e-2 * r.tol;
       if (r.kind == HeatSolverKind::Explicit) o.explicit_safety = r.tol;
+      o.jacobi_preconditioner = r.jacobi;
       o.max_steps = 100'000'000;
       const auto t0 = Clock::now();
       auto integ = make_heat_integrator(p, o, 0.0, t.data());

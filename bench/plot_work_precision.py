@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt
 
 here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
 rows = list(csv.DictReader(open(os.path.join(here, "heat_work_precision.csv"))))
-colours = {"cvode_klu": "tab:blue", "cvode_spgmr": "tab:green", "explicit": "tab:red"}
+colours = {"cvode_klu": "tab:blue", "cvode_spgmr": "tab:green", "cvode_pcg_jacobi": "tab:purple", "explicit": "tab:red"}
 markers = {"32": "o", "64": "s", "128": "^", "256": "D"}
 fig, ax = plt.subplots(1, 2, figsize=(12, 4.8))
 for solver in colours:

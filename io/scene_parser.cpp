@@ -436,6 +436,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
     so.setup_frequency = th.integer("setup_frequency", 20, 1, 100000);
     so.delta_gamma_max = th.in_range("delta_gamma_max", 0.3, 0.01, 10.0, "fraction");
     so.klu_ordering = static_cast<int>(th.integer("klu_ordering", 0, 0, 1));
+    so.jacobi_preconditioner = th.choice<bool>("preconditioner", true, {{"jacobi", true}, {"none", false}});
     sc.thermal.mean = th.choice<ConductivityMean>("conductivity_mean", ConductivityMean::Harmonic,
                                                   {{"harmonic", ConductivityMean::Harmonic}, {"arithmetic", ConductivityMean::Arithmetic}});
     sc.thermal.eta = th.in_range("eta", 0.1, 1e-4, 1.0, "fraction of h");

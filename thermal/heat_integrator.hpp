@@ -35,6 +35,7 @@ struct HeatSolverOptions {
   long setup_frequency = 20;         ///< CVODE: refactor I - gamma J at least every N steps (CVODE default 20)
   double delta_gamma_max = 0.3;      ///< CVODE: refactor when gamma changed by more than this fraction (default 0.3)
   int klu_ordering = 0;              ///< KLU fill-reducing ordering: 0 AMD, 1 COLAMD
+  bool jacobi_preconditioner = true; ///< Krylov solvers: precondition with diag(I - gamma L)^-1
 };
 
 /// Solver statistics, as CVODE counts them (the explicit integrator fills steps and rhs).

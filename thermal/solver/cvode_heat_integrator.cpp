@@ -112,6 +112,40 @@ struct CvodeHeatIntegrator::Impl {
     }
   }
 
+  // Jacobi preconditioner P = diag(I - gamma J): setup stores the diagonal of J,
+  // solve divides by 1 - gamma J_jj. Cheap, linear in the particles, and enough
+  // for these diagonally dominant M-matrices.
+  std::vector<double> jacobian_diagonal;
+  static int precondition_setup(realtype t, N_Vector y, N_Vector, booleantype jok, booleantype* jcur, realtype,
+                                void* user) {
+    auto* self = static_cast<Impl*>(user);
+    try {
+      if (!jok || self->jacobian_diagonal.empty()) {
+        const SparseMatrixCsc& l = self->system.jacobian(t, N_VGetArrayPointer(y));
+        self->jacobian_diagonal.assign(l.rows(), 0.0);
+        for (int j = 0; j < l.outerSize(); ++j)
+          for (SparseMatrixCsc::InnerIterator it(l, j); it; ++it)
+            if (it.row() == j) self->jacobian_diagonal[j] = it.value();
+        *jcur = SUNTRUE;
+      } else {
+        *jcur = SUNFALSE;
+      }
+      return 0;
+    } catch (...) {
+      self->callback_error = std::current_exception();
+      return -1;
+    }
+  }
+  static int precondition_solve(realtype, N_Vector, N_Vector, N_Vector r, N_Vector z, realtype gamma, realtype, int,
+                                void* user) {
+    auto* self = static_cast<Impl*>(user);
+    const double* rr = N_VGetArrayPointer(r);
+    double* zz = N_VGetArrayPointer(z);
+    const std::size_t n = self->jacobian_diagonal.size();
+    for (std::size_t j = 0; j < n; ++j) zz[j] = rr[j] / (1.0 - gamma * self->jacobian_diagonal[j]);
+    return 0;
+  }
+
   void rethrow_callback_error() {
     if (callback_error) {
       auto e = callback_error;
@@ -150,12 +184,15 @@ CvodeHeatIntegrator::CvodeHeatIntegrator(HeatSystem& system, const HeatSolverOpt
     check(CVodeSetJacFn(cv, Impl::jac), "CVodeSetJacFn");
   } else {
     const int maxl = options.krylov_dimension;
+    const int prec = options.jacobi_preconditioner ? SUN_PREC_LEFT : SUN_PREC_NONE;
     if (options.kind == HeatSolverKind::CvodeSpgmr)
-      m.linear_solver.reset(check_ptr(SUNLinSol_SPGMR(m.state.get(), SUN_PREC_NONE, maxl, ctx), "SUNLinSol_SPGMR"));
+      m.linear_solver.reset(check_ptr(SUNLinSol_SPGMR(m.state.get(), prec, maxl, ctx), "SUNLinSol_SPGMR"));
     else
-      m.linear_solver.reset(check_ptr(SUNLinSol_PCG(m.state.get(), SUN_PREC_NONE, maxl, ctx), "SUNLinSol_PCG"));
+      m.linear_solver.reset(check_ptr(SUNLinSol_PCG(m.state.get(), prec, maxl, ctx), "SUNLinSol_PCG"));
     check(CVodeSetLinearSolver(cv, m.linear_solver.get(), nullptr), "CVodeSetLinearSolver");
     check(CVodeSetJacTimes(cv, nullptr, Impl::jtimes), "CVodeSetJacTimes");
+    if (options.jacobi_preconditioner)
+      check(CVodeSetPreconditioner(cv, Impl::precondition_setup, Impl::precondition_solve), "CVodeSetPreconditioner");
   }
   m.t = t0;
 }
@@ -216,8 +253,12 @@ HeatSolverStats CvodeHeatIntegrator::stats() const {
 std::string CvodeHeatIntegrator::name() const {
   switch (impl_->options.kind) {
     case HeatSolverKind::CvodeKlu: return "CVODE BDF + Newton + KLU (sparse direct)";
-    case HeatSolverKind::CvodeSpgmr: return "CVODE BDF + Newton + SPGMR (matrix-free Krylov)";
-    case HeatSolverKind::CvodePcg: return "CVODE BDF + Newton + PCG (matrix-free Krylov)";
+    case HeatSolverKind::CvodeSpgmr:
+      return impl_->options.jacobi_preconditioner ? "CVODE BDF + Newton + SPGMR (matrix-free, Jacobi-preconditioned)"
+                                                  : "CVODE BDF + Newton + SPGMR (matrix-free)";
+    case HeatSolverKind::CvodePcg:
+      return impl_->options.jacobi_preconditioner ? "CVODE BDF + Newton + PCG (matrix-free, Jacobi-preconditioned)"
+                                                  : "CVODE BDF + Newton + PCG (matrix-free)";
     default: return "CVODE";
   }
 }
