@@ -139,7 +139,8 @@ int main(int argc, char** argv) {
 
   // Assembly and factorisation cost per particle (square 2D lattices).
   std::ofstream sc(out_dir + "/heat_scaling.csv");
-  sc << "particles,nonzeros,neighbour_build_s,kernel_s,assembly_s,klu_first_setup_s,klu_refactor_s,klu_solve_s\n";
+  sc << "particles,nonzeros,neighbour_build_s,kernel_s,assembly_s,klu_first_setup_s,klu_refactor_s,klu_solve_s,"
+        "pcg_jacobi_solve_s,pcg_iterations\n";
   for (long n : {10'000L, 100'000L, 1'000'000L}) {
     if (n > scaling_max) break;
     const int side = static_cast<int>(std::lround(std::sqrt(static_cast<double>(n))));
@@ -180,8 +181,12 @@ int main(int argc, char** argv) {
     const double gamma = 1e3 * dx * dx;  // a BDF step far beyond the explicit limit
     KluTiming k{-1, -1, -1};            // -1: not measured (KLU fill grows too fast, see README)
     if (side * side <= klu_max) k = time_klu(op.matrix(), gamma);
+    const KrylovTiming pcg = time_jacobi_pcg(op.matrix(), gamma, 1e-8);
     sc << side * side << ',' << op.matrix().nonZeros() << ',' << t_list << ',' << t_kernel << ',' << t_assembly << ','
-       << k.first_setup_s << ',' << k.refactor_s << ',' << k.solve_s << '\n';
+       << k.first_setup_s << ',' << k.refactor_s << ',' << k.solve_s << ',' << pcg.solve_s << ',' << pcg.iterations << '\n';
+    sc.flush();
+    std::printf("N=%8d Jacobi-PCG solve %.4f s, %d iterations (%.1f ns per particle and iteration)\n", side * side,
+                pcg.solve_s, pcg.iterations, 1e9 * pcg.solve_s / (side * side) / std::max(1, pcg.iterations));
     std::printf("N=%8d nnz=%9ld  list %.3f s  kernel %.3f s  assembly %.3f s  KLU first %.3f s  refactor %.3f s  solve %.3f s"
                 "  | per particle: assembly %.1f ns, KLU refactor %.2f us\n",
                 side * side, static_cast<long>(op.matrix().nonZeros()), t_list, t_kernel, t_assembly, k.first_setup_s,

@@ -15,4 +15,13 @@ struct KluTiming {
 /// `ordering`: KLU's fill-reducing ordering, 0 AMD (default), 1 COLAMD, 2 natural.
 KluTiming time_klu(const SparseMatrixCsc& l, double gamma, int ordering = 0);
 
+struct KrylovTiming {
+  double solve_s = 0.0;  ///< one solve of (I - gamma L) x = b to the relative residual `tolerance`
+  int iterations = 0;
+};
+
+/// Jacobi-preconditioned PCG (SUNDIALS) on I - gamma L, matrix-free (L applied as
+/// a sparse product). L must be symmetric (one material, uniform m c).
+KrylovTiming time_jacobi_pcg(const SparseMatrixCsc& l, double gamma, double tolerance);
+
 }  // namespace thermosph
