@@ -93,12 +93,11 @@ void ConductionOperator<D>::assemble(const NeighbourList& list, const PairKernel
         values[pos++] = fixed(k) ? 0.0 : -a_kj;
         diag += a_jk;
       } else {
-        // Mirror wall. Dirichlet: T_g = 2 T_w - T_p, so a_jg (T_j - T_g) =
-        // a_jg T_j + a_jg T_p - 2 a_jg T_w. Insulated: T_g = T_p, a_jg T_j - a_jg T_p.
-        // The T_p part is in column p (added below, after this pass); T_w goes to b.
+        // Mirror particle, T_g = s T_p + o: a_jg (T_j - T_g) = a_jg T_j - s a_jg T_p
+        // - a_jg o. The T_p part is in column p (added below, after this pass);
+        // the offset goes to b (Dirichlet: s = -1, o = 2 T_w; insulated: s = 1, o = 0).
         diag += a_jk;
-        const ThermalWall<D>& wall = (*in.walls)[(*in.ghost_wall)[k - n]];
-        if (!wall.insulated) bj -= 2.0 * a_jk * wall.temperature;
+        bj -= a_jk * (*in.ghost_offset)[k - n];
       }
     }
     if (bc) {
@@ -133,7 +132,7 @@ void ConductionOperator<D>::assemble(const NeighbourList& list, const PairKernel
           if (it == last || *it != j) throw std::logic_error("conduction operator: mirror parent outside the pattern");
           where = it - rows;
         }
-        values[where] += (*in.walls)[(*in.ghost_wall)[g - n]].insulated ? -a_jg : a_jg;
+        values[where] -= (*in.ghost_sign)[g - n] * a_jg;
       }
     }
   }

@@ -12,7 +12,8 @@
 //
 // Boundary conditions change rows (see ThermalBoundary): fixed-temperature
 // particles get an empty row; mirror (ghost) walls add T_g = 2 T_wall - T_parent
-// (second-order Dirichlet) or T_g = T_parent (insulated); convection h (T - T_inf)
+// (second-order Dirichlet) or T_g = T_parent (insulated), and where two walls meet,
+// the doubly mirrored particle with the composed rule; convection h (T - T_inf)
 // and a prescribed flux act on a surface particle's row and b through its surface
 // length (per unit depth in 2D). Ghost rows carry their parent's h (positions and h
 // arrays span all rows); mass, density, conductivity and heat of a ghost are read
@@ -73,8 +74,10 @@ class ConductionOperator {
     const std::vector<double>* specific_heat = nullptr;  ///< J/kg/K
     const std::vector<double>* source = nullptr;         ///< specific heat source s, W/kg (optional)
     const std::vector<int>* ghost_parent = nullptr;      ///< for rows >= n: the mirrored particle
-    const std::vector<int>* ghost_wall = nullptr;        ///< and its Dirichlet wall
-    const std::vector<ThermalWall<D>>* walls = nullptr;
+    /// Ghost temperature T_g = sign T_parent + offset (mirror through a Dirichlet
+    /// wall: -1, 2 T_w; insulated: +1, 0; through two walls at a corner: composed).
+    const std::vector<double>* ghost_sign = nullptr;
+    const std::vector<double>* ghost_offset = nullptr;
     const ThermalBoundary* boundary = nullptr;
   };
 

@@ -1,6 +1,7 @@
 #include "thermal/conduction_problem.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace thermosph {
@@ -20,20 +21,46 @@ void ConductionProblem<D>::setup(const std::vector<double>& temperature) {
   const double radius = support * h_max;
   // Mirror particles: the ghost of a particle at distance d lies d behind the wall,
   // so it is within reach of some real particle whenever d < the support radius.
+  // Where two non-parallel walls meet, the particle mirrored through both (a corner
+  // ghost) is added too, with the composed temperature rule; without it corner
+  // particles see a cut kernel.
   all_position_.assign(position.begin(), position.end());
   all_h_.assign(smoothing_length.begin(), smoothing_length.end());
   ghost_parent_.clear();
-  ghost_wall_.clear();
-  for (int w = 0; w < static_cast<int>(walls.size()); ++w)
-    for (int j = 0; j < n; ++j) {
+  ghost_sign_.clear();
+  ghost_offset_.clear();
+  auto rule = [&](int w, double& sign, double& offset) {  // T -> sign T + offset through wall w
+    sign = walls[w].insulated ? 1.0 : -1.0;
+    offset = walls[w].insulated ? 0.0 : 2.0 * walls[w].temperature;
+  };
+  auto mirror = [&](const Vec<D>& x, int w) {
+    return Vec<D>(x - 2.0 * (x - walls[w].point).dot(walls[w].normal) * walls[w].normal);
+  };
+  const int nw = static_cast<int>(walls.size());
+  for (int j = 0; j < n; ++j) {
+    for (int w = 0; w < nw; ++w) {
       const double d = (position[j] - walls[w].point).dot(walls[w].normal);
-      if (d < radius) {
-        all_position_.push_back(position[j] - 2.0 * d * walls[w].normal);
+      if (d >= radius) continue;
+      double s, o;
+      rule(w, s, o);
+      all_position_.push_back(mirror(position[j], w));
+      all_h_.push_back(smoothing_length[j]);
+      ghost_parent_.push_back(j);
+      ghost_sign_.push_back(s);
+      ghost_offset_.push_back(o);
+      for (int v = w + 1; v < nw; ++v) {
+        const double dv = (position[j] - walls[v].point).dot(walls[v].normal);
+        if (dv >= radius || std::abs(walls[w].normal.dot(walls[v].normal)) > 0.999) continue;
+        double s2, o2;
+        rule(v, s2, o2);
+        all_position_.push_back(mirror(mirror(position[j], w), v));
         all_h_.push_back(smoothing_length[j]);
         ghost_parent_.push_back(j);
-        ghost_wall_.push_back(w);
+        ghost_sign_.push_back(s * s2);      // T_gg = s2 (s T_p + o) + o2
+        ghost_offset_.push_back(s2 * o + o2);
       }
     }
+  }
   build_neighbour_list<D>(all_position_, n, radius * (1.0 + 1e-12), list_);
   evaluate_pair_kernel<D>(kernel, all_position_, all_h_, list_, kernel_);
   update_coefficients(temperature.data());
@@ -66,8 +93,8 @@ void ConductionProblem<D>::assemble() {
   in.specific_heat = &c_now_;
   in.source = &source;
   in.ghost_parent = &ghost_parent_;
-  in.ghost_wall = &ghost_wall_;
-  in.walls = &walls;
+  in.ghost_sign = &ghost_sign_;
+  in.ghost_offset = &ghost_offset_;
   in.boundary = &boundary;
   operator_.assemble(list_, kernel_, in);
 }

@@ -64,7 +64,8 @@ class ConductionProblem final : public HeatSystem {
   PairKernel<D> kernel_;
   Array<Vec<D>> all_position_;
   std::vector<double> all_h_;
-  std::vector<int> ghost_parent_, ghost_wall_;
+  std::vector<int> ghost_parent_;
+  std::vector<double> ghost_sign_, ghost_offset_;
   std::vector<double> k_now_, c_now_;
 };
 

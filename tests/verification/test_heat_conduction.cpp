@@ -122,11 +122,11 @@ TEST(HeatConduction, SlabFourierSeries2DWithInsulatedSides) {
     e2 += err * err;
   }
   std::printf("2D slab: RMS error %.3e, max %.3e (amplitude %.3f)\n", std::sqrt(e2 / n), worst, std::exp(-pi * pi * 0.05));
-  // RMS as in 1D at this dx (2.1e-4 for N = 40) within a factor 3; the max sits in the
-  // four corners where a Dirichlet and an insulated wall meet: corner particles have
-  // no mirror-of-mirror neighbours (a known limit), measured 4.1e-3.
-  EXPECT_LT(std::sqrt(e2 / n), 6.5e-4);
-  EXPECT_LT(worst, 6e-3);
+  // The same error as in 1D at this dx (RMS 2.1e-4 for N = 40): measured RMS 1.8e-4,
+  // max 2.6e-4. Without the corner (doubly mirrored) particles the four corners where
+  // a Dirichlet and an insulated wall meet had a max error of 4.1e-3.
+  EXPECT_LT(std::sqrt(e2 / n), 2.5e-4);
+  EXPECT_LT(worst, 4e-4);
 }
 
 TEST(HeatConduction, GaussianPulseSpreadsAsTheExactSolution2D) {
@@ -321,6 +321,7 @@ TEST(HeatConduction, DisorderedParticlesKeepTheErrorBounded) {
   };
   const double e0 = run(0.0), e10 = run(0.1), e20 = run(0.2);
   std::printf("disorder: RMS error %.3e (lattice), %.3e (10%%), %.3e (20%%) of amplitude 0.61\n", e0, e10, e20);
+  EXPECT_LT(e0, 2.5e-4);
   EXPECT_LT(e10, 0.02);
   EXPECT_LT(e20, 0.04);
 }
