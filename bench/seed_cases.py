@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Benchmarks and studies of the seed cases (never part of ctest).
 
-usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick] [--resolution-only] [--pysph-only]  -> bench/results/*.csv
+usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick] [--resolution-only] [--pysph-only] [--speed-only]  -> bench/results/*.csv
 
 - speed: both seed cases on 1 and 2 threads, OMP wait policy thermosph's default
   (passive) and active, best and median of 3,
@@ -72,7 +72,7 @@ if rows:
         w.writerows(rows)
 
 res = []
-for r in ([] if "--pysph-only" in sys.argv else [0.5, 1.0] if quick else [0.5, 1.0, 2.0]):
+for r in ([] if "--pysph-only" in sys.argv or "--speed-only" in sys.argv else [0.5, 1.0] if quick else [0.5, 1.0, 2.0]):
     s = run_case("bar_wall", 2, "default", sets=["sph.resolution=%g" % r, "output.vtk=false"])
     b = s["bodies"][0]
     res.append(dict(resolution=r, particles=s["particles"], steps=s["steps"], wall_s=round(s["wall_time_s"], 2),
