@@ -71,7 +71,10 @@ std::vector<int> locate_probes(const Scene& scene, const MechanicsState<2>& s) {
     int best = -1;
     double best_d = std::numeric_limits<double>::infinity();
     for (int j = 0; j < s.particles.real_count(); ++j)
-      if (body[j] == probe.body && (x[j] - target).norm() < best_d) { best_d = (x[j] - target).norm(); best = j; }
+      if (body[j] == probe.body && (x[j] - target).norm() < best_d) {
+        best_d = (x[j] - target).norm();
+        best = j;
+      }
     ids.push_back(id[best]);
   }
   return ids;

@@ -1,7 +1,7 @@
 // thermosph: coupled thermo-mechanical SPH. `thermosph run SCENE.toml --out DIR`.
-#include <CLI/CLI.hpp>
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdlib>
 #include <iostream>
 
@@ -14,7 +14,8 @@ namespace {
 // ("active") waits make 2 threads slower than 1 on a busy 2-core machine (bench/),
 // so unless the user chose a policy, restart once with the passive one.
 void prefer_passive_wait_policy(char** argv) {
-  if (std::getenv("OMP_WAIT_POLICY") || std::getenv("GOMP_SPINCOUNT") || std::getenv("THERMOSPH_WAIT_POLICY_SET")) return;
+  if (std::getenv("OMP_WAIT_POLICY") || std::getenv("GOMP_SPINCOUNT") || std::getenv("THERMOSPH_WAIT_POLICY_SET"))
+    return;
   setenv("OMP_WAIT_POLICY", "passive", 1);
   setenv("THERMOSPH_WAIT_POLICY_SET", "1", 1);
   execv("/proc/self/exe", argv);  // returns only on failure: then run with the default policy
@@ -31,8 +32,10 @@ int main(int argc, char** argv) {
   CLI::App* run = app.add_subcommand("run", "run a scene file");
   run->add_option("scene", opt.scene_path, "scene file (TOML)")->required()->check(CLI::ExistingFile);
   run->add_option("--out,-o", opt.out_dir, "output folder (VTK series, CSV tables, summary.json)")->required();
-  run->add_option("--set", opt.overrides, "override a scene key, e.g. --set scene.end_time=1e-5 --set sph.kernel=wendland_c2")
-      ->take_all()->allow_extra_args(false);
+  run->add_option("--set", opt.overrides,
+                  "override a scene key, e.g. --set scene.end_time=1e-5 --set sph.kernel=wendland_c2")
+      ->take_all()
+      ->allow_extra_args(false);
   run->add_option("--threads,-j", opt.threads, "OpenMP threads (default: all cores)")->check(CLI::NonNegativeNumber);
   run->add_flag("--quiet,-q", opt.quiet, "no plan, no progress line");
   try {

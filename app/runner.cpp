@@ -13,8 +13,8 @@
 #include <sstream>
 
 #include "app/build_state.hpp"
-#include "app/thermal_run.hpp"
 #include "app/run_summary.hpp"
+#include "app/thermal_run.hpp"
 #include "io/atomic_file.hpp"
 #include "io/scene.hpp"
 #include "io/vtk_output.hpp"
@@ -82,10 +82,14 @@ class Progress {
     line << std::fixed << std::setprecision(1) << std::setw(5) << 100.0 * frac << "%  t = " << std::scientific
          << std::setprecision(3) << t << " s  " << std::fixed << std::setprecision(0) << steps / std::max(wall, 1e-9)
          << " steps/s  ETA " << std::setprecision(1) << eta << " s";
-    if (tty_) std::fprintf(stderr, "\r%s   ", line.str().c_str());
-    else std::fprintf(stderr, "%s\n", line.str().c_str());
+    if (tty_)
+      std::fprintf(stderr, "\r%s   ", line.str().c_str());
+    else
+      std::fprintf(stderr, "%s\n", line.str().c_str());
   }
-  void done() { if (enabled_ && tty_) std::fprintf(stderr, "\n"); }
+  void done() {
+    if (enabled_ && tty_) std::fprintf(stderr, "\n");
+  }
 
  private:
   double end_;
@@ -161,9 +165,9 @@ int run_scene(const RunOptions& opt) {
     history << '\n';
     const EnergyReport r = energy_report(state);
     max_drift = std::max(max_drift, std::abs(r.drift));
-    energy << csv_number(state.time) << ',' << state.step << ',' << csv_number(r.kinetic) << ',' << csv_number(r.internal)
-           << ',' << csv_number(r.plastic) << ',' << csv_number(r.viscous) << ',' << csv_number(r.wall_work) << ','
-           << csv_number(r.total) << ',' << csv_number(r.drift) << '\n';
+    energy << csv_number(state.time) << ',' << state.step << ',' << csv_number(r.kinetic) << ','
+           << csv_number(r.internal) << ',' << csv_number(r.plastic) << ',' << csv_number(r.viscous) << ','
+           << csv_number(r.wall_work) << ',' << csv_number(r.total) << ',' << csv_number(r.drift) << '\n';
   };
   auto flush_tables = [&] {
     write_file_atomic(opt.out_dir + "/history.csv", history.str());
@@ -195,8 +199,8 @@ int run_scene(const RunOptions& opt) {
         plan[i].run(state);
         step_seconds[i] += std::chrono::duration<double>(Clock::now() - t0).count();
       }
-      const bool record_now = scene.output.history_interval > 0.0 ? state.time >= next_record * (1.0 - 1e-12)
-                                                                  : state.step % 10 == 0;
+      const bool record_now =
+          scene.output.history_interval > 0.0 ? state.time >= next_record * (1.0 - 1e-12) : state.step % 10 == 0;
       if (record_now) {
         record();
         if (scene.output.history_interval > 0.0)
@@ -233,7 +237,8 @@ int run_scene(const RunOptions& opt) {
   summary["steps"] = state.step;
   summary["simulated_time_s"] = state.time;
   summary["wall_time_s"] = wall;
-  summary["particle_steps_per_second"] = wall > 0 ? state.particles.real_count() * static_cast<double>(state.step) / wall : 0.0;
+  summary["particle_steps_per_second"] =
+      wall > 0 ? state.particles.real_count() * static_cast<double>(state.step) / wall : 0.0;
   summary["threads"] = threads;
   summary["neighbour_rebuilds"] = state.rebuilds;
   summary["last_dt_s"] = state.dt;
@@ -249,14 +254,20 @@ int run_scene(const RunOptions& opt) {
   }
   summary["bodies"] = bodies;
   nlohmann::json timing = nlohmann::json::array();
-  for (std::size_t i = 0; i < plan.size(); ++i) timing.push_back({{"step", plan[i].name}, {"seconds", step_seconds[i]}});
+  for (std::size_t i = 0; i < plan.size(); ++i)
+    timing.push_back({{"step", plan[i].name}, {"seconds", step_seconds[i]}});
   summary["plan_timing"] = timing;
   summary["max_effective_plastic_strain"] = max_eps;
   summary["max_abs_energy_drift"] = max_drift;
   const EnergyReport r = energy_report(state);
-  summary["energy_J_per_m"] = {{"kinetic", r.kinetic}, {"internal", r.internal}, {"plastic_dissipation", r.plastic},
-                               {"viscous_dissipation", r.viscous}, {"wall_work", r.wall_work}, {"total", r.total},
-                               {"initial_total", state.energy.initial_total}, {"relative_drift", r.drift}};
+  summary["energy_J_per_m"] = {{"kinetic", r.kinetic},
+                               {"internal", r.internal},
+                               {"plastic_dissipation", r.plastic},
+                               {"viscous_dissipation", r.viscous},
+                               {"wall_work", r.wall_work},
+                               {"total", r.total},
+                               {"initial_total", state.energy.initial_total},
+                               {"relative_drift", r.drift}};
   write_file_atomic(opt.out_dir + "/summary.json", summary.dump(2) + "\n");
   if (!opt.quiet && exit_code == 0) {
     std::cout << "done: " << state.step << " steps, " << std::setprecision(4) << wall << " s wall, "

@@ -31,7 +31,11 @@ void build_conduction_problem(const Scene& scene, ConductionProblem<2>& p, std::
     w.insulated = bc.kind == Kind::Insulated;
     p.walls.push_back(w);
   }
-  struct Faces { double length[4]; Vec<2> centre[4]; Vec<2> outward[4]; };
+  struct Faces {
+    double length[4];
+    Vec<2> centre[4];
+    Vec<2> outward[4];
+  };
   std::vector<Faces> faces;
   for (int b = 0; b < static_cast<int>(scene.bodies.size()); ++b) {
     const BodySpec& spec = scene.bodies[b];
@@ -88,9 +92,14 @@ void build_conduction_problem(const Scene& scene, ConductionProblem<2>& p, std::
     if (bc.kind == Kind::Fixed) {
       int count = 0;
       for (int j = 0; j < n; ++j)
-        if (in_box(bc, p.position[j])) { p.boundary.fixed[j] = 1; temperature[j] = bc.temperature; ++count; }
+        if (in_box(bc, p.position[j])) {
+          p.boundary.fixed[j] = 1;
+          temperature[j] = bc.temperature;
+          ++count;
+        }
       if (count == 0)
-        throw ConfigError("thermal_bc.min", "", "the box of this fixed-temperature condition contains no particle", scene.file, bc.line);
+        throw ConfigError("thermal_bc.min", "", "the box of this fixed-temperature condition contains no particle",
+                          scene.file, bc.line);
       continue;
     }
     if (bc.kind != Kind::Convection && bc.kind != Kind::Flux) continue;
@@ -98,7 +107,8 @@ void build_conduction_problem(const Scene& scene, ConductionProblem<2>& p, std::
     for (int j = 0; j < n; ++j) {
       double length = 0.0;
       for (int s = 0; s < 4; ++s)
-        if (faces[j].length[s] > 0.0 && !covered(faces[j].centre[s], faces[j].outward[s]) && in_box(bc, faces[j].centre[s]))
+        if (faces[j].length[s] > 0.0 && !covered(faces[j].centre[s], faces[j].outward[s]) &&
+            in_box(bc, faces[j].centre[s]))
           length += faces[j].length[s];
       if (length == 0.0) continue;
       ++count;
@@ -112,7 +122,8 @@ void build_conduction_problem(const Scene& scene, ConductionProblem<2>& p, std::
       p.boundary.surface_length[j] = std::max(p.boundary.surface_length[j], length);
     }
     if (count == 0)
-      throw ConfigError("thermal_bc.kind", "", "this condition found no free surface (inside its box, if any)", scene.file, bc.line);
+      throw ConfigError("thermal_bc.kind", "", "this condition found no free surface (inside its box, if any)",
+                        scene.file, bc.line);
   }
   p.setup(temperature);
 }
@@ -159,14 +170,17 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
     double bd = 1e300;
     for (int j = 0; j < n; ++j) {
       const double d = (problem.position[j] - Vec<2>(pr.position[0], pr.position[1])).norm();
-      if (body_of[j] == pr.body && d < bd) { bd = d; best = j; }
+      if (body_of[j] == pr.body && d < bd) {
+        bd = d;
+        best = j;
+      }
     }
     probe_rows.push_back(best);
   }
 
   if (!opt.quiet)
-    std::cout << "thermosph " << THERMOSPH_VERSION << ": thermal scene '" << scene.name << "' (" << scene.file << "), " << n
-              << " particles (2D, per unit depth), " << problem.neighbours().entries() << " neighbour entries, "
+    std::cout << "thermosph " << THERMOSPH_VERSION << ": thermal scene '" << scene.name << "' (" << scene.file << "), "
+              << n << " particles (2D, per unit depth), " << problem.neighbours().entries() << " neighbour entries, "
               << problem.op().matrix().nonZeros() << " non-zeros\n"
               << "plan: no mechanics (no stress, no momentum equation, no mechanical time step); conduction operator "
                  "assembled once, integrated by the chosen solver between output times\n"
@@ -180,8 +194,13 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
   history << '\n';
   auto record = [&](double t) {
     double lo = 1e300, hi = -1e300, mean = 0.0;
-    for (double v : temperature) { lo = std::min(lo, v); hi = std::max(hi, v); mean += v / n; }
-    history << std::setprecision(10) << t << ',' << lo << ',' << hi << ',' << mean << ',' << problem.heat_content(temperature.data());
+    for (double v : temperature) {
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+      mean += v / n;
+    }
+    history << std::setprecision(10) << t << ',' << lo << ',' << hi << ',' << mean << ','
+            << problem.heat_content(temperature.data());
     for (int r : probe_rows) history << ',' << temperature[r];
     history << '\n';
   };
@@ -215,12 +234,14 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
   } catch (const std::exception& e) {
     status = "failed";
     message = e.what();
-    std::cerr << "error: at t = " << t << " s: " << e.what() << "\nthe last good output is kept in " << opt.out_dir << "\n";
+    std::cerr << "error: at t = " << t << " s: " << e.what() << "\nthe last good output is kept in " << opt.out_dir
+              << "\n";
     write_file_atomic(opt.out_dir + "/history.csv", history.str());
     code = 3;
   }
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
-  nlohmann::json s = summary_header(scene, opt, status, message, "2D heat conduction (per unit depth), particles fixed");
+  nlohmann::json s =
+      summary_header(scene, opt, status, message, "2D heat conduction (per unit depth), particles fixed");
   s["particles"] = n;
   s["simulated_time_s"] = t;
   s["wall_time_s"] = wall;
@@ -250,12 +271,16 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
                 << st.linear_iterations << " linear iterations, " << st.error_test_failures << " error-test failures\n";
   }
   double lo = 1e300, hi = -1e300;
-  for (double v : temperature) { lo = std::min(lo, v); hi = std::max(hi, v); }
+  for (double v : temperature) {
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
   s["temperature_K"] = {{"min", lo}, {"max", hi}};
   s["heat_content_J_per_m"] = {{"initial", heat0}, {"final", problem.heat_content(temperature.data())}};
   write_file_atomic(opt.out_dir + "/summary.json", s.dump(2) + "\n");
   if (!opt.quiet && code == 0)
-    std::cout << "done: " << wall << " s wall\nParaView: open " << std::filesystem::absolute(vtk.pvd_path()).string() << "\n";
+    std::cout << "done: " << wall << " s wall\nParaView: open " << std::filesystem::absolute(vtk.pvd_path()).string()
+              << "\n";
   return code;
 }
 

@@ -79,11 +79,17 @@ int main(int argc, char** argv) {
   for (int nx : {32, 64, 128, 256}) {
     if (skip_wp) break;
     const int ny = nx / 4;
-    struct Run { HeatSolverKind kind; double tol; const char* name; bool jacobi = false; };
+    struct Run {
+      HeatSolverKind kind;
+      double tol;
+      const char* name;
+      bool jacobi = false;
+    };
     std::vector<Run> runs;
     const bool big = nx == 256;
     for (double tol : {1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9})
-      if (!big || tol == 1e-3 || tol == 1e-5 || tol == 1e-7) runs.push_back({HeatSolverKind::CvodeKlu, tol, "cvode_klu"});
+      if (!big || tol == 1e-3 || tol == 1e-5 || tol == 1e-7)
+        runs.push_back({HeatSolverKind::CvodeKlu, tol, "cvode_klu"});
     for (double tol : {1e-3, 1e-5, 1e-7})
       if (!big) runs.push_back({HeatSolverKind::CvodeSpgmr, tol, "cvode_spgmr"});
     for (double tol : {1e-3, 1e-5, 1e-7}) runs.push_back({HeatSolverKind::CvodePcg, tol, "cvode_pcg_jacobi", true});
@@ -128,10 +134,11 @@ int main(int argc, char** argv) {
       wp << p.size() << ',' << nx << ',' << r.name << ',' << r.tol << ',' << wall << ',' << s.steps << ','
          << s.rhs_evaluations << ',' << s.jacobian_evaluations << ',' << s.linear_setups << ',' << s.linear_iterations
          << ',' << rms << ',' << time_err << ',' << t_end / limit << '\n';
-      std::printf("N=%5d %-12s %s=%7.1e  %8.4f s  steps=%7ld  rms error vs exact %.3e  time error vs reference %.3e"
-                  "  (end = %.0f x explicit limit)\n",
-                  p.size(), r.name, r.kind == HeatSolverKind::Explicit ? "safety" : "tol", r.tol, wall, s.steps, rms,
-                  time_err, t_end / limit);
+      std::printf(
+          "N=%5d %-12s %s=%7.1e  %8.4f s  steps=%7ld  rms error vs exact %.3e  time error vs reference %.3e"
+          "  (end = %.0f x explicit limit)\n",
+          p.size(), r.name, r.kind == HeatSolverKind::Explicit ? "safety" : "tol", r.tol, wall, s.steps, rms, time_err,
+          t_end / limit);
       std::fflush(stdout);
     }
   }
@@ -179,18 +186,20 @@ int main(int argc, char** argv) {
     op.assemble(list, kernel, in);  // values only
     const double t_assembly = std::chrono::duration<double>(Clock::now() - t0).count();
     const double gamma = 1e3 * dx * dx;  // a BDF step far beyond the explicit limit
-    KluTiming k{-1, -1, -1};            // -1: not measured (KLU fill grows too fast, see README)
+    KluTiming k{-1, -1, -1};             // -1: not measured (KLU fill grows too fast, see README)
     if (side * side <= klu_max) k = time_klu(op.matrix(), gamma);
     const KrylovTiming pcg = time_jacobi_pcg(op.matrix(), gamma, 1e-8);
     sc << side * side << ',' << op.matrix().nonZeros() << ',' << t_list << ',' << t_kernel << ',' << t_assembly << ','
-       << k.first_setup_s << ',' << k.refactor_s << ',' << k.solve_s << ',' << pcg.solve_s << ',' << pcg.iterations << '\n';
+       << k.first_setup_s << ',' << k.refactor_s << ',' << k.solve_s << ',' << pcg.solve_s << ',' << pcg.iterations
+       << '\n';
     sc.flush();
     std::printf("N=%8d Jacobi-PCG solve %.4f s, %d iterations (%.1f ns per particle and iteration)\n", side * side,
                 pcg.solve_s, pcg.iterations, 1e9 * pcg.solve_s / (side * side) / std::max(1, pcg.iterations));
-    std::printf("N=%8d nnz=%9ld  list %.3f s  kernel %.3f s  assembly %.3f s  KLU first %.3f s  refactor %.3f s  solve %.3f s"
-                "  | per particle: assembly %.1f ns, KLU refactor %.2f us\n",
-                side * side, static_cast<long>(op.matrix().nonZeros()), t_list, t_kernel, t_assembly, k.first_setup_s,
-                k.refactor_s, k.solve_s, 1e9 * t_assembly / (side * side), 1e6 * k.refactor_s / (side * side));
+    std::printf(
+        "N=%8d nnz=%9ld  list %.3f s  kernel %.3f s  assembly %.3f s  KLU first %.3f s  refactor %.3f s  solve %.3f s"
+        "  | per particle: assembly %.1f ns, KLU refactor %.2f us\n",
+        side * side, static_cast<long>(op.matrix().nonZeros()), t_list, t_kernel, t_assembly, k.first_setup_s,
+        k.refactor_s, k.solve_s, 1e9 * t_assembly / (side * side), 1e6 * k.refactor_s / (side * side));
     std::fflush(stdout);
   }
   return 0;

@@ -15,13 +15,13 @@ namespace thermosph {
 /// A rectangular block of particles on a regular lattice (cell centres).
 struct BodySpec {
   std::string name;
-  int material = 0;                   ///< index into Scene::materials
-  std::array<double, 2> min{};        ///< lower-left corner, m
-  std::array<double, 2> size{};       ///< extent, m
-  std::array<int, 2> cells{};         ///< particles per axis at resolution 1
-  std::array<double, 2> velocity{};   ///< initial velocity, m/s
-  double temperature = 293.15;        ///< initial temperature, K
-  int line = 0;                       ///< where [[body]] starts
+  int material = 0;                  ///< index into Scene::materials
+  std::array<double, 2> min{};       ///< lower-left corner, m
+  std::array<double, 2> size{};      ///< extent, m
+  std::array<int, 2> cells{};        ///< particles per axis at resolution 1
+  std::array<double, 2> velocity{};  ///< initial velocity, m/s
+  double temperature = 293.15;       ///< initial temperature, K
+  int line = 0;                      ///< where [[body]] starts
 };
 
 /// Which physics a scene runs (only its steps are assembled).
@@ -29,8 +29,8 @@ enum class Physics { Mechanics, Thermal };
 
 /// Thermal properties of a material (required when the scene conducts heat).
 struct ThermalMaterial {
-  double conductivity = 0.0;    ///< k, W/m/K
-  double specific_heat = 0.0;   ///< c, J/kg/K
+  double conductivity = 0.0;   ///< k, W/m/K
+  double specific_heat = 0.0;  ///< c, J/kg/K
   TemperatureDependence dependence;
 };
 
@@ -44,8 +44,8 @@ struct TemperatureRegion {
 /// A thermal boundary condition.
 struct ThermalBcSpec {
   enum class Kind { Dirichlet, Insulated, Convection, Flux, Fixed } kind = Kind::Dirichlet;
-  std::array<double, 2> point{}, normal{};        ///< mirror walls (dirichlet, insulated)
-  std::array<double, 2> box_min{}, box_max{};     ///< region (convection, flux: on detected surface particles; fixed)
+  std::array<double, 2> point{}, normal{};     ///< mirror walls (dirichlet, insulated)
+  std::array<double, 2> box_min{}, box_max{};  ///< region (convection, flux: on detected surface particles; fixed)
   bool has_box = false;
   double temperature = 0.0;  ///< K (dirichlet, fixed)
   double h = 0.0;            ///< W/m^2/K (convection)
@@ -70,8 +70,8 @@ struct ProbeSpec {
 };
 
 struct OutputSpec {
-  double interval = 0.0;         ///< VTK snapshot interval, s (0: 20 snapshots)
-  double history_interval = 0.0; ///< history.csv / energy.csv interval, s (0: every 10 steps)
+  double interval = 0.0;          ///< VTK snapshot interval, s (0: 20 snapshots)
+  double history_interval = 0.0;  ///< history.csv / energy.csv interval, s (0: every 10 steps)
   bool vtk = true;
 };
 
@@ -80,8 +80,8 @@ struct Scene {
   std::string name;
   std::string description;
   int dimension = 2;
-  double end_time = 0.0;   ///< s
-  double resolution = 1.0; ///< multiplies every body's cells per axis
+  double end_time = 0.0;    ///< s
+  double resolution = 1.0;  ///< multiplies every body's cells per axis
   long max_steps = 10'000'000;
   MechanicsOptions mechanics;
   Physics physics = Physics::Mechanics;

@@ -23,11 +23,16 @@ struct Source {
 
 std::string to_text(const toml::node& n) {
   std::ostringstream s;
-  if (auto v = n.value<double>(); v && !n.is_string()) s << *v;
-  else if (auto str = n.value<std::string>()) s << '"' << *str << '"';
-  else if (n.is_boolean()) s << (*n.value<bool>() ? "true" : "false");
-  else if (n.is_array()) s << "[...]";
-  else if (n.is_table()) s << "{...}";
+  if (auto v = n.value<double>(); v && !n.is_string())
+    s << *v;
+  else if (auto str = n.value<std::string>())
+    s << '"' << *str << '"';
+  else if (n.is_boolean())
+    s << (*n.value<bool>() ? "true" : "false");
+  else if (n.is_array())
+    s << "[...]";
+  else if (n.is_table())
+    s << "{...}";
   return s.str();
 }
 
@@ -37,7 +42,9 @@ class Reader {
   Reader(const toml::table& t, std::string path, const Source& src, int line)
       : table_(t), path_(std::move(path)), src_(src), line_(line) {}
 
-  std::string full(std::string_view key) const { return path_.empty() ? std::string(key) : path_ + "." + std::string(key); }
+  std::string full(std::string_view key) const {
+    return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
+  }
 
   int line_of(std::string_view key) const {
     if (const toml::node* n = table_.get(key)) return static_cast<int>(n->source().begin.line);
@@ -46,7 +53,8 @@ class Reader {
 
   [[noreturn]] void fail(std::string_view key, const std::string& value, const std::string& expected) const {
     const std::string k = full(key);
-    if (src_.overridden.count(k)) throw ConfigError(k, value, expected + " (set on the command line with --set)", src_.file, 0);
+    if (src_.overridden.count(k))
+      throw ConfigError(k, value, expected + " (set on the command line with --set)", src_.file, 0);
     throw ConfigError(k, value, expected, src_.file, line_of(key));
   }
 
@@ -88,7 +96,8 @@ class Reader {
     }
     if (!n->is_integer()) fail(key, to_text(*n), "wrong type: expected an integer");
     const long v = static_cast<long>(*n->value<int64_t>());
-    if (v < lo || v > hi) fail(key, std::to_string(v), "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    if (v < lo || v > hi)
+      fail(key, std::to_string(v), "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
     return v;
   }
   bool boolean(std::string_view key, bool fallback) {
@@ -110,7 +119,10 @@ class Reader {
   }
   template <class E>
   E choice(std::string_view key, E fallback, const std::vector<std::pair<std::string, E>>& options) {
-    if (!has(key)) { used_.insert(std::string(key)); return fallback; }
+    if (!has(key)) {
+      used_.insert(std::string(key));
+      return fallback;
+    }
     const std::string v = string(key, std::nullopt);
     std::string list;
     for (const auto& [name, e] : options) {
@@ -119,7 +131,8 @@ class Reader {
     }
     fail(key, '"' + v + '"', "expected one of: " + list);
   }
-  std::array<double, 2> pair(std::string_view key, std::optional<std::array<double, 2>> fallback, const std::string& unit) {
+  std::array<double, 2> pair(std::string_view key, std::optional<std::array<double, 2>> fallback,
+                             const std::string& unit) {
     used_.insert(std::string(key));
     const toml::node* n = table_.get(key);
     if (!n) {
@@ -169,7 +182,11 @@ class Reader {
   int line() const { return line_; }
   const std::string& path() const { return path_; }
 
-  static std::string num(double v) { std::ostringstream s; s << v; return s.str(); }
+  static std::string num(double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+  }
 
  private:
   const toml::table& table_;
@@ -208,7 +225,9 @@ void apply_override(toml::table& doc, const std::string& spec, Source& src) {
       char* end = nullptr;
       const long idx = std::strtol(parts[i].c_str(), &end, 10);
       if (*end || idx < 0 || idx >= static_cast<long>(a->size()))
-        throw ConfigError(key, value, "no element '" + parts[i] + "' in that array (it has " + std::to_string(a->size()) + ")", "--set", 0);
+        throw ConfigError(key, value,
+                          "no element '" + parts[i] + "' in that array (it has " + std::to_string(a->size()) + ")",
+                          "--set", 0);
       cur = a->get(static_cast<std::size_t>(idx));
     } else {
       throw ConfigError(key, value, "'" + parts[i] + "' is not a table", "--set", 0);
@@ -239,7 +258,8 @@ Material read_material(Reader& r, Physics physics, ThermalMaterial& thermal) {
   m.poisson_ratio = r.number("poisson_ratio", mech_default, "dimensionless");
   m.yield_stress = r.number("yield_stress", mech_default, "Pa");
   m.tangent_modulus = r.number("tangent_modulus", 0.0, "Pa");
-  m.eos = r.choice<EosKind>("eos", EosKind::Linear, {{"linear", EosKind::Linear}, {"mie_gruneisen", EosKind::MieGruneisen}});
+  m.eos = r.choice<EosKind>("eos", EosKind::Linear,
+                            {{"linear", EosKind::Linear}, {"mie_gruneisen", EosKind::MieGruneisen}});
   Reader mg = r.table("mie_gruneisen");
   if (m.eos == EosKind::MieGruneisen) {
     m.mg_sound_speed = mg.number("c0", std::nullopt, "m/s");
@@ -257,10 +277,14 @@ Material read_material(Reader& r, Physics physics, ThermalMaterial& thermal) {
   const std::optional<double> heat_default = heat ? std::nullopt : std::optional<double>(0.0);
   thermal.conductivity = r.number("conductivity", heat_default, "W/m/K");
   thermal.specific_heat = r.number("specific_heat", heat_default, "J/kg/K");
-  if (heat && !(thermal.conductivity > 0.0)) r.fail("conductivity", Reader::num(thermal.conductivity), "expected k > 0 (W/m/K)");
-  if (heat && !(thermal.specific_heat > 0.0)) r.fail("specific_heat", Reader::num(thermal.specific_heat), "expected c > 0 (J/kg/K)");
-  thermal.dependence.conductivity_slope = r.in_range("conductivity_slope", 0.0, -0.01, 0.01, "1/K: k = k0 (1 + slope (T - T_ref))");
-  thermal.dependence.specific_heat_slope = r.in_range("specific_heat_slope", 0.0, -0.01, 0.01, "1/K: c = c0 (1 + slope (T - T_ref))");
+  if (heat && !(thermal.conductivity > 0.0))
+    r.fail("conductivity", Reader::num(thermal.conductivity), "expected k > 0 (W/m/K)");
+  if (heat && !(thermal.specific_heat > 0.0))
+    r.fail("specific_heat", Reader::num(thermal.specific_heat), "expected c > 0 (J/kg/K)");
+  thermal.dependence.conductivity_slope =
+      r.in_range("conductivity_slope", 0.0, -0.01, 0.01, "1/K: k = k0 (1 + slope (T - T_ref))");
+  thermal.dependence.specific_heat_slope =
+      r.in_range("specific_heat_slope", 0.0, -0.01, 0.01, "1/K: c = c0 (1 + slope (T - T_ref))");
   thermal.dependence.reference_temperature = r.non_negative("reference_temperature", 293.15, "K");
   r.finish();
   return m;
@@ -275,7 +299,9 @@ Scene read_scene(const toml::table& doc, Source& src) {
   sc.name = scene.string("name", "scene");
   sc.description = scene.string("description", "");
   sc.dimension = static_cast<int>(scene.integer("dimension", 2, 2, 3));
-  if (sc.dimension != 2) scene.fail("dimension", std::to_string(sc.dimension), "only dimension = 2 (plane strain) scenes are supported by the scene reader so far");
+  if (sc.dimension != 2)
+    scene.fail("dimension", std::to_string(sc.dimension),
+               "only dimension = 2 (plane strain) scenes are supported by the scene reader so far");
   sc.end_time = scene.positive("end_time", std::nullopt, "s");
   sc.physics = scene.choice<Physics>("physics", Physics::Mechanics,
                                      {{"mechanics", Physics::Mechanics}, {"thermal", Physics::Thermal}});
@@ -287,7 +313,8 @@ Scene read_scene(const toml::table& doc, Source& src) {
   {
     const std::string k = sph.string("kernel", "cubic_spline");
     if (!parse_kernel_kind(k, mo.kernel))
-      sph.fail("kernel", '"' + k + '"', "expected one of: cubic_spline, quadratic_spline, gaussian, super_gaussian, wendland_c2, wendland_c4");
+      sph.fail("kernel", '"' + k + '"',
+               "expected one of: cubic_spline, quadratic_spline, gaussian, super_gaussian, wendland_c2, wendland_c4");
   }
   mo.h_factor = sph.in_range("h_factor", 1.3, 0.8, 3.0, "h / particle spacing");
   mo.skin = sph.in_range("skin", 0.1, 0.0, 1.0, "fraction of the support radius");
@@ -296,10 +323,11 @@ Scene read_scene(const toml::table& doc, Source& src) {
   sph.finish();
 
   Reader mech = root.table("mechanics");
-  mo.density = mech.choice<DensityMode>("density", DensityMode::Continuity,
-                                         {{"continuity", DensityMode::Continuity}, {"summation", DensityMode::Summation}});
+  mo.density =
+      mech.choice<DensityMode>("density", DensityMode::Continuity,
+                               {{"continuity", DensityMode::Continuity}, {"summation", DensityMode::Summation}});
   mo.contact = mech.choice<ContactMode>("contact", ContactMode::Unilateral,
-                                         {{"unilateral", ContactMode::Unilateral}, {"fused", ContactMode::Fused}});
+                                        {{"unilateral", ContactMode::Unilateral}, {"fused", ContactMode::Fused}});
   mo.kernel_correction = mech.boolean("kernel_correction", false);
   mo.xsph_epsilon = mech.in_range("xsph", 0.0, 0.0, 1.0, "XSPH epsilon, dimensionless");
   mo.cfl = mech.in_range("cfl", 0.3, 1e-3, 1.0, "dimensionless");
@@ -330,7 +358,8 @@ Scene read_scene(const toml::table& doc, Source& src) {
     ThermalMaterial tm;
     sc.materials.push_back(read_material(m, sc.physics, tm));
     sc.thermal_materials.push_back(tm);
-    if (material_index.count(sc.materials.back().name)) m.fail("name", sc.materials.back().name, "duplicate material name");
+    if (material_index.count(sc.materials.back().name))
+      m.fail("name", sc.materials.back().name, "duplicate material name");
     material_index[sc.materials.back().name] = static_cast<int>(sc.materials.size()) - 1;
   }
 
@@ -355,7 +384,8 @@ Scene read_scene(const toml::table& doc, Source& src) {
       const auto cells = b.pair("cells", std::nullopt, "particles per axis");
       for (double c : cells)
         if (!(c >= 1 && c == std::floor(c) && c < 1e6))
-          b.fail("cells", Reader::num(c), "expected two integers >= 1 (particles per axis); zero particles is not a body");
+          b.fail("cells", Reader::num(c),
+                 "expected two integers >= 1 (particles per axis); zero particles is not a body");
       spec.cells = {static_cast<int>(std::lround(cells[0] * sc.resolution)),
                     static_cast<int>(std::lround(cells[1] * sc.resolution))};
       if (spec.cells[0] < 1 || spec.cells[1] < 1)
@@ -380,19 +410,25 @@ Scene read_scene(const toml::table& doc, Source& src) {
         if (hi - lo <= tol) overlap = false;
       }
       if (overlap)
-        throw ConfigError("body." + std::to_string(j) + ".min", "body '" + b.name + "'",
-                          "overlaps body '" + a.name + "' (line " + std::to_string(a.line) + "): bodies must not share volume",
-                          src.file, b.line);
+        throw ConfigError(
+            "body." + std::to_string(j) + ".min", "body '" + b.name + "'",
+            "overlaps body '" + a.name + "' (line " + std::to_string(a.line) + "): bodies must not share volume",
+            src.file, b.line);
     }
 
   for (auto& w : root.tables("wall")) {
     Wall<2> wall;
     wall.name = w.string("name", "wall" + std::to_string(sc.walls.size()));
     const std::string kind = w.string("kind", "ghost");
-    if (kind == "ghost") wall.kind = WallKind::Ghost;
-    else if (kind == "repulsive") wall.kind = WallKind::Repulsive;
-    else if (kind == "symmetry") { wall.kind = WallKind::Ghost; wall.symmetry = true; }
-    else w.fail("kind", '"' + kind + '"', "expected one of: ghost, repulsive, symmetry");
+    if (kind == "ghost")
+      wall.kind = WallKind::Ghost;
+    else if (kind == "repulsive")
+      wall.kind = WallKind::Repulsive;
+    else if (kind == "symmetry") {
+      wall.kind = WallKind::Ghost;
+      wall.symmetry = true;
+    } else
+      w.fail("kind", '"' + kind + '"', "expected one of: ghost, repulsive, symmetry");
     const auto pt = w.pair("point", std::nullopt, "m");
     const auto nr = w.pair("normal", std::nullopt, "unit vector into the material");
     const double len = std::hypot(nr[0], nr[1]);
@@ -425,8 +461,10 @@ Scene read_scene(const toml::table& doc, Source& src) {
     Reader th = root.table("thermal");
     auto& so = sc.thermal.solver;
     so.kind = th.choice<HeatSolverKind>("solver", HeatSolverKind::CvodeKlu,
-                                        {{"cvode_klu", HeatSolverKind::CvodeKlu}, {"cvode_spgmr", HeatSolverKind::CvodeSpgmr},
-                                         {"cvode_pcg", HeatSolverKind::CvodePcg}, {"explicit", HeatSolverKind::Explicit}});
+                                        {{"cvode_klu", HeatSolverKind::CvodeKlu},
+                                         {"cvode_spgmr", HeatSolverKind::CvodeSpgmr},
+                                         {"cvode_pcg", HeatSolverKind::CvodePcg},
+                                         {"explicit", HeatSolverKind::Explicit}});
     so.relative_tolerance = th.in_range("relative_tolerance", 1e-6, 1e-12, 1e-1, "dimensionless");
     so.absolute_tolerance = th.in_range("absolute_tolerance", 1e-6, 1e-14, 10.0, "K");
     so.max_order = static_cast<int>(th.integer("max_order", 5, 1, 5));
@@ -437,8 +475,9 @@ Scene read_scene(const toml::table& doc, Source& src) {
     so.delta_gamma_max = th.in_range("delta_gamma_max", 0.3, 0.01, 10.0, "fraction");
     so.klu_ordering = static_cast<int>(th.integer("klu_ordering", 0, 0, 1));
     so.jacobi_preconditioner = th.choice<bool>("preconditioner", true, {{"jacobi", true}, {"none", false}});
-    sc.thermal.mean = th.choice<ConductivityMean>("conductivity_mean", ConductivityMean::Harmonic,
-                                                  {{"harmonic", ConductivityMean::Harmonic}, {"arithmetic", ConductivityMean::Arithmetic}});
+    sc.thermal.mean = th.choice<ConductivityMean>(
+        "conductivity_mean", ConductivityMean::Harmonic,
+        {{"harmonic", ConductivityMean::Harmonic}, {"arithmetic", ConductivityMean::Arithmetic}});
     sc.thermal.eta = th.in_range("eta", 0.1, 1e-4, 1.0, "fraction of h");
     sc.thermal.normalise = th.boolean("normalise", true);
     th.finish();
@@ -455,8 +494,12 @@ Scene read_scene(const toml::table& doc, Source& src) {
     ThermalBcSpec bc;
     bc.line = r.line();
     using K = ThermalBcSpec::Kind;
-    bc.kind = r.choice<K>("kind", K::Dirichlet, {{"dirichlet", K::Dirichlet}, {"insulated", K::Insulated},
-                                                 {"convection", K::Convection}, {"flux", K::Flux}, {"fixed", K::Fixed}});
+    bc.kind = r.choice<K>("kind", K::Dirichlet,
+                          {{"dirichlet", K::Dirichlet},
+                           {"insulated", K::Insulated},
+                           {"convection", K::Convection},
+                           {"flux", K::Flux},
+                           {"fixed", K::Fixed}});
     if (bc.kind == K::Dirichlet || bc.kind == K::Insulated) {
       bc.point = r.pair("point", std::nullopt, "m");
       bc.normal = r.pair("normal", std::nullopt, "unit vector into the material");

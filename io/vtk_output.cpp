@@ -144,7 +144,8 @@ void VtkSeries::write(const ParticleStore<D>& p, double time) {
 void VtkSeries::write_index() {
   std::ostringstream out;
   out.precision(12);
-  out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n";
+  out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  "
+         "<Collection>\n";
   for (const auto& [t, file] : entries_)
     out << "    <DataSet timestep=\"" << t << "\" group=\"\" part=\"0\" file=\"" << file << "\"/>\n";
   out << "  </Collection>\n</VTKFile>\n";

@@ -143,11 +143,11 @@ void update_stress(MechanicsState<D>& s) {
   }
 }
 
-#define THERMOSPH_INSTANTIATE(D)                             \
-  template void evaluate_kernels<D>(MechanicsState<D>&);     \
-  template void velocity_gradient<D>(MechanicsState<D>&);    \
-  template void integrate_density<D>(MechanicsState<D>&);    \
-  template void density_summation<D>(MechanicsState<D>&);    \
+#define THERMOSPH_INSTANTIATE(D)                          \
+  template void evaluate_kernels<D>(MechanicsState<D>&);  \
+  template void velocity_gradient<D>(MechanicsState<D>&); \
+  template void integrate_density<D>(MechanicsState<D>&); \
+  template void density_summation<D>(MechanicsState<D>&); \
   template void update_stress<D>(MechanicsState<D>&);
 THERMOSPH_INSTANTIATE(2)
 THERMOSPH_INSTANTIATE(3)

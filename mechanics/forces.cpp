@@ -116,7 +116,7 @@ void compute_forces(MechanicsState<D>& s) {
           for (int b = 0; b < D; ++b) sum += (A_j(a, b) + A_k(a, b)) * gw[b];
           tg[a] = sum;
         }
-        double as_power = 0.0;  // v_jk . f^n (R_j + R_k) grad W
+        double as_power = 0.0;                       // v_jk . f^n (R_j + R_k) grad W
         if (use_as && (tensile[j] || tensile[k])) {  // R = 0 for particles without tension
           double hd = hbar;
           for (int d = 1; d < D; ++d) hd *= hbar;
@@ -219,8 +219,8 @@ void artificial_heat_flux(MechanicsState<D>& s) {
   for (int j = 0; j < n; ++j) e[j] += s.dt * rate[j];
 }
 
-#define THERMOSPH_INSTANTIATE(D)                              \
-  template void compute_forces<D>(MechanicsState<D>&);        \
+#define THERMOSPH_INSTANTIATE(D)                       \
+  template void compute_forces<D>(MechanicsState<D>&); \
   template void artificial_heat_flux<D>(MechanicsState<D>&);
 THERMOSPH_INSTANTIATE(2)
 THERMOSPH_INSTANTIATE(3)

@@ -3,8 +3,8 @@
 #include <sstream>
 
 #include "mechanics/passes.hpp"
-#include "sph/parallel.hpp"
 #include "sph/errors.hpp"
+#include "sph/parallel.hpp"
 
 namespace thermosph {
 
@@ -96,7 +96,8 @@ void check_health(MechanicsState<D>& s) {
   std::string reason;
   for (int j = 0; j < n && bad < 0; ++j) {
     const double rho0 = s.materials[s.bodies[body[j]].material].density;
-    if (!x[j].allFinite() || !v[j].allFinite() || !std::isfinite(rho[j]) || !std::isfinite(pr[j]) || !S[j].allFinite()) {
+    if (!x[j].allFinite() || !v[j].allFinite() || !std::isfinite(rho[j]) || !std::isfinite(pr[j]) ||
+        !S[j].allFinite()) {
       bad = j;
       reason = "non-finite position, velocity, density or stress";
     } else if (rho[j] > s.options.max_density_ratio * rho0 || rho[j] * s.options.max_density_ratio < rho0) {
@@ -126,18 +127,21 @@ void check_health(MechanicsState<D>& s) {
     const StableStep step{s.options};
     for (int j = 0; j < n; ++j) {
       const double local = step(h[j], c[j], v[j], a[j]);
-      if (local < worst_dt) { worst_dt = local; worst = j; }
+      if (local < worst_dt) {
+        worst_dt = local;
+        worst = j;
+      }
     }
     msg << " (limited by particle id " << (n > 0 ? id[worst] : -1) << ")";
     throw InstabilityError(msg.str(), s.step, s.time, n > 0 ? id[worst] : -1);
   }
 }
 
-#define THERMOSPH_INSTANTIATE(D)                               \
-  template void half_kick<D>(MechanicsState<D>&);              \
-  template void xsph_velocity<D>(MechanicsState<D>&);          \
-  template void drift<D>(MechanicsState<D>&);                  \
-  template void compute_time_step<D>(MechanicsState<D>&);      \
+#define THERMOSPH_INSTANTIATE(D)                          \
+  template void half_kick<D>(MechanicsState<D>&);         \
+  template void xsph_velocity<D>(MechanicsState<D>&);     \
+  template void drift<D>(MechanicsState<D>&);             \
+  template void compute_time_step<D>(MechanicsState<D>&); \
   template void check_health<D>(MechanicsState<D>&);
 THERMOSPH_INSTANTIATE(2)
 THERMOSPH_INSTANTIATE(3)

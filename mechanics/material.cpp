@@ -22,11 +22,14 @@ void Material::validate() const {
     throw ConfigError("poisson_ratio", num(poisson_ratio), "expected -1 < nu < 0.5 (dimensionless)");
   if (!(yield_stress > 0.0)) throw ConfigError("yield_stress", num(yield_stress), "expected sigma_s > 0 (Pa)");
   if (!(tangent_modulus >= 0.0 && tangent_modulus < youngs_modulus))
-    throw ConfigError("tangent_modulus", num(tangent_modulus), "expected 0 <= E_T < E = " + num(youngs_modulus) + " (Pa)");
+    throw ConfigError("tangent_modulus", num(tangent_modulus),
+                      "expected 0 <= E_T < E = " + num(youngs_modulus) + " (Pa)");
   if (eos == EosKind::MieGruneisen) {
     if (!(mg_sound_speed > 0.0)) throw ConfigError("mie_gruneisen.c0", num(mg_sound_speed), "expected c0 > 0 (m/s)");
-    if (!(mg_slope >= 1.0 && mg_slope < 5.0)) throw ConfigError("mie_gruneisen.s", num(mg_slope), "expected 1 <= s < 5 (dimensionless)");
-    if (!(mg_gamma >= 0.0 && mg_gamma < 10.0)) throw ConfigError("mie_gruneisen.gamma0", num(mg_gamma), "expected 0 <= Gamma0 < 10 (dimensionless)");
+    if (!(mg_slope >= 1.0 && mg_slope < 5.0))
+      throw ConfigError("mie_gruneisen.s", num(mg_slope), "expected 1 <= s < 5 (dimensionless)");
+    if (!(mg_gamma >= 0.0 && mg_gamma < 10.0))
+      throw ConfigError("mie_gruneisen.gamma0", num(mg_gamma), "expected 0 <= Gamma0 < 10 (dimensionless)");
   }
 }
 

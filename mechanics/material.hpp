@@ -21,9 +21,9 @@ struct Material {
   double yield_stress = 0.0;     ///< initial yield stress sigma_s, Pa
   double tangent_modulus = 0.0;  ///< bilinear tangent modulus E_T (uniaxial), Pa; 0 = perfectly plastic
   EosKind eos = EosKind::Linear;
-  double mg_sound_speed = 0.0;   ///< Mie-Gruneisen c0 (Hugoniot intercept), m/s
-  double mg_slope = 0.0;         ///< Mie-Gruneisen s (Us-up slope), -
-  double mg_gamma = 0.0;         ///< Mie-Gruneisen Gamma0, -
+  double mg_sound_speed = 0.0;  ///< Mie-Gruneisen c0 (Hugoniot intercept), m/s
+  double mg_slope = 0.0;        ///< Mie-Gruneisen s (Us-up slope), -
+  double mg_gamma = 0.0;        ///< Mie-Gruneisen Gamma0, -
 
   /// Throws ConfigError if a value is non-physical (rho <= 0, E <= 0, nu outside
   /// (-1, 0.5), sigma_s <= 0, E_T outside [0, E), missing Mie-Gruneisen constants).
@@ -50,11 +50,12 @@ double eos_pressure(const Material& m, double rho, double specific_energy);
 /// L (L_ab = d v_a / d x_b, embedded in 3D; in plane strain L_zz = 0):
 ///   D = (L + L^T)/2,  Omega = (L - L^T)/2,
 ///   S_trial = S + dt (2 G (D - tr(D)/3 I) + Omega S - S Omega).
-Mat3 jaumann_trial_stress(const Mat3& deviatoric_stress, const Mat3& velocity_gradient, double shear_modulus, double dt);
+Mat3 jaumann_trial_stress(const Mat3& deviatoric_stress, const Mat3& velocity_gradient, double shear_modulus,
+                          double dt);
 
 /// Result of a J2 radial return.
 struct ReturnMapping {
-  Mat3 deviatoric_stress;        ///< S on (or inside) the yield surface, Pa
+  Mat3 deviatoric_stress;                 ///< S on (or inside) the yield surface, Pa
   double plastic_strain_increment = 0.0;  ///< delta eps_p >= 0
   double plastic_work_density = 0.0;      ///< S : delta eps^p = sigma_y,new delta eps_p, J/m^3
 };
@@ -63,8 +64,7 @@ struct ReturnMapping {
 ///   q* = sqrt(3/2 S*:S*), sigma_y = sigma_s + H eps_p;
 ///   if q* > sigma_y: delta eps_p = (q* - sigma_y)/(3G + H),
 ///                    S = S* (sigma_y + H delta eps_p)/q*.
-ReturnMapping j2_radial_return(const Mat3& trial_deviatoric_stress, double effective_plastic_strain,
-                               const Material& m);
+ReturnMapping j2_radial_return(const Mat3& trial_deviatoric_stress, double effective_plastic_strain, const Material& m);
 
 /// von Mises equivalent stress sqrt(3/2 S:S) of a deviatoric tensor, Pa.
 inline double von_mises(const Mat3& s) { return std::sqrt(1.5 * (s.array() * s.array()).sum()); }

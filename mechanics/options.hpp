@@ -27,8 +27,8 @@ struct ArtificialViscosity {
 /// tensile instability: R = -epsilon sigma'/rho^2 on tensile principal stresses,
 /// pair term f^n (R_j + R_k), f = W(r)/W(dp). epsilon = 0 switches it off.
 struct ArtificialStress {
-  double epsilon = 0.3;  ///< -
-  double exponent = 4.0; ///< n, -
+  double epsilon = 0.3;   ///< -
+  double exponent = 4.0;  ///< n, -
 };
 
 /// Artificial heat flux (Monaghan 1992; Noh 1987):
@@ -41,20 +41,20 @@ struct ArtificialHeat {
 
 struct MechanicsOptions {
   KernelKind kernel = KernelKind::CubicSpline;
-  double h_factor = 1.3;            ///< h = h_factor * initial particle spacing, -
-  double skin = 0.1;                ///< Verlet skin as a fraction of the support radius, -
-  int reorder_every = 20;           ///< space-filling-curve reorder every N neighbour rebuilds
+  double h_factor = 1.3;   ///< h = h_factor * initial particle spacing, -
+  double skin = 0.1;       ///< Verlet skin as a fraction of the support radius, -
+  int reorder_every = 20;  ///< space-filling-curve reorder every N neighbour rebuilds
   DensityMode density = DensityMode::Continuity;
   ContactMode contact = ContactMode::Unilateral;
-  bool kernel_correction = false;   ///< corrected gradient in the velocity gradient (Randles-Libersky)
-  double xsph_epsilon = 0.0;        ///< XSPH (Monaghan 1989) transport smoothing, 0 = off
+  bool kernel_correction = false;  ///< corrected gradient in the velocity gradient (Randles-Libersky)
+  double xsph_epsilon = 0.0;       ///< XSPH (Monaghan 1989) transport smoothing, 0 = off
   ArtificialViscosity viscosity;
   ArtificialStress artificial_stress;
   ArtificialHeat artificial_heat;
-  double cfl = 0.3;                 ///< dt <= cfl * min h/(c + |v|)
-  double cfl_acceleration = 0.25;   ///< dt <= cfl_acceleration * min sqrt(h/|a|)
-  double dt_floor = 1e-14;          ///< a step below this is instability, s
-  double max_density_ratio = 3.0;   ///< rho/rho0 outside [1/ratio, ratio] is a density collapse
+  double cfl = 0.3;                ///< dt <= cfl * min h/(c + |v|)
+  double cfl_acceleration = 0.25;  ///< dt <= cfl_acceleration * min sqrt(h/|a|)
+  double dt_floor = 1e-14;         ///< a step below this is instability, s
+  double max_density_ratio = 3.0;  ///< rho/rho0 outside [1/ratio, ratio] is a density collapse
 };
 
 enum class WallKind {
@@ -69,10 +69,10 @@ struct Wall {
   Vec<D> point = Vec<D>::Zero();
   Vec<D> normal = Vec<D>::Zero();  ///< unit, pointing into the material
   WallKind kind = WallKind::Ghost;
-  bool slip = true;                ///< free slip (mirror velocity) or no slip (reverse velocity)
-  bool symmetry = false;           ///< symmetry plane: the mirror holds tension; a rigid wall only pushes
-  double strength = 0.0;           ///< repulsive: D of the LJ force, m^2/s^2 (0: (0.1 c)^2)
-  double range = 0.0;              ///< repulsive: r0, m (0: half the particle spacing)
+  bool slip = true;       ///< free slip (mirror velocity) or no slip (reverse velocity)
+  bool symmetry = false;  ///< symmetry plane: the mirror holds tension; a rigid wall only pushes
+  double strength = 0.0;  ///< repulsive: D of the LJ force, m^2/s^2 (0: (0.1 c)^2)
+  double range = 0.0;     ///< repulsive: r0, m (0: half the particle spacing)
 };
 
 }  // namespace thermosph

@@ -8,41 +8,51 @@
 namespace thermosph {
 
 /// v += dt/2 a (the two half kicks of the kick-drift-kick leapfrog).
-template <int D> void half_kick(MechanicsState<D>& s);
+template <int D>
+void half_kick(MechanicsState<D>& s);
 
 /// XSPH transport velocity (Monaghan 1989): v^_j = v_j + eps sum_k m_k/rhobar_jk (v_k - v_j) W_jk.
-template <int D> void xsph_velocity(MechanicsState<D>& s);
+template <int D>
+void xsph_velocity(MechanicsState<D>& s);
 
 /// x += dt v (or dt v^ with XSPH).
-template <int D> void drift(MechanicsState<D>& s);
+template <int D>
+void drift(MechanicsState<D>& s);
 
 /// Rebuild the CSR neighbour list and ghost set when some particle moved more
 /// than half the skin since the last build (or on request); reorder along a
 /// space-filling curve every `reorder_every` rebuilds. Always refreshes ghosts.
-template <int D> void update_neighbours(MechanicsState<D>& s);
+template <int D>
+void update_neighbours(MechanicsState<D>& s);
 
 /// Ghost rows take their parent's state, mirrored in their wall:
 /// x_g = x - 2 d n, v_g = R v (slip) or -v (no slip), S_g = R S R, R = I - 2 n n^T.
-template <int D> void refresh_ghosts(MechanicsState<D>& s);
+template <int D>
+void refresh_ghosts(MechanicsState<D>& s);
 
 /// W and grad W on every list entry (and the kernel correction if enabled).
-template <int D> void evaluate_kernels(MechanicsState<D>& s);
+template <int D>
+void evaluate_kernels(MechanicsState<D>& s);
 
 /// Velocity gradient and continuity rate (eq 13):
 ///   L_j = (1/rho_j) sum_k m_k (v_k - v_j) (x) G_jk,   G = grad_j W_jk (or with L_j^corr),
 ///   drho_j/dt = sum_k m_k (v_j - v_k) . grad_j W_jk.
 /// Under unilateral contact a pair of different bodies counts only while in contact
 /// (closing, or compressive normal stress); the flag is kept for compute_forces.
-template <int D> void velocity_gradient(MechanicsState<D>& s);
+template <int D>
+void velocity_gradient(MechanicsState<D>& s);
 
 /// rho += dt drho/dt (continuity) or rho_j = m_j W_jj + sum_k m_k W_jk (summation).
-template <int D> void integrate_density(MechanicsState<D>& s);
-template <int D> void density_summation(MechanicsState<D>& s);
+template <int D>
+void integrate_density(MechanicsState<D>& s);
+template <int D>
+void density_summation(MechanicsState<D>& s);
 
 /// EOS pressure, Jaumann trial stress, J2 radial return, plastic work, and the
 /// internal energy (eq 15 in rate form): e += dt sigma_mid : D / rho, with
 /// sigma_mid the average of the stresses before and after the step.
-template <int D> void update_stress(MechanicsState<D>& s);
+template <int D>
+void update_stress(MechanicsState<D>& s);
 
 /// Momentum (eq 14) with artificial viscosity and artificial stress:
 ///   dv_j/dt = sum_k m_k (sigma_j/rho_j^2 + sigma_k/rho_k^2 - Pi_jk I + f_jk^n (R_j + R_k)) . grad_j W_jk,
@@ -50,22 +60,28 @@ template <int D> void update_stress(MechanicsState<D>& s);
 /// the artificial stress's energy counterpart -1/2 sum_k m_k f^n v_jk.(R_j + R_k) grad_j W_jk,
 /// and the power exchanged with ghost walls. Under unilateral contact the stress
 /// term of an inter-body pair counts only where velocity_gradient found contact.
-template <int D> void compute_forces(MechanicsState<D>& s);
+template <int D>
+void compute_forces(MechanicsState<D>& s);
 
 /// Artificial heat flux (see ArtificialHeat), added to e over dt.
-template <int D> void artificial_heat_flux(MechanicsState<D>& s);
+template <int D>
+void artificial_heat_flux(MechanicsState<D>& s);
 
 /// Monaghan (1994) repulsive wall: for distance d < r0 to the wall plane,
 ///   a = D [(r0/d)^12 - (r0/d)^4] / d  along the wall normal.
-template <int D> void repulsive_walls(MechanicsState<D>& s);
+template <int D>
+void repulsive_walls(MechanicsState<D>& s);
 
 /// Sum the wall power of this step into the energy accounts (serial, in order).
-template <int D> void account_wall_work(MechanicsState<D>& s);
+template <int D>
+void account_wall_work(MechanicsState<D>& s);
 
 /// dt = min(cfl h/(c + |v|), cfl_a sqrt(h/|a|)) over real particles.
-template <int D> void compute_time_step(MechanicsState<D>& s);
+template <int D>
+void compute_time_step(MechanicsState<D>& s);
 
 /// Throw InstabilityError on a non-finite value, a density collapse or dt below the floor.
-template <int D> void check_health(MechanicsState<D>& s);
+template <int D>
+void check_health(MechanicsState<D>& s);
 
 }  // namespace thermosph

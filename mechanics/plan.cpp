@@ -5,19 +5,36 @@
 namespace thermosph {
 
 std::set<Field> mechanics_initial_fields() {
-  return {Field::Position, Field::ReferencePosition, Field::Velocity, Field::Mass, Field::Density,
-          Field::SmoothingLength, Field::BodyId, Field::ParticleId, Field::DeviatoricStress,
-          Field::InternalEnergy, Field::Acceleration, Field::SoundSpeed, Field::Pressure};
+  return {Field::Position,         Field::ReferencePosition, Field::Velocity,     Field::Mass,
+          Field::Density,          Field::SmoothingLength,   Field::BodyId,       Field::ParticleId,
+          Field::DeviatoricStress, Field::InternalEnergy,    Field::Acceleration, Field::SoundSpeed,
+          Field::Pressure};
 }
 
 template <int D>
 void allocate_mechanics_fields(MechanicsState<D>& s) {
-  for (Field f : {Field::Position, Field::ReferencePosition, Field::Velocity, Field::Acceleration, Field::Mass,
-                  Field::Density, Field::DensityRate, Field::SmoothingLength, Field::Pressure,
-                  Field::DeviatoricStress, Field::SoundSpeed, Field::VelocityGradient, Field::InternalEnergy,
-                  Field::EffectivePlasticStrain, Field::PlasticWork, Field::PlasticWorkRate,
-                  Field::ViscousHeatingRate, Field::ViscousWork, Field::StressOverRho2, Field::WallPower,
-                  Field::BodyId, Field::ParticleId})
+  for (Field f : {Field::Position,
+                  Field::ReferencePosition,
+                  Field::Velocity,
+                  Field::Acceleration,
+                  Field::Mass,
+                  Field::Density,
+                  Field::DensityRate,
+                  Field::SmoothingLength,
+                  Field::Pressure,
+                  Field::DeviatoricStress,
+                  Field::SoundSpeed,
+                  Field::VelocityGradient,
+                  Field::InternalEnergy,
+                  Field::EffectivePlasticStrain,
+                  Field::PlasticWork,
+                  Field::PlasticWorkRate,
+                  Field::ViscousHeatingRate,
+                  Field::ViscousWork,
+                  Field::StressOverRho2,
+                  Field::WallPower,
+                  Field::BodyId,
+                  Field::ParticleId})
     s.particles.allocate(f);
   if (s.options.artificial_stress.epsilon > 0.0) s.particles.allocate(Field::ArtificialStress);
   if (s.options.kernel_correction) s.particles.allocate(Field::KernelCorrection);
@@ -34,18 +51,27 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
 
   plan.push_back({"half kick (v^n -> v^{n+1/2})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
   if (o.xsph_epsilon > 0.0)
-    plan.push_back({"XSPH transport velocity", {F::Velocity, F::Mass, F::Density}, {F::XsphVelocity}, xsph_velocity<D>});
-  plan.push_back({"drift (x^n -> x^{n+1})", {F::Position, o.xsph_epsilon > 0.0 ? F::XsphVelocity : F::Velocity},
-                  {F::Position}, drift<D>});
+    plan.push_back(
+        {"XSPH transport velocity", {F::Velocity, F::Mass, F::Density}, {F::XsphVelocity}, xsph_velocity<D>});
+  plan.push_back({"drift (x^n -> x^{n+1})",
+                  {F::Position, o.xsph_epsilon > 0.0 ? F::XsphVelocity : F::Velocity},
+                  {F::Position},
+                  drift<D>});
   plan.push_back({"neighbour list (Verlet skin, cell list)" + std::string(ghost_walls ? " + ghost set" : ""),
-                  {F::Position, F::SmoothingLength}, {}, update_neighbours<D>});
+                  {F::Position, F::SmoothingLength},
+                  {},
+                  update_neighbours<D>});
   std::vector<F> kernel_writes;
   if (o.kernel_correction) kernel_writes.push_back(F::KernelCorrection);
   plan.push_back({o.kernel_correction ? "kernel values + gradient correction" : "kernel values",
-                  {F::Position, F::SmoothingLength}, kernel_writes, evaluate_kernels<D>});
+                  {F::Position, F::SmoothingLength},
+                  kernel_writes,
+                  evaluate_kernels<D>});
   std::vector<F> grad_reads{F::Position, F::Velocity, F::Mass, F::Density, F::BodyId, F::Pressure, F::DeviatoricStress};
   if (o.kernel_correction) grad_reads.push_back(F::KernelCorrection);
-  plan.push_back({"velocity gradient + continuity rate (eq 13)", grad_reads, {F::VelocityGradient, F::DensityRate},
+  plan.push_back({"velocity gradient + continuity rate (eq 13)",
+                  grad_reads,
+                  {F::VelocityGradient, F::DensityRate},
                   velocity_gradient<D>});
   if (o.density == DensityMode::Continuity)
     plan.push_back({"density (continuity)", {F::Density, F::DensityRate}, {F::Density}, integrate_density<D>});
@@ -57,29 +83,35 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
                    F::InternalEnergy, F::SoundSpeed},
                   update_stress<D>});
   if (ghost_walls)
-    plan.push_back({"ghost particles: mirror state", {F::Position, F::Velocity, F::DeviatoricStress}, {},
-                    refresh_ghosts<D>});
-  std::vector<F> force_writes{F::Acceleration, F::StressOverRho2, F::ViscousHeatingRate, F::ViscousWork,
-                              F::InternalEnergy, F::WallPower};
+    plan.push_back(
+        {"ghost particles: mirror state", {F::Position, F::Velocity, F::DeviatoricStress}, {}, refresh_ghosts<D>});
+  std::vector<F> force_writes{F::Acceleration, F::StressOverRho2, F::ViscousHeatingRate,
+                              F::ViscousWork,  F::InternalEnergy, F::WallPower};
   if (o.artificial_stress.epsilon > 0.0) force_writes.push_back(F::ArtificialStress);
   plan.push_back({std::string("momentum (eq 14) + artificial viscosity") +
                       (o.artificial_stress.epsilon > 0.0 ? " + artificial stress" : ""),
                   {F::Position, F::Velocity, F::Mass, F::Density, F::SmoothingLength, F::SoundSpeed, F::Pressure,
                    F::DeviatoricStress, F::BodyId},
-                  force_writes, compute_forces<D>});
+                  force_writes,
+                  compute_forces<D>});
   if (o.artificial_heat.g1 > 0.0 || o.artificial_heat.g2 > 0.0)
-    plan.push_back({"artificial heat flux", {F::InternalEnergy, F::VelocityGradient, F::SoundSpeed}, {F::InternalEnergy},
+    plan.push_back({"artificial heat flux",
+                    {F::InternalEnergy, F::VelocityGradient, F::SoundSpeed},
+                    {F::InternalEnergy},
                     artificial_heat_flux<D>});
   if (repulsive)
-    plan.push_back({"repulsive walls (Monaghan 1994)", {F::Position, F::Velocity, F::Mass}, {F::Acceleration, F::WallPower},
+    plan.push_back({"repulsive walls (Monaghan 1994)",
+                    {F::Position, F::Velocity, F::Mass},
+                    {F::Acceleration, F::WallPower},
                     repulsive_walls<D>});
-  if (ghost_walls || repulsive)
-    plan.push_back({"wall work", {F::WallPower}, {}, account_wall_work<D>});
+  if (ghost_walls || repulsive) plan.push_back({"wall work", {F::WallPower}, {}, account_wall_work<D>});
   plan.push_back({"half kick (v^{n+1/2} -> v^{n+1})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
-  plan.push_back({"time step (CFL + acceleration)", {F::Velocity, F::Acceleration, F::SoundSpeed, F::SmoothingLength}, {},
+  plan.push_back({"time step (CFL + acceleration)",
+                  {F::Velocity, F::Acceleration, F::SoundSpeed, F::SmoothingLength},
+                  {},
                   compute_time_step<D>});
-  plan.push_back({"health check", {F::Position, F::Velocity, F::Density, F::Pressure, F::DeviatoricStress}, {},
-                  check_health<D>});
+  plan.push_back(
+      {"health check", {F::Position, F::Velocity, F::Density, F::Pressure, F::DeviatoricStress}, {}, check_health<D>});
   validate_plan(plan, mechanics_initial_fields(), [&](Field f) { return s.particles.has(f); });
   return plan;
 }
@@ -89,9 +121,8 @@ void initialise_mechanics(MechanicsState<D>& s) {
   auto& p = s.particles;
   const int n = p.real_count();
   // Kernel value at the initial spacing, in units where h = 1 (for f = W(r)/W(dp)).
-  s.kernel_at_spacing_unit = with_kernel<D>(s.options.kernel, [&](auto k) {
-    return decltype(k)::w(1.0 / s.options.h_factor, 1.0);
-  });
+  s.kernel_at_spacing_unit =
+      with_kernel<D>(s.options.kernel, [&](auto k) { return decltype(k)::w(1.0 / s.options.h_factor, 1.0); });
   // Complete the repulsive walls' defaults from the materials.
   double c_max = 0.0, dp_min = 1e300;
   for (const auto& b : s.bodies) {

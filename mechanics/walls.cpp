@@ -131,10 +131,10 @@ void account_wall_work(MechanicsState<D>& s) {
   s.energy.wall_work += s.dt * total;
 }
 
-#define THERMOSPH_INSTANTIATE(D)                            \
-  template void refresh_ghosts<D>(MechanicsState<D>&);      \
-  template void update_neighbours<D>(MechanicsState<D>&);   \
-  template void repulsive_walls<D>(MechanicsState<D>&);     \
+#define THERMOSPH_INSTANTIATE(D)                          \
+  template void refresh_ghosts<D>(MechanicsState<D>&);    \
+  template void update_neighbours<D>(MechanicsState<D>&); \
+  template void repulsive_walls<D>(MechanicsState<D>&);   \
   template void account_wall_work<D>(MechanicsState<D>&);
 THERMOSPH_INSTANTIATE(2)
 THERMOSPH_INSTANTIATE(3)

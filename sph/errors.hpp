@@ -12,14 +12,20 @@ class ConfigError : public std::runtime_error {
  public:
   ConfigError(std::string key, std::string value, std::string expected, std::string file = {}, int line = 0)
       : std::runtime_error(compose(file, line, key, value, expected)),
-        key_(std::move(key)), value_(std::move(value)), expected_(std::move(expected)), file_(std::move(file)), line_(line) {}
+        key_(std::move(key)),
+        value_(std::move(value)),
+        expected_(std::move(expected)),
+        file_(std::move(file)),
+        line_(line) {}
   const std::string& key() const { return key_; }
   const std::string& value() const { return value_; }
   const std::string& expected() const { return expected_; }
   const std::string& file() const { return file_; }
   int line() const { return line_; }
   /// Same error, located at file:line.
-  ConfigError located(const std::string& file, int line) const { return ConfigError(key_, value_, expected_, file, line); }
+  ConfigError located(const std::string& file, int line) const {
+    return ConfigError(key_, value_, expected_, file, line);
+  }
 
  private:
   static std::string compose(const std::string& file, const int line, const std::string& key, const std::string& value,

@@ -9,33 +9,33 @@
 namespace thermosph {
 
 enum class Field : int {
-  Position,               ///< r, m
-  ReferencePosition,      ///< r at t = 0, m (displacement = r - r0)
-  Velocity,               ///< v at the half step n+1/2 of the leapfrog, m/s
-  Acceleration,           ///< dv/dt, m/s^2
-  Mass,                   ///< m, kg (per unit depth in 2D: kg/m)
-  Density,                ///< rho, kg/m^3
-  DensityRate,            ///< d rho/dt, kg/m^3/s
-  SmoothingLength,        ///< h, m
-  Pressure,               ///< p, Pa (compression positive; sigma = -p I + S)
-  DeviatoricStress,       ///< S, Pa, full 3x3 (s_zz of plane strain included)
-  SoundSpeed,             ///< longitudinal wave speed sqrt((K + 4G/3)/rho), m/s
-  VelocityGradient,       ///< L_ab = d v_a / d x_b, 1/s
-  InternalEnergy,         ///< specific internal energy e, J/kg
-  InternalEnergyRate,     ///< de/dt, W/kg
-  EffectivePlasticStrain, ///< accumulated equivalent plastic strain, -
-  PlasticWork,            ///< accumulated specific plastic work, J/kg
-  PlasticWorkRate,        ///< specific plastic work rate over the last step, W/kg
-  ViscousHeatingRate,     ///< artificial-viscosity heating rate, W/kg
-  ViscousWork,            ///< accumulated artificial-viscosity dissipation, J/kg
-  StressOverRho2,         ///< (sigma/rho^2) in the D x D plane, Pa m^6/kg^2 (work array)
-  ArtificialStress,       ///< Monaghan 2000 artificial stress R, Pa m^6/kg^2 (work array)
-  KernelCorrection,       ///< Randles-Libersky / Bonet-Lok matrix L_j, -
-  XsphVelocity,           ///< XSPH-smoothed transport velocity, m/s
-  WallPower,              ///< power delivered by walls to the particle, W (per depth in 2D)
-  Temperature,            ///< T, K
-  BodyId,                 ///< index of the body (and its material)
-  ParticleId,             ///< stable id through reorderings
+  Position,                ///< r, m
+  ReferencePosition,       ///< r at t = 0, m (displacement = r - r0)
+  Velocity,                ///< v at the half step n+1/2 of the leapfrog, m/s
+  Acceleration,            ///< dv/dt, m/s^2
+  Mass,                    ///< m, kg (per unit depth in 2D: kg/m)
+  Density,                 ///< rho, kg/m^3
+  DensityRate,             ///< d rho/dt, kg/m^3/s
+  SmoothingLength,         ///< h, m
+  Pressure,                ///< p, Pa (compression positive; sigma = -p I + S)
+  DeviatoricStress,        ///< S, Pa, full 3x3 (s_zz of plane strain included)
+  SoundSpeed,              ///< longitudinal wave speed sqrt((K + 4G/3)/rho), m/s
+  VelocityGradient,        ///< L_ab = d v_a / d x_b, 1/s
+  InternalEnergy,          ///< specific internal energy e, J/kg
+  InternalEnergyRate,      ///< de/dt, W/kg
+  EffectivePlasticStrain,  ///< accumulated equivalent plastic strain, -
+  PlasticWork,             ///< accumulated specific plastic work, J/kg
+  PlasticWorkRate,         ///< specific plastic work rate over the last step, W/kg
+  ViscousHeatingRate,      ///< artificial-viscosity heating rate, W/kg
+  ViscousWork,             ///< accumulated artificial-viscosity dissipation, J/kg
+  StressOverRho2,          ///< (sigma/rho^2) in the D x D plane, Pa m^6/kg^2 (work array)
+  ArtificialStress,        ///< Monaghan 2000 artificial stress R, Pa m^6/kg^2 (work array)
+  KernelCorrection,        ///< Randles-Libersky / Bonet-Lok matrix L_j, -
+  XsphVelocity,            ///< XSPH-smoothed transport velocity, m/s
+  WallPower,               ///< power delivered by walls to the particle, W (per depth in 2D)
+  Temperature,             ///< T, K
+  BodyId,                  ///< index of the body (and its material)
+  ParticleId,              ///< stable id through reorderings
   Count
 };
 
@@ -80,12 +80,28 @@ inline constexpr std::array<FieldInfo, static_cast<int>(Field::Count)> field_tab
 inline constexpr const FieldInfo& field_info(Field f) { return field_table[static_cast<int>(f)]; }
 
 /// Storage type of each field kind in dimension D.
-template <FieldKind K, int D> struct FieldStorage;
-template <int D> struct FieldStorage<FieldKind::Scalar, D> { using type = double; };
-template <int D> struct FieldStorage<FieldKind::Vector, D> { using type = Vec<D>; };
-template <int D> struct FieldStorage<FieldKind::Tensor3, D> { using type = Mat3; };
-template <int D> struct FieldStorage<FieldKind::TensorD, D> { using type = Mat<D>; };
-template <int D> struct FieldStorage<FieldKind::Integer, D> { using type = int; };
+template <FieldKind K, int D>
+struct FieldStorage;
+template <int D>
+struct FieldStorage<FieldKind::Scalar, D> {
+  using type = double;
+};
+template <int D>
+struct FieldStorage<FieldKind::Vector, D> {
+  using type = Vec<D>;
+};
+template <int D>
+struct FieldStorage<FieldKind::Tensor3, D> {
+  using type = Mat3;
+};
+template <int D>
+struct FieldStorage<FieldKind::TensorD, D> {
+  using type = Mat<D>;
+};
+template <int D>
+struct FieldStorage<FieldKind::Integer, D> {
+  using type = int;
+};
 
 template <Field F, int D>
 using field_t = typename FieldStorage<field_info(F).kind, D>::type;

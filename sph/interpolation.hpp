@@ -13,7 +13,8 @@ std::vector<double> sph_interpolate(const std::vector<double>& value, const std:
   std::vector<double> out(list.rows());
   for (int j = 0; j < list.rows(); ++j) {
     double s = volume[j] * value[j] * kernel.w_self[j];
-    for (int e = list.begin(j); e < list.end(j); ++e) s += volume[list.neighbours[e]] * value[list.neighbours[e]] * kernel.w[e];
+    for (int e = list.begin(j); e < list.end(j); ++e)
+      s += volume[list.neighbours[e]] * value[list.neighbours[e]] * kernel.w[e];
     out[j] = s;
   }
   return out;

@@ -17,9 +17,12 @@ namespace kernel_detail {
 constexpr double pi = std::numbers::pi;
 template <int D>
 constexpr double h_power(double h) {
-  if constexpr (D == 1) return h;
-  else if constexpr (D == 2) return h * h;
-  else return h * h * h;
+  if constexpr (D == 1)
+    return h;
+  else if constexpr (D == 2)
+    return h * h;
+  else
+    return h * h * h;
 }
 }  // namespace kernel_detail
 
@@ -30,19 +33,27 @@ template <int D>
 struct CubicSpline {
   static constexpr double support = 2.0;
   static constexpr const char* name = "cubic_spline";
-  static constexpr double sigma = D == 1 ? 2.0 / 3.0 : D == 2 ? 10.0 / (7.0 * kernel_detail::pi) : 1.0 / kernel_detail::pi;
+  static constexpr double sigma = D == 1   ? 2.0 / 3.0
+                                  : D == 2 ? 10.0 / (7.0 * kernel_detail::pi)
+                                           : 1.0 / kernel_detail::pi;
   static double w(double r, double h) {
     const double q = r / h;
     const double s = sigma / kernel_detail::h_power<D>(h);
     if (q < 1.0) return s * (1.0 - 1.5 * q * q + 0.75 * q * q * q);
-    if (q < 2.0) { const double t = 2.0 - q; return s * 0.25 * t * t * t; }
+    if (q < 2.0) {
+      const double t = 2.0 - q;
+      return s * 0.25 * t * t * t;
+    }
     return 0.0;
   }
   static double dw_dr(double r, double h) {
     const double q = r / h;
     const double s = sigma / (kernel_detail::h_power<D>(h) * h);
     if (q < 1.0) return s * (-3.0 * q + 2.25 * q * q);
-    if (q < 2.0) { const double t = 2.0 - q; return -s * 0.75 * t * t; }
+    if (q < 2.0) {
+      const double t = 2.0 - q;
+      return -s * 0.75 * t * t;
+    }
     return 0.0;
   }
   /// W and dW/dr together (one division, shared powers): the hot path.
@@ -88,16 +99,22 @@ namespace kernel_detail {
 template <int D>
 inline double gaussian_mass() {
   const double e9 = std::exp(-9.0), erf3 = std::erf(3.0);
-  if constexpr (D == 1) return std::sqrt(pi) * erf3;
-  else if constexpr (D == 2) return pi * (1.0 - e9);
-  else return std::pow(pi, 1.5) * erf3 - 6.0 * pi * e9;
+  if constexpr (D == 1)
+    return std::sqrt(pi) * erf3;
+  else if constexpr (D == 2)
+    return pi * (1.0 - e9);
+  else
+    return std::pow(pi, 1.5) * erf3 - 6.0 * pi * e9;
 }
 template <int D>
 inline double super_gaussian_mass() {
   const double e9 = std::exp(-9.0), erf3 = std::erf(3.0);
-  if constexpr (D == 1) return std::sqrt(pi) * erf3 + 3.0 * e9;
-  else if constexpr (D == 2) return pi * (1.0 + 8.0 * e9);
-  else return std::pow(pi, 1.5) * erf3 + 48.0 * pi * e9;
+  if constexpr (D == 1)
+    return std::sqrt(pi) * erf3 + 3.0 * e9;
+  else if constexpr (D == 2)
+    return pi * (1.0 + 8.0 * e9);
+  else
+    return std::pow(pi, 1.5) * erf3 + 48.0 * pi * e9;
 }
 }  // namespace kernel_detail
 
@@ -107,7 +124,10 @@ template <int D>
 struct Gaussian {
   static constexpr double support = 3.0;
   static constexpr const char* name = "gaussian";
-  static double norm() { static const double c = 1.0 / kernel_detail::gaussian_mass<D>(); return c; }
+  static double norm() {
+    static const double c = 1.0 / kernel_detail::gaussian_mass<D>();
+    return c;
+  }
   static double w(double r, double h) {
     const double q = r / h;
     if (q >= 3.0) return 0.0;
@@ -127,7 +147,10 @@ struct SuperGaussian {
   static constexpr double support = 3.0;
   static constexpr const char* name = "super_gaussian";
   static constexpr double a = D / 2.0 + 1.0;
-  static double norm() { static const double c = 1.0 / kernel_detail::super_gaussian_mass<D>(); return c; }
+  static double norm() {
+    static const double c = 1.0 / kernel_detail::super_gaussian_mass<D>();
+    return c;
+  }
   static double w(double r, double h) {
     const double q = r / h;
     if (q >= 3.0) return 0.0;
@@ -147,22 +170,28 @@ template <int D>
 struct WendlandC2 {
   static constexpr double support = 2.0;
   static constexpr const char* name = "wendland_c2";
-  static constexpr double sigma = D == 1 ? 5.0 / 8.0 : D == 2 ? 7.0 / (4.0 * kernel_detail::pi) : 21.0 / (16.0 * kernel_detail::pi);
+  static constexpr double sigma = D == 1   ? 5.0 / 8.0
+                                  : D == 2 ? 7.0 / (4.0 * kernel_detail::pi)
+                                           : 21.0 / (16.0 * kernel_detail::pi);
   static double w(double r, double h) {
     const double q = r / h;
     if (q >= 2.0) return 0.0;
     const double t = 1.0 - 0.5 * q;
     const double s = sigma / kernel_detail::h_power<D>(h);
-    if constexpr (D == 1) return s * t * t * t * (1.0 + 1.5 * q);
-    else return s * t * t * t * t * (1.0 + 2.0 * q);
+    if constexpr (D == 1)
+      return s * t * t * t * (1.0 + 1.5 * q);
+    else
+      return s * t * t * t * t * (1.0 + 2.0 * q);
   }
   static double dw_dr(double r, double h) {
     const double q = r / h;
     if (q >= 2.0) return 0.0;
     const double t = 1.0 - 0.5 * q;
     const double s = sigma / (kernel_detail::h_power<D>(h) * h);
-    if constexpr (D == 1) return s * (-3.0 * q) * t * t;
-    else return s * (-5.0 * q) * t * t * t;
+    if constexpr (D == 1)
+      return s * (-3.0 * q) * t * t;
+    else
+      return s * (-5.0 * q) * t * t * t;
   }
 };
 
@@ -173,15 +202,19 @@ template <int D>
 struct WendlandC4 {
   static constexpr double support = 2.0;
   static constexpr const char* name = "wendland_c4";
-  static constexpr double sigma = D == 1 ? 3.0 / 4.0 : D == 2 ? 9.0 / (4.0 * kernel_detail::pi) : 495.0 / (256.0 * kernel_detail::pi);
+  static constexpr double sigma = D == 1   ? 3.0 / 4.0
+                                  : D == 2 ? 9.0 / (4.0 * kernel_detail::pi)
+                                           : 495.0 / (256.0 * kernel_detail::pi);
   static double w(double r, double h) {
     const double q = r / h;
     if (q >= 2.0) return 0.0;
     const double t = 1.0 - 0.5 * q;
     const double s = sigma / kernel_detail::h_power<D>(h);
     const double t4 = t * t * t * t;
-    if constexpr (D == 1) return s * t4 * t * (1.0 + 2.5 * q + 2.0 * q * q);
-    else return s * t4 * t * t * (1.0 + 3.0 * q + 35.0 / 12.0 * q * q);
+    if constexpr (D == 1)
+      return s * t4 * t * (1.0 + 2.5 * q + 2.0 * q * q);
+    else
+      return s * t4 * t * t * (1.0 + 3.0 * q + 35.0 / 12.0 * q * q);
   }
   static double dw_dr(double r, double h) {
     const double q = r / h;
@@ -189,8 +222,10 @@ struct WendlandC4 {
     const double t = 1.0 - 0.5 * q;
     const double s = sigma / (kernel_detail::h_power<D>(h) * h);
     const double t4 = t * t * t * t;
-    if constexpr (D == 1) return s * (-3.5 * q) * (1.0 + 2.0 * q) * t4;
-    else return s * (-14.0 / 3.0 * q) * (1.0 + 2.5 * q) * t4 * t;
+    if constexpr (D == 1)
+      return s * (-3.5 * q) * (1.0 + 2.0 * q) * t4;
+    else
+      return s * (-14.0 / 3.0 * q) * (1.0 + 2.5 * q) * t4 * t;
   }
 };
 
@@ -209,13 +244,16 @@ inline void kernel_w_and_dw_dr(double r, double h, double& w, double& dw) {
 enum class KernelKind { CubicSpline, QuadraticSpline, Gaussian, SuperGaussian, WendlandC2, WendlandC4 };
 
 /// Names accepted in scene files, in KernelKind order.
-inline constexpr std::string_view kernel_names[] = {"cubic_spline", "quadratic_spline", "gaussian",
-                                                    "super_gaussian", "wendland_c2", "wendland_c4"};
+inline constexpr std::string_view kernel_names[] = {"cubic_spline",   "quadratic_spline", "gaussian",
+                                                    "super_gaussian", "wendland_c2",      "wendland_c4"};
 
 /// Parse a kernel name; returns false if unknown.
 inline bool parse_kernel_kind(std::string_view s, KernelKind& out) {
   for (int i = 0; i < 6; ++i)
-    if (kernel_names[i] == s) { out = static_cast<KernelKind>(i); return true; }
+    if (kernel_names[i] == s) {
+      out = static_cast<KernelKind>(i);
+      return true;
+    }
   return false;
 }
 
@@ -224,12 +262,18 @@ inline bool parse_kernel_kind(std::string_view s, KernelKind& out) {
 template <int D, class F>
 decltype(auto) with_kernel(KernelKind kind, F&& f) {
   switch (kind) {
-    case KernelKind::CubicSpline: return std::forward<F>(f)(CubicSpline<D>{});
-    case KernelKind::QuadraticSpline: return std::forward<F>(f)(QuadraticSpline<D>{});
-    case KernelKind::Gaussian: return std::forward<F>(f)(Gaussian<D>{});
-    case KernelKind::SuperGaussian: return std::forward<F>(f)(SuperGaussian<D>{});
-    case KernelKind::WendlandC2: return std::forward<F>(f)(WendlandC2<D>{});
-    case KernelKind::WendlandC4: return std::forward<F>(f)(WendlandC4<D>{});
+    case KernelKind::CubicSpline:
+      return std::forward<F>(f)(CubicSpline<D>{});
+    case KernelKind::QuadraticSpline:
+      return std::forward<F>(f)(QuadraticSpline<D>{});
+    case KernelKind::Gaussian:
+      return std::forward<F>(f)(Gaussian<D>{});
+    case KernelKind::SuperGaussian:
+      return std::forward<F>(f)(SuperGaussian<D>{});
+    case KernelKind::WendlandC2:
+      return std::forward<F>(f)(WendlandC2<D>{});
+    case KernelKind::WendlandC4:
+      return std::forward<F>(f)(WendlandC4<D>{});
   }
   throw std::logic_error("unknown kernel kind");
 }

@@ -36,8 +36,14 @@ struct CellGrid {
   void build(const Array<Vec<D>>& x, double radius) {
     const int n = static_cast<int>(x.size());
     Vec<D> lo = Vec<D>::Constant(0.0), hi = Vec<D>::Constant(0.0);
-    if (n > 0) { lo = x[0]; hi = x[0]; }
-    for (int i = 1; i < n; ++i) { lo = lo.cwiseMin(x[i]); hi = hi.cwiseMax(x[i]); }
+    if (n > 0) {
+      lo = x[0];
+      hi = x[0];
+    }
+    for (int i = 1; i < n; ++i) {
+      lo = lo.cwiseMin(x[i]);
+      hi = hi.cwiseMax(x[i]);
+    }
     for (int i = 0; i < n; ++i)
       for (int a = 0; a < D; ++a)
         if (!std::isfinite(x[i][a])) throw std::runtime_error("non-finite particle position in neighbour search");
@@ -48,10 +54,14 @@ struct CellGrid {
       dims[a] = std::max(1, static_cast<int>(std::floor((hi[a] - lo[a]) / cell)) + 1);
       total *= dims[a];
     }
-    if (total > 200'000'000L) throw std::runtime_error("neighbour grid too large: particles spread too far for the search radius");
+    if (total > 200'000'000L)
+      throw std::runtime_error("neighbour grid too large: particles spread too far for the search radius");
     cell_start.assign(total + 1, 0);
     std::vector<int> cell_of(n);
-    for (int i = 0; i < n; ++i) { cell_of[i] = linear(coords(x[i])); ++cell_start[cell_of[i] + 1]; }
+    for (int i = 0; i < n; ++i) {
+      cell_of[i] = linear(coords(x[i]));
+      ++cell_start[cell_of[i] + 1];
+    }
     for (long c = 0; c < total; ++c) cell_start[c + 1] += cell_start[c];
     sorted.resize(n);
     std::vector<int> fill(cell_start.begin(), cell_start.end() - 1);
@@ -63,7 +73,10 @@ struct CellGrid {
   void for_each_candidate(const Vec<D>& x, F&& f) const {
     const auto c = coords(x);
     std::array<int, D> lo{}, hi{};
-    for (int a = 0; a < D; ++a) { lo[a] = std::max(0, c[a] - 1); hi[a] = std::min(dims[a] - 1, c[a] + 1); }
+    for (int a = 0; a < D; ++a) {
+      lo[a] = std::max(0, c[a] - 1);
+      hi[a] = std::min(dims[a] - 1, c[a] + 1);
+    }
     if constexpr (D == 1) {
       for (int i = lo[0]; i <= hi[0]; ++i) visit_cell(linear({i}), f);
     } else if constexpr (D == 2) {
@@ -113,7 +126,9 @@ void build_neighbour_list(const Array<Vec<D>>& x, int rows, double radius, Neigh
 #pragma omp parallel for schedule(static)
   for (int j = 0; j < rows; ++j) {
     int count = 0;
-    grid.for_each_candidate(x[j], [&](int k) { if (k != j && (x[j] - x[k]).squaredNorm() < r2) ++count; });
+    grid.for_each_candidate(x[j], [&](int k) {
+      if (k != j && (x[j] - x[k]).squaredNorm() < r2) ++count;
+    });
     out.offsets[j + 1] = count;
   }
   for (int j = 0; j < rows; ++j) out.offsets[j + 1] += out.offsets[j];
@@ -121,7 +136,9 @@ void build_neighbour_list(const Array<Vec<D>>& x, int rows, double radius, Neigh
 #pragma omp parallel for schedule(static)
   for (int j = 0; j < rows; ++j) {
     int pos = out.offsets[j];
-    grid.for_each_candidate(x[j], [&](int k) { if (k != j && (x[j] - x[k]).squaredNorm() < r2) out.neighbours[pos++] = k; });
+    grid.for_each_candidate(x[j], [&](int k) {
+      if (k != j && (x[j] - x[k]).squaredNorm() < r2) out.neighbours[pos++] = k;
+    });
     std::sort(out.neighbours.begin() + out.offsets[j], out.neighbours.begin() + out.offsets[j + 1]);
   }
   out.radius = radius;
@@ -171,7 +188,7 @@ std::vector<int> space_filling_curve_order(const Array<Vec<D>>& x, int count, do
   return perm;
 }
 
-#define THERMOSPH_INSTANTIATE(D)                                                                         \
+#define THERMOSPH_INSTANTIATE(D)                                                                        \
   template void build_neighbour_list<D>(const Array<Vec<D>>&, int, double, NeighbourList&);             \
   template void build_neighbour_list_brute_force<D>(const Array<Vec<D>>&, int, double, NeighbourList&); \
   template std::vector<int> space_filling_curve_order<D>(const Array<Vec<D>>&, int, double);

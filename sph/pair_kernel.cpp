@@ -24,7 +24,10 @@ void evaluate_pair_kernel(KernelKind kind, const Array<Vec<D>>& x, const std::ve
         const int k = list.neighbours[e];
         // Scalar components: Eigen temporaries here compiled to stack round trips.
         double r[D], r2 = 0.0;
-        for (int a = 0; a < D; ++a) { r[a] = x[j][a] - x[k][a]; r2 += r[a] * r[a]; }
+        for (int a = 0; a < D; ++a) {
+          r[a] = x[j][a] - x[k][a];
+          r2 += r[a] * r[a];
+        }
         const double hbar = 0.5 * (h[j] + h[k]);
         const double reach = K::support * hbar;
         double w = 0.0, dw = 0.0, dist = 0.0;
@@ -46,8 +49,8 @@ void evaluate_pair_kernel(KernelKind kind, const Array<Vec<D>>& x, const std::ve
 }
 
 template <int D>
-void kernel_gradient_correction(const Array<Vec<D>>& x, const std::vector<double>& volume,
-                                const NeighbourList& list, const PairKernel<D>& kernel, Array<Mat<D>>& correction) {
+void kernel_gradient_correction(const Array<Vec<D>>& x, const std::vector<double>& volume, const NeighbourList& list,
+                                const PairKernel<D>& kernel, Array<Mat<D>>& correction) {
   const int rows = list.rows();
   correction.resize(rows);
 #pragma omp parallel for schedule(static)
@@ -64,11 +67,17 @@ void kernel_gradient_correction(const Array<Vec<D>>& x, const std::vector<double
   }
 }
 
-template void evaluate_pair_kernel<1>(KernelKind, const Array<Vec<1>>&, const std::vector<double>&, const NeighbourList&, PairKernel<1>&);
-template void evaluate_pair_kernel<2>(KernelKind, const Array<Vec<2>>&, const std::vector<double>&, const NeighbourList&, PairKernel<2>&);
-template void evaluate_pair_kernel<3>(KernelKind, const Array<Vec<3>>&, const std::vector<double>&, const NeighbourList&, PairKernel<3>&);
-template void kernel_gradient_correction<1>(const Array<Vec<1>>&, const std::vector<double>&, const NeighbourList&, const PairKernel<1>&, Array<Mat<1>>&);
-template void kernel_gradient_correction<2>(const Array<Vec<2>>&, const std::vector<double>&, const NeighbourList&, const PairKernel<2>&, Array<Mat<2>>&);
-template void kernel_gradient_correction<3>(const Array<Vec<3>>&, const std::vector<double>&, const NeighbourList&, const PairKernel<3>&, Array<Mat<3>>&);
+template void evaluate_pair_kernel<1>(KernelKind, const Array<Vec<1>>&, const std::vector<double>&,
+                                      const NeighbourList&, PairKernel<1>&);
+template void evaluate_pair_kernel<2>(KernelKind, const Array<Vec<2>>&, const std::vector<double>&,
+                                      const NeighbourList&, PairKernel<2>&);
+template void evaluate_pair_kernel<3>(KernelKind, const Array<Vec<3>>&, const std::vector<double>&,
+                                      const NeighbourList&, PairKernel<3>&);
+template void kernel_gradient_correction<1>(const Array<Vec<1>>&, const std::vector<double>&, const NeighbourList&,
+                                            const PairKernel<1>&, Array<Mat<1>>&);
+template void kernel_gradient_correction<2>(const Array<Vec<2>>&, const std::vector<double>&, const NeighbourList&,
+                                            const PairKernel<2>&, Array<Mat<2>>&);
+template void kernel_gradient_correction<3>(const Array<Vec<3>>&, const std::vector<double>&, const NeighbourList&,
+                                            const PairKernel<3>&, Array<Mat<3>>&);
 
 }  // namespace thermosph

@@ -27,7 +27,7 @@ void evaluate_pair_kernel(KernelKind kind, const Array<Vec<D>>& x, const std::ve
 /// so that sum_k V_k (f_k - f_j) L_j grad_j W_jk is exact for linear f. Rows whose
 /// M_j is near-singular (|det| below 1e-3 of the lattice value) keep L_j = I.
 template <int D>
-void kernel_gradient_correction(const Array<Vec<D>>& x, const std::vector<double>& volume,
-                                const NeighbourList& list, const PairKernel<D>& kernel, Array<Mat<D>>& correction);
+void kernel_gradient_correction(const Array<Vec<D>>& x, const std::vector<double>& volume, const NeighbourList& list,
+                                const PairKernel<D>& kernel, Array<Mat<D>>& correction);
 
 }  // namespace thermosph

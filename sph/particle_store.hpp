@@ -18,8 +18,8 @@ class ParticleStore {
   // In 3D the D x D tensor is the 3x3 tensor: one alternative serves both.
   struct NoSeparateTensorD {};
   using TensorDColumn = std::conditional_t<D == 3, NoSeparateTensorD, Array<Mat<D>>>;
-  using Column = std::variant<std::monostate, std::vector<double>, Array<Vec<D>>, Array<Mat3>, TensorDColumn,
-                              std::vector<int>>;
+  using Column =
+      std::variant<std::monostate, std::vector<double>, Array<Vec<D>>, Array<Mat3>, TensorDColumn, std::vector<int>>;
   template <class T>
   static constexpr bool is_storage = !std::is_same_v<T, std::monostate> && !std::is_same_v<T, NoSeparateTensorD>;
 
@@ -28,11 +28,21 @@ class ParticleStore {
     Column& c = columns_[index(f)];
     if (!std::holds_alternative<std::monostate>(c)) return;
     switch (field_info(f).kind) {
-      case FieldKind::Scalar: c = std::vector<double>(size_, 0.0); break;
-      case FieldKind::Vector: c = Array<Vec<D>>(size_, Vec<D>::Zero()); break;
-      case FieldKind::Tensor3: c = Array<Mat3>(size_, Mat3::Zero()); break;
-      case FieldKind::TensorD: c = Array<Mat<D>>(size_, Mat<D>::Zero()); break;
-      case FieldKind::Integer: c = std::vector<int>(size_, 0); break;
+      case FieldKind::Scalar:
+        c = std::vector<double>(size_, 0.0);
+        break;
+      case FieldKind::Vector:
+        c = Array<Vec<D>>(size_, Vec<D>::Zero());
+        break;
+      case FieldKind::Tensor3:
+        c = Array<Mat3>(size_, Mat3::Zero());
+        break;
+      case FieldKind::TensorD:
+        c = Array<Mat<D>>(size_, Mat<D>::Zero());
+        break;
+      case FieldKind::Integer:
+        c = std::vector<int>(size_, 0);
+        break;
     }
   }
 
@@ -42,11 +52,15 @@ class ParticleStore {
   auto& get() {
     using T = field_t<F, D>;
     using V = std::conditional_t<std::is_same_v<T, double> || std::is_same_v<T, int>, std::vector<T>, Array<T>>;
-    if (!has(F)) throw std::logic_error("particle field '" + std::string(field_info(F).vtk_name) + "' was never declared by a step");
+    if (!has(F))
+      throw std::logic_error("particle field '" + std::string(field_info(F).vtk_name) +
+                             "' was never declared by a step");
     return std::get<V>(columns_[index(F)]);
   }
   template <Field F>
-  const auto& get() const { return const_cast<ParticleStore*>(this)->template get<F>(); }
+  const auto& get() const {
+    return const_cast<ParticleStore*>(this)->template get<F>();
+  }
 
   int size() const { return size_; }
   int real_count() const { return real_count_; }
@@ -58,33 +72,41 @@ class ParticleStore {
     real_count_ = real;
     size_ = real + ghosts;
     for (auto& c : columns_)
-      std::visit([&](auto& v) {
-        using V = std::decay_t<decltype(v)>;
-        if constexpr (is_storage<V>) {
-          using T = typename V::value_type;
-          if constexpr (std::is_arithmetic_v<T>) v.resize(size_, T(0));
-          else v.resize(size_, T::Zero());
-        }
-      }, c);
+      std::visit(
+          [&](auto& v) {
+            using V = std::decay_t<decltype(v)>;
+            if constexpr (is_storage<V>) {
+              using T = typename V::value_type;
+              if constexpr (std::is_arithmetic_v<T>)
+                v.resize(size_, T(0));
+              else
+                v.resize(size_, T::Zero());
+            }
+          },
+          c);
   }
 
   /// Reorder the real particles: new row i takes old row perm[i].
   void permute_real(const std::vector<int>& perm) {
     for (auto& c : columns_)
-      std::visit([&](auto& v) {
-        if constexpr (is_storage<std::decay_t<decltype(v)>>) {
-          auto copy = v;
-          for (int i = 0; i < real_count_; ++i) v[i] = copy[perm[i]];
-        }
-      }, c);
+      std::visit(
+          [&](auto& v) {
+            if constexpr (is_storage<std::decay_t<decltype(v)>>) {
+              auto copy = v;
+              for (int i = 0; i < real_count_; ++i) v[i] = copy[perm[i]];
+            }
+          },
+          c);
   }
 
   /// Copy every allocated field of row `from` into row `to` (used for ghosts).
   void copy_row(int from, int to) {
     for (auto& c : columns_)
-      std::visit([&](auto& v) {
-        if constexpr (is_storage<std::decay_t<decltype(v)>>) v[to] = v[from];
-      }, c);
+      std::visit(
+          [&](auto& v) {
+            if constexpr (is_storage<std::decay_t<decltype(v)>>) v[to] = v[from];
+          },
+          c);
   }
 
  private:

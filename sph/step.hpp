@@ -34,11 +34,13 @@ void validate_plan(const std::vector<Step<State>>& plan, const std::set<Field>& 
         throw std::logic_error("plan: step '" + s.name + "' reads '" + std::string(field_info(f).vtk_name) +
                                "' which no step writes and the initial state does not set");
       if (!allocated(f))
-        throw std::logic_error("plan: step '" + s.name + "' reads unallocated field '" + std::string(field_info(f).vtk_name) + "'");
+        throw std::logic_error("plan: step '" + s.name + "' reads unallocated field '" +
+                               std::string(field_info(f).vtk_name) + "'");
     }
     for (Field f : s.writes)
       if (!allocated(f))
-        throw std::logic_error("plan: step '" + s.name + "' writes unallocated field '" + std::string(field_info(f).vtk_name) + "'");
+        throw std::logic_error("plan: step '" + s.name + "' writes unallocated field '" +
+                               std::string(field_info(f).vtk_name) + "'");
   }
 }
 

@@ -30,10 +30,17 @@ void ConductionOperator<D>::build_pattern(const NeighbourList& list) {
     bool diagonal_done = false;
     for (int e = list.begin(j); e < real_end(list, j, n); ++e) {
       const int k = list.neighbours[e];
-      if (!diagonal_done && k > j) { diagonal_[j] = pos; rows[pos++] = j; diagonal_done = true; }
+      if (!diagonal_done && k > j) {
+        diagonal_[j] = pos;
+        rows[pos++] = j;
+        diagonal_done = true;
+      }
       rows[pos++] = k;
     }
-    if (!diagonal_done) { diagonal_[j] = pos; rows[pos++] = j; }
+    if (!diagonal_done) {
+      diagonal_[j] = pos;
+      rows[pos++] = j;
+    }
   }
   version_ = list.version;
 }
@@ -83,8 +90,9 @@ void ConductionOperator<D>::assemble(const NeighbourList& list, const PairKernel
       const int kk = parent(k);
       const double f = pair_f(j, k, e) * 2.0 / (moment_[j] + moment_[kk]);
       const double kj = k_cond[j], kk_cond = k_cond[kk];
-      const double kbar = mean_ == ConductivityMean::Harmonic ? (kj + kk_cond > 0 ? 4.0 * kj * kk_cond / (kj + kk_cond) : 0.0)
-                                                              : kj + kk_cond;
+      const double kbar = mean_ == ConductivityMean::Harmonic
+                              ? (kj + kk_cond > 0 ? 4.0 * kj * kk_cond / (kj + kk_cond) : 0.0)
+                              : kj + kk_cond;
       const double common = kbar * f / (rho[j] * rho[k < n ? k : kk]);
       const double a_jk = m[k < n ? k : kk] * common / c[j];
       if (k < n) {
@@ -119,7 +127,8 @@ void ConductionOperator<D>::assemble(const NeighbourList& list, const PairKernel
         const int g = list.neighbours[e], p = parent(g);
         const double f = pair_f(j, g, e) * 2.0 / (moment_[j] + moment_[p]);
         const double kj = k_cond[j], kp = k_cond[p];
-        const double kbar = mean_ == ConductivityMean::Harmonic ? (kj + kp > 0 ? 4.0 * kj * kp / (kj + kp) : 0.0) : kj + kp;
+        const double kbar =
+            mean_ == ConductivityMean::Harmonic ? (kj + kp > 0 ? 4.0 * kj * kp / (kj + kp) : 0.0) : kj + kp;
         const double a_jg = m[p] * kbar * f / (rho[j] * rho[p] * c[j]);
         // Entry (row j, column p).
         std::int64_t where = -1;
@@ -175,8 +184,11 @@ std::vector<unsigned char> detect_surface(const NeighbourList& list, const PairK
 template class ConductionOperator<1>;
 template class ConductionOperator<2>;
 template class ConductionOperator<3>;
-template std::vector<unsigned char> detect_surface<1>(const NeighbourList&, const PairKernel<1>&, const std::vector<double>&, const std::vector<double>&, double);
-template std::vector<unsigned char> detect_surface<2>(const NeighbourList&, const PairKernel<2>&, const std::vector<double>&, const std::vector<double>&, double);
-template std::vector<unsigned char> detect_surface<3>(const NeighbourList&, const PairKernel<3>&, const std::vector<double>&, const std::vector<double>&, double);
+template std::vector<unsigned char> detect_surface<1>(const NeighbourList&, const PairKernel<1>&,
+                                                      const std::vector<double>&, const std::vector<double>&, double);
+template std::vector<unsigned char> detect_surface<2>(const NeighbourList&, const PairKernel<2>&,
+                                                      const std::vector<double>&, const std::vector<double>&, double);
+template std::vector<unsigned char> detect_surface<3>(const NeighbourList&, const PairKernel<3>&,
+                                                      const std::vector<double>&, const std::vector<double>&, double);
 
 }  // namespace thermosph

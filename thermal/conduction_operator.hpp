@@ -46,11 +46,11 @@ struct ThermalWall {
 
 /// Per-particle boundary data of the conduction problem.
 struct ThermalBoundary {
-  std::vector<unsigned char> fixed;        ///< 1: temperature held (Dirichlet particle)
-  std::vector<double> convection_h;        ///< h, W/m^2/K, 0 where none
-  std::vector<double> convection_t_inf;    ///< ambient temperature, K
-  std::vector<double> flux;                ///< prescribed flux into the body, W/m^2
-  std::vector<double> surface_length;      ///< boundary length (2D, per depth) or area carried, m^(D-1)
+  std::vector<unsigned char> fixed;      ///< 1: temperature held (Dirichlet particle)
+  std::vector<double> convection_h;      ///< h, W/m^2/K, 0 where none
+  std::vector<double> convection_t_inf;  ///< ambient temperature, K
+  std::vector<double> flux;              ///< prescribed flux into the body, W/m^2
+  std::vector<double> surface_length;    ///< boundary length (2D, per depth) or area carried, m^(D-1)
   void resize(int n) {
     fixed.assign(n, 0);
     convection_h.assign(n, 0.0);

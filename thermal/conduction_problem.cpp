@@ -56,7 +56,7 @@ void ConductionProblem<D>::setup(const std::vector<double>& temperature) {
         all_position_.push_back(mirror(mirror(position[j], w), v));
         all_h_.push_back(smoothing_length[j]);
         ghost_parent_.push_back(j);
-        ghost_sign_.push_back(s * s2);      // T_gg = s2 (s T_p + o) + o2
+        ghost_sign_.push_back(s * s2);  // T_gg = s2 (s T_p + o) + o2
         ghost_offset_.push_back(s2 * o + o2);
       }
     }

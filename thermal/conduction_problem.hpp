@@ -14,8 +14,8 @@ namespace thermosph {
 /// c(T) = c0 (1 + c_slope (T - t_ref)). With non-zero slopes the Jacobian
 /// (frozen-coefficient operator L(T)) is reassembled at every Jacobian request.
 struct TemperatureDependence {
-  double conductivity_slope = 0.0;  ///< 1/K
-  double specific_heat_slope = 0.0; ///< 1/K
+  double conductivity_slope = 0.0;     ///< 1/K
+  double specific_heat_slope = 0.0;    ///< 1/K
   double reference_temperature = 0.0;  ///< K
   bool active() const { return conductivity_slope != 0.0 || specific_heat_slope != 0.0; }
 };

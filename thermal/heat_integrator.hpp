@@ -27,15 +27,15 @@ enum class HeatSolverKind { CvodeKlu, CvodeSpgmr, CvodePcg, Explicit };
 struct HeatSolverOptions {
   HeatSolverKind kind = HeatSolverKind::CvodeKlu;
   double relative_tolerance = 1e-6;
-  double absolute_tolerance = 1e-6;  ///< K
-  int max_order = 5;                 ///< BDF order 1..5
-  long max_steps = 1'000'000;        ///< per advance_to call
-  int krylov_dimension = 20;         ///< SPGMR/PCG maximum Krylov subspace
-  double explicit_safety = 0.9;      ///< dt = safety * 2 / spectral bound of L
-  long setup_frequency = 20;         ///< CVODE: refactor I - gamma J at least every N steps (CVODE default 20)
-  double delta_gamma_max = 0.3;      ///< CVODE: refactor when gamma changed by more than this fraction (default 0.3)
-  int klu_ordering = 0;              ///< KLU fill-reducing ordering: 0 AMD, 1 COLAMD
-  bool jacobi_preconditioner = true; ///< Krylov solvers: precondition with diag(I - gamma L)^-1
+  double absolute_tolerance = 1e-6;   ///< K
+  int max_order = 5;                  ///< BDF order 1..5
+  long max_steps = 1'000'000;         ///< per advance_to call
+  int krylov_dimension = 20;          ///< SPGMR/PCG maximum Krylov subspace
+  double explicit_safety = 0.9;       ///< dt = safety * 2 / spectral bound of L
+  long setup_frequency = 20;          ///< CVODE: refactor I - gamma J at least every N steps (CVODE default 20)
+  double delta_gamma_max = 0.3;       ///< CVODE: refactor when gamma changed by more than this fraction (default 0.3)
+  int klu_ordering = 0;               ///< KLU fill-reducing ordering: 0 AMD, 1 COLAMD
+  bool jacobi_preconditioner = true;  ///< Krylov solvers: precondition with diag(I - gamma L)^-1
 };
 
 /// Solver statistics, as CVODE counts them (the explicit integrator fills steps and rhs).

@@ -60,8 +60,10 @@ TEST(ConductionOperator, PatternSignsAndNullSpace) {
   for (int j = 0; j < n; ++j) EXPECT_LT(std::abs(row_sum[j]), 1e-12 * scale);  // L 1 = 0: uniform T stays
   for (int col = 0; col < n; ++col)
     for (SparseMatrixCsc::InnerIterator it(l, col); it; ++it) {
-      if (it.row() == col) EXPECT_LT(it.value(), 0.0);
-      else EXPECT_GE(it.value(), 0.0);  // M-matrix: no negative off-diagonal
+      if (it.row() == col)
+        EXPECT_LT(it.value(), 0.0);
+      else
+        EXPECT_GE(it.value(), 0.0);  // M-matrix: no negative off-diagonal
     }
   // Gershgorin bound: twice the largest |diagonal| for rows without boundary terms.
   EXPECT_NEAR(op.spectral_bound(), 2.0 * scale, 0.6 * scale);

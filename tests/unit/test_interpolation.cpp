@@ -73,7 +73,8 @@ void check_fields(int per_axis, KernelKind kind, double constant_tol) {
     EXPECT_NEAR(c[j], 1.0, constant_tol) << "constant field, particle " << j;
     Mat<D> moment = Mat<D>::Zero();
     for (int e = lat.list.begin(j); e < lat.list.end(j); ++e)
-      moment += lat.volume[lat.list.neighbours[e]] * lat.kernel.grad_w[e] * (lat.x[lat.list.neighbours[e]] - lat.x[j]).transpose();
+      moment += lat.volume[lat.list.neighbours[e]] * lat.kernel.grad_w[e] *
+                (lat.x[lat.list.neighbours[e]] - lat.x[j]).transpose();
     EXPECT_NEAR((grad[j] - moment * g).norm(), 0.0, 1e-9 * g.norm()) << "uncorrected gradient, particle " << j;
     // The lattice moment deficiency at h = 1.3 dx is a few percent at most (2.2%
     // measured in 1D for the cubic spline): the uncorrected gradient is that close.

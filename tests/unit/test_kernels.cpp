@@ -18,9 +18,12 @@ double kernel_integral(double h, int n = 20000) {
   const double rmax = K::support * h, dr = rmax / n;
   auto f = [&](double r) {
     const double w = K::w(r, h);
-    if constexpr (D == 1) return 2.0 * w;
-    else if constexpr (D == 2) return 2.0 * std::numbers::pi * r * w;
-    else return 4.0 * std::numbers::pi * r * r * w;
+    if constexpr (D == 1)
+      return 2.0 * w;
+    else if constexpr (D == 2)
+      return 2.0 * std::numbers::pi * r * w;
+    else
+      return 4.0 * std::numbers::pi * r * r * w;
   };
   double s = f(0.0) + f(rmax);
   for (int i = 1; i < n; ++i) s += (i % 2 ? 4.0 : 2.0) * f(i * dr);
@@ -53,10 +56,11 @@ void check_derivative(double h) {
   }
 }
 
-#define FAMILY(Name)                        \
-  struct Name##Family {                     \
+#define FAMILY(Name)                           \
+  struct Name##Family {                        \
     static constexpr const char* name = #Name; \
-    template <int D> using at = Name<D>;    \
+    template <int D>                           \
+    using at = Name<D>;                        \
   };
 FAMILY(CubicSpline)
 FAMILY(QuadraticSpline)
@@ -76,12 +80,24 @@ TEST(KernelNormalisation, WendlandC4) { check_kernel_family<WendlandC4Family>();
 
 TEST(KernelDerivative, AllKernelsAllDimensions) {
   for (double h : {0.01, 1.0}) {
-    check_derivative<CubicSpline<1>>(h); check_derivative<CubicSpline<2>>(h); check_derivative<CubicSpline<3>>(h);
-    check_derivative<QuadraticSpline<1>>(h); check_derivative<QuadraticSpline<2>>(h); check_derivative<QuadraticSpline<3>>(h);
-    check_derivative<Gaussian<1>>(h); check_derivative<Gaussian<2>>(h); check_derivative<Gaussian<3>>(h);
-    check_derivative<SuperGaussian<1>>(h); check_derivative<SuperGaussian<2>>(h); check_derivative<SuperGaussian<3>>(h);
-    check_derivative<WendlandC2<1>>(h); check_derivative<WendlandC2<2>>(h); check_derivative<WendlandC2<3>>(h);
-    check_derivative<WendlandC4<1>>(h); check_derivative<WendlandC4<2>>(h); check_derivative<WendlandC4<3>>(h);
+    check_derivative<CubicSpline<1>>(h);
+    check_derivative<CubicSpline<2>>(h);
+    check_derivative<CubicSpline<3>>(h);
+    check_derivative<QuadraticSpline<1>>(h);
+    check_derivative<QuadraticSpline<2>>(h);
+    check_derivative<QuadraticSpline<3>>(h);
+    check_derivative<Gaussian<1>>(h);
+    check_derivative<Gaussian<2>>(h);
+    check_derivative<Gaussian<3>>(h);
+    check_derivative<SuperGaussian<1>>(h);
+    check_derivative<SuperGaussian<2>>(h);
+    check_derivative<SuperGaussian<3>>(h);
+    check_derivative<WendlandC2<1>>(h);
+    check_derivative<WendlandC2<2>>(h);
+    check_derivative<WendlandC2<3>>(h);
+    check_derivative<WendlandC4<1>>(h);
+    check_derivative<WendlandC4<2>>(h);
+    check_derivative<WendlandC4<3>>(h);
   }
 }
 

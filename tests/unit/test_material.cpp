@@ -28,7 +28,8 @@ struct UniaxialPoint {
   Material m;
   Mat3 S = Mat3::Zero();
   double p = 0.0, eps_p = 0.0, volumetric = 0.0, work = 0.0;
-  double axial_stress(double d_axial, double d_lateral, Mat3& S_out, double& p_out, double& deps_out, double& w_out) const {
+  double axial_stress(double d_axial, double d_lateral, Mat3& S_out, double& p_out, double& deps_out,
+                      double& w_out) const {
     Mat3 l = Mat3::Zero();
     l(0, 0) = d_axial;
     l(1, 1) = l(2, 2) = d_lateral;
@@ -47,8 +48,10 @@ struct UniaxialPoint {
     double fb = axial_stress(d_axial, b, s_new, p_new, deps, w);
     for (int it = 0; it < 60 && std::abs(fb) > 1e-6; ++it) {
       const double c = b - fb * (b - a) / (fb - fa);
-      a = b; fa = fb;
-      b = c; fb = axial_stress(d_axial, b, s_new, p_new, deps, w);
+      a = b;
+      fa = fb;
+      b = c;
+      fb = axial_stress(d_axial, b, s_new, p_new, deps, w);
     }
     S = s_new;
     p = p_new;
@@ -171,11 +174,21 @@ TEST(MaterialValidation, RefusesNonPhysicalParameters) {
   };
   Material m = seed_3_2();
   EXPECT_NO_THROW(m.validate());
-  Material a = m; a.density = 0.0; expect_key(a, "density");
-  Material b = m; b.poisson_ratio = 0.5; expect_key(b, "poisson_ratio");
-  Material c = m; c.tangent_modulus = m.youngs_modulus; expect_key(c, "tangent_modulus");
-  Material d = m; d.yield_stress = -1; expect_key(d, "yield_stress");
-  Material e = m; e.eos = EosKind::MieGruneisen; expect_key(e, "mie_gruneisen.c0");
+  Material a = m;
+  a.density = 0.0;
+  expect_key(a, "density");
+  Material b = m;
+  b.poisson_ratio = 0.5;
+  expect_key(b, "poisson_ratio");
+  Material c = m;
+  c.tangent_modulus = m.youngs_modulus;
+  expect_key(c, "tangent_modulus");
+  Material d = m;
+  d.yield_stress = -1;
+  expect_key(d, "yield_stress");
+  Material e = m;
+  e.eos = EosKind::MieGruneisen;
+  expect_key(e, "mie_gruneisen.c0");
   EXPECT_NEAR(m.hardening_modulus(), 68.9e9 * 0.0068e9 / (68.9e9 - 0.0068e9), 1.0);
 }
 

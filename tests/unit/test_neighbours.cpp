@@ -31,7 +31,10 @@ Array<Vec<D>> lattice_points(int per_axis, double dx) {
   for (int i = 0; i < total; ++i) {
     Vec<D> p;
     int rest = i;
-    for (int a = 0; a < D; ++a) { p[a] = (rest % per_axis) * dx; rest /= per_axis; }
+    for (int a = 0; a < D; ++a) {
+      p[a] = (rest % per_axis) * dx;
+      rest /= per_axis;
+    }
     x.push_back(p);
   }
   return x;

@@ -69,7 +69,8 @@ TEST(SceneParser, SyntaxErrorHasFileAndLine) {
 }
 
 TEST(SceneParser, UnknownKeyIsAnError) {
-  expect_error(replace(good, "density = 2700.0", "density = 2700.0\ndensty = 1.0"), 8, "material.0.densty", "unknown key");
+  expect_error(replace(good, "density = 2700.0", "density = 2700.0\ndensty = 1.0"), 8, "material.0.densty",
+               "unknown key");
 }
 
 TEST(SceneParser, WrongType) {
@@ -105,7 +106,8 @@ TEST(SceneParser, UnknownKernelListsTheChoices) {
 }
 
 TEST(SceneParser, OverridesReplaceAndAreChecked) {
-  const Scene s = parse_scene(good, "case.toml", {"scene.end_time=2e-6", "sph.kernel=wendland_c4", "body.0.cells=[40, 8]"});
+  const Scene s =
+      parse_scene(good, "case.toml", {"scene.end_time=2e-6", "sph.kernel=wendland_c4", "body.0.cells=[40, 8]"});
   EXPECT_DOUBLE_EQ(s.end_time, 2e-6);
   EXPECT_EQ(s.mechanics.kernel, KernelKind::WendlandC4);
   EXPECT_EQ(s.bodies[0].cells[1], 8);

@@ -27,7 +27,10 @@ ConductionProblem<D> lattice(const std::array<int, D>& cells, const std::array<d
   ConductionProblem<D> p;
   std::array<double, D> dx{};
   double vol = 1.0;
-  for (int a = 0; a < D; ++a) { dx[a] = size[a] / cells[a]; vol *= dx[a]; }
+  for (int a = 0; a < D; ++a) {
+    dx[a] = size[a] / cells[a];
+    vol *= dx[a];
+  }
   double mean_dx = std::pow(vol, 1.0 / D);
   std::mt19937 gen(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -121,7 +124,8 @@ TEST(HeatConduction, SlabFourierSeries2DWithInsulatedSides) {
     worst = std::max(worst, err);
     e2 += err * err;
   }
-  std::printf("2D slab: RMS error %.3e, max %.3e (amplitude %.3f)\n", std::sqrt(e2 / n), worst, std::exp(-pi * pi * 0.05));
+  std::printf("2D slab: RMS error %.3e, max %.3e (amplitude %.3f)\n", std::sqrt(e2 / n), worst,
+              std::exp(-pi * pi * 0.05));
   // The same error as in 1D at this dx (RMS 2.1e-4 for N = 40): measured RMS 1.8e-4,
   // max 2.6e-4. Without the corner (doubly mirrored) particles the four corners where
   // a Dirichlet and an insulated wall meet had a max error of 4.1e-3.
@@ -202,8 +206,9 @@ TEST(HeatConduction, ContactTemperatureOfTwoMaterials) {
   double tc_h, tc_a, exact;
   const double err_h = contact_error(ConductivityMean::Harmonic, tc_h, exact);
   const double err_a = contact_error(ConductivityMean::Arithmetic, tc_a, exact);
-  std::printf("contact: exact T_c %.3f K; harmonic T_c %.3f K (profile max error %.3f K); arithmetic T_c %.3f K (%.3f K)\n",
-              exact, tc_h, err_h, tc_a, err_a);
+  std::printf(
+      "contact: exact T_c %.3f K; harmonic T_c %.3f K (profile max error %.3f K); arithmetic T_c %.3f K (%.3f K)\n",
+      exact, tc_h, err_h, tc_a, err_a);
   EXPECT_NEAR(tc_h, exact, 0.005 * (400.0 - 300.0));
   EXPECT_LT(err_h, 0.01 * (400.0 - 300.0));
   EXPECT_GT(err_a, 2.0 * err_h);
@@ -282,14 +287,22 @@ TEST(HeatConduction, EnergyIsConservedToRoundOffWithoutBoundaryFlux) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<double> t(n);
   for (int j = 0; j < n; ++j) {
-    if (p.position[j][0] > 0.5) { p.conductivity[j] = 30.0; p.specific_heat[j] = 3.0; p.density[j] = 2.0; p.mass[j] *= 2.0; }
+    if (p.position[j][0] > 0.5) {
+      p.conductivity[j] = 30.0;
+      p.specific_heat[j] = 3.0;
+      p.density[j] = 2.0;
+      p.mass[j] *= 2.0;
+    }
     t[j] = 300.0 + 100.0 * u(gen);
   }
   p.setup(t);
   std::vector<double> rate(n);
   p.rhs(0.0, t.data(), rate.data());
   double flux = 0.0, scale = 0.0;
-  for (int j = 0; j < n; ++j) { flux += p.mass[j] * p.specific_heat[j] * rate[j]; scale += std::abs(p.mass[j] * p.specific_heat[j] * rate[j]); }
+  for (int j = 0; j < n; ++j) {
+    flux += p.mass[j] * p.specific_heat[j] * rate[j];
+    scale += std::abs(p.mass[j] * p.specific_heat[j] * rate[j]);
+  }
   EXPECT_LT(std::abs(flux), 1e-13 * scale);
   const double e0 = p.heat_content(t.data());
   auto integ = make_heat_integrator(p, tight(), 0.0, t.data());

@@ -25,7 +25,8 @@ velocity = [-30.0, 0.0]
 [[wall]]
 point = [0.0, 0.0]
 normal = [1.0, 0.0]
-)" + thermosph::testing::elastic_material() + extra;
+)" + thermosph::testing::elastic_material() +
+         extra;
 }
 double max_drift(Simulation& sim, double until) {
   double worst = 0.0;
@@ -54,8 +55,8 @@ TEST(Options, DensitySummationGivesRho0InTheInteriorAndADeficitAtTheSurface) {
     if (inside) interior = std::max(interior, std::abs(rho[j] / 2700.0 - 1.0));
     if (std::abs(x[j][1]) > 8.5e-4) surface = std::min(surface, rho[j] / 2700.0);
   }
-  EXPECT_LT(interior, 1e-2);   // lattice kernel sum at h = 1.3 dx: < 1%
-  EXPECT_LT(surface, 0.85);    // the free-surface deficit the continuity default avoids
+  EXPECT_LT(interior, 1e-2);  // lattice kernel sum at h = 1.3 dx: < 1%
+  EXPECT_LT(surface, 0.85);   // the free-surface deficit the continuity default avoids
   // And a run with it stays stable and bounces.
   max_drift(sim, 6e-6);
   EXPECT_GT(mean_vx(sim), 0.0);
@@ -95,11 +96,17 @@ TEST(Options, ArtificialHeatFluxConservesEnergyAndDiffusesIt) {
   const int n = sim.state.particles.real_count();
   for (int j = 0; j < n; ++j) e[j] = j < n / 2 ? 1000.0 : 0.0;
   double total0 = 0.0, spread0 = 0.0;
-  for (int j = 0; j < n; ++j) { total0 += m[j] * e[j]; spread0 += std::abs(e[j] - 500.0); }
+  for (int j = 0; j < n; ++j) {
+    total0 += m[j] * e[j];
+    spread0 += std::abs(e[j] - 500.0);
+  }
   sim.state.dt = 1e-8;
   for (int i = 0; i < 50; ++i) artificial_heat_flux(sim.state);
   double total = 0.0, spread = 0.0;
-  for (int j = 0; j < n; ++j) { total += m[j] * e[j]; spread += std::abs(e[j] - 500.0); }
+  for (int j = 0; j < n; ++j) {
+    total += m[j] * e[j];
+    spread += std::abs(e[j] - 500.0);
+  }
   EXPECT_NEAR(total / total0, 1.0, 1e-13);  // pairwise antisymmetric
   EXPECT_LT(spread, spread0);
 }
@@ -113,9 +120,9 @@ TEST(Options, RepulsiveWallStopsAndReturnsTheBar) {
   const auto& x = sim.state.particles.get<Field::Position>();
   double min_x = 1e9;
   for (int j = 0; j < sim.state.particles.real_count(); ++j) min_x = std::min(min_x, x[j][0]);
-  EXPECT_GT(min_x, 0.0);          // nobody crossed the wall
-  EXPECT_GT(mean_vx(sim), 5.0);   // it bounced
-  EXPECT_LT(drift, 2e-2);         // wall work accounted (LJ potential energy is not: a few 1e-3)
+  EXPECT_GT(min_x, 0.0);         // nobody crossed the wall
+  EXPECT_GT(mean_vx(sim), 5.0);  // it bounced
+  EXPECT_LT(drift, 2e-2);        // wall work accounted (LJ potential energy is not: a few 1e-3)
   std::printf("repulsive wall: max energy drift %.2e\n", drift);
 }
 
@@ -135,7 +142,8 @@ TEST(Options, MieGruneisenBarReboundsLikeTheLinearEos) {
 }
 
 TEST(Options, EveryKernelRunsTheBarImpactStably) {
-  for (const char* k : {"cubic_spline", "quadratic_spline", "gaussian", "super_gaussian", "wendland_c2", "wendland_c4"}) {
+  for (const char* k :
+       {"cubic_spline", "quadratic_spline", "gaussian", "super_gaussian", "wendland_c2", "wendland_c4"}) {
     Simulation sim(bar(std::string("[sph]\nkernel = \"") + k + "\"\n"));
     const double drift = max_drift(sim, 6e-6);
     EXPECT_LT(drift, 1e-2) << k;

@@ -21,7 +21,8 @@ material = "al"
 min = [0.0, 0.0]
 size = [0.004, 0.003]
 cells = [40, 30]
-)" + thermosph::testing::elastic_material() + extra;
+)" + thermosph::testing::elastic_material() +
+         extra;
 }
 
 bool interior(const Vec<2>& x, double margin) {
@@ -90,8 +91,14 @@ TEST(PatchTest, UniformStressGivesNoInteriorForce) {
   auto& S = s.particles.get<Field::DeviatoricStress>();
   auto& p = s.particles.get<Field::Pressure>();
   Mat3 dev = Mat3::Zero();
-  dev(0, 0) = 40e6; dev(1, 1) = -10e6; dev(2, 2) = -30e6; dev(0, 1) = dev(1, 0) = 25e6;
-  for (int j = 0; j < s.particles.real_count(); ++j) { S[j] = dev; p[j] = 75e6; }
+  dev(0, 0) = 40e6;
+  dev(1, 1) = -10e6;
+  dev(2, 2) = -30e6;
+  dev(0, 1) = dev(1, 0) = 25e6;
+  for (int j = 0; j < s.particles.real_count(); ++j) {
+    S[j] = dev;
+    p[j] = 75e6;
+  }
   auto& v = s.particles.get<Field::Velocity>();
   for (auto& vj : v) vj.setZero();
   evaluate_kernels(s);
@@ -102,8 +109,10 @@ TEST(PatchTest, UniformStressGivesNoInteriorForce) {
   const double scale = 100e6 / (2700.0 * 1.3e-4);
   double worst_interior = 0.0, worst_surface = 0.0;
   for (int j = 0; j < s.particles.real_count(); ++j) {
-    if (interior(x[j], 2.0 * 1.3e-4 * 1.01)) worst_interior = std::max(worst_interior, a[j].norm());
-    else worst_surface = std::max(worst_surface, a[j].norm());
+    if (interior(x[j], 2.0 * 1.3e-4 * 1.01))
+      worst_interior = std::max(worst_interior, a[j].norm());
+    else
+      worst_surface = std::max(worst_surface, a[j].norm());
   }
   EXPECT_LT(worst_interior, 1e-10 * scale);
   EXPECT_GT(worst_surface, 1e-2 * scale);  // the free surface is not in equilibrium: the test can tell

@@ -64,14 +64,19 @@ TEST(Mechanics3D, CorrectedGradientIsExactAndUniformStressBalances) {
   auto& p = s.particles.get<Field::Pressure>();
   Mat3 dev;
   dev << 4e7, 1e7, -2e7, 1e7, -1e7, 3e6, -2e7, 3e6, -3e7;
-  for (int j = 0; j < s.particles.real_count(); ++j) { S[j] = dev; p[j] = 5e7; v[j].setZero(); }
+  for (int j = 0; j < s.particles.real_count(); ++j) {
+    S[j] = dev;
+    p[j] = 5e7;
+    v[j].setZero();
+  }
   s.options.artificial_stress.epsilon = 0.0;
   compute_forces(s);
   const auto& a = s.particles.get<Field::Acceleration>();
   const double margin = 2.0 * 1.3 * dx * 1.01, scale = 1e8 / (2700 * 1.3 * dx);
   double interior = 0.0;
   for (int j = 0; j < s.particles.real_count(); ++j)
-    if ((x[j].array() > margin).all() && (x[j].array() < 10 * dx - margin).all()) interior = std::max(interior, a[j].norm());
+    if ((x[j].array() > margin).all() && (x[j].array() < 10 * dx - margin).all())
+      interior = std::max(interior, a[j].norm());
   EXPECT_LT(interior, 1e-10 * scale);
 }
 
@@ -86,6 +91,6 @@ TEST(Mechanics3D, TranslatingBlockStaysStressFree) {
   double worst = 0.0;
   for (const auto& S : s.particles.get<Field::DeviatoricStress>()) worst = std::max(worst, S.norm());
   EXPECT_LT(worst, 1e-3);  // Pa: rigid translation has no strain rate (round-off only)
-  EXPECT_NEAR(s.particles.get<Field::Position>()[0][0] - s.particles.get<Field::ReferencePosition>()[0][0], 3.0 * s.time,
-              1e-12);
+  EXPECT_NEAR(s.particles.get<Field::Position>()[0][0] - s.particles.get<Field::ReferencePosition>()[0][0],
+              3.0 * s.time, 1e-12);
 }

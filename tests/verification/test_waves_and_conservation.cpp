@@ -22,7 +22,8 @@ material = "al"
 min = [0.0, -0.001]
 size = [0.11, 0.002]
 cells = [550, 10]
-)" + thermosph::testing::elastic_material(), overrides);
+)" + thermosph::testing::elastic_material(),
+                 overrides);
   auto& st = sim.state;
   const double x0 = 0.035, width = 0.006, amplitude = 1.0;
   {
@@ -36,7 +37,10 @@ cells = [550, 10]
     const auto& x = st.particles.get<Field::Position>();
     double sw = 0, swx = 0;
     for (int j = 0; j < st.particles.real_count(); ++j)
-      if (x[j][0] > x0 && v[j][0] > 0) { sw += v[j][0]; swx += v[j][0] * x[j][0]; }
+      if (x[j][0] > x0 && v[j][0] > 0) {
+        sw += v[j][0];
+        swx += v[j][0] * x[j][0];
+      }
     return swx / sw;
   };
   sim.run_until(2e-6);
@@ -61,7 +65,8 @@ TEST(ElasticWave, PulseTravelsAtThePlaneStrainBarSpeed) {
   double expected = 0.0;
   const double corrected = strip_pulse_speed({"mechanics.kernel_correction=true"}, expected);
   const double plain = strip_pulse_speed({}, expected);
-  std::printf("pulse speed: corrected %.1f m/s, plain %.1f m/s, plane-strain bar speed %.1f m/s\n", corrected, plain, expected);
+  std::printf("pulse speed: corrected %.1f m/s, plain %.1f m/s, plane-strain bar speed %.1f m/s\n", corrected, plain,
+              expected);
   EXPECT_NEAR(corrected / expected, 1.0, 0.02);
   EXPECT_NEAR(plain / expected, 1.0, 0.05);
   EXPECT_LT(plain, corrected);
@@ -74,7 +79,8 @@ std::string two_body_collision(const std::string& contact) {
   return R"([scene]
 end_time = 1e-5
 [mechanics]
-contact = ")" + contact + R"("
+contact = ")" +
+         contact + R"("
 [[body]]
 name = "a"
 material = "al"
@@ -97,7 +103,10 @@ Vec<2> momentum(const MechanicsState<2>& s, double& scale) {
   const auto& m = s.particles.get<Field::Mass>();
   Vec<2> p = Vec<2>::Zero();
   scale = 0.0;
-  for (int j = 0; j < s.particles.real_count(); ++j) { p += m[j] * v[j]; scale += m[j] * v[j].norm(); }
+  for (int j = 0; j < s.particles.real_count(); ++j) {
+    p += m[j] * v[j];
+    scale += m[j] * v[j].norm();
+  }
   return p;
 }
 }  // namespace
@@ -119,7 +128,10 @@ TEST(Conservation, MomentumInATwoBodyCollisionToRoundOff) {
     double va = 0;
     int na = 0;
     for (int j = 0; j < sim.state.particles.real_count(); ++j)
-      if (body[j] == 0) { va += v[j][0]; ++na; }
+      if (body[j] == 0) {
+        va += v[j][0];
+        ++na;
+      }
     EXPECT_LT(va / na, 50.0) << contact;
   }
 }
@@ -151,7 +163,8 @@ TEST(Conservation, EnergyDriftOfAnElasticImpactIsSmallAndShrinksWithDt) {
     Simulation sim(R"([scene]
 end_time = 1e-5
 [mechanics]
-cfl = )" + std::to_string(cfl) + R"(
+cfl = )" + std::to_string(cfl) +
+                   R"(
 [[body]]
 name = "bar"
 material = "al"

@@ -34,11 +34,21 @@ T* check_ptr(T* p, const char* call) {
   return p;
 }
 
-struct ContextDeleter { void operator()(SUNContext c) const { SUNContext_Free(&c); } };
-struct VectorDeleter { void operator()(N_Vector v) const { N_VDestroy(v); } };
-struct MatrixDeleter { void operator()(SUNMatrix m) const { SUNMatDestroy(m); } };
-struct SolverDeleter { void operator()(SUNLinearSolver s) const { SUNLinSolFree(s); } };
-struct CvodeDeleter { void operator()(void* mem) const { CVodeFree(&mem); } };
+struct ContextDeleter {
+  void operator()(SUNContext c) const { SUNContext_Free(&c); }
+};
+struct VectorDeleter {
+  void operator()(N_Vector v) const { N_VDestroy(v); }
+};
+struct MatrixDeleter {
+  void operator()(SUNMatrix m) const { SUNMatDestroy(m); }
+};
+struct SolverDeleter {
+  void operator()(SUNLinearSolver s) const { SUNLinSolFree(s); }
+};
+struct CvodeDeleter {
+  void operator()(void* mem) const { CVodeFree(&mem); }
+};
 
 using ContextPtr = std::unique_ptr<std::remove_pointer_t<SUNContext>, ContextDeleter>;
 using VectorPtr = std::unique_ptr<std::remove_pointer_t<N_Vector>, VectorDeleter>;
@@ -176,7 +186,8 @@ CvodeHeatIntegrator::CvodeHeatIntegrator(HeatSystem& system, const HeatSolverOpt
   check(CVodeSetDeltaGammaMaxLSetup(cv, options.delta_gamma_max), "CVodeSetDeltaGammaMaxLSetup");
   if (options.kind == HeatSolverKind::CvodeKlu) {
     const SparseMatrixCsc& l = system.jacobian(t0, temperature);
-    m.jacobian.reset(check_ptr(SUNSparseMatrix(n, n, std::max<sunindextype>(1, l.nonZeros()), CSC_MAT, ctx), "SUNSparseMatrix"));
+    m.jacobian.reset(
+        check_ptr(SUNSparseMatrix(n, n, std::max<sunindextype>(1, l.nonZeros()), CSC_MAT, ctx), "SUNSparseMatrix"));
     m.copy_matrix(l, m.jacobian.get());
     m.linear_solver.reset(check_ptr(SUNLinSol_KLU(m.state.get(), m.jacobian.get(), ctx), "SUNLinSol_KLU"));
     check(SUNLinSol_KLUSetOrdering(m.linear_solver.get(), options.klu_ordering), "SUNLinSol_KLUSetOrdering");
@@ -252,14 +263,16 @@ HeatSolverStats CvodeHeatIntegrator::stats() const {
 
 std::string CvodeHeatIntegrator::name() const {
   switch (impl_->options.kind) {
-    case HeatSolverKind::CvodeKlu: return "CVODE BDF + Newton + KLU (sparse direct)";
+    case HeatSolverKind::CvodeKlu:
+      return "CVODE BDF + Newton + KLU (sparse direct)";
     case HeatSolverKind::CvodeSpgmr:
       return impl_->options.jacobi_preconditioner ? "CVODE BDF + Newton + SPGMR (matrix-free, Jacobi-preconditioned)"
                                                   : "CVODE BDF + Newton + SPGMR (matrix-free)";
     case HeatSolverKind::CvodePcg:
       return impl_->options.jacobi_preconditioner ? "CVODE BDF + Newton + PCG (matrix-free, Jacobi-preconditioned)"
                                                   : "CVODE BDF + Newton + PCG (matrix-free)";
-    default: return "CVODE";
+    default:
+      return "CVODE";
   }
 }
 

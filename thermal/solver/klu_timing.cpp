@@ -7,11 +7,11 @@
 #include <sunmatrix/sunmatrix_sparse.h>
 
 #include <algorithm>
-#include <cmath>
-#include <vector>
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace thermosph {
 

@@ -7,9 +7,9 @@
 namespace thermosph {
 
 struct KluTiming {
-  double first_setup_s = 0.0;   ///< symbolic + numeric
-  double refactor_s = 0.0;      ///< numeric only, same pattern
-  double solve_s = 0.0;         ///< one forward/backward solve
+  double first_setup_s = 0.0;  ///< symbolic + numeric
+  double refactor_s = 0.0;     ///< numeric only, same pattern
+  double solve_s = 0.0;        ///< one forward/backward solve
 };
 
 /// `ordering`: KLU's fill-reducing ordering, 0 AMD (default), 1 COLAMD, 2 natural.
