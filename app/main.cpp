@@ -44,5 +44,10 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
-  return thermosph::run_scene(opt);
+  try {
+    return thermosph::run_scene(opt);
+  } catch (const std::exception& e) {  // last resort: never abort without a message
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
 }

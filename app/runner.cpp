@@ -228,6 +228,20 @@ int run_scene(const RunOptions& opt) {
               << "the last good output is kept in " << opt.out_dir << " (" << vtk.snapshots() << " snapshots)\n";
     flush_tables();
     exit_code = 3;
+  } catch (const std::exception& e) {
+    // Anything else (a VTK write that failed, a full disk, particles spread too far
+    // for the neighbour grid): report it, keep what was written, exit 1.
+    progress.done();
+    status = "failed";
+    message = e.what();
+    std::cerr << "error: at step " << state.step << ", t = " << state.time << " s: " << e.what() << "\n"
+              << "the output written so far is kept in " << opt.out_dir << "\n";
+    try {
+      flush_tables();
+    } catch (const std::exception&) {
+      // the same failure (e.g. a full disk) may stop this too; the message above stands
+    }
+    exit_code = 1;
   }
   progress.done();
   const double wall = std::chrono::duration<double>(Clock::now() - wall_start).count();
