@@ -10,7 +10,10 @@
 #include <vtkUnstructuredGrid.h>
 #include <vtkXMLUnstructuredGridWriter.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
+#include <filesystem>
 #include <sstream>
 #include <stdexcept>
 
@@ -21,6 +24,18 @@ namespace thermosph {
 
 VtkSeries::VtkSeries(std::string dir, std::string stem) : dir_(std::move(dir)), stem_(std::move(stem)) {
   pvd_ = dir_ + "/" + stem_ + ".pvd";
+  // A rerun into the same folder starts a new series: remove this series' own old
+  // snapshots (<stem>_NNNNN.vtu[.tmp]) so none outlives the new index. Nothing else.
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir_, ec)) {
+    const std::string name = entry.path().filename().string();
+    const std::string prefix = stem_ + "_";
+    if (name.rfind(prefix, 0) != 0) continue;
+    const std::string rest = name.substr(prefix.size());
+    const bool digits = rest.size() >= 9 && std::all_of(rest.begin(), rest.begin() + 5, ::isdigit);
+    if (digits && (rest.substr(5) == ".vtu" || rest.substr(5) == ".vtu.tmp")) fs::remove(entry.path(), ec);
+  }
 }
 
 namespace {

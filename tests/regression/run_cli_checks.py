@@ -90,6 +90,17 @@ with tempfile.TemporaryDirectory() as tmp:
     e2 = open(os.path.join(out2, "energy.csv")).read()
     check(e1 == e2, "two runs with the same thread count give identical energy.csv")
 
+    # a rerun into the same folder with fewer snapshots leaves no stale ones
+    out3 = os.path.join(tmp, "rerun")
+    run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out3, "-q", "--set", "sph.resolution=0.5",
+         "--set", "scene.end_time=4e-6"])
+    run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out3, "-q", "--set", "sph.resolution=0.5",
+         "--set", "scene.end_time=2e-6"])
+    vtus = sorted(f for f in os.listdir(out3) if f.endswith(".vtu"))
+    pvd = open(os.path.join(out3, "particles.pvd")).read()
+    check(all(v in pvd for v in vtus) and len(vtus) == pvd.count("<DataSet"),
+          "rerun: %d snapshots, all in the .pvd" % len(vtus))
+
     # 5. thermal-only scene: runs without mechanics, CVODE statistics in the summary,
     # heat content only falls (cold edge + convection to a colder ambient), far past
     # the explicit stability limit
