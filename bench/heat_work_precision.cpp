@@ -31,9 +31,11 @@ double exact(double x, double t) {
   return std::sin(pi * x) * std::exp(-pi * pi * t) + 0.5 * std::sin(3 * pi * x) * std::exp(-9 * pi * pi * t);
 }
 
-ConductionProblem<2> strip(int nx, int ny, std::vector<double>& t) {
-  ConductionProblem<2> p;
-  const double dx = 1.0 / nx, height = ny * dx;
+// nx x ny particles at spacing 1/nx, unit properties (alpha = 1), h = 1.3 dx;
+// t receives T0(x) at each particle.
+template <class T0>
+void unit_lattice(int nx, int ny, ConductionProblem<2>& p, std::vector<double>& t, T0&& t0) {
+  const double dx = 1.0 / nx;
   for (int iy = 0; iy < ny; ++iy)
     for (int ix = 0; ix < nx; ++ix) {
       p.position.emplace_back((ix + 0.5) * dx, (iy + 0.5) * dx);
@@ -42,8 +44,14 @@ ConductionProblem<2> strip(int nx, int ny, std::vector<double>& t) {
       p.smoothing_length.push_back(1.3 * dx);
       p.conductivity.push_back(1.0);
       p.specific_heat.push_back(1.0);
-      t.push_back(exact((ix + 0.5) * dx, 0.0));
+      t.push_back(t0((ix + 0.5) * dx));
     }
+}
+
+ConductionProblem<2> strip(int nx, int ny, std::vector<double>& t) {
+  ConductionProblem<2> p;
+  const double height = ny * (1.0 / nx);
+  unit_lattice(nx, ny, p, t, [](double x) { return exact(x, 0.0); });
   auto wall = [](double at, int axis, double sign, bool insulated) {
     ThermalWall<2> w;
     w.point = Vec<2>::Zero();
@@ -154,16 +162,7 @@ int main(int argc, char** argv) {
     ConductionProblem<2> p;
     const double dx = 1.0 / side;
     std::vector<double> t;
-    for (int iy = 0; iy < side; ++iy)
-      for (int ix = 0; ix < side; ++ix) {
-        p.position.emplace_back((ix + 0.5) * dx, (iy + 0.5) * dx);
-        p.mass.push_back(dx * dx);
-        p.density.push_back(1.0);
-        p.smoothing_length.push_back(1.3 * dx);
-        p.conductivity.push_back(1.0);
-        p.specific_heat.push_back(1.0);
-        t.push_back(300.0);
-      }
+    unit_lattice(side, side, p, t, [](double) { return 300.0; });
     // Time the pieces of setup separately.
     NeighbourList list;
     PairKernel<2> kernel;

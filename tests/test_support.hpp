@@ -41,4 +41,22 @@ tangent_modulus = 0.0
 )";
 }
 
+/// The elastic 10 x 2 mm bar (50 x 10 particles) moving at `speed` (m/s, negative
+/// towards the ghost wall at x = 0), with `extra` scene text appended.
+inline std::string elastic_bar_on_wall(double speed, const std::string& extra = "", bool wall = true) {
+  std::string scene = R"([scene]
+end_time = 1e-5
+[[body]]
+name = "bar"
+material = "al"
+min = [0.0, -0.001]
+size = [0.01, 0.002]
+cells = [50, 10]
+velocity = [)" + std::to_string(speed) +
+                      R"(, 0.0]
+)";
+  if (wall) scene += "[[wall]]\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n";
+  return scene + elastic_material() + extra;
+}
+
 }  // namespace thermosph::testing

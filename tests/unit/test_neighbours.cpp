@@ -1,6 +1,7 @@
 // Cell-list CSR neighbour search against brute force (random and lattice sets, 1/2/3D),
 // and the space-filling-curve reordering is a permutation that keeps neighbours close.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <numeric>
@@ -108,8 +109,15 @@ TEST(NeighbourSearch, VersionChangesOnEveryBuild) {
 
 TEST(NeighbourSearch, IndependentOfThreadCountAndSymmetric) {
   const auto x = random_points<2>(2000, 1.0, 9);
-  NeighbourList l;
-  build_neighbour_list<2>(x, 2000, 0.05, l);
+  NeighbourList l, serial;
+  build_neighbour_list<2>(x, 2000, 0.05, l);  // all threads
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  build_neighbour_list<2>(x, 2000, 0.05, serial);
+  omp_set_num_threads(threads);
+  EXPECT_EQ(l.offsets, serial.offsets);  // identical, entry for entry, in the same order
+  EXPECT_EQ(l.neighbours, serial.neighbours);
+  EXPECT_EQ(l.mirror, serial.mirror);
   std::set<std::pair<int, int>> pairs;
   for (int j = 0; j < l.rows(); ++j)
     for (int e = l.begin(j); e < l.end(j); ++e) pairs.insert({j, l.neighbours[e]});

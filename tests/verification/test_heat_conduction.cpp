@@ -106,10 +106,12 @@ TEST(HeatConduction, SlabFourierSeriesConvergesAtSecondOrder1D) {
   EXPECT_NEAR(order1, 2.0, 0.4);
 }
 
-TEST(HeatConduction, SlabFourierSeries2DWithInsulatedSides) {
-  // 2D strip [0,1] x [0,0.2]: Dirichlet at x = 0, 1, insulated mirrors at y = 0, 0.2;
-  // the solution is the 1D series, uniform in y.
-  auto p = lattice<2>({40, 8}, {1.0, 0.2}, {});
+namespace {
+// 2D strip [0,1] x [0,0.2] (40 x 8 particles, optionally jittered): Dirichlet T = 0 at
+// x = 0, 1, insulated mirrors at y = 0, 0.2; T0 = sin(pi x), so the solution is the 1D
+// series, uniform in y. Returns the RMS error at t = 0.05 and sets the max error.
+double strip_2d_error(double jitter, double& worst) {
+  auto p = lattice<2>({40, 8}, {1.0, 0.2}, {}, 1.3, jitter, 3);
   p.walls = {wall<2>(0.0, 0, 1.0, 0.0), wall<2>(1.0, 0, -1.0, 0.0), wall<2>(0.0, 1, 1.0, 0.0, true),
              wall<2>(0.2, 1, -1.0, 0.0, true)};
   const int n = p.size();
@@ -118,18 +120,25 @@ TEST(HeatConduction, SlabFourierSeries2DWithInsulatedSides) {
   p.setup(t);
   auto integ = make_heat_integrator(p, tight(), 0.0, t.data());
   integ->advance_to(0.05, t.data());
-  double worst = 0.0, e2 = 0.0;
+  double e2 = 0.0;
+  worst = 0.0;
   for (int j = 0; j < n; ++j) {
     const double err = std::abs(t[j] - std::sin(pi * p.position[j][0]) * std::exp(-pi * pi * 0.05));
     worst = std::max(worst, err);
     e2 += err * err;
   }
-  std::printf("2D slab: RMS error %.3e, max %.3e (amplitude %.3f)\n", std::sqrt(e2 / n), worst,
-              std::exp(-pi * pi * 0.05));
+  return std::sqrt(e2 / n);
+}
+}  // namespace
+
+TEST(HeatConduction, SlabFourierSeries2DWithInsulatedSides) {
+  double worst = 0.0;
+  const double rms = strip_2d_error(0.0, worst);
+  std::printf("2D slab: RMS error %.3e, max %.3e (amplitude %.3f)\n", rms, worst, std::exp(-pi * pi * 0.05));
   // The same error as in 1D at this dx (RMS 2.1e-4 for N = 40): measured RMS 1.8e-4,
   // max 2.6e-4. Without the corner (doubly mirrored) particles the four corners where
   // a Dirichlet and an insulated wall meet had a max error of 4.1e-3.
-  EXPECT_LT(std::sqrt(e2 / n), 2.5e-4);
+  EXPECT_LT(rms, 2.5e-4);
   EXPECT_LT(worst, 4e-4);
 }
 
@@ -319,18 +328,8 @@ TEST(HeatConduction, DisorderedParticlesKeepTheErrorBounded) {
   // disorder but stays bounded (Brookshaw's integral Laplacian needs no second
   // derivatives of the kernel).
   auto run = [](double jitter) {
-    auto p = lattice<2>({40, 8}, {1.0, 0.2}, {}, 1.3, jitter, 3);
-    p.walls = {wall<2>(0.0, 0, 1.0, 0.0), wall<2>(1.0, 0, -1.0, 0.0), wall<2>(0.0, 1, 1.0, 0.0, true),
-               wall<2>(0.2, 1, -1.0, 0.0, true)};
-    const int n = p.size();
-    std::vector<double> t(n);
-    for (int j = 0; j < n; ++j) t[j] = std::sin(pi * p.position[j][0]);
-    p.setup(t);
-    auto integ = make_heat_integrator(p, tight(), 0.0, t.data());
-    integ->advance_to(0.05, t.data());
-    double e2 = 0.0;
-    for (int j = 0; j < n; ++j) e2 += std::pow(t[j] - std::sin(pi * p.position[j][0]) * std::exp(-pi * pi * 0.05), 2);
-    return std::sqrt(e2 / n);
+    double worst;
+    return strip_2d_error(jitter, worst);
   };
   const double e0 = run(0.0), e10 = run(0.1), e20 = run(0.2);
   std::printf("disorder: RMS error %.3e (lattice), %.3e (10%%), %.3e (20%%) of amplitude 0.61\n", e0, e10, e20);

@@ -12,21 +12,8 @@ using namespace thermosph;
 using thermosph::testing::Simulation;
 
 namespace {
-std::string bar(const std::string& extra) {
-  return R"([scene]
-end_time = 1e-5
-[[body]]
-name = "bar"
-material = "al"
-min = [0.0, -0.001]
-size = [0.01, 0.002]
-cells = [50, 10]
-velocity = [-30.0, 0.0]
-[[wall]]
-point = [0.0, 0.0]
-normal = [1.0, 0.0]
-)" + thermosph::testing::elastic_material() +
-         extra;
+std::string bar(const std::string& extra, bool wall = true) {
+  return thermosph::testing::elastic_bar_on_wall(-30.0, extra, wall);
 }
 double max_drift(Simulation& sim, double until) {
   double worst = 0.0;
@@ -63,10 +50,7 @@ TEST(Options, DensitySummationGivesRho0InTheInteriorAndADeficitAtTheSurface) {
 }
 
 TEST(Options, XsphConservesMomentumAndSmoothsVelocity) {
-  std::string scene = bar("[mechanics]\nxsph = 0.5\n");
-  const std::string wall = "[[wall]]\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n";
-  scene.replace(scene.find(wall), wall.size(), "");
-  Simulation sim(scene);
+  Simulation sim(bar("[mechanics]\nxsph = 0.5\n", false));
   // XSPH moves particles with a symmetric pairwise correction: sum_j m_j (v^_j - v_j) = 0.
   auto& v = sim.state.particles.get<Field::Velocity>();
   for (int j = 0; j < sim.state.particles.real_count(); ++j) v[j][1] = (j % 2 ? 1.0 : -1.0) * 5.0;  // noisy field
@@ -87,10 +71,7 @@ TEST(Options, XsphConservesMomentumAndSmoothsVelocity) {
 TEST(Options, ArtificialHeatFluxConservesEnergyAndDiffusesIt) {
   // No wall: a mirror exchanges energy with its parent's image, so only a
   // wall-free set conserves sum m e exactly.
-  std::string scene = bar("[mechanics.artificial_heat]\ng1 = 0.1\ng2 = 1.0\n");
-  const std::string wall = "[[wall]]\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n";
-  scene.replace(scene.find(wall), wall.size(), "");
-  Simulation sim(scene);
+  Simulation sim(bar("[mechanics.artificial_heat]\ng1 = 0.1\ng2 = 1.0\n", false));
   auto& e = sim.state.particles.get<Field::InternalEnergy>();
   const auto& m = sim.state.particles.get<Field::Mass>();
   const int n = sim.state.particles.real_count();

@@ -160,22 +160,7 @@ TEST(Conservation, EnergyDriftOfAnElasticImpactIsSmallAndShrinksWithDt) {
   // energy); kinetic + internal - wall work must stay constant up to the time
   // discretisation error of the leapfrog, which is second order.
   auto drift = [](double cfl) {
-    Simulation sim(R"([scene]
-end_time = 1e-5
-[mechanics]
-cfl = )" + std::to_string(cfl) +
-                   R"(
-[[body]]
-name = "bar"
-material = "al"
-min = [0.0, -0.001]
-size = [0.01, 0.002]
-cells = [50, 10]
-velocity = [-20.0, 0.0]
-[[wall]]
-point = [0.0, 0.0]
-normal = [1.0, 0.0]
-)" + thermosph::testing::elastic_material());
+    Simulation sim(thermosph::testing::elastic_bar_on_wall(-20.0, "[mechanics]\ncfl = " + std::to_string(cfl) + "\n"));
     double worst = 0.0;
     while (sim.state.time < 5e-6) {
       sim.step();

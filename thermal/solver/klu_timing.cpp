@@ -24,6 +24,31 @@ T* check_ptr(T* p, const char* call) {
   if (!p) throw std::runtime_error(std::string(call) + " returned NULL");
   return p;
 }
+
+// The handles of one timing call, released in reverse order on every path; the
+// context is created first and freed last.
+struct Handles {
+  SUNContext ctx = nullptr;
+  N_Vector x = nullptr, b = nullptr;
+  SUNMatrix m = nullptr;
+  SUNLinearSolver s = nullptr;
+  explicit Handles(sunindextype n) {
+    check(SUNContext_Create(nullptr, &ctx), "SUNContext_Create");
+    x = check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial");
+    b = check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial");
+    N_VConst(1.0, b);
+    N_VConst(0.0, x);
+  }
+  Handles(const Handles&) = delete;
+  Handles& operator=(const Handles&) = delete;
+  ~Handles() {
+    if (s) SUNLinSolFree(s);
+    if (m) SUNMatDestroy(m);
+    if (b) N_VDestroy(b);
+    if (x) N_VDestroy(x);
+    if (ctx) SUNContext_Free(&ctx);
+  }
+};
 }  // namespace
 
 KluTiming time_klu(const SparseMatrixCsc& l, double gamma, int ordering) {
@@ -32,30 +57,12 @@ KluTiming time_klu(const SparseMatrixCsc& l, double gamma, int ordering) {
   for (int j = 0; j < a.outerSize(); ++j) a.coeffRef(j, j) += 1.0;  // diagonal is in the pattern
   a.makeCompressed();
   const sunindextype n = a.rows(), nnz = a.nonZeros();
-  SUNContext ctx = nullptr;
-  check(SUNContext_Create(nullptr, &ctx), "SUNContext_Create");
-  // RAII for the handles of this short function: release in reverse order on every path.
-  struct Handles {
-    SUNContext ctx;
-    N_Vector x = nullptr, b = nullptr;
-    SUNMatrix m = nullptr;
-    SUNLinearSolver s = nullptr;
-    ~Handles() {
-      if (s) SUNLinSolFree(s);
-      if (m) SUNMatDestroy(m);
-      if (b) N_VDestroy(b);
-      if (x) N_VDestroy(x);
-      SUNContext_Free(&ctx);
-    }
-  } h{ctx};
-  h.x = check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial");
-  h.b = check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial");
-  N_VConst(1.0, h.b);
-  h.m = check_ptr(SUNSparseMatrix(n, n, nnz, CSC_MAT, ctx), "SUNSparseMatrix");
+  Handles h(n);
+  h.m = check_ptr(SUNSparseMatrix(n, n, nnz, CSC_MAT, h.ctx), "SUNSparseMatrix");
   std::copy(a.outerIndexPtr(), a.outerIndexPtr() + n + 1, SUNSparseMatrix_IndexPointers(h.m));
   std::copy(a.innerIndexPtr(), a.innerIndexPtr() + nnz, SUNSparseMatrix_IndexValues(h.m));
   std::copy(a.valuePtr(), a.valuePtr() + nnz, SUNSparseMatrix_Data(h.m));
-  h.s = check_ptr(SUNLinSol_KLU(h.x, h.m, ctx), "SUNLinSol_KLU");
+  h.s = check_ptr(SUNLinSol_KLU(h.x, h.m, h.ctx), "SUNLinSol_KLU");
   check(SUNLinSol_KLUSetOrdering(h.s, ordering), "SUNLinSol_KLUSetOrdering");
   check(SUNLinSolInitialize(h.s), "SUNLinSolInitialize");
   KluTiming t;
@@ -103,24 +110,8 @@ KrylovTiming time_jacobi_pcg(const SparseMatrixCsc& l, double gamma, double tole
   for (int j = 0; j < l.outerSize(); ++j)
     for (SparseMatrixCsc::InnerIterator it(l, j); it; ++it)
       if (it.row() == j) data.inverse_diagonal[j] = 1.0 / (1.0 - gamma * it.value());
-  SUNContext ctx = nullptr;
-  check(SUNContext_Create(nullptr, &ctx), "SUNContext_Create");
-  struct Handles {
-    SUNContext ctx;
-    N_Vector x = nullptr, b = nullptr;
-    SUNLinearSolver s = nullptr;
-    ~Handles() {
-      if (s) SUNLinSolFree(s);
-      if (b) N_VDestroy(b);
-      if (x) N_VDestroy(x);
-      SUNContext_Free(&ctx);
-    }
-  } h{ctx};
-  h.x = check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial");
-  h.b = check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial");
-  N_VConst(1.0, h.b);
-  N_VConst(0.0, h.x);
-  h.s = check_ptr(SUNLinSol_PCG(h.x, SUN_PREC_LEFT, 1000, ctx), "SUNLinSol_PCG");
+  Handles h(n);
+  h.s = check_ptr(SUNLinSol_PCG(h.x, SUN_PREC_LEFT, 1000, h.ctx), "SUNLinSol_PCG");
   check(SUNLinSolSetATimes(h.s, &data, apply_newton_matrix), "SUNLinSolSetATimes");
   check(SUNLinSolSetPreconditioner(h.s, &data, nullptr, jacobi_solve), "SUNLinSolSetPreconditioner");
   check(SUNLinSolInitialize(h.s), "SUNLinSolInitialize");
