@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include "coupling/thermal_coupling.hpp"
 #include "mechanics/plan.hpp"
 #include "sph/errors.hpp"
 
@@ -13,6 +14,18 @@ void build_mechanics_state(const Scene& scene, MechanicsState<2>& s) {
   s.materials = scene.materials;
   s.walls = scene.walls;
   allocate_mechanics_fields(s);
+  // A temperature field exists where something reads it: a coupled scene, or an
+  // isothermal mechanics scene whose strength depends on temperature (held fixed).
+  bool temperature_dependent = false;
+  for (const auto& m : s.materials)
+    temperature_dependent |= m.strength == StrengthModel::JohnsonCook || m.thermal_softening > 0.0 ||
+                             m.melt_temperature > 0.0 || m.expansion_coefficient > 0.0;
+  if (scene.physics == Physics::ThermoMechanical)
+    ThermalCoupling<2>::allocate_fields(s);
+  else if (temperature_dependent) {
+    s.particles.allocate(Field::Temperature);
+    s.particles.allocate(Field::FlowStress);
+  }
   int total = 0;
   for (const auto& b : scene.bodies) total += b.cells[0] * b.cells[1];
   s.particles.resize(total, 0);
@@ -48,6 +61,13 @@ void build_mechanics_state(const Scene& scene, MechanicsState<2>& s) {
         body[j] = b;
         id[j] = j;
       }
+  }
+  if (p.has(Field::Temperature)) {
+    auto& t = p.get<Field::Temperature>();
+    for (int i = 0; i < total; ++i) t[i] = scene.bodies[body[i]].temperature;
+    for (const auto& reg : scene.temperature_regions)
+      for (int i = 0; i < total; ++i)
+        if ((x[i] - Vec<2>(reg.center[0], reg.center[1])).norm() <= reg.radius) t[i] = reg.temperature;
   }
   s.index_of_id.resize(total);
   for (int i = 0; i < total; ++i) s.index_of_id[i] = i;

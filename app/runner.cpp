@@ -3,18 +3,22 @@
 #include <omp.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "app/build_state.hpp"
 #include "app/run_summary.hpp"
 #include "app/thermal_run.hpp"
+#include "coupling/thermal_coupling.hpp"
 #include "io/atomic_file.hpp"
 #include "io/scene.hpp"
 #include "io/vtk_output.hpp"
@@ -98,6 +102,103 @@ class Progress {
   double next_fraction_ = 0.0;
 };
 
+/// The coupled scene's schedule, decided at setup and printed in the plan.
+struct CouplingSchedule {
+  double interval = 0.0;            ///< s
+  std::string interval_reason;      ///< how the interval was chosen
+  std::vector<bool> conduct;        ///< per phase
+  std::vector<std::string> reason;  ///< per phase: why conduction runs or is skipped
+};
+
+CouplingSchedule plan_coupling(const Scene& scene, const MechanicsState<2>& s) {
+  CouplingSchedule c;
+  double dx = 1e300;
+  for (const auto& b : s.bodies) dx = std::min(dx, b.spacing.minCoeff());
+  const double alpha = ThermalCoupling<2>::max_diffusivity(scene.thermal_materials, scene.materials);
+  const double diffusion_time = dx * dx / alpha;  // across one particle spacing
+  const auto& phases = scene.coupling.phases;
+  double first_mechanics = scene.end_time;
+  {
+    double t0 = 0.0;
+    for (const auto& ph : phases) {
+      if (ph.mechanics) {
+        first_mechanics = ph.end_time - t0;
+        break;
+      }
+      t0 = ph.end_time;
+    }
+  }
+  std::ostringstream why;
+  if (scene.coupling.interval > 0.0) {
+    c.interval = scene.coupling.interval;
+    why << "set by coupling.interval";
+  } else {
+    c.interval = std::min(0.1 * diffusion_time, first_mechanics / 20.0);
+    why << "default min(0.1 dx^2/alpha = " << 0.1 * diffusion_time << " s, impact phase/20 = " << first_mechanics / 20.0
+        << " s), dx = " << dx << " m, alpha = " << alpha << " m^2/s";
+  }
+  c.interval_reason = why.str();
+  double t0 = 0.0;
+  for (const auto& ph : phases) {
+    std::ostringstream r;
+    bool on = true;
+    if (!ph.mechanics) {
+      r << "cooling phase: particles frozen, conduction + surface exchange only";
+    } else if (scene.coupling.conduction == ConductionMode::Off) {
+      on = false;
+      r << "adiabatic (coupling.conduction = \"off\")";
+    } else {
+      const double length = std::sqrt(alpha * (ph.end_time - t0));
+      const double ratio = length / dx;
+      if (scene.coupling.conduction == ConductionMode::Auto && ratio < scene.coupling.skip_ratio) {
+        on = false;
+        r << "adiabatic: diffusion length sqrt(alpha t) = " << length << " m = " << ratio
+          << " dx < coupling.skip_ratio = " << scene.coupling.skip_ratio << " (conduction = \"on\" forces it)";
+      } else {
+        r << "conduction every " << c.interval << " s (diffusion length over the phase = " << ratio << " dx)";
+      }
+    }
+    c.conduct.push_back(on);
+    c.reason.push_back(r.str());
+    t0 = ph.end_time;
+  }
+  return c;
+}
+
+CouplingOptions coupling_options(const Scene& scene, double interval) {
+  CouplingOptions o;
+  o.interval = interval;
+  o.viscous_heating = scene.coupling.viscous_heating;
+  o.solver = scene.thermal.solver;
+  o.mean = scene.thermal.mean;
+  o.eta = scene.thermal.eta;
+  o.normalise = scene.thermal.normalise;
+  return o;
+}
+
+std::vector<SurfaceExchange<2>> surface_exchange(const Scene& scene) {
+  std::vector<SurfaceExchange<2>> out;
+  for (const auto& bc : scene.thermal_bcs) {
+    SurfaceExchange<2> x;
+    x.convection = bc.kind == ThermalBcSpec::Kind::Convection;
+    x.h = bc.h;
+    x.t_inf = bc.t_inf;
+    x.flux = bc.flux;
+    x.box_min = Vec<2>(bc.box_min[0], bc.box_min[1]);
+    x.box_max = Vec<2>(bc.box_max[0], bc.box_max[1]);
+    out.push_back(x);
+  }
+  return out;
+}
+
+double kinetic_energy(const MechanicsState<2>& s) {
+  const auto& v = s.particles.get<Field::Velocity>();
+  const auto& m = s.particles.get<Field::Mass>();
+  double k = 0.0;
+  for (int j = 0; j < s.particles.real_count(); ++j) k += 0.5 * m[j] * v[j].squaredNorm();
+  return k;
+}
+
 std::string csv_number(double v) {
   std::ostringstream s;
   s << std::setprecision(10) << v;
@@ -111,6 +212,8 @@ int run_scene(const RunOptions& opt) {
   MechanicsState<2> state;
   std::vector<MechanicsStep<2>> plan;
   std::vector<int> probe_ids;
+  std::unique_ptr<ThermalCoupling<2>> coupling;
+  CouplingSchedule schedule;
   try {
     scene = load_scene(opt.scene_path, opt.overrides);
   } catch (const ConfigError& e) {
@@ -118,10 +221,21 @@ int run_scene(const RunOptions& opt) {
     return 2;
   }
   if (scene.physics == Physics::Thermal) return run_thermal_scene(scene, opt);
+  const bool coupled = scene.physics == Physics::ThermoMechanical;
+  std::vector<PhaseSpec> phases = scene.coupling.phases;
+  if (phases.empty()) phases.push_back(PhaseSpec{"mechanics", scene.end_time, true, 0.0, 0.0, 0});
   try {
     build_mechanics_state(scene, state);
     probe_ids = locate_probes(scene, state);
     plan = build_mechanics_plan(state);
+    if (coupled) {
+      schedule = plan_coupling(scene, state);
+      coupling = std::make_unique<ThermalCoupling<2>>(state, scene.thermal_materials, surface_exchange(scene),
+                                                      coupling_options(scene, schedule.interval));
+      coupling->add_steps(plan);
+      std::set<Field> initial = mechanics_initial_fields();
+      validate_plan(plan, initial, [&](Field f) { return state.particles.has(f); });
+    }
   } catch (const ConfigError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
@@ -138,19 +252,50 @@ int run_scene(const RunOptions& opt) {
   }
   if (!opt.quiet) {
     std::cout << "thermosph " << THERMOSPH_VERSION << ": scene '" << scene.name << "' (" << scene.file << "), "
-              << state.particles.real_count() << " particles, plane strain, " << threads << " thread(s)\n"
+              << state.particles.real_count() << " particles, plane strain, "
+              << (coupled ? "thermo-mechanical" : "mechanics only (isothermal, no thermal solver)") << ", " << threads
+              << " thread(s)\n"
               << "plan of one mechanical step:\n"
               << describe_plan(plan);
+    if (coupled) {
+      std::cout << "coupling interval " << schedule.interval << " s: " << schedule.interval_reason << "\n";
+      for (std::size_t i = 0; i < phases.size(); ++i)
+        std::cout << "phase " << i + 1 << " '" << phases[i].name << "' to t = " << phases[i].end_time
+                  << " s: " << (phases[i].mechanics ? "mechanics, " : "") << schedule.reason[i]
+                  << (phases[i].kinetic_fraction > 0 ? ", ends early when kinetic energy < " +
+                                                           csv_number(phases[i].kinetic_fraction) + " x initial"
+                                                     : "")
+                  << "\n";
+    }
   }
 
   VtkSeries vtk(opt.out_dir, "particles");
+  const bool has_temperature = state.particles.has(Field::Temperature);
   std::ostringstream history, energy;
   history << "time";
-  for (const auto& p : scene.probes)
+  for (const auto& p : scene.probes) {
     for (const char* c : {"_x", "_y", "_ux", "_uy", "_eps_p"}) history << ',' << p.name << c;
+    if (has_temperature) history << ',' << p.name << "_temperature";
+  }
+  if (coupled) history << ",max_temperature";
   history << '\n';
-  energy << "time,step,kinetic,internal,plastic_dissipation,viscous_dissipation,wall_work,total,relative_drift\n";
+  energy << "time,step,kinetic,internal,plastic_dissipation,viscous_dissipation,wall_work,total,relative_drift";
+  if (coupled) energy << ",thermal,cold_work,surface_heat,surface_power";
+  energy << '\n';
 
+  struct Hottest {
+    double temperature = -1.0, time = 0.0;
+    int id = -1;
+    Vec<2> position = Vec<2>::Zero();
+  } hottest;
+  auto track_hottest = [&] {
+    if (!has_temperature) return;
+    const auto& t = state.particles.get<Field::Temperature>();
+    const auto& x = state.particles.get<Field::Position>();
+    const auto& id = state.particles.get<Field::ParticleId>();
+    for (int j = 0; j < state.particles.real_count(); ++j)
+      if (t[j] > hottest.temperature) hottest = {t[j], state.time, id[j], x[j]};
+  };
   double max_drift = 0.0;
   auto record = [&] {
     const auto& x = state.particles.get<Field::Position>();
@@ -161,13 +306,25 @@ int run_scene(const RunOptions& opt) {
       const int j = state.index_of_id[pid];
       history << ',' << csv_number(x[j][0]) << ',' << csv_number(x[j][1]) << ',' << csv_number(x[j][0] - x0[j][0])
               << ',' << csv_number(x[j][1] - x0[j][1]) << ',' << csv_number(eps[j]);
+      if (has_temperature) history << ',' << csv_number(state.particles.get<Field::Temperature>()[j]);
+    }
+    track_hottest();
+    if (coupled) {
+      const auto& t = state.particles.get<Field::Temperature>();
+      history << ',' << csv_number(*std::max_element(t.begin(), t.begin() + state.particles.real_count()));
     }
     history << '\n';
     const EnergyReport r = energy_report(state);
     max_drift = std::max(max_drift, std::abs(r.drift));
     energy << csv_number(state.time) << ',' << state.step << ',' << csv_number(r.kinetic) << ','
            << csv_number(r.internal) << ',' << csv_number(r.plastic) << ',' << csv_number(r.viscous) << ','
-           << csv_number(r.wall_work) << ',' << csv_number(r.total) << ',' << csv_number(r.drift) << '\n';
+           << csv_number(r.wall_work) << ',' << csv_number(r.total) << ',' << csv_number(r.drift);
+    if (coupled) {
+      const HeatLedger l = coupling->ledger();
+      energy << ',' << csv_number(l.thermal) << ',' << csv_number(l.cold_work) << ',' << csv_number(l.surface_heat)
+             << ',' << csv_number(coupling->boundary_power());
+    }
+    energy << '\n';
   };
   auto flush_tables = [&] {
     write_file_atomic(opt.out_dir + "/history.csv", history.str());
@@ -179,46 +336,101 @@ int run_scene(const RunOptions& opt) {
   std::string status = "completed", message;
   int exit_code = 0;
   Progress progress(scene.end_time, !opt.quiet);
+  nlohmann::json phase_log = nlohmann::json::array();
+  double cooling_seconds = 0.0;
   try {
     initialise_mechanics(state);
+    if (coupling) coupling->start();
+    const double kinetic0 = kinetic_energy(state);
     record();
     if (scene.output.vtk) vtk.write(state.particles, state.time);
     flush_tables();
-    double next_snapshot = scene.output.interval;
-    double next_record = scene.output.history_interval;
-    const double end = scene.end_time;
-    while (state.time < end * (1.0 - 1e-12)) {
-      if (state.step >= scene.max_steps) {
-        status = "stopped at max_steps";
-        break;
+    double last_snapshot_time = state.time;
+    for (std::size_t ph = 0; ph < phases.size(); ++ph) {
+      const PhaseSpec& phase = phases[ph];
+      const auto phase_start = Clock::now();
+      const double t_start = state.time;
+      const double out_interval = phase.output_interval > 0 ? phase.output_interval : scene.output.interval;
+      double next_snapshot = last_snapshot_time + out_interval;
+      double next_record = state.time + scene.output.history_interval;
+      const double end = phase.end_time;
+      std::string ended = "end_time";
+      if (coupling) {
+        coupling->set_conduction(schedule.conduct[ph]);
+        coupling->set_clock(state.time);
       }
-      // Land exactly on the end time (the leapfrog accepts a variable dt).
-      if (state.time + state.dt > end) state.dt = end - state.time;
-      for (std::size_t i = 0; i < plan.size(); ++i) {
-        const auto t0 = Clock::now();
-        plan[i].run(state);
-        step_seconds[i] += std::chrono::duration<double>(Clock::now() - t0).count();
+      if (phase.mechanics) {
+        while (state.time < end * (1.0 - 1e-12)) {
+          if (state.step >= scene.max_steps) {
+            status = "stopped at max_steps";
+            break;
+          }
+          // Land exactly on the end time (the leapfrog accepts a variable dt).
+          if (state.time + state.dt > end) state.dt = end - state.time;
+          for (std::size_t i = 0; i < plan.size(); ++i) {
+            const auto t0 = Clock::now();
+            plan[i].run(state);
+            step_seconds[i] += std::chrono::duration<double>(Clock::now() - t0).count();
+          }
+          const bool record_now =
+              scene.output.history_interval > 0.0 ? state.time >= next_record * (1.0 - 1e-12) : state.step % 10 == 0;
+          if (record_now) {
+            record();
+            if (scene.output.history_interval > 0.0)
+              while (next_record <= state.time * (1.0 + 1e-12)) next_record += scene.output.history_interval;
+          }
+          if (state.time >= next_snapshot * (1.0 - 1e-9)) {
+            if (scene.output.vtk) vtk.write(state.particles, state.time);
+            last_snapshot_time = state.time;
+            flush_tables();
+            while (next_snapshot <= state.time * (1.0 + 1e-9)) next_snapshot += out_interval;
+          }
+          progress.update(state.time, state.step);
+          if (phase.kinetic_fraction > 0.0 && state.step % 10 == 0 &&
+              kinetic_energy(state) < phase.kinetic_fraction * kinetic0) {
+            ended = "kinetic energy below " + csv_number(phase.kinetic_fraction) + " x initial";
+            if (!opt.quiet)
+              std::cerr << "\nphase '" << phase.name << "' ends at t = " << state.time << " s: " << ended << "\n";
+            break;
+          }
+        }
+        // Bring conduction up to the phase's end so the next phase starts in step.
+        if (coupling && coupling->conducting()) coupling->conduct_to(state.time);
+      } else {
+        // Cooling: particles keep their deformed positions; only conduction and
+        // surface exchange run, with CVODE choosing its own (large) steps.
+        const auto cool_start = Clock::now();
+        auto& v = state.particles.get<Field::Velocity>();
+        for (int j = 0; j < state.particles.real_count(); ++j) v[j].setZero();
+        coupling->set_interval(std::max(coupling->interval(), out_interval));
+        while (state.time < end * (1.0 - 1e-12)) {
+          const double target = std::min(end, next_snapshot);
+          coupling->conduct_to(target);
+          state.time = target;
+          record();
+          if (state.time >= next_snapshot * (1.0 - 1e-9)) {
+            if (scene.output.vtk) vtk.write(state.particles, state.time);
+            last_snapshot_time = state.time;
+            flush_tables();
+            next_snapshot += out_interval;
+          }
+          progress.update(state.time, state.step);
+        }
+        cooling_seconds += std::chrono::duration<double>(Clock::now() - cool_start).count();
       }
-      const bool record_now =
-          scene.output.history_interval > 0.0 ? state.time >= next_record * (1.0 - 1e-12) : state.step % 10 == 0;
-      if (record_now) {
-        record();
-        if (scene.output.history_interval > 0.0)
-          while (next_record <= state.time * (1.0 + 1e-12)) next_record += scene.output.history_interval;
-      }
-      if (state.time >= next_snapshot * (1.0 - 1e-9)) {
-        if (scene.output.vtk) vtk.write(state.particles, state.time);
-        flush_tables();
-        while (next_snapshot <= state.time * (1.0 + 1e-9)) next_snapshot += scene.output.interval;
-      }
-      progress.update(state.time, state.step);
+      phase_log.push_back({{"name", phase.name},
+                           {"mechanics", phase.mechanics},
+                           {"conduction", coupling ? static_cast<bool>(schedule.conduct[ph]) : false},
+                           {"start_s", t_start},
+                           {"end_s", state.time},
+                           {"ended_by", ended},
+                           {"wall_time_s", std::chrono::duration<double>(Clock::now() - phase_start).count()}});
+      if (status != "completed") break;
     }
     progress.update(state.time, state.step, true);
     record();
-    if (scene.output.vtk && (vtk.snapshots() == 0 || state.time > 0)) {
-      // The last snapshot is at end_time unless the interval already landed there.
-      if (next_snapshot - scene.output.interval < state.time * (1.0 - 1e-9)) vtk.write(state.particles, state.time);
-    }
+    if (scene.output.vtk && (vtk.snapshots() == 0 || state.time > last_snapshot_time * (1.0 + 1e-9)))
+      vtk.write(state.particles, state.time);
     flush_tables();
   } catch (const InstabilityError& e) {
     progress.done();
@@ -246,13 +458,16 @@ int run_scene(const RunOptions& opt) {
   progress.done();
   const double wall = std::chrono::duration<double>(Clock::now() - wall_start).count();
 
-  nlohmann::json summary = summary_header(scene, opt, status, message, "2D plane strain");
+  nlohmann::json summary =
+      summary_header(scene, opt, status, message, coupled ? "2D plane strain, thermo-mechanical" : "2D plane strain");
   summary["particles"] = state.particles.real_count();
   summary["steps"] = state.step;
   summary["simulated_time_s"] = state.time;
   summary["wall_time_s"] = wall;
   summary["particle_steps_per_second"] =
-      wall > 0 ? state.particles.real_count() * static_cast<double>(state.step) / wall : 0.0;
+      wall - cooling_seconds > 0
+          ? state.particles.real_count() * static_cast<double>(state.step) / (wall - cooling_seconds)
+          : 0.0;
   summary["threads"] = threads;
   summary["neighbour_rebuilds"] = state.rebuilds;
   summary["last_dt_s"] = state.dt;
@@ -279,14 +494,57 @@ int run_scene(const RunOptions& opt) {
                                {"plastic_dissipation", r.plastic},
                                {"viscous_dissipation", r.viscous},
                                {"wall_work", r.wall_work},
+                               {"heat_exchanged", r.heat_exchanged},
                                {"total", r.total},
                                {"initial_total", state.energy.initial_total},
                                {"relative_drift", r.drift}};
+  if (coupled) {
+    const HeatLedger l = coupling->ledger();
+    const HeatSolverStats st = coupling->solver_stats();
+    int melted = 0;
+    const auto& t = state.particles.get<Field::Temperature>();
+    const auto& body = state.particles.get<Field::BodyId>();
+    for (int j = 0; j < state.particles.real_count(); ++j) {
+      const double melt = state.materials[state.bodies[body[j]].material].melting_point();
+      if (melt > 0.0 && t[j] >= melt) ++melted;
+    }
+    summary["phases"] = phase_log;
+    summary["thermal"] = {
+        {"max_temperature_K", hottest.temperature},
+        {"max_temperature_time_s", hottest.time},
+        {"max_temperature_particle_id", hottest.id},
+        {"max_temperature_position_m", {hottest.position[0], hottest.position[1]}},
+        {"final_max_temperature_K", *std::max_element(t.begin(), t.begin() + state.particles.real_count())},
+        {"thermal_energy_J_per_m", l.thermal},
+        {"stored_cold_work_J_per_m", l.cold_work},
+        {"plastic_heat_J_per_m", l.plastic_heat},
+        {"viscous_heat_J_per_m", l.viscous_heat},
+        {"surface_heat_J_per_m", l.surface_heat},
+        {"melted_particles_at_end", melted},
+        {"coupling_interval_s", schedule.interval},
+        {"conduction_intervals", l.conduction_intervals},
+        {"cooling_wall_time_s", cooling_seconds}};
+    summary["heat_solver"] = {{"name", coupling->solver_name()},
+                              {"steps", st.steps},
+                              {"rhs_evaluations", st.rhs_evaluations},
+                              {"jacobian_evaluations", st.jacobian_evaluations},
+                              {"linear_solver_setups", st.linear_setups},
+                              {"nonlinear_iterations", st.nonlinear_iterations},
+                              {"linear_iterations", st.linear_iterations},
+                              {"error_test_failures", st.error_test_failures},
+                              {"nonlinear_convergence_failures", st.nonlinear_convergence_failures},
+                              {"reinitialisations", st.reinitialisations},
+                              {"symbolic_analyses", st.symbolic_analyses}};
+    summary["mechanics_clock"] = {{"steps", state.step}, {"last_dt_s", state.dt}};
+  }
   write_file_atomic(opt.out_dir + "/summary.json", summary.dump(2) + "\n");
   if (!opt.quiet && exit_code == 0) {
     std::cout << "done: " << state.step << " steps, " << std::setprecision(4) << wall << " s wall, "
-              << summary["particle_steps_per_second"].get<double>() << " particle-steps/s\n"
-              << "ParaView: open " << fs::absolute(vtk.pvd_path()).string() << "\n"
+              << summary["particle_steps_per_second"].get<double>() << " particle-steps/s\n";
+    if (coupled)
+      std::cout << "hottest: " << hottest.temperature << " K at t = " << hottest.time << " s (particle id "
+                << hottest.id << ")\n";
+    std::cout << "ParaView: open " << fs::absolute(vtk.pvd_path()).string() << "\n"
               << "tables:   " << fs::absolute(opt.out_dir).string() << "/{history,energy}.csv, summary.json\n";
   }
   return exit_code;

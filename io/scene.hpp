@@ -9,6 +9,7 @@
 #include "mechanics/options.hpp"
 #include "thermal/conduction_problem.hpp"
 #include "thermal/heat_integrator.hpp"
+#include "thermal/thermal_material.hpp"
 
 namespace thermosph {
 
@@ -25,13 +26,36 @@ struct BodySpec {
 };
 
 /// Which physics a scene runs (only its steps are assembled).
-enum class Physics { Mechanics, Thermal };
+enum class Physics {
+  Mechanics,        ///< explicit SPH solid mechanics, isothermal (no thermal object at all)
+  Thermal,          ///< heat conduction on fixed particles
+  ThermoMechanical  ///< both on one particle store: plastic work heats, heat softens
+};
 
-/// Thermal properties of a material (required when the scene conducts heat).
-struct ThermalMaterial {
-  double conductivity = 0.0;   ///< k, W/m/K
-  double specific_heat = 0.0;  ///< c, J/kg/K
-  TemperatureDependence dependence;
+/// Whether a coupled scene conducts heat: `Auto` skips conduction when the
+/// diffusion length over the scene's time is far below one particle spacing.
+enum class ConductionMode { Auto, On, Off };
+
+/// One phase of a coupled run. A mechanics phase steps the explicit solver (with
+/// conduction on its own clock); a cooling phase (`mechanics = false`) freezes the
+/// particles where they are and integrates only conduction and convection with
+/// CVODE's own step sizes.
+struct PhaseSpec {
+  std::string name;
+  double end_time = 0.0;          ///< absolute time at which the phase ends, s
+  bool mechanics = true;          ///< false: a cooling phase
+  double kinetic_fraction = 0.0;  ///< mechanics phase: end early once kinetic energy < this x its initial value
+  double output_interval = 0.0;   ///< snapshot interval in this phase, s (0: the scene's output.interval)
+  int line = 0;
+};
+
+/// [coupling]: the schedule between the explicit and the implicit clocks.
+struct CouplingSpec {
+  double interval = 0.0;  ///< conduction (coupling) interval, s; 0: 0.1 dx^2/alpha_max, at most phase/20
+  ConductionMode conduction = ConductionMode::Auto;
+  double skip_ratio = 0.1;        ///< Auto: skip when sqrt(alpha_max t_end) < this x dx_min
+  bool viscous_heating = true;    ///< artificial-viscosity dissipation heats the material
+  std::vector<PhaseSpec> phases;  ///< empty: one mechanics phase to scene.end_time
 };
 
 /// Initial temperature inside a circle (applied after the bodies' uniform values).
@@ -90,6 +114,7 @@ struct Scene {
   std::vector<TemperatureRegion> temperature_regions;
   std::vector<ThermalBcSpec> thermal_bcs;
   ThermalSpec thermal;
+  CouplingSpec coupling;
   std::vector<BodySpec> bodies;
   std::vector<Wall<2>> walls;
   std::vector<ProbeSpec> probes;

@@ -245,19 +245,64 @@ void apply_override(toml::table& doc, const std::string& spec, Source& src) {
   src.overridden.insert(key);
 }
 
+// A key the scene's physics does not use is refused, never silently ignored.
+void refuse_unless(Reader& r, bool used, std::initializer_list<const char*> keys, const std::string& why) {
+  if (used) return;
+  for (const char* k : keys)
+    if (r.has(k)) r.fail(k, "", "not used " + why + "; remove the key");
+}
+
+void read_strength(Reader& r, Material& m, bool mechanics, bool coupled) {
+  m.strength =
+      r.choice<StrengthModel>("strength", StrengthModel::Bilinear,
+                              {{"bilinear", StrengthModel::Bilinear}, {"johnson_cook", StrengthModel::JohnsonCook}});
+  Reader jc = r.table("johnson_cook");
+  if (m.strength == StrengthModel::JohnsonCook) {
+    refuse_unless(r, false, {"yield_stress", "tangent_modulus", "thermal_softening", "melt_temperature"},
+                  "by strength = \"johnson_cook\" (its flow stress is [material.johnson_cook])");
+    auto& p = m.johnson_cook;
+    p.a = jc.number("A", std::nullopt, "Pa");
+    p.b = jc.number("B", std::nullopt, "Pa");
+    p.n = jc.number("n", std::nullopt, "dimensionless");
+    p.c = jc.number("C", std::nullopt, "dimensionless");
+    p.reference_strain_rate = jc.number("reference_strain_rate", 1.0, "1/s");
+    p.m = jc.number("m", std::nullopt, "dimensionless");
+    p.room_temperature = jc.number("room_temperature", m.reference_temperature, "K");
+    p.melt_temperature = jc.number("melt_temperature", std::nullopt, "K");
+    jc.finish();
+  } else {
+    if (r.has("johnson_cook")) r.fail("johnson_cook", "", "needs strength = \"johnson_cook\"");
+    const std::optional<double> mech_default = mechanics ? std::nullopt : std::optional<double>(0.0);
+    m.yield_stress = r.number("yield_stress", mech_default, "Pa");
+    m.tangent_modulus = r.number("tangent_modulus", 0.0, "Pa");
+    m.thermal_softening = r.number("thermal_softening", 0.0, "1/K: sigma_y x (1 - this (T - T_ref))");
+    m.melt_temperature = r.number("melt_temperature", 0.0, "K, 0 = none");
+  }
+  (void)coupled;
+}
+
 Material read_material(Reader& r, Physics physics, ThermalMaterial& thermal) {
   Material m;
-  const bool mechanics = physics == Physics::Mechanics;
-  const bool heat = physics == Physics::Thermal;
+  const bool coupled = physics == Physics::ThermoMechanical;
+  const bool mechanics = physics == Physics::Mechanics || coupled;
+  const bool heat = physics == Physics::Thermal || coupled;
   m.name = r.string("name", std::nullopt);
   m.density = r.number("density", std::nullopt, "kg/m^3");
   if (!(m.density > 0.0)) r.fail("density", Reader::num(m.density), "expected density > 0 (kg/m^3)");
+  m.reference_temperature = r.positive("reference_temperature", 293.15, "K");
+  refuse_unless(r, mechanics,
+                {"youngs_modulus", "poisson_ratio", "yield_stress", "tangent_modulus", "eos", "mie_gruneisen",
+                 "strength", "johnson_cook", "thermal_softening", "melt_temperature"},
+                "by a thermal scene (no mechanics)");
+  refuse_unless(r, coupled, {"taylor_quinney", "expansion_coefficient"},
+                "by this scene: plastic heating and thermal expansion need scene.physics = \"thermomechanical\"");
+  refuse_unless(r, heat, {"conductivity", "specific_heat", "conductivity_slope", "specific_heat_slope"},
+                "by a mechanics scene (isothermal: set scene.physics = \"thermomechanical\" to conduct heat)");
   // Mechanical constants are required only by scenes that run mechanics.
   const std::optional<double> mech_default = mechanics ? std::nullopt : std::optional<double>(0.0);
   m.youngs_modulus = r.number("youngs_modulus", mech_default, "Pa");
   m.poisson_ratio = r.number("poisson_ratio", mech_default, "dimensionless");
-  m.yield_stress = r.number("yield_stress", mech_default, "Pa");
-  m.tangent_modulus = r.number("tangent_modulus", 0.0, "Pa");
+  read_strength(r, m, mechanics, coupled);
   m.eos = r.choice<EosKind>("eos", EosKind::Linear,
                             {{"linear", EosKind::Linear}, {"mie_gruneisen", EosKind::MieGruneisen}});
   Reader mg = r.table("mie_gruneisen");
@@ -267,6 +312,8 @@ Material read_material(Reader& r, Physics physics, ThermalMaterial& thermal) {
     m.mg_gamma = mg.number("gamma0", std::nullopt, "dimensionless");
   }
   mg.finish();
+  m.taylor_quinney = r.number("taylor_quinney", 0.9, "dimensionless, fraction of plastic work turned into heat");
+  m.expansion_coefficient = r.number("expansion_coefficient", 0.0, "1/K, linear thermal expansion");
   if (mechanics) {
     try {
       m.validate();
@@ -285,9 +332,50 @@ Material read_material(Reader& r, Physics physics, ThermalMaterial& thermal) {
       r.in_range("conductivity_slope", 0.0, -0.01, 0.01, "1/K: k = k0 (1 + slope (T - T_ref))");
   thermal.dependence.specific_heat_slope =
       r.in_range("specific_heat_slope", 0.0, -0.01, 0.01, "1/K: c = c0 (1 + slope (T - T_ref))");
-  thermal.dependence.reference_temperature = r.non_negative("reference_temperature", 293.15, "K");
+  thermal.dependence.reference_temperature = m.reference_temperature;
   r.finish();
   return m;
+}
+
+void read_coupling(Reader& root, Scene& sc) {
+  const bool coupled = sc.physics == Physics::ThermoMechanical;
+  if (!coupled && (root.has("coupling") || root.has("phase")))
+    root.fail(root.has("coupling") ? "coupling" : "phase", "", "needs scene.physics = \"thermomechanical\"");
+  Reader c = root.table("coupling");
+  auto& cs = sc.coupling;
+  cs.interval = c.non_negative("interval", 0.0, "s, 0 = 0.1 dx^2/alpha (at most a phase/20)");
+  cs.conduction = c.choice<ConductionMode>(
+      "conduction", ConductionMode::Auto,
+      {{"auto", ConductionMode::Auto}, {"on", ConductionMode::On}, {"off", ConductionMode::Off}});
+  cs.skip_ratio =
+      c.in_range("skip_ratio", 0.1, 0.0, 10.0, "diffusion length / particle spacing below which auto skips");
+  cs.viscous_heating = c.boolean("viscous_heating", true);
+  c.finish();
+  double previous = 0.0;
+  for (auto& p : root.tables("phase")) {
+    PhaseSpec ph;
+    ph.line = p.line();
+    ph.name = p.string("name", "phase" + std::to_string(cs.phases.size()));
+    ph.end_time = p.positive("end_time", std::nullopt, "s, absolute time at the end of the phase");
+    if (!(ph.end_time > previous))
+      p.fail("end_time", Reader::num(ph.end_time),
+             "expected a time after the previous phase's end (" + Reader::num(previous) + " s)");
+    ph.mechanics = p.boolean("mechanics", true);
+    ph.kinetic_fraction = p.in_range("kinetic_fraction", 0.0, 0.0, 1.0, "of the initial kinetic energy, 0 = off");
+    if (!ph.mechanics && p.has("kinetic_fraction"))
+      p.fail("kinetic_fraction", "", "only a mechanics phase can end on its kinetic energy");
+    ph.output_interval = p.non_negative("output_interval", 0.0, "s, 0 = output.interval");
+    p.finish();
+    previous = ph.end_time;
+    cs.phases.push_back(ph);
+  }
+  if (!cs.phases.empty()) {
+    if (!cs.phases.front().mechanics)
+      throw ConfigError("phase.0.mechanics", "false", "the first phase must run the mechanics", sc.file,
+                        cs.phases.front().line);
+    sc.end_time = cs.phases.back().end_time;
+  }
+  if (coupled && cs.phases.empty()) cs.phases.push_back(PhaseSpec{"impact", sc.end_time, true, 0.0, 0.0, 0});
 }
 
 Scene read_scene(const toml::table& doc, Source& src) {
@@ -302,9 +390,15 @@ Scene read_scene(const toml::table& doc, Source& src) {
   if (sc.dimension != 2)
     scene.fail("dimension", std::to_string(sc.dimension),
                "only dimension = 2 (plane strain) scenes are supported by the scene reader so far");
-  sc.end_time = scene.positive("end_time", std::nullopt, "s");
   sc.physics = scene.choice<Physics>("physics", Physics::Mechanics,
-                                     {{"mechanics", Physics::Mechanics}, {"thermal", Physics::Thermal}});
+                                     {{"mechanics", Physics::Mechanics},
+                                      {"thermal", Physics::Thermal},
+                                      {"thermomechanical", Physics::ThermoMechanical}});
+  // With [[phase]] blocks the last phase's end ends the run.
+  const bool phased = root.has("phase");
+  if (phased && scene.has("end_time"))
+    scene.fail("end_time", "", "not used when [[phase]] blocks are given: the last phase's end_time ends the run");
+  sc.end_time = phased ? 0.0 : scene.positive("end_time", std::nullopt, "s");
   sc.max_steps = scene.integer("max_steps", 10'000'000, 1, 2'000'000'000);
   scene.finish();
 
@@ -363,6 +457,10 @@ Scene read_scene(const toml::table& doc, Source& src) {
     material_index[sc.materials.back().name] = static_cast<int>(sc.materials.size()) - 1;
   }
 
+  bool temperature_matters = sc.physics != Physics::Mechanics;
+  for (const auto& m : sc.materials)
+    temperature_matters |=
+        m.strength == StrengthModel::JohnsonCook || m.thermal_softening > 0.0 || m.melt_temperature > 0.0;
   std::map<std::string, int> body_index;
   auto bodies = root.tables("body");
   if (bodies.empty()) root.fail("body", "", "at least one [[body]] is required (zero particles)");
@@ -392,6 +490,10 @@ Scene read_scene(const toml::table& doc, Source& src) {
         b.fail("cells", "", "sph.resolution leaves zero particles on an axis");
     }
     spec.velocity = b.pair("velocity", std::array<double, 2>{0.0, 0.0}, "m/s");
+    if (!temperature_matters && b.has("temperature"))
+      b.fail("temperature", "",
+             "not used: this isothermal mechanics scene has no temperature-dependent strength (set scene.physics = "
+             "\"thermomechanical\" to heat it)");
     spec.temperature = b.positive("temperature", 293.15, "K");
     if (body_index.count(spec.name)) b.fail("name", spec.name, "duplicate body name");
     body_index[spec.name] = static_cast<int>(sc.bodies.size());
@@ -520,8 +622,17 @@ Scene read_scene(const toml::table& doc, Source& src) {
     sc.thermal_bcs.push_back(bc);
   }
   if (sc.physics == Physics::Mechanics && (!sc.thermal_bcs.empty() || !sc.temperature_regions.empty()))
-    root.fail(sc.thermal_bcs.empty() ? "initial_temperature" : "thermal_bc", "",
-              "thermal keys need scene.physics = \"thermal\" (mechanics scenes do not conduct heat yet)");
+    root.fail(
+        sc.thermal_bcs.empty() ? "initial_temperature" : "thermal_bc", "",
+        "thermal keys need scene.physics = \"thermal\" or \"thermomechanical\" (a mechanics scene is isothermal)");
+  if (sc.physics == Physics::ThermoMechanical)
+    for (const auto& bc : sc.thermal_bcs)
+      if (bc.kind != ThermalBcSpec::Kind::Convection && bc.kind != ThermalBcSpec::Kind::Flux)
+        throw ConfigError("thermal_bc.kind", "",
+                          "a thermomechanical scene takes convection and flux conditions on its free surface (the "
+                          "rigid walls are insulated); mirror walls and fixed boxes are for thermal scenes",
+                          src.file, bc.line);
+  read_coupling(root, sc);
 
   Reader out = root.table("output");
   sc.output.interval = out.non_negative("interval", 0.0, "s, 0 = end_time/20");

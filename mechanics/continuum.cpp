@@ -119,24 +119,30 @@ void update_stress(MechanicsState<D>& s) {
   auto& wp_rate = p.template get<Field::PlasticWorkRate>();
   auto& e = p.template get<Field::InternalEnergy>();
   auto& c = p.template get<Field::SoundSpeed>();
+  // Temperature enters the strength law and the EOS (thermal expansion) only where
+  // the scene carries it; otherwise every material sits at its reference temperature.
+  const std::vector<double>* temperature = p.has(Field::Temperature) ? &p.template get<Field::Temperature>() : nullptr;
+  std::vector<double>* flow = p.has(Field::FlowStress) ? &p.template get<Field::FlowStress>() : nullptr;
   const int n = p.real_count();
   const double dt = s.dt;
 #pragma omp parallel for schedule(static)
   for (int j = 0; j < n; ++j) {
     const Material& mat = s.materials[s.bodies[body[j]].material];
+    const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
     const Mat3 l = embed3<D>(grad[j]);  // plane strain: L_zz = 0, s_zz still evolves
     const Mat3 d = 0.5 * (l + l.transpose());
     const Mat3 sigma_old = S[j] - pressure[j] * Mat3::Identity();
 
     const Mat3 trial = jaumann_trial_stress(S[j], l, mat.shear_modulus(), dt);
-    const ReturnMapping r = j2_radial_return(trial, eps_p[j], mat);
+    const ReturnMapping r = radial_return(trial, eps_p[j], t_j, dt, mat);
     S[j] = r.deviatoric_stress;
     eps_p[j] += r.plastic_strain_increment;
     wp[j] += r.plastic_work_density / rho[j];
     wp_rate[j] = r.plastic_work_density / (rho[j] * dt);
+    if (flow) (*flow)[j] = r.flow_stress;
 
-    // The EOS sees the energy at the start of the step (explicit in e).
-    pressure[j] = eos_pressure(mat, rho[j], e[j]);
+    // The EOS sees the energy (and temperature) at the start of the step (explicit).
+    pressure[j] = eos_pressure(mat, rho[j], e[j], t_j);
     const Mat3 sigma_new = S[j] - pressure[j] * Mat3::Identity();
     e[j] += dt * (0.5 * (sigma_old + sigma_new)).cwiseProduct(d).sum() / rho[j];
     c[j] = mat.longitudinal_speed(rho[j]);

@@ -11,6 +11,27 @@ namespace thermosph {
 
 enum class EosKind { Linear, MieGruneisen };
 
+/// Flow-stress law of the J2 model.
+enum class StrengthModel {
+  Bilinear,    ///< sigma_y = (sigma_s + H eps_p) * max(0, 1 - thermal_softening (T - T_ref)), the seed's law
+  JohnsonCook  ///< sigma_y = (A + B eps_p^n)(1 + C ln(eps_dot_p/eps_dot_0))(1 - T*^m)
+};
+
+/// Johnson & Cook (1983) flow stress:
+///   sigma_y = (A + B eps_p^n) (1 + C ln(max(eps_dot_p / eps_dot_0, 1))) (1 - T*^m),
+///   T* = clamp((T - T_room) / (T_melt - T_room), 0, 1).
+/// Below eps_dot_0 the rate factor is 1 (no strengthening below the reference rate).
+struct JohnsonCookParameters {
+  double a = 0.0;                       ///< A, initial yield stress, Pa
+  double b = 0.0;                       ///< B, hardening modulus, Pa
+  double n = 1.0;                       ///< n, hardening exponent, -
+  double c = 0.0;                       ///< C, strain-rate sensitivity, -
+  double reference_strain_rate = 1.0;   ///< eps_dot_0, 1/s
+  double m = 1.0;                       ///< m, thermal-softening exponent, -
+  double room_temperature = 293.15;     ///< T_room, K
+  double melt_temperature = 0.0;        ///< T_melt, K
+};
+
 /// Parameters of one material, SI units. Validated by `validate()`, which throws
 /// ConfigError naming the key and the accepted range.
 struct Material {
@@ -24,6 +45,20 @@ struct Material {
   double mg_sound_speed = 0.0;  ///< Mie-Gruneisen c0 (Hugoniot intercept), m/s
   double mg_slope = 0.0;        ///< Mie-Gruneisen s (Us-up slope), -
   double mg_gamma = 0.0;        ///< Mie-Gruneisen Gamma0, -
+
+  // Temperature coupling (used by thermo-mechanical scenes; neutral defaults).
+  StrengthModel strength = StrengthModel::Bilinear;
+  JohnsonCookParameters johnson_cook;   ///< used when strength == JohnsonCook
+  double thermal_softening = 0.0;       ///< bilinear: 1/K, sigma_y scaled by max(0, 1 - this (T - T_ref))
+  double reference_temperature = 293.15;  ///< T_ref, K: rho0, sigma_s and zero thermal strain hold at T_ref
+  double melt_temperature = 0.0;        ///< K; > 0: no deviatoric strength at T >= this (bilinear; JC uses its own)
+  double expansion_coefficient = 0.0;   ///< linear thermal expansion alpha, 1/K
+  double taylor_quinney = 0.9;          ///< beta: fraction of plastic work turned into heat, -
+
+  /// Melting temperature of the active strength law, K (0: none).
+  double melting_point() const {
+    return strength == StrengthModel::JohnsonCook ? johnson_cook.melt_temperature : melt_temperature;
+  }
 
   /// Throws ConfigError if a value is non-physical (rho <= 0, E <= 0, nu outside
   /// (-1, 0.5), sigma_s <= 0, E_T outside [0, E), missing Mie-Gruneisen constants).
@@ -46,6 +81,12 @@ struct Material {
 ///   mu <= 0: p = rho0 c0^2 mu + Gamma0 rho0 e          (Libersky et al. 1993)
 double eos_pressure(const Material& m, double rho, double specific_energy);
 
+/// Same, with thermal expansion: the volumetric thermal strain 3 alpha (T - T_ref)
+/// is subtracted from the volumetric strain, i.e. p += 3 K alpha (T - T_ref), so a
+/// free block heated by dT sits at zero pressure when rho/rho0 = 1 - 3 alpha dT (to
+/// first order), and a confined one carries p = 3 K alpha dT. alpha = 0: as above.
+double eos_pressure(const Material& m, double rho, double specific_energy, double temperature);
+
 /// Jaumann-rate trial deviatoric stress after a step dt with velocity gradient
 /// L (L_ab = d v_a / d x_b, embedded in 3D; in plane strain L_zz = 0):
 ///   D = (L + L^T)/2,  Omega = (L - L^T)/2,
@@ -58,7 +99,26 @@ struct ReturnMapping {
   Mat3 deviatoric_stress;                 ///< S on (or inside) the yield surface, Pa
   double plastic_strain_increment = 0.0;  ///< delta eps_p >= 0
   double plastic_work_density = 0.0;      ///< S : delta eps^p = sigma_y,new delta eps_p, J/m^3
+  double flow_stress = 0.0;               ///< sigma_y at the end of the step, Pa
+  int iterations = 0;                     ///< Newton iterations (0: elastic or closed form)
+  bool melted = false;                    ///< T >= melting point: S = 0
 };
+
+/// Flow stress sigma_y(eps_p, eps_dot_p, T) of the material's strength law, Pa.
+double flow_stress(const Material& m, double effective_plastic_strain, double plastic_strain_rate,
+                   double temperature);
+
+/// Relative tolerance of the Newton iteration of `radial_return`: the consistency
+/// residual |q* - 3 G dgamma - sigma_y(eps_p + dgamma, dgamma/dt, T)| <= this * q*.
+inline constexpr double return_mapping_tolerance = 1e-12;
+
+/// J2 radial return for any strength law at temperature T over a step dt:
+/// solves the consistency condition q* - 3 G dgamma = sigma_y(eps_p + dgamma, dgamma/dt, T)
+/// for dgamma >= 0 by safeguarded Newton (bracketed by [0, q*/3G]), then
+/// S = S* (q* - 3 G dgamma)/q*. Bilinear without softening reduces to the closed form.
+/// T >= melting point: S = 0 (the whole trial deviator is dissipated).
+ReturnMapping radial_return(const Mat3& trial_deviatoric_stress, double effective_plastic_strain, double temperature,
+                            double dt, const Material& m);
 
 /// J2 radial return with linear isotropic hardening (Simo & Hughes 1998, box 3.1):
 ///   q* = sqrt(3/2 S*:S*), sigma_y = sigma_s + H eps_p;

@@ -5,9 +5,12 @@
 namespace thermosph {
 
 std::set<Field> mechanics_initial_fields() {
-  return {Field::Position,         Field::ReferencePosition, Field::Velocity,     Field::Mass,
-          Field::Density,          Field::SmoothingLength,   Field::BodyId,       Field::ParticleId,
-          Field::DeviatoricStress, Field::InternalEnergy,    Field::Acceleration, Field::SoundSpeed,
+  // State fields the setup fills (positions, velocities, ...) or starts at zero
+  // (plastic strain and works); rates are recomputed by initialise_mechanics.
+  return {Field::Temperature,      Field::EffectivePlasticStrain, Field::PlasticWork,  Field::ViscousWork,
+          Field::Position,         Field::ReferencePosition,      Field::Velocity,     Field::Mass,
+          Field::Density,          Field::SmoothingLength,        Field::BodyId,       Field::ParticleId,
+          Field::DeviatoricStress, Field::InternalEnergy,         Field::Acceleration, Field::SoundSpeed,
           Field::Pressure};
 }
 
@@ -60,7 +63,8 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
   plan.push_back({"neighbour list (Verlet skin, cell list)" + std::string(ghost_walls ? " + ghost set" : ""),
                   {F::Position, F::SmoothingLength},
                   {},
-                  update_neighbours<D>});
+                  update_neighbours<D>,
+                  true});
   std::vector<F> kernel_writes;
   if (o.kernel_correction) kernel_writes.push_back(F::KernelCorrection);
   plan.push_back({o.kernel_correction ? "kernel values + gradient correction" : "kernel values",
@@ -77,11 +81,19 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
     plan.push_back({"density (continuity)", {F::Density, F::DensityRate}, {F::Density}, integrate_density<D>});
   else
     plan.push_back({"density (summation)", {F::Mass}, {F::Density}, density_summation<D>});
-  plan.push_back({"stress: EOS + Jaumann + J2 radial return, energy (eq 15)",
-                  {F::Density, F::VelocityGradient, F::DeviatoricStress, F::EffectivePlasticStrain, F::InternalEnergy},
-                  {F::Pressure, F::DeviatoricStress, F::EffectivePlasticStrain, F::PlasticWork, F::PlasticWorkRate,
-                   F::InternalEnergy, F::SoundSpeed},
-                  update_stress<D>});
+  {
+    std::vector<F> reads{F::Density, F::VelocityGradient, F::DeviatoricStress, F::EffectivePlasticStrain,
+                         F::InternalEnergy};
+    std::vector<F> writes{F::Pressure,    F::DeviatoricStress, F::EffectivePlasticStrain,
+                          F::PlasticWork, F::PlasticWorkRate,  F::InternalEnergy,
+                          F::SoundSpeed};
+    const bool thermal = s.particles.has(F::Temperature);
+    if (thermal) reads.push_back(F::Temperature);
+    if (s.particles.has(F::FlowStress)) writes.push_back(F::FlowStress);
+    plan.push_back(
+        {std::string("stress: EOS + Jaumann + J2 radial return") + (thermal ? " at T" : "") + ", energy (eq 15)", reads,
+         writes, update_stress<D>});
+  }
   if (ghost_walls)
     plan.push_back(
         {"ghost particles: mirror state", {F::Position, F::Velocity, F::DeviatoricStress}, {}, refresh_ghosts<D>});
@@ -140,9 +152,11 @@ void initialise_mechanics(MechanicsState<D>& s) {
     const auto& e = p.template get<Field::InternalEnergy>();
     auto& pr = p.template get<Field::Pressure>();
     auto& c = p.template get<Field::SoundSpeed>();
+    const std::vector<double>* temperature =
+        p.has(Field::Temperature) ? &p.template get<Field::Temperature>() : nullptr;
     for (int j = 0; j < n; ++j) {
       const Material& mat = s.materials[s.bodies[body[j]].material];
-      pr[j] = eos_pressure(mat, rho[j], e[j]);
+      pr[j] = eos_pressure(mat, rho[j], e[j], temperature ? (*temperature)[j] : mat.reference_temperature);
       c[j] = mat.longitudinal_speed(rho[j]);
     }
   }
@@ -176,7 +190,8 @@ EnergyReport energy_report(const MechanicsState<D>& s) {
     r.viscous += m[j] * wv[j];
   }
   r.wall_work = s.energy.wall_work;
-  r.total = r.kinetic + r.internal - r.wall_work;
+  r.heat_exchanged = s.energy.heat_exchanged;
+  r.total = r.kinetic + r.internal - r.wall_work - r.heat_exchanged;
   const double scale = std::abs(s.energy.initial_total) > 0.0 ? std::abs(s.energy.initial_total) : 1.0;
   r.drift = (r.total - s.energy.initial_total) / scale;
   return r;

@@ -25,8 +25,9 @@ struct Body {
 
 /// Running energy integrals, J (per unit depth in 2D).
 struct EnergyAccounts {
-  double wall_work = 0.0;      ///< work done by walls on the material
-  double initial_total = 0.0;  ///< kinetic + internal at t = 0
+  double wall_work = 0.0;       ///< work done by walls on the material
+  double initial_total = 0.0;   ///< kinetic + internal at t = 0
+  double heat_exchanged = 0.0;  ///< heat that entered through thermal boundaries (coupled runs; < 0: lost)
 };
 
 template <int D>

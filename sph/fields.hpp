@@ -34,6 +34,9 @@ enum class Field : int {
   XsphVelocity,            ///< XSPH-smoothed transport velocity, m/s
   WallPower,               ///< power delivered by walls to the particle, W (per depth in 2D)
   Temperature,             ///< T, K
+  HeatSourceRate,          ///< specific heating rate fed to T this step: beta w_p' + viscous, W/kg
+  FlowStress,              ///< current yield (flow) stress sigma_y(eps_p, eps_p', T), Pa
+  ConvectionArea,          ///< surface carried by the particle for convection, m^(D-1) (per depth in 2D)
   BodyId,                  ///< index of the body (and its material)
   ParticleId,              ///< stable id through reorderings
   Count
@@ -73,6 +76,9 @@ inline constexpr std::array<FieldInfo, static_cast<int>(Field::Count)> field_tab
     {"xsph_velocity", FieldKind::Vector, "m/s"},
     {"wall_power", FieldKind::Scalar, "W"},
     {"temperature", FieldKind::Scalar, "K"},
+    {"heat_source_rate", FieldKind::Scalar, "W/kg"},
+    {"flow_stress", FieldKind::Scalar, "Pa"},
+    {"convection_area", FieldKind::Scalar, "m"},
     {"body_id", FieldKind::Integer, "-"},
     {"particle_id", FieldKind::Integer, "-"},
 }};

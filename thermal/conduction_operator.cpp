@@ -62,7 +62,9 @@ void ConductionOperator<D>::assemble(const NeighbourList& list, const PairKernel
   const std::int64_t* col_start = matrix_.outerIndexPtr();
   b_.assign(n, 0.0);
   auto parent = [&](int k) { return k < n ? k : (*in.ghost_parent)[k - n]; };
+  const std::vector<unsigned char>* active = in.pair_active;
   auto pair_f = [&](int j, int k, int e) {
+    if (active && !(*active)[e]) return 0.0;
     const Vec<D> r = x[j] - x[k];
     const double eta = eta_factor_ * 0.5 * (h[j] + h[k]);
     return r.dot(kernel.grad_w[e]) / (r.squaredNorm() + eta * eta);  // F_jk <= 0

@@ -79,6 +79,9 @@ class ConductionOperator {
     const std::vector<double>* ghost_sign = nullptr;
     const std::vector<double>* ghost_offset = nullptr;
     const ThermalBoundary* boundary = nullptr;
+    /// Per neighbour entry: 0 where the pair does not conduct (two bodies out of
+    /// contact). Must be symmetric (entry (j,k) equals entry (k,j)). Optional.
+    const std::vector<unsigned char>* pair_active = nullptr;
   };
 
   /// `normalise`: scale each pair by 2/(n_j + n_k), n_j = -(1/D) sum_k V_k r_jk^2 F_jk

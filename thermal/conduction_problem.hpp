@@ -47,6 +47,7 @@ class ConductionProblem final : public HeatSystem {
   int size() const override { return static_cast<int>(mass.size()); }
   void rhs(double t, const double* temperature, double* rate) override;
   const SparseMatrixCsc& jacobian(double t, const double* temperature) override;
+  std::uint64_t pattern_version() const override { return operator_.pattern_version(); }
 
   const ConductionOperator<D>& op() const { return operator_; }
   const NeighbourList& neighbours() const { return list_; }

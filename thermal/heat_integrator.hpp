@@ -19,6 +19,10 @@ class HeatSystem {
   virtual void rhs(double t, const double* temperature, double* rate) = 0;
   /// d f / d T at (t, T): the conduction matrix, reassembled if it depends on T.
   virtual const SparseMatrixCsc& jacobian(double t, const double* temperature) = 0;
+  /// Version of the Jacobian's sparsity pattern: it changes whenever the pattern
+  /// does (neighbour-list rebuild). A direct solver compares it with the version
+  /// it analysed, so a stale symbolic factorisation is never reused.
+  virtual std::uint64_t pattern_version() const { return 0; }
 };
 
 enum class HeatSolverKind { CvodeKlu, CvodeSpgmr, CvodePcg, Explicit };
@@ -44,7 +48,8 @@ struct HeatSolverStats {
   long nonlinear_iterations = 0, linear_iterations = 0;
   long error_test_failures = 0, nonlinear_convergence_failures = 0, linear_convergence_failures = 0;
   long reinitialisations = 0;
-  double last_step = 0.0;  ///< s
+  long symbolic_analyses = 0;  ///< KLU symbolic factorisations (first setup + pattern changes)
+  double last_step = 0.0;      ///< s
 };
 
 class HeatIntegrator {
@@ -54,7 +59,8 @@ class HeatIntegrator {
   /// state in and out (size system.size()).
   virtual void advance_to(double t_out, double* temperature) = 0;
   /// Restart from (t, T): call when the system's sparsity pattern changed
-  /// (neighbour list rebuilt) or the state was modified from outside.
+  /// (neighbour list rebuilt) or the state was modified from outside. A direct
+  /// solver redoes its symbolic analysis only if pattern_version() changed.
   virtual void restart(double t, const double* temperature) = 0;
   virtual HeatSolverStats stats() const = 0;
   virtual std::string name() const = 0;

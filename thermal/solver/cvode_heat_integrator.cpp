@@ -71,6 +71,8 @@ struct CvodeHeatIntegrator::Impl {
   std::exception_ptr callback_error;
   double t = 0.0;
   long reinitialisations = 0;
+  long symbolic_analyses = 0;
+  std::uint64_t analysed_version = 0;  ///< pattern version of KLU's symbolic factorisation
 
   Impl(HeatSystem& s, const HeatSolverOptions& o) : system(s), options(o) {}
 
@@ -98,7 +100,14 @@ struct CvodeHeatIntegrator::Impl {
   static int jac(realtype t, N_Vector y, N_Vector, SUNMatrix J, void* user, N_Vector, N_Vector, N_Vector) {
     auto* self = static_cast<Impl*>(user);
     try {
-      self->copy_matrix(self->system.jacobian(t, N_VGetArrayPointer(y)), J);
+      const SparseMatrixCsc& l = self->system.jacobian(t, N_VGetArrayPointer(y));
+      // KLU refactors numerically on the pattern it analysed: a changed pattern
+      // without restart() would silently reuse a stale symbolic factorisation.
+      if (self->system.pattern_version() != self->analysed_version)
+        throw std::logic_error("CVODE/KLU: the Jacobian's sparsity pattern changed (version " +
+                               std::to_string(self->system.pattern_version()) + ", analysed " +
+                               std::to_string(self->analysed_version) + ") without a restart of the integrator");
+      self->copy_matrix(l, J);
       return 0;
     } catch (...) {
       self->callback_error = std::current_exception();
@@ -189,6 +198,8 @@ CvodeHeatIntegrator::CvodeHeatIntegrator(HeatSystem& system, const HeatSolverOpt
     m.jacobian.reset(
         check_ptr(SUNSparseMatrix(n, n, std::max<sunindextype>(1, l.nonZeros()), CSC_MAT, ctx), "SUNSparseMatrix"));
     m.copy_matrix(l, m.jacobian.get());
+    m.analysed_version = system.pattern_version();
+    m.symbolic_analyses = 1;
     m.linear_solver.reset(check_ptr(SUNLinSol_KLU(m.state.get(), m.jacobian.get(), ctx), "SUNLinSol_KLU"));
     check(SUNLinSol_KLUSetOrdering(m.linear_solver.get(), options.klu_ordering), "SUNLinSol_KLUSetOrdering");
     check(CVodeSetLinearSolver(cv, m.linear_solver.get(), m.jacobian.get()), "CVodeSetLinearSolver");
@@ -230,13 +241,17 @@ void CvodeHeatIntegrator::restart(double t, const double* temperature) {
   if (N_VGetLength_Serial(m.state.get()) != n)
     throw std::logic_error("CvodeHeatIntegrator::restart: the number of unknowns changed; make a new integrator");
   std::copy(temperature, temperature + n, N_VGetArrayPointer(m.state.get()));
-  if (m.options.kind == HeatSolverKind::CvodeKlu) {
-    // New sparsity pattern: copy it and redo KLU's symbolic analysis.
+  if (m.options.kind == HeatSolverKind::CvodeKlu && m.system.pattern_version() != m.analysed_version) {
+    // New sparsity pattern: copy it and redo KLU's symbolic analysis. With the
+    // same pattern only the values change, and the next setup refactors them.
     const SparseMatrixCsc& l = m.system.jacobian(t, temperature);
     m.copy_matrix(l, m.jacobian.get());
     check(SUNLinSol_KLUReInit(m.linear_solver.get(), m.jacobian.get(), l.nonZeros(), SUNKLU_REINIT_FULL),
           "SUNLinSol_KLUReInit");
+    m.analysed_version = m.system.pattern_version();
+    ++m.symbolic_analyses;
   }
+  m.jacobian_diagonal.clear();  // Jacobi preconditioner: refresh at the next setup
   check(CVodeReInit(m.cvode.get(), t, m.state.get()), "CVodeReInit");
   m.t = t;
   ++m.reinitialisations;
@@ -258,6 +273,7 @@ HeatSolverStats CvodeHeatIntegrator::stats() const {
   check(CVodeGetLastStep(cv, &h), "CVodeGetLastStep");
   s.last_step = h;
   s.reinitialisations = impl_->reinitialisations;
+  s.symbolic_analyses = impl_->symbolic_analyses;
   return s;
 }
 

@@ -1,0 +1,134 @@
+#include "coupling/particle_heat_system.hpp"
+
+#include <cmath>
+
+namespace thermosph {
+
+template <int D>
+ParticleHeatSystem<D>::ParticleHeatSystem(MechanicsState<D>& state, std::vector<ThermalMaterial> materials,
+                                          ConductivityMean mean, double eta_factor, bool normalise,
+                                          std::vector<SurfaceExchange<D>> exchange)
+    : state_(state),
+      materials_(std::move(materials)),
+      exchange_(std::move(exchange)),
+      operator_(mean, eta_factor, normalise) {
+  for (const auto& m : materials_) dependent_ |= m.dependence.active();
+}
+
+template <int D>
+const ThermalMaterial& ParticleHeatSystem<D>::material_of(int row) const {
+  const auto& body = state_.particles.template get<Field::BodyId>();
+  return materials_[state_.bodies[body[row]].material];
+}
+
+template <int D>
+void ParticleHeatSystem<D>::refresh(const double* temperature) {
+  auto& p = state_.particles;
+  const int n = p.real_count();
+  const auto& x = p.template get<Field::Position>();
+  const auto& m = p.template get<Field::Mass>();
+  const auto& rho = p.template get<Field::Density>();
+  auto& area = p.template get<Field::ConvectionArea>();
+  const auto& list = state_.neighbours;
+  boundary_.resize(n);
+  // A_j = V_j |sum_k V_k grad_j W_jk|; a ghost's volume is its parent's.
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < n; ++j) {
+    Vec<D> g = Vec<D>::Zero();
+    for (int e = list.begin(j); e < list.end(j); ++e) {
+      const int k = list.neighbours[e];
+      const int q = k < n ? k : state_.ghost_parent[k - n];
+      g += (m[q] / rho[q]) * state_.kernel.grad_w[e];
+    }
+    area[j] = (m[j] / rho[j]) * g.norm();
+  }
+  for (const auto& c : exchange_)
+    for (int j = 0; j < n; ++j) {
+      bool inside = true;
+      for (int d = 0; d < D; ++d) inside &= x[j][d] >= c.box_min[d] && x[j][d] <= c.box_max[d];
+      if (!inside || area[j] <= 0.0) continue;
+      if (c.convection) {
+        boundary_.convection_h[j] = c.h;
+        boundary_.convection_t_inf[j] = c.t_inf;
+      } else {
+        boundary_.flux[j] = c.flux;
+      }
+      boundary_.surface_length[j] = area[j];
+    }
+  const int ghosts = p.ghost_count();
+  ghost_sign_.assign(ghosts, 1.0);  // rigid walls are insulated: T_g = T_parent
+  ghost_offset_.assign(ghosts, 0.0);
+  update_coefficients(temperature);
+  assemble();
+}
+
+template <int D>
+void ParticleHeatSystem<D>::update_coefficients(const double* temperature) {
+  const int n = size();
+  k_now_.resize(n);
+  c_now_.resize(n);
+  for (int j = 0; j < n; ++j) {
+    const ThermalMaterial& mat = material_of(j);
+    k_now_[j] = mat.conductivity_at(temperature[j]);
+    c_now_[j] = mat.specific_heat_at(temperature[j]);
+  }
+}
+
+template <int D>
+void ParticleHeatSystem<D>::assemble() {
+  auto& p = state_.particles;
+  typename ConductionOperator<D>::Inputs in;
+  in.position = &p.template get<Field::Position>();
+  in.mass = &p.template get<Field::Mass>();
+  in.density = &p.template get<Field::Density>();
+  in.smoothing_length = &p.template get<Field::SmoothingLength>();
+  in.conductivity = &k_now_;
+  in.specific_heat = &c_now_;
+  in.ghost_parent = &state_.ghost_parent;
+  in.ghost_sign = &ghost_sign_;
+  in.ghost_offset = &ghost_offset_;
+  in.boundary = &boundary_;
+  if (state_.contact_active.size() == state_.neighbours.entries()) in.pair_active = &state_.contact_active;
+  operator_.assemble(state_.neighbours, state_.kernel, in);
+}
+
+template <int D>
+void ParticleHeatSystem<D>::rhs(double, const double* temperature, double* rate) {
+  if (dependent_) {
+    update_coefficients(temperature);
+    assemble();
+  }
+  operator_.apply(temperature, rate);
+}
+
+template <int D>
+const SparseMatrixCsc& ParticleHeatSystem<D>::jacobian(double, const double* temperature) {
+  if (dependent_) {  // frozen-coefficient L(T), refreshed at every request
+    update_coefficients(temperature);
+    assemble();
+  }
+  return operator_.matrix();
+}
+
+template <int D>
+double ParticleHeatSystem<D>::heat_content(const double* temperature) const {
+  const auto& m = state_.particles.template get<Field::Mass>();
+  double sum = 0.0;
+  for (int j = 0; j < size(); ++j) sum += m[j] * material_of(j).enthalpy(temperature[j]);
+  return sum;
+}
+
+template <int D>
+double ParticleHeatSystem<D>::boundary_power(const double* temperature) const {
+  double sum = 0.0;
+  if (static_cast<int>(boundary_.surface_length.size()) != size()) return 0.0;  // before the first refresh
+  for (int j = 0; j < size(); ++j)
+    sum += boundary_.surface_length[j] *
+           (boundary_.convection_h[j] * (boundary_.convection_t_inf[j] - temperature[j]) + boundary_.flux[j]);
+  return sum;
+}
+
+template class ParticleHeatSystem<2>;
+template class ParticleHeatSystem<3>;
+
+}  // namespace thermosph
