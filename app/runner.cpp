@@ -15,12 +15,12 @@
 #include <set>
 #include <sstream>
 
-#include "app/build_state.hpp"
 #include "app/run_summary.hpp"
 #include "app/thermal_run.hpp"
 #include "coupling/thermal_coupling.hpp"
 #include "io/atomic_file.hpp"
 #include "io/scene.hpp"
+#include "io/scene_builder.hpp"
 #include "io/vtk_output.hpp"
 #include "mechanics/plan.hpp"
 #include "sph/errors.hpp"
@@ -102,95 +102,6 @@ class Progress {
   double next_fraction_ = 0.0;
 };
 
-/// The coupled scene's schedule, decided at setup and printed in the plan.
-struct CouplingSchedule {
-  double interval = 0.0;            ///< s
-  std::string interval_reason;      ///< how the interval was chosen
-  std::vector<bool> conduct;        ///< per phase
-  std::vector<std::string> reason;  ///< per phase: why conduction runs or is skipped
-};
-
-CouplingSchedule plan_coupling(const Scene& scene, const MechanicsState<2>& s) {
-  CouplingSchedule c;
-  double dx = 1e300;
-  for (const auto& b : s.bodies) dx = std::min(dx, b.spacing.minCoeff());
-  const double alpha = ThermalCoupling<2>::max_diffusivity(scene.thermal_materials, scene.materials);
-  const double diffusion_time = dx * dx / alpha;  // across one particle spacing
-  const auto& phases = scene.coupling.phases;
-  double first_mechanics = scene.end_time;
-  {
-    double t0 = 0.0;
-    for (const auto& ph : phases) {
-      if (ph.mechanics) {
-        first_mechanics = ph.end_time - t0;
-        break;
-      }
-      t0 = ph.end_time;
-    }
-  }
-  std::ostringstream why;
-  if (scene.coupling.interval > 0.0) {
-    c.interval = scene.coupling.interval;
-    why << "set by coupling.interval";
-  } else {
-    c.interval = std::min(0.1 * diffusion_time, first_mechanics / 20.0);
-    why << "default min(0.1 dx^2/alpha = " << 0.1 * diffusion_time << " s, impact phase/20 = " << first_mechanics / 20.0
-        << " s), dx = " << dx << " m, alpha = " << alpha << " m^2/s";
-  }
-  c.interval_reason = why.str();
-  double t0 = 0.0;
-  for (const auto& ph : phases) {
-    std::ostringstream r;
-    bool on = true;
-    if (!ph.mechanics) {
-      r << "cooling phase: particles frozen, conduction + surface exchange only";
-    } else if (scene.coupling.conduction == ConductionMode::Off) {
-      on = false;
-      r << "adiabatic (coupling.conduction = \"off\")";
-    } else {
-      const double length = std::sqrt(alpha * (ph.end_time - t0));
-      const double ratio = length / dx;
-      if (scene.coupling.conduction == ConductionMode::Auto && ratio < scene.coupling.skip_ratio) {
-        on = false;
-        r << "adiabatic: diffusion length sqrt(alpha t) = " << length << " m = " << ratio
-          << " dx < coupling.skip_ratio = " << scene.coupling.skip_ratio << " (conduction = \"on\" forces it)";
-      } else {
-        r << "conduction every " << c.interval << " s (diffusion length over the phase = " << ratio << " dx)";
-      }
-    }
-    c.conduct.push_back(on);
-    c.reason.push_back(r.str());
-    t0 = ph.end_time;
-  }
-  return c;
-}
-
-CouplingOptions coupling_options(const Scene& scene, double interval) {
-  CouplingOptions o;
-  o.interval = interval;
-  o.viscous_heating = scene.coupling.viscous_heating;
-  o.solver = scene.thermal.solver;
-  o.mean = scene.thermal.mean;
-  o.eta = scene.thermal.eta;
-  o.normalise = scene.thermal.normalise;
-  return o;
-}
-
-std::vector<SurfaceExchange<2>> surface_exchange(const Scene& scene) {
-  std::vector<SurfaceExchange<2>> out;
-  for (const auto& bc : scene.thermal_bcs) {
-    SurfaceExchange<2> x;
-    x.convection = bc.kind == ThermalBcSpec::Kind::Convection;
-    x.h = bc.h;
-    x.t_inf = bc.t_inf;
-    x.flux = bc.flux;
-    x.box_min = Vec<2>(bc.box_min[0], bc.box_min[1]);
-    x.box_max = Vec<2>(bc.box_max[0], bc.box_max[1]);
-    out.push_back(x);
-  }
-  return out;
-}
-
 double kinetic_energy(const MechanicsState<2>& s) {
   const auto& v = s.particles.get<Field::Velocity>();
   const auto& m = s.particles.get<Field::Mass>();
@@ -230,8 +141,7 @@ int run_scene(const RunOptions& opt) {
     plan = build_mechanics_plan(state);
     if (coupled) {
       schedule = plan_coupling(scene, state);
-      coupling = std::make_unique<ThermalCoupling<2>>(state, scene.thermal_materials, surface_exchange(scene),
-                                                      coupling_options(scene, schedule.interval));
+      coupling = make_coupling(scene, state, schedule);
       coupling->add_steps(plan);
       std::set<Field> initial = mechanics_initial_fields();
       validate_plan(plan, initial, [&](Field f) { return state.particles.has(f); });
@@ -297,7 +207,10 @@ int run_scene(const RunOptions& opt) {
       if (t[j] > hottest.temperature) hottest = {t[j], state.time, id[j], x[j]};
   };
   double max_drift = 0.0;
+  double last_record_time = -1.0;
   auto record = [&] {
+    if (state.time == last_record_time) return;  // one row per time
+    last_record_time = state.time;
     const auto& x = state.particles.get<Field::Position>();
     const auto& x0 = state.particles.get<Field::ReferencePosition>();
     const auto& eps = state.particles.get<Field::EffectivePlasticStrain>();

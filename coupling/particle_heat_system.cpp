@@ -40,7 +40,9 @@ void ParticleHeatSystem<D>::refresh(const double* temperature) {
       const int q = k < n ? k : state_.ghost_parent[k - n];
       g += (m[q] / rho[q]) * state_.kernel.grad_w[e];
     }
-    area[j] = (m[j] / rho[j]) * g.norm();
+    // The smoothed indicator chi_h falls from 1 to 0 across a kernel width centred
+    // on the surface; particles sample only its inner half (1 -> 1/2), hence the 2.
+    area[j] = 2.0 * (m[j] / rho[j]) * g.norm();
   }
   for (const auto& c : exchange_)
     for (int j = 0; j < n; ++j) {

@@ -11,9 +11,10 @@
 // takes no heat), inter-body pairs conducting only while in contact (the
 // unilateral-contact flag of the mechanics), and surface exchange on the free
 // surface: q_j = h (T_inf - T_j) (convection) or a prescribed flux, through the
-// area A_j = V_j |sum_k V_k grad_j W_jk| (the gradient of the kernel-smoothed
-// body indicator; summed over the body it approximates the perimeter, per unit
-// depth in 2D, and it vanishes in the interior and on faces closed by a wall).
+// area A_j = 2 V_j |sum_k V_k grad_j W_jk| (the gradient of the kernel-smoothed
+// body indicator, which falls from 1 to 1/2 inside the body; summed over the body
+// it approximates the perimeter, per unit depth in 2D, and it vanishes in the
+// interior and on faces closed by a wall).
 #include <array>
 #include <vector>
 

@@ -314,6 +314,10 @@ Material read_material(Reader& r, Physics physics, ThermalMaterial& thermal) {
   mg.finish();
   m.taylor_quinney = r.number("taylor_quinney", 0.9, "dimensionless, fraction of plastic work turned into heat");
   m.expansion_coefficient = r.number("expansion_coefficient", 0.0, "1/K, linear thermal expansion");
+  if (m.eos == EosKind::MieGruneisen && r.has("expansion_coefficient"))
+    r.fail("expansion_coefficient", "",
+           "not used with eos = \"mie_gruneisen\": its Gamma0 rho0 e term already is the thermal pressure (the "
+           "heat is in e); remove the key");
   if (mechanics) {
     try {
       m.validate();

@@ -1,7 +1,9 @@
 // Kernel evaluation, velocity gradient, density and constitutive update.
 #include <cmath>
+#include <sstream>
 
 #include "mechanics/passes.hpp"
+#include "sph/errors.hpp"
 #include "sph/parallel.hpp"
 
 namespace thermosph {
@@ -125,7 +127,10 @@ void update_stress(MechanicsState<D>& s) {
   std::vector<double>* flow = p.has(Field::FlowStress) ? &p.template get<Field::FlowStress>() : nullptr;
   const int n = p.real_count();
   const double dt = s.dt;
-#pragma omp parallel for schedule(static)
+  // No exception may leave an OpenMP region: a failed return mapping is recorded
+  // (the first row in index order) and reported after the loop.
+  int failed_row = n;
+#pragma omp parallel for schedule(static) reduction(min : failed_row)
   for (int j = 0; j < n; ++j) {
     const Material& mat = s.materials[s.bodies[body[j]].material];
     const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
@@ -134,7 +139,13 @@ void update_stress(MechanicsState<D>& s) {
     const Mat3 sigma_old = S[j] - pressure[j] * Mat3::Identity();
 
     const Mat3 trial = jaumann_trial_stress(S[j], l, mat.shear_modulus(), dt);
-    const ReturnMapping r = radial_return(trial, eps_p[j], t_j, dt, mat);
+    ReturnMapping r;
+    try {
+      r = radial_return(trial, eps_p[j], t_j, dt, mat);
+    } catch (...) {
+      failed_row = std::min(failed_row, j);
+      continue;
+    }
     S[j] = r.deviatoric_stress;
     eps_p[j] += r.plastic_strain_increment;
     wp[j] += r.plastic_work_density / rho[j];
@@ -146,6 +157,15 @@ void update_stress(MechanicsState<D>& s) {
     const Mat3 sigma_new = S[j] - pressure[j] * Mat3::Identity();
     e[j] += dt * (0.5 * (sigma_old + sigma_new)).cwiseProduct(d).sum() / rho[j];
     c[j] = mat.longitudinal_speed(rho[j]);
+  }
+  if (failed_row < n) {
+    const int j = failed_row;
+    const auto& id = p.template get<Field::ParticleId>();
+    std::ostringstream msg;
+    msg << "unstable at step " << s.step << ", t = " << s.time << " s: the return mapping failed at particle id "
+        << id[j] << " (eps_p = " << eps_p[j] << ", T = " << (temperature ? (*temperature)[j] : 0.0) << " K, dt = " << dt
+        << " s)";
+    throw InstabilityError(msg.str(), s.step, s.time, id[j]);
   }
 }
 

@@ -22,14 +22,14 @@ enum class StrengthModel {
 ///   T* = clamp((T - T_room) / (T_melt - T_room), 0, 1).
 /// Below eps_dot_0 the rate factor is 1 (no strengthening below the reference rate).
 struct JohnsonCookParameters {
-  double a = 0.0;                       ///< A, initial yield stress, Pa
-  double b = 0.0;                       ///< B, hardening modulus, Pa
-  double n = 1.0;                       ///< n, hardening exponent, -
-  double c = 0.0;                       ///< C, strain-rate sensitivity, -
-  double reference_strain_rate = 1.0;   ///< eps_dot_0, 1/s
-  double m = 1.0;                       ///< m, thermal-softening exponent, -
-  double room_temperature = 293.15;     ///< T_room, K
-  double melt_temperature = 0.0;        ///< T_melt, K
+  double a = 0.0;                      ///< A, initial yield stress, Pa
+  double b = 0.0;                      ///< B, hardening modulus, Pa
+  double n = 1.0;                      ///< n, hardening exponent, -
+  double c = 0.0;                      ///< C, strain-rate sensitivity, -
+  double reference_strain_rate = 1.0;  ///< eps_dot_0, 1/s
+  double m = 1.0;                      ///< m, thermal-softening exponent, -
+  double room_temperature = 293.15;    ///< T_room, K
+  double melt_temperature = 0.0;       ///< T_melt, K
 };
 
 /// Parameters of one material, SI units. Validated by `validate()`, which throws
@@ -48,12 +48,12 @@ struct Material {
 
   // Temperature coupling (used by thermo-mechanical scenes; neutral defaults).
   StrengthModel strength = StrengthModel::Bilinear;
-  JohnsonCookParameters johnson_cook;   ///< used when strength == JohnsonCook
-  double thermal_softening = 0.0;       ///< bilinear: 1/K, sigma_y scaled by max(0, 1 - this (T - T_ref))
+  JohnsonCookParameters johnson_cook;     ///< used when strength == JohnsonCook
+  double thermal_softening = 0.0;         ///< bilinear: 1/K, sigma_y scaled by max(0, 1 - this (T - T_ref))
   double reference_temperature = 293.15;  ///< T_ref, K: rho0, sigma_s and zero thermal strain hold at T_ref
-  double melt_temperature = 0.0;        ///< K; > 0: no deviatoric strength at T >= this (bilinear; JC uses its own)
-  double expansion_coefficient = 0.0;   ///< linear thermal expansion alpha, 1/K
-  double taylor_quinney = 0.9;          ///< beta: fraction of plastic work turned into heat, -
+  double melt_temperature = 0.0;          ///< K; > 0: no deviatoric strength at T >= this (bilinear; JC uses its own)
+  double expansion_coefficient = 0.0;     ///< linear thermal expansion alpha, 1/K
+  double taylor_quinney = 0.9;            ///< beta: fraction of plastic work turned into heat, -
 
   /// Melting temperature of the active strength law, K (0: none).
   double melting_point() const {
@@ -61,7 +61,10 @@ struct Material {
   }
 
   /// Throws ConfigError if a value is non-physical (rho <= 0, E <= 0, nu outside
-  /// (-1, 0.5), sigma_s <= 0, E_T outside [0, E), missing Mie-Gruneisen constants).
+  /// (-1, 0.5), sigma_s <= 0 (bilinear only), E_T outside [0, E), missing Mie-Gruneisen
+  /// constants, beta outside [0, 1], alpha outside [0, 1e-3] 1/K, thermal_softening
+  /// outside [0, 1) 1/K, T_ref <= 0, melt_temperature < 0 or in (0, T_ref]; Johnson-Cook:
+  /// A <= 0, B < 0, n outside (0, 2], C < 0, eps_dot_0 <= 0, m <= 0, not T_melt > T_room > 0).
   void validate() const;
 
   double bulk_modulus() const { return youngs_modulus / (3.0 * (1.0 - 2.0 * poisson_ratio)); }
@@ -100,13 +103,12 @@ struct ReturnMapping {
   double plastic_strain_increment = 0.0;  ///< delta eps_p >= 0
   double plastic_work_density = 0.0;      ///< S : delta eps^p = sigma_y,new delta eps_p, J/m^3
   double flow_stress = 0.0;               ///< sigma_y at the end of the step, Pa
-  int iterations = 0;                     ///< Newton iterations (0: elastic or closed form)
+  int iterations = 0;                     ///< Newton residual evaluations (0: elastic, melted, closed form)
   bool melted = false;                    ///< T >= melting point: S = 0
 };
 
 /// Flow stress sigma_y(eps_p, eps_dot_p, T) of the material's strength law, Pa.
-double flow_stress(const Material& m, double effective_plastic_strain, double plastic_strain_rate,
-                   double temperature);
+double flow_stress(const Material& m, double effective_plastic_strain, double plastic_strain_rate, double temperature);
 
 /// Relative tolerance of the Newton iteration of `radial_return`: the consistency
 /// residual |q* - 3 G dgamma - sigma_y(eps_p + dgamma, dgamma/dt, T)| <= this * q*.

@@ -2,8 +2,8 @@
 // Helpers shared by the mechanics tests: build a state from scene text and step it.
 #include <string>
 
-#include "app/build_state.hpp"
 #include "io/scene.hpp"
+#include "io/scene_builder.hpp"
 #include "mechanics/plan.hpp"
 
 namespace thermosph::testing {
@@ -26,6 +26,39 @@ struct Simulation {
     while (state.time < t) step();
   }
   int row_of(int id) const { return state.index_of_id[id]; }
+};
+
+/// A thermo-mechanical scene assembled as the program assembles it: mechanics plan,
+/// coupling schedule (conduction per the first phase), coupling steps.
+struct CoupledSimulation {
+  Scene scene;
+  MechanicsState<2> state;
+  std::vector<MechanicsStep<2>> plan;
+  CouplingSchedule schedule;
+  std::unique_ptr<ThermalCoupling<2>> coupling;
+
+  explicit CoupledSimulation(const std::string& toml, const std::vector<std::string>& overrides = {}) {
+    scene = parse_scene(toml, "test.toml", overrides);
+    build_mechanics_state(scene, state);
+    plan = build_mechanics_plan(state);
+    schedule = plan_coupling(scene, state);
+    coupling = make_coupling(scene, state, schedule);
+    coupling->set_conduction(schedule.conduct.front());
+    coupling->add_steps(plan);
+    validate_plan(plan, mechanics_initial_fields(), [&](Field f) { return state.particles.has(f); });
+    initialise_mechanics(state);
+    coupling->start();
+  }
+  void step() {
+    for (auto& s : plan) s.run(state);
+  }
+  int row_of(int id) const { return state.index_of_id[id]; }
+  void run_until(double t) {
+    while (state.time < t * (1.0 - 1e-12)) {
+      if (state.time + state.dt > t) state.dt = t - state.time;
+      step();
+    }
+  }
 };
 
 /// An elastic aluminium-like material block (yield far above any stress reached).

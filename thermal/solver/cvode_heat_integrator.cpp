@@ -226,6 +226,10 @@ CvodeHeatIntegrator& CvodeHeatIntegrator::operator=(CvodeHeatIntegrator&&) noexc
 void CvodeHeatIntegrator::advance_to(double t_out, double* temperature) {
   Impl& m = *impl_;
   if (t_out <= m.t) return;
+  if (m.options.kind == HeatSolverKind::CvodeKlu && m.system.pattern_version() != m.analysed_version)
+    throw std::logic_error("CvodeHeatIntegrator::advance_to: the system's sparsity pattern changed (version " +
+                           std::to_string(m.system.pattern_version()) + ", KLU analysed " +
+                           std::to_string(m.analysed_version) + "): call restart() first");
   realtype t_reached = m.t;
   const int flag = CVode(m.cvode.get(), t_out, m.state.get(), &t_reached, CV_NORMAL);
   m.rethrow_callback_error();

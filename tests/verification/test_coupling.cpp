@@ -1,0 +1,358 @@
+// Thermo-mechanical coupling: adiabatic heating exact per particle, the energy
+// ledger of a coupled impact closed by an independent elastic energy, thermal
+// expansion of a free and a confined block against thermo-elasticity, the Lie
+// splitting error's first order in the coupling interval, convective cooling at
+// h A (T - T_inf), and a mechanics scene that builds no thermal object.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include "test_support.hpp"
+#include "thermal/solver/cvode_heat_integrator.hpp"
+
+using namespace thermosph;
+using namespace thermosph::testing;
+
+namespace {
+
+// The seed's case-3.2 aluminium with thermal data; `extra` keys are appended to
+// the material (e.g. expansion), `scene_extra` to the file.
+std::string coupled_bar(double speed, const std::string& material_extra = "", const std::string& scene_extra = "",
+                        int nx = 50, int ny = 10) {
+  return R"([scene]
+physics = "thermomechanical"
+end_time = 1e-5
+[thermal]
+solver = "cvode_pcg"
+relative_tolerance = 1e-8
+absolute_tolerance = 1e-8
+[[material]]
+name = "al"
+density = 2700.0
+youngs_modulus = 68.9e9
+poisson_ratio = 0.33
+yield_stress = 0.117e9
+tangent_modulus = 0.0068e9
+conductivity = 167.0
+specific_heat = 896.0
+taylor_quinney = 0.9
+)" + material_extra +
+         R"(
+[[body]]
+name = "bar"
+material = "al"
+min = [0.0, -0.001]
+size = [0.01, 0.002]
+cells = [)" +
+         std::to_string(nx) + ", " + std::to_string(ny) + R"(]
+velocity = [)" +
+         std::to_string(speed) +
+         R"(, 0.0]
+temperature = 293.15
+[[wall]]
+point = [0.0, 0.0]
+normal = [1.0, 0.0]
+)" + scene_extra;
+}
+
+std::map<int, double> temperature_by_id(const MechanicsState<2>& s) {
+  std::map<int, double> out;
+  const auto& t = s.particles.get<Field::Temperature>();
+  const auto& id = s.particles.get<Field::ParticleId>();
+  for (int j = 0; j < s.particles.real_count(); ++j) out[id[j]] = t[j];
+  return out;
+}
+
+}  // namespace
+
+TEST(Coupling, MechanicsSceneBuildsNoThermalObject) {
+  Simulation sim(elastic_bar_on_wall(-20.0));
+  EXPECT_FALSE(sim.state.particles.has(Field::Temperature));
+  EXPECT_FALSE(sim.state.particles.has(Field::HeatSourceRate));
+  for (const auto& s : sim.plan) {
+    EXPECT_EQ(s.name.find("heat"), std::string::npos) << s.name;
+    EXPECT_EQ(s.name.find("conduction"), std::string::npos) << s.name;
+  }
+}
+
+TEST(Coupling, AdiabaticHeatingEqualsTaylorQuinneyWorkPlusViscousHeatPerParticle) {
+  CoupledSimulation sim(coupled_bar(-100.0), {"coupling.conduction=\"off\""});
+  ASSERT_FALSE(sim.coupling->conducting());
+  sim.run_until(5e-6);
+  const auto& p = sim.state.particles;
+  const auto& t = p.get<Field::Temperature>();
+  const auto& wp = p.get<Field::PlasticWork>();
+  const auto& wv = p.get<Field::ViscousWork>();
+  double max_rise = 0.0;
+  for (int j = 0; j < p.real_count(); ++j) {
+    // c (T - T0) = beta W_p + W_visc: both sides sum the same per-step increments,
+    // so they agree to round-off of ~3000 additions (1e-12 relative of the rise).
+    const double expected = (0.9 * wp[j] + wv[j]) / 896.0;
+    EXPECT_NEAR(t[j] - 293.15, expected, 1e-12 * 293.15 + 1e-10 * expected) << "row " << j;
+    max_rise = std::max(max_rise, t[j] - 293.15);
+  }
+  EXPECT_GT(max_rise, 5.0);  // the test heats: a 100 m/s Al impact warms the face by tens of K
+}
+
+TEST(Coupling, EnergyLedgerOfACoupledImpactCloses) {
+  // Kinetic + elastic (computed independently from the stress) + thermal (sum m c dT)
+  // + stored cold work = initial: the mechanics' eq 15 and the heat equation share
+  // one source, and conduction moves heat without creating it.
+  CoupledSimulation sim(coupled_bar(-100.0), {"coupling.conduction=\"on\""});
+  ASSERT_TRUE(sim.coupling->conducting());
+  sim.run_until(1e-5);
+  const auto& p = sim.state.particles;
+  const auto& v = p.get<Field::Velocity>();
+  const auto& m = p.get<Field::Mass>();
+  const auto& rho = p.get<Field::Density>();
+  const auto& S = p.get<Field::DeviatoricStress>();
+  const auto& pr = p.get<Field::Pressure>();
+  const Material& mat = sim.state.materials[0];
+  double kinetic = 0.0, elastic = 0.0;
+  for (int j = 0; j < p.real_count(); ++j) {
+    kinetic += 0.5 * m[j] * v[j].squaredNorm();
+    // Elastic energy density S:S/(4G) + p^2/(2K) of the linear EOS.
+    elastic += m[j] / rho[j] *
+               ((S[j].array() * S[j].array()).sum() / (4.0 * mat.shear_modulus()) +
+                pr[j] * pr[j] / (2.0 * mat.bulk_modulus()));
+  }
+  const HeatLedger l = sim.coupling->ledger();
+  const double initial = sim.state.energy.initial_total;
+  const double balance = kinetic + elastic + l.thermal + l.cold_work - sim.state.energy.wall_work;
+  EXPECT_GT(l.conduction_intervals, 5);
+  EXPECT_NEAR(l.thermal, l.plastic_heat + l.viscous_heat, 1e-6 * l.thermal);  // conduction conserves heat
+  // Bound 1%: the hypoelastic stress rate and the artificial stress's energy term
+  // are not part of an elastic potential; the mechanics-only drift of this bar is
+  // of that order (README: 0.15-0.3%).
+  EXPECT_NEAR(balance, initial, 0.01 * initial)
+      << "kinetic " << kinetic << " elastic " << elastic << " thermal " << l.thermal << " cold " << l.cold_work;
+  EXPECT_GT(l.thermal, 0.3 * initial);
+}
+
+TEST(Coupling, FreeBlockGrowsByThePlaneStrainThermalStrain) {
+  // A free block heated uniformly by dT = 100 K: in plane strain (eps_zz = 0) the
+  // in-plane strain is (1 + nu) alpha dT (3D or plane stress: alpha dT), i.e. the
+  // volumetric strain 1 - rho/rho0 = 2 (1 + nu) alpha dT to first order. The block
+  // rings about its new size; the time mean over the interior particles is compared.
+  // (The particle spacing grows 6-12% more than the continuity density says at this
+  // resolution: an open finding of the closing note, not asserted here.)
+  const double alpha = 23.6e-6, dT = 100.0, nu = 0.33;
+  const std::string scene = R"([scene]
+physics = "thermomechanical"
+end_time = 2e-5
+[coupling]
+conduction = "off"
+[[material]]
+name = "al"
+density = 2700.0
+youngs_modulus = 68.9e9
+poisson_ratio = 0.33
+yield_stress = 1e12
+conductivity = 167.0
+specific_heat = 896.0
+expansion_coefficient = 23.6e-6
+[[body]]
+name = "block"
+material = "al"
+min = [0.0, 0.0]
+size = [0.004, 0.004]
+cells = [20, 20]
+temperature = 393.15
+)";
+  CoupledSimulation sim(scene);
+  const auto& rho = sim.state.particles.get<Field::Density>();
+  // Mean volumetric strain of the interior (ids iy * 20 + ix, 5 <= ix, iy < 15:
+  // more than two kernel radii from every free face, where the cut kernel
+  // under-reads the strain rate, README known limits).
+  auto volumetric = [&] {
+    double sum = 0.0;
+    for (int iy = 5; iy < 15; ++iy)
+      for (int ix = 5; ix < 15; ++ix) sum += 1.0 - rho[sim.row_of(iy * 20 + ix)] / 2700.0;
+    return sum / 100.0;
+  };
+  double sum = 0.0, duration = 0.0;
+  while (sim.state.time < 2e-5) {
+    sim.step();
+    if (sim.state.time > 2e-6) {
+      sum += volumetric() * sim.state.dt;
+      duration += sim.state.dt;
+    }
+  }
+  const double expected = 2.0 * (1.0 + nu) * alpha * dT;
+  // 3%: the plain SPH divergence reads the lattice moment (within 3% of I, README)
+  // and the mean is over a finite number of periods.
+  EXPECT_NEAR(sum / duration, expected, 0.03 * expected);
+}
+
+TEST(Coupling, BlockConfinedAcrossXCarriesTheThermoElasticStress) {
+  // Heated by dT between two symmetry planes in x (eps_xx = 0), free in y, plane
+  // strain: sigma_yy = 0 gives eps_yy = 3 K alpha dT/(lambda + 2G) and
+  //   sigma_xx = -3 K alpha dT 2G/(lambda + 2G).
+  const double alpha = 23.6e-6, dT = 100.0;
+  const std::string scene = R"([scene]
+physics = "thermomechanical"
+end_time = 2e-5
+[coupling]
+conduction = "off"
+[[material]]
+name = "al"
+density = 2700.0
+youngs_modulus = 68.9e9
+poisson_ratio = 0.33
+yield_stress = 1e12
+conductivity = 167.0
+specific_heat = 896.0
+expansion_coefficient = 23.6e-6
+[[body]]
+name = "block"
+material = "al"
+min = [0.0, 0.0]
+size = [0.004, 0.004]
+cells = [20, 20]
+temperature = 393.15
+[[wall]]
+kind = "symmetry"
+point = [0.0, 0.0]
+normal = [1.0, 0.0]
+[[wall]]
+kind = "symmetry"
+point = [0.004, 0.0]
+normal = [-1.0, 0.0]
+)";
+  CoupledSimulation sim(scene);
+  const Material& m = sim.state.materials[0];
+  const double k = m.bulk_modulus(), g = m.shear_modulus(), lambda = k - 2.0 * g / 3.0;
+  const double expected = -3.0 * k * alpha * dT * 2.0 * g / (lambda + 2.0 * g);
+  const auto& x = sim.state.particles.get<Field::Position>();
+  const auto& S = sim.state.particles.get<Field::DeviatoricStress>();
+  const auto& pr = sim.state.particles.get<Field::Pressure>();
+  double sum = 0.0, duration = 0.0;
+  while (sim.state.time < 2e-5) {
+    sim.step();
+    if (sim.state.time < 2e-6) continue;
+    double mean = 0.0;
+    int count = 0;
+    for (int j = 0; j < sim.state.particles.real_count(); ++j)
+      if (std::abs(x[j][1] - 0.002) < 0.001) {  // the middle half, away from the free faces
+        mean += S[j](0, 0) - pr[j];
+        ++count;
+      }
+    sum += mean / count * sim.state.dt;
+    duration += sim.state.dt;
+  }
+  // 5%: as for the free block (free faces in y, finite averaging window).
+  EXPECT_NEAR(sum / duration, expected, 0.05 * std::abs(expected));
+}
+
+TEST(Coupling, SplittingErrorFallsAtFirstOrderInTheCouplingInterval) {
+  // Conduction made strong (k x 100: dx^2/alpha = 5.8 us) so that it matters within
+  // 8 us while the intervals stay below the diffusion time of one spacing; strength
+  // and EOS independent of T so that the mechanics is identical in every run and
+  // the temperature differences are the Lie splitting error alone.
+  std::vector<std::map<int, double>> fields;
+  for (const char* interval : {"1e-6", "5e-7", "2.5e-7"}) {
+    CoupledSimulation sim(coupled_bar(-100.0), {"material.0.conductivity=1.67e4", "coupling.conduction=\"on\"",
+                                                std::string("coupling.interval=") + interval});
+    sim.run_until(8e-6);
+    sim.coupling->conduct_to(sim.state.time);
+    fields.push_back(temperature_by_id(sim.state));
+  }
+  auto max_difference = [&](int a, int b) {
+    double d = 0.0;
+    for (const auto& [id, t] : fields[a]) d = std::max(d, std::abs(t - fields[b].at(id)));
+    return d;
+  };
+  const double d1 = max_difference(0, 1), d2 = max_difference(1, 2);
+  const double order = std::log2(d1 / d2);
+  std::printf("splitting: max |dT| 1 us vs 0.5 us: %.4g K, 0.5 vs 0.25 us: %.4g K, order %.3f\n", d1, d2, order);
+  // Lie splitting (sources over the interval, then conduction over it): first order.
+  EXPECT_GT(order, 0.7) << "d1 " << d1 << " K, d2 " << d2 << " K";
+  EXPECT_LT(order, 1.5) << "d1 " << d1 << " K, d2 " << d2 << " K";
+  EXPECT_LT(d2, 1.0) << "halving 0.5 us -> 0.25 us changes T by < 1 K";
+}
+
+TEST(Coupling, CoolingLosesHeatAtTheConvectiveRate) {
+  // A warm block at rest, convection on its whole surface: d/dt sum m c T equals
+  // -sum h A_j (T_j - T_inf) (trapezoidal over short intervals), and sum A_j, the
+  // smoothed-indicator surface, approximates the perimeter.
+  const std::string scene = R"([scene]
+physics = "thermomechanical"
+end_time = 1.0
+[thermal]
+solver = "cvode_pcg"
+relative_tolerance = 1e-9
+absolute_tolerance = 1e-9
+[[material]]
+name = "al"
+density = 2700.0
+youngs_modulus = 68.9e9
+poisson_ratio = 0.33
+yield_stress = 1e12
+conductivity = 167.0
+specific_heat = 896.0
+[[body]]
+name = "block"
+material = "al"
+min = [0.0, 0.0]
+size = [0.01, 0.005]
+cells = [40, 20]
+temperature = 500.0
+[[initial_temperature]]
+center = [0.005, 0.0025]
+radius = 0.002
+temperature = 900.0
+[[thermal_bc]]
+kind = "convection"
+h = 1000.0
+t_inf = 300.0
+)";
+  CoupledSimulation sim(scene);
+  const auto& area = sim.state.particles.get<Field::ConvectionArea>();
+  double total_area = 0.0;
+  for (int j = 0; j < sim.state.particles.real_count(); ++j) total_area += area[j];
+  // 3%: 2 V_j |grad chi_h| integrates to the perimeter in the continuum; the
+  // lattice sum and the corners cost a few per cent (measured: 2.7% short).
+  EXPECT_NEAR(total_area, 0.03, 0.03 * 0.03);
+  double t = 0.0, worst = 0.0;
+  const double dt = 0.01;
+  for (int i = 0; i < 20; ++i) {
+    const double q0 = sim.coupling->ledger().surface_heat;
+    const double p0 = sim.coupling->boundary_power();
+    sim.coupling->conduct_to(t + 0.5 * dt);
+    const double pm = sim.coupling->boundary_power();
+    sim.coupling->conduct_to(t + dt);
+    t += dt;
+    const double p1 = sim.coupling->boundary_power();
+    const double q1 = sim.coupling->ledger().surface_heat;
+    const double simpson = (p0 + 4.0 * pm + p1) / 6.0 * dt;
+    worst = std::max(worst, std::abs((q1 - q0) - simpson) / std::abs(simpson));
+  }
+  // 0.2%: Simpson's rule over 10 ms of a decay whose surface power still changes by
+  // 25% within the first interval (the hot spot reaching the surface); CVODE at 1e-9.
+  EXPECT_LT(worst, 0.002);
+  EXPECT_LT(sim.coupling->ledger().surface_heat, 0.0);
+}
+
+TEST(Coupling, KluRefusesAPatternChangedWithoutRestart) {
+  ConductionProblem<1> p;
+  for (int i = 0; i < 20; ++i) {
+    p.position.push_back(Vec<1>((i + 0.5) * 0.05));
+    p.mass.push_back(0.05);
+    p.density.push_back(1.0);
+    p.smoothing_length.push_back(0.065);
+    p.conductivity.push_back(1.0);
+    p.specific_heat.push_back(1.0);
+  }
+  std::vector<double> t(20, 0.0);
+  t[10] = 1.0;
+  p.setup(t);
+  HeatSolverOptions o;
+  CvodeHeatIntegrator integrator(p, o, 0.0, t.data());
+  integrator.advance_to(1e-3, t.data());
+  p.setup(t);  // rebuilds the neighbour list: a new pattern version
+  EXPECT_THROW(integrator.advance_to(2e-3, t.data()), std::logic_error);
+  integrator.restart(1e-3, t.data());
+  EXPECT_NO_THROW(integrator.advance_to(2e-3, t.data()));
+  EXPECT_EQ(integrator.stats().symbolic_analyses, 2);
+}
