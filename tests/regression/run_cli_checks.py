@@ -126,5 +126,29 @@ with tempfile.TemporaryDirectory() as tmp:
     r = run(["run", bad, "--out", os.path.join(tmp, "bad2"), "-q"])
     check(r.returncode == 2 and "thermal_bc" in r.stderr, "thermal keys in a mechanics scene exit 2: " + r.stderr.strip()[:160])
 
+    # 6. coupled scenes: a parameter the physics does not use is refused, naming it
+    bad = os.path.join(tmp, "bad3.toml")
+    with open(bad, "w") as f:
+        f.write(text.replace('eos = "linear"', 'eos = "linear"\ntaylor_quinney = 0.9'))
+    r = run(["run", bad, "--out", os.path.join(tmp, "bad3"), "-q"])
+    check(r.returncode == 2 and "taylor_quinney" in r.stderr and "thermomechanical" in r.stderr,
+          "taylor_quinney in a mechanics scene exits 2: " + r.stderr.strip()[:160])
+    # a short coupled run: exit 0, temperatures and the heat ledger in the outputs
+    out = os.path.join(tmp, "coupled")
+    r = run(["run", os.path.join(cases, "impact_then_cooling.toml"), "--out", out, "-q",
+             "--set", "sph.resolution=0.5", "--set", "phase.1.end_time=0.05", "--set", "phase.1.output_interval=0.025"])
+    check(r.returncode == 0, "impact_then_cooling (short) exits 0 (got %d): %s" % (r.returncode, r.stderr[-300:]))
+    if r.returncode == 0:
+        s = json.load(open(os.path.join(out, "summary.json")))
+        th = s["thermal"]
+        check(th["max_temperature_K"] > 450.0, "the impact heats the face (max T %.1f K)" % th["max_temperature_K"])
+        check(abs(th["thermal_energy_J_per_m"] - (th["plastic_heat_J_per_m"] + th["viscous_heat_J_per_m"]
+                                                  + th["surface_heat_J_per_m"])) < 1e-4 * th["thermal_energy_J_per_m"],
+              "thermal energy = plastic + viscous heat + surface heat")
+        check(th["surface_heat_J_per_m"] < 0.0, "convection removes heat during cooling")
+        check([p["mechanics"] for p in s["phases"]] == [True, False], "impact phase then cooling phase")
+        hist = open(os.path.join(out, "history.csv")).readline()
+        check("max_temperature" in hist and "centre_temperature" in hist, "history.csv has temperatures")
+
 print("%d failure(s)" % len(failures))
 sys.exit(1 if failures else 0)
