@@ -309,6 +309,7 @@ int run_scene(const RunOptions& opt) {
         }
         // Bring conduction up to the phase's end so the next phase starts in step.
         if (coupling && coupling->conducting()) coupling->conduct_to(state.time);
+        record();  // the state at the phase's end (a no-op if just recorded)
       } else {
         // Cooling: particles keep their deformed positions; only conduction and
         // surface exchange run, with CVODE choosing its own (large) steps.
@@ -316,11 +317,17 @@ int run_scene(const RunOptions& opt) {
         auto& v = state.particles.get<Field::Velocity>();
         for (int j = 0; j < state.particles.real_count(); ++j) v[j].setZero();
         coupling->set_interval(std::max(coupling->interval(), out_interval));
+        // History rows at 10 per decade of the time since the phase began (from 1e-5
+        // of its length), besides the snapshots: cooling spans decades.
+        const double span = end - t_start;
+        double next_history = t_start + 1e-5 * span;
         while (state.time < end * (1.0 - 1e-12)) {
-          const double target = std::min(end, next_snapshot);
+          const double target = std::min({end, next_snapshot, next_history});
           coupling->conduct_to(target);
           state.time = target;
           record();
+          while (next_history <= state.time * (1.0 + 1e-12))
+            next_history = t_start + (next_history - t_start) * std::pow(10.0, 0.1);
           if (state.time >= next_snapshot * (1.0 - 1e-9)) {
             if (scene.output.vtk) vtk.write(state.particles, state.time);
             last_snapshot_time = state.time;

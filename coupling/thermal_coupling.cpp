@@ -109,11 +109,17 @@ void ThermalCoupling<D>::conduct_to(double t_end) {
   const int n = p.real_count();
   auto& t = p.template get<Field::Temperature>();
   auto& e = p.template get<Field::InternalEnergy>();
-  system_->refresh(t.data());
-  work_.assign(t.begin(), t.begin() + n);
+  // No mechanical step since the last interval (a cooling phase, or several output
+  // times within one): same particles, same temperatures, so CVODE simply goes on
+  // with its own step size and order instead of restarting.
+  const bool continuing = integrator_ && state_.step == step_at_last_conduction_;
+  if (!continuing) {
+    system_->refresh(t.data());
+    work_.assign(t.begin(), t.begin() + n);
+  }
   if (!integrator_) {
     integrator_ = make_heat_integrator(*system_, options_.solver, last_conduction_, work_.data());
-  } else {
+  } else if (!continuing) {
     // The temperatures changed outside the integrator (adiabatic heating): restart.
     // CVodeReInit zeroes CVODE's counters, so keep the totals.
     const HeatSolverStats now = integrator_->stats();
@@ -148,6 +154,7 @@ void ThermalCoupling<D>::conduct_to(double t_end) {
   state_.energy.heat_exchanged += moved;
   ++ledger_.conduction_intervals;
   last_conduction_ = t_end;
+  step_at_last_conduction_ = state_.step;
 }
 
 template <int D>

@@ -91,6 +91,7 @@ class ThermalCoupling {
   std::vector<double> work_;  ///< temperatures handed to the integrator
   double last_conduction_ = 0.0, next_conduction_ = 0.0;
   double heat0_ = 0.0;
+  long step_at_last_conduction_ = -1;  ///< mechanics step count at the last interval
   HeatLedger ledger_;
   HeatSolverStats previous_stats_;  ///< accumulated over integrator rebuilds
 };
