@@ -17,17 +17,36 @@ root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ap = argparse.ArgumentParser()
 ap.add_argument("--repeat", type=int, default=3)
 ap.add_argument("--exe", default=os.path.join(root, "build", "app", "thermosph"))
+ap.add_argument("--baseline-exe", help="an older thermosph build: bar_wall and two_bars are timed with both")
+ap.add_argument("--mechanics-only", action="store_true", help="only the mechanics-only comparison with --baseline-exe")
 args = ap.parse_args()
 
 
-def run(case, sets=()):
+def run(case, sets=(), exe=None):
     with tempfile.TemporaryDirectory() as out:
-        cmd = [args.exe, "run", os.path.join(root, "cases", case), "--out", out, "-q", "--set", "output.vtk=false"]
+        cmd = [exe or args.exe, "run", os.path.join(root, "cases", case), "--out", out, "-q", "--set", "output.vtk=false"]
         for s in sets:
             cmd += ["--set", s]
         subprocess.run(cmd, check=True)
         return json.load(open(os.path.join(out, "summary.json")))
 
+
+if args.baseline_exe:
+    # Mechanics-only scenes must not pay for the coupling: same cases, old and new
+    # binary, interleaved, best of N.
+    best_m = {}
+    for rep in range(args.repeat):
+        for case in ("bar_wall.toml", "two_bars.toml"):
+            for label, exe in (("baseline", args.baseline_exe), ("current", args.exe)):
+                w = run(case, exe=exe)["wall_time_s"]
+                best_m[(case, label)] = min(w, best_m.get((case, label), 1e300))
+    print("| case | baseline (s) | current (s) | current / baseline |")
+    print("|---|---|---|---|")
+    for case in ("bar_wall.toml", "two_bars.toml"):
+        b, c = best_m[(case, "baseline")], best_m[(case, "current")]
+        print("| %s | %.3f | %.3f | %.3f |" % (case, b, c, c / b))
+    if args.mechanics_only:
+        raise SystemExit(0)
 
 rows = []
 configs = [("bar_wall.toml", ()), ("bar_wall_thermal.toml", ("thermal.solver=\"cvode_pcg\"",)),

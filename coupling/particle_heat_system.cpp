@@ -130,6 +130,14 @@ double ParticleHeatSystem<D>::boundary_power(const double* temperature) const {
   return sum;
 }
 
+template <int D>
+bool ParticleHeatSystem<D>::symmetric_weights(std::vector<double>& w) const {
+  const auto& m = state_.particles.template get<Field::Mass>();
+  w.resize(size());
+  for (int j = 0; j < size(); ++j) w[j] = m[j] * c_now_[j];
+  return true;
+}
+
 template class ParticleHeatSystem<2>;
 template class ParticleHeatSystem<3>;
 

@@ -50,6 +50,8 @@ class ParticleHeatSystem final : public HeatSystem {
   void rhs(double t, const double* temperature, double* rate) override;
   const SparseMatrixCsc& jacobian(double t, const double* temperature) override;
   std::uint64_t pattern_version() const override { return operator_.pattern_version(); }
+  /// w_j = m_j c_j(T) of the last assembly (any mix of materials).
+  bool symmetric_weights(std::vector<double>& w) const override;
 
   /// sum_j m_j H_j(T_j), J (per depth in 2D).
   double heat_content(const double* temperature) const;

@@ -139,6 +139,13 @@ std::vector<unsigned char> ConductionProblem<D>::surface() const {
   return detect_surface<D>(list_, kernel_, all_volume, all_h_);
 }
 
+template <int D>
+bool ConductionProblem<D>::symmetric_weights(std::vector<double>& w) const {
+  w.resize(size());
+  for (int j = 0; j < size(); ++j) w[j] = mass[j] * c_now_[j];
+  return true;
+}
+
 template class ConductionProblem<1>;
 template class ConductionProblem<2>;
 template class ConductionProblem<3>;

@@ -5,6 +5,7 @@
 // forward-Euler integrator at its stability limit for comparison.
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "thermal/conduction_operator.hpp"
 
@@ -23,6 +24,11 @@ class HeatSystem {
   /// does (neighbour-list rebuild). A direct solver compares it with the version
   /// it analysed, so a stale symbolic factorisation is never reused.
   virtual std::uint64_t pattern_version() const { return 0; }
+  /// Weights w_j > 0 such that diag(w) J is symmetric (the conduction operator:
+  /// w_j = m_j c_j, for any mix of materials), or false if the system has none.
+  /// PCG integrates the scaled state u = W^{1/2} T, whose Jacobian
+  /// W^{1/2} J W^{-1/2} is symmetric, with the absolute tolerance scaled alike.
+  virtual bool symmetric_weights(std::vector<double>& /*weights*/) const { return false; }
 };
 
 enum class HeatSolverKind { CvodeKlu, CvodeSpgmr, CvodePcg, Explicit };

@@ -171,7 +171,8 @@ namespace {
 // T_c = (e1 T1 + e2 T2)/(e1 + e2), e = sqrt(k rho c). Returns the max error against
 // that profile and the SPH interface temperature (linear extrapolation to x = 0 from
 // each side, averaged).
-double contact_error(ConductivityMean mean, double& interface, double& exact_tc) {
+double contact_error(ConductivityMean mean, double& interface, double& exact_tc,
+                     HeatSolverKind kind = HeatSolverKind::CvodeKlu, std::vector<double>* field = nullptr) {
   const int cells = 400;
   const double length = 2.0, t1 = 400.0, t2 = 300.0, time = 2000.0;
   const Material1 a{50.0, 8000.0, 500.0}, b{5.0, 1000.0, 1000.0};  // k ratio 10
@@ -189,8 +190,12 @@ double contact_error(ConductivityMean mean, double& interface, double& exact_tc)
   }
   p.mean = mean;
   p.setup(t);
-  auto integ = make_heat_integrator(p, tight(), 0.0, t.data());
+  HeatSolverOptions options = tight();
+  options.kind = kind;
+  options.jacobi_preconditioner = false;  // plain CG needs a symmetric matrix: nothing hides it
+  auto integ = make_heat_integrator(p, options, 0.0, t.data());
   integ->advance_to(time, t.data());  // diffusion lengths 0.16 and 0.10: far from the ends
+  if (field) *field = t;
   const double ea = std::sqrt(a.k * a.rho * a.c), eb = std::sqrt(b.k * b.rho * b.c);
   const double tc = (ea * t1 + eb * t2) / (ea + eb);
   const double la = 2.0 * std::sqrt(a.k / (a.rho * a.c) * time), lb = 2.0 * std::sqrt(b.k / (b.rho * b.c) * time);
@@ -221,6 +226,23 @@ TEST(HeatConduction, ContactTemperatureOfTwoMaterials) {
   EXPECT_NEAR(tc_h, exact, 0.005 * (400.0 - 300.0));
   EXPECT_LT(err_h, 0.01 * (400.0 - 300.0));
   EXPECT_GT(err_a, 2.0 * err_h);
+}
+
+TEST(HeatConduction, PcgServesTwoMaterialsThroughTheSymmetrisedState) {
+  // Two materials (rho c differs by 8x, k by 10x): L itself is not symmetric, but
+  // diag(m c) L is, so PCG on u = (m c)^{1/2} T must reproduce KLU. Without the
+  // symmetrisation CG would be applied to a non-symmetric matrix.
+  double tc, exact;
+  std::vector<double> klu, pcg;
+  contact_error(ConductivityMean::Harmonic, tc, exact, HeatSolverKind::CvodeKlu, &klu);
+  contact_error(ConductivityMean::Harmonic, tc, exact, HeatSolverKind::CvodePcg, &pcg);
+  double worst = 0.0;
+  for (std::size_t j = 0; j < klu.size(); ++j) worst = std::max(worst, std::abs(klu[j] - pcg[j]));
+  std::printf("two materials: max |T_PCG - T_KLU| = %.3e K (of a 100 K jump)\n", worst);
+  // 1e-5 K: both integrate at rtol 1e-10 / atol 1e-12 K; the difference is the
+  // iterative solves' residual (CVODE's linear tolerance), far below the 0.1 K
+  // spatial error of this profile.
+  EXPECT_LT(worst, 1e-5);
 }
 
 TEST(HeatConduction, SteadyParabolaWithUniformSource) {

@@ -9,6 +9,7 @@
 #include <sunmatrix/sunmatrix_sparse.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <exception>
 #include <stdexcept>
@@ -73,6 +74,42 @@ struct CvodeHeatIntegrator::Impl {
   long reinitialisations = 0;
   long symbolic_analyses = 0;
   std::uint64_t analysed_version = 0;  ///< pattern version of KLU's symbolic factorisation
+  // PCG on the symmetrised state u = W^{1/2} T (see HeatSystem::symmetric_weights):
+  // scale = sqrt(w) per unknown, empty when the state is T itself.
+  std::vector<double> scale, scratch_t, scratch_v;
+  VectorPtr absolute_tolerance;
+
+  bool symmetrised() const { return !scale.empty(); }
+  // T -> state, state -> T.
+  void to_state(const double* t, double* u) const {
+    const std::size_t n = scratch_t.size();
+    for (std::size_t j = 0; j < n; ++j) u[j] = symmetrised() ? scale[j] * t[j] : t[j];
+  }
+  void from_state(const double* u, double* t) const {
+    const std::size_t n = scratch_t.size();
+    for (std::size_t j = 0; j < n; ++j) t[j] = symmetrised() ? u[j] / scale[j] : u[j];
+  }
+  // The temperatures of a state vector (a view of it when not symmetrised).
+  const double* temperatures(N_Vector y) {
+    if (!symmetrised()) return N_VGetArrayPointer(y);
+    from_state(N_VGetArrayPointer(y), scratch_t.data());
+    return scratch_t.data();
+  }
+  // PCG: fetch the weights and scale the absolute tolerance with them (u = sqrt(w) T).
+  void load_weights(void* cv) {
+    if (options.kind != HeatSolverKind::CvodePcg) return;
+    std::vector<double> w;
+    if (!system.symmetric_weights(w)) return;
+    scale.resize(w.size());
+    for (std::size_t j = 0; j < w.size(); ++j) {
+      if (!(w[j] > 0.0)) throw std::runtime_error("CVODE/PCG: non-positive symmetrising weight m c at unknown " +
+                                                  std::to_string(j));
+      scale[j] = std::sqrt(w[j]);
+    }
+    double* a = N_VGetArrayPointer(absolute_tolerance.get());
+    for (std::size_t j = 0; j < w.size(); ++j) a[j] = options.absolute_tolerance * scale[j];
+    check(CVodeSVtolerances(cv, options.relative_tolerance, absolute_tolerance.get()), "CVodeSVtolerances");
+  }
 
   Impl(HeatSystem& s, const HeatSolverOptions& o) : system(s), options(o) {}
 
@@ -89,7 +126,10 @@ struct CvodeHeatIntegrator::Impl {
   static int rhs(realtype t, N_Vector y, N_Vector ydot, void* user) {
     auto* self = static_cast<Impl*>(user);
     try {
-      self->system.rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+      double* out = N_VGetArrayPointer(ydot);
+      self->system.rhs(t, self->temperatures(y), out);
+      if (self->symmetrised())  // u' = W^{1/2} T'
+        for (std::size_t j = 0; j < self->scale.size(); ++j) out[j] *= self->scale[j];
       return 0;
     } catch (...) {
       self->callback_error = std::current_exception();
@@ -119,11 +159,21 @@ struct CvodeHeatIntegrator::Impl {
   static int jtimes(N_Vector v, N_Vector jv, realtype t, N_Vector y, N_Vector, void* user, N_Vector) {
     auto* self = static_cast<Impl*>(user);
     try {
-      const SparseMatrixCsc& l = self->system.jacobian(t, N_VGetArrayPointer(y));
+      const SparseMatrixCsc& l = self->system.jacobian(t, self->temperatures(y));
       const auto n = static_cast<Eigen::Index>(l.rows());
-      Eigen::Map<const Eigen::VectorXd> vv(N_VGetArrayPointer(v), n);
       Eigen::Map<Eigen::VectorXd> out(N_VGetArrayPointer(jv), n);
+      if (!self->symmetrised()) {
+        Eigen::Map<const Eigen::VectorXd> vv(N_VGetArrayPointer(v), n);
+        out.noalias() = l * vv;
+        return 0;
+      }
+      // (W^{1/2} J W^{-1/2}) v: symmetric, so PCG applies for any mix of materials.
+      const double* vin = N_VGetArrayPointer(v);
+      self->scratch_v.resize(n);
+      for (Eigen::Index j = 0; j < n; ++j) self->scratch_v[j] = vin[j] / self->scale[j];
+      Eigen::Map<const Eigen::VectorXd> vv(self->scratch_v.data(), n);
       out.noalias() = l * vv;
+      for (Eigen::Index j = 0; j < n; ++j) out[j] *= self->scale[j];
       return 0;
     } catch (...) {
       self->callback_error = std::current_exception();
@@ -140,7 +190,8 @@ struct CvodeHeatIntegrator::Impl {
     auto* self = static_cast<Impl*>(user);
     try {
       if (!jok || self->jacobian_diagonal.empty()) {
-        const SparseMatrixCsc& l = self->system.jacobian(t, N_VGetArrayPointer(y));
+        // The diagonal of W^{1/2} J W^{-1/2} is the diagonal of J.
+        const SparseMatrixCsc& l = self->system.jacobian(t, self->temperatures(y));
         self->jacobian_diagonal.assign(l.rows(), 0.0);
         for (int j = 0; j < l.outerSize(); ++j)
           for (SparseMatrixCsc::InnerIterator it(l, j); it; ++it)
@@ -183,12 +234,19 @@ CvodeHeatIntegrator::CvodeHeatIntegrator(HeatSystem& system, const HeatSolverOpt
   check(SUNContext_Create(nullptr, &ctx), "SUNContext_Create");
   m.context.reset(ctx);
   m.state.reset(check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial"));
-  std::copy(temperature, temperature + n, N_VGetArrayPointer(m.state.get()));
+  m.absolute_tolerance.reset(check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial"));
+  m.scratch_t.resize(n);
   m.cvode.reset(check_ptr(CVodeCreate(CV_BDF, ctx), "CVodeCreate"));
   void* cv = m.cvode.get();
+  std::copy(temperature, temperature + n, N_VGetArrayPointer(m.state.get()));
   check(CVodeInit(cv, Impl::rhs, t0, m.state.get()), "CVodeInit");
   check(CVodeSetUserData(cv, &m), "CVodeSetUserData");
   check(CVodeSStolerances(cv, options.relative_tolerance, options.absolute_tolerance), "CVodeSStolerances");
+  m.load_weights(cv);
+  if (m.symmetrised()) {  // start from u = W^{1/2} T
+    m.to_state(temperature, N_VGetArrayPointer(m.state.get()));
+    check(CVodeReInit(cv, t0, m.state.get()), "CVodeReInit");
+  }
   check(CVodeSetMaxOrd(cv, options.max_order), "CVodeSetMaxOrd");
   check(CVodeSetMaxNumSteps(cv, options.max_steps), "CVodeSetMaxNumSteps");
   check(CVodeSetLSetupFrequency(cv, options.setup_frequency), "CVodeSetLSetupFrequency");
@@ -235,8 +293,7 @@ void CvodeHeatIntegrator::advance_to(double t_out, double* temperature) {
   m.rethrow_callback_error();
   check(flag, "CVode");
   m.t = t_reached;
-  const double* y = N_VGetArrayPointer(m.state.get());
-  std::copy(y, y + m.system.size(), temperature);
+  m.from_state(N_VGetArrayPointer(m.state.get()), temperature);
 }
 
 void CvodeHeatIntegrator::restart(double t, const double* temperature) {
@@ -244,7 +301,8 @@ void CvodeHeatIntegrator::restart(double t, const double* temperature) {
   const int n = m.system.size();
   if (N_VGetLength_Serial(m.state.get()) != n)
     throw std::logic_error("CvodeHeatIntegrator::restart: the number of unknowns changed; make a new integrator");
-  std::copy(temperature, temperature + n, N_VGetArrayPointer(m.state.get()));
+  m.load_weights(m.cvode.get());  // c(T) may have changed: new weights, new tolerances
+  m.to_state(temperature, N_VGetArrayPointer(m.state.get()));
   if (m.options.kind == HeatSolverKind::CvodeKlu && m.system.pattern_version() != m.analysed_version) {
     // New sparsity pattern: copy it and redo KLU's symbolic analysis. With the
     // same pattern only the values change, and the next setup refactors them.
