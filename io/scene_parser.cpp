@@ -564,9 +564,18 @@ Scene read_scene(const toml::table& doc, Source& src) {
   }
 
   {
+    if (sc.physics == Physics::Mechanics && root.has("thermal"))
+      root.fail("thermal", "",
+                "not used by an isothermal mechanics scene: set scene.physics = \"thermal\" or "
+                "\"thermomechanical\", or remove the table");
     Reader th = root.table("thermal");
     auto& so = sc.thermal.solver;
-    so.kind = th.choice<HeatSolverKind>("solver", HeatSolverKind::CvodeKlu,
+    // Coupled runs default to Jacobi-PCG: every coupling interval restarts CVODE on
+    // a new matrix, and KLU's refactorisation there cost 2.5x the whole mechanics in
+    // bar_wall_thermal (README); PCG is valid for any materials (symmetrised state).
+    const HeatSolverKind fallback =
+        sc.physics == Physics::ThermoMechanical ? HeatSolverKind::CvodePcg : HeatSolverKind::CvodeKlu;
+    so.kind = th.choice<HeatSolverKind>("solver", fallback,
                                         {{"cvode_klu", HeatSolverKind::CvodeKlu},
                                          {"cvode_spgmr", HeatSolverKind::CvodeSpgmr},
                                          {"cvode_pcg", HeatSolverKind::CvodePcg},

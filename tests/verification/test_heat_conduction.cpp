@@ -241,8 +241,32 @@ TEST(HeatConduction, PcgServesTwoMaterialsThroughTheSymmetrisedState) {
   std::printf("two materials: max |T_PCG - T_KLU| = %.3e K (of a 100 K jump)\n", worst);
   // 1e-5 K: both integrate at rtol 1e-10 / atol 1e-12 K; the difference is the
   // iterative solves' residual (CVODE's linear tolerance), far below the 0.1 K
-  // spatial error of this profile.
+  // spatial error of this profile. (Plain CG on the unsymmetrised system also
+  // lands here, because Newton corrects loose linear solves: what the scaling buys
+  // is that CG is applied to a symmetric matrix, checked next.)
   EXPECT_LT(worst, 1e-5);
+
+  // The property PCG relies on: diag(w) L symmetric, w = m c, across the interface.
+  auto p = lattice<1>({40}, {1.0}, {50.0, 8000.0, 500.0});
+  for (int j = 20; j < 40; ++j) {
+    p.mass[j] *= 1000.0 / 8000.0;
+    p.density[j] = 1000.0;
+    p.conductivity[j] = 5.0;
+    p.specific_heat[j] = 1000.0;
+  }
+  std::vector<double> t0(40, 300.0), w;
+  p.setup(t0);
+  ASSERT_TRUE(p.symmetric_weights(w));
+  const Eigen::MatrixXd l = Eigen::MatrixXd(p.op().matrix());
+  double asym = 0.0, scale = 0.0, raw = 0.0;
+  for (int j = 0; j < 40; ++j)
+    for (int k = 0; k < 40; ++k) {
+      asym = std::max(asym, std::abs(w[j] * l(j, k) - w[k] * l(k, j)));
+      raw = std::max(raw, std::abs(l(j, k) - l(k, j)));
+      scale = std::max(scale, std::abs(w[j] * l(j, k)));
+    }
+  EXPECT_LT(asym, 1e-13 * scale);              // round-off
+  EXPECT_GT(raw, 1e-3 * std::abs(l(19, 19)));  // L itself is not symmetric here
 }
 
 TEST(HeatConduction, SteadyParabolaWithUniformSource) {

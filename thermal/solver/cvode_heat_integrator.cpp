@@ -102,8 +102,8 @@ struct CvodeHeatIntegrator::Impl {
     if (!system.symmetric_weights(w)) return;
     scale.resize(w.size());
     for (std::size_t j = 0; j < w.size(); ++j) {
-      if (!(w[j] > 0.0)) throw std::runtime_error("CVODE/PCG: non-positive symmetrising weight m c at unknown " +
-                                                  std::to_string(j));
+      if (!(w[j] > 0.0))
+        throw std::runtime_error("CVODE/PCG: non-positive symmetrising weight m c at unknown " + std::to_string(j));
       scale[j] = std::sqrt(w[j]);
     }
     double* a = N_VGetArrayPointer(absolute_tolerance.get());
