@@ -206,6 +206,31 @@ int run_scene(const RunOptions& opt) {
     for (int j = 0; j < state.particles.real_count(); ++j)
       if (t[j] > hottest.temperature) hottest = {t[j], state.time, id[j], x[j]};
   };
+  // Melting: T >= the strength law's melting point leaves no deviatoric strength
+  // (radial_return); said once in the log, counted in summary.json.
+  int melted_max = 0;
+  bool melt_reported = false;
+  auto report_melting = [&] {
+    const auto& t = state.particles.get<Field::Temperature>();
+    const auto& body = state.particles.get<Field::BodyId>();
+    const auto& id = state.particles.get<Field::ParticleId>();
+    int count = 0, first = -1;
+    for (int j = 0; j < state.particles.real_count(); ++j) {
+      const double melt = state.materials[state.bodies[body[j]].material].melting_point();
+      if (melt > 0.0 && t[j] >= melt) {
+        if (first < 0) first = j;
+        ++count;
+      }
+    }
+    melted_max = std::max(melted_max, count);
+    if (count > 0 && !melt_reported) {
+      melt_reported = true;
+      std::cerr << "\nnote: at t = " << state.time << " s, " << count
+                << " particle(s) reached the melting point (first: id " << id[first] << " of body '"
+                << state.bodies[body[first]].name << "', T = " << t[first]
+                << " K): no deviatoric strength where T >= T_melt (counted in summary.json)\n";
+    }
+  };
   double max_drift = 0.0;
   double last_record_time = -1.0;
   auto record = [&] {
@@ -222,6 +247,7 @@ int run_scene(const RunOptions& opt) {
       if (has_temperature) history << ',' << csv_number(state.particles.get<Field::Temperature>()[j]);
     }
     track_hottest();
+    if (coupled) report_melting();
     if (coupled) {
       const auto& t = state.particles.get<Field::Temperature>();
       history << ',' << csv_number(*std::max_element(t.begin(), t.begin() + state.particles.real_count()));
@@ -441,6 +467,7 @@ int run_scene(const RunOptions& opt) {
         {"viscous_heat_J_per_m", l.viscous_heat},
         {"surface_heat_J_per_m", l.surface_heat},
         {"melted_particles_at_end", melted},
+        {"melted_particles_max", melted_max},
         {"coupling_interval_s", schedule.interval},
         {"conduction_intervals", l.conduction_intervals},
         {"cooling_wall_time_s", cooling_seconds}};

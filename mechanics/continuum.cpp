@@ -130,9 +130,20 @@ void update_stress(MechanicsState<D>& s) {
   // No exception may leave an OpenMP region: a failed return mapping is recorded
   // (the first row in index order) and reported after the loop.
   int failed_row = n;
+  // Per material: does the strength (or the EOS) depend on temperature? Isothermal
+  // bilinear materials take the closed-form return and the plain EOS, as before the
+  // coupling existed, so mechanics-only scenes pay nothing for it.
+  std::vector<unsigned char> thermal_strength(s.materials.size()), thermal_eos(s.materials.size());
+  for (std::size_t i = 0; i < s.materials.size(); ++i) {
+    const Material& m = s.materials[i];
+    thermal_strength[i] =
+        m.strength != StrengthModel::Bilinear || m.thermal_softening != 0.0 || m.melt_temperature > 0.0;
+    thermal_eos[i] = m.expansion_coefficient != 0.0;
+  }
 #pragma omp parallel for schedule(static) reduction(min : failed_row)
   for (int j = 0; j < n; ++j) {
-    const Material& mat = s.materials[s.bodies[body[j]].material];
+    const int material = s.bodies[body[j]].material;
+    const Material& mat = s.materials[material];
     const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
     const Mat3 l = embed3<D>(grad[j]);  // plane strain: L_zz = 0, s_zz still evolves
     const Mat3 d = 0.5 * (l + l.transpose());
@@ -140,11 +151,15 @@ void update_stress(MechanicsState<D>& s) {
 
     const Mat3 trial = jaumann_trial_stress(S[j], l, mat.shear_modulus(), dt);
     ReturnMapping r;
-    try {
-      r = radial_return(trial, eps_p[j], t_j, dt, mat);
-    } catch (...) {
-      failed_row = std::min(failed_row, j);
-      continue;
+    if (!thermal_strength[material]) {
+      r = j2_radial_return(trial, eps_p[j], mat);
+    } else {
+      try {
+        r = radial_return(trial, eps_p[j], t_j, dt, mat);
+      } catch (...) {
+        failed_row = std::min(failed_row, j);
+        continue;
+      }
     }
     S[j] = r.deviatoric_stress;
     eps_p[j] += r.plastic_strain_increment;
@@ -153,7 +168,7 @@ void update_stress(MechanicsState<D>& s) {
     if (flow) (*flow)[j] = r.flow_stress;
 
     // The EOS sees the energy (and temperature) at the start of the step (explicit).
-    pressure[j] = eos_pressure(mat, rho[j], e[j], t_j);
+    pressure[j] = thermal_eos[material] ? eos_pressure(mat, rho[j], e[j], t_j) : eos_pressure(mat, rho[j], e[j]);
     const Mat3 sigma_new = S[j] - pressure[j] * Mat3::Identity();
     e[j] += dt * (0.5 * (sigma_old + sigma_new)).cwiseProduct(d).sum() / rho[j];
     c[j] = mat.longitudinal_speed(rho[j]);

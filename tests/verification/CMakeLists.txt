@@ -2,6 +2,6 @@ add_executable(verification_tests test_patch.cpp test_waves_and_conservation.cpp
                                   test_options.cpp test_patch_3d.cpp test_adiabatic_jc.cpp
                                   test_coupling.cpp)
 target_include_directories(verification_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-target_link_libraries(verification_tests PRIVATE thermosph_runner thermosph_thermal GTest::gtest_main)
+target_link_libraries(verification_tests PRIVATE thermosph_io GTest::gtest_main)
 include(GoogleTest)
 gtest_discover_tests(verification_tests PROPERTIES LABELS verification)
