@@ -79,7 +79,10 @@ void velocity_gradient(MechanicsState<D>& s) {
     // pair by pair, and tr L = -(drho/dt)/rho matches eq 13.
     l /= rho[j];
     grad[j] = corrected ? Mat<D>(l * (*corr)[j]) : l;
-    drho[j] = rate;
+    // Continuity (eq 13): with the corrected gradient, drho/dt = -rho tr L_corr, so
+    // the density follows the particles' true volume change (exact for a linear
+    // velocity field) instead of the lattice moment's reading of it.
+    drho[j] = corrected ? -rho[j] * grad[j].trace() : rate;
   }
 }
 

@@ -132,15 +132,17 @@ TEST(Coupling, EnergyLedgerOfACoupledImpactCloses) {
 
 TEST(Coupling, FreeBlockGrowsByThePlaneStrainThermalStrain) {
   // A free block heated uniformly by dT = 100 K: in plane strain (eps_zz = 0) the
-  // in-plane strain is (1 + nu) alpha dT (3D or plane stress: alpha dT), i.e. the
-  // volumetric strain 1 - rho/rho0 = 2 (1 + nu) alpha dT to first order. The block
-  // rings about its new size; the time mean over the interior particles is compared.
-  // (The particle spacing grows 6-12% more than the continuity density says at this
-  // resolution: an open finding of the closing note, not asserted here.)
+  // in-plane strain is (1 + nu) alpha dT (3D or plane stress: alpha dT), so the
+  // volumetric strain 1 - rho/rho0 is 2 (1 + nu) alpha dT to first order. The block
+  // rings about its new size; time means over the interior particles are compared.
   const double alpha = 23.6e-6, dT = 100.0, nu = 0.33;
-  const std::string scene = R"([scene]
+  auto scene = [](bool corrected) {
+    return std::string(R"([scene]
 physics = "thermomechanical"
 end_time = 2e-5
+[mechanics]
+kernel_correction = )") +
+           (corrected ? "true" : "false") + R"(
 [coupling]
 conduction = "off"
 [[material]]
@@ -160,29 +162,49 @@ size = [0.004, 0.004]
 cells = [20, 20]
 temperature = 393.15
 )";
-  CoupledSimulation sim(scene);
-  const auto& rho = sim.state.particles.get<Field::Density>();
-  // Mean volumetric strain of the interior (ids iy * 20 + ix, 5 <= ix, iy < 15:
-  // more than two kernel radii from every free face, where the cut kernel
-  // under-reads the strain rate, README known limits).
-  auto volumetric = [&] {
-    double sum = 0.0;
-    for (int iy = 5; iy < 15; ++iy)
-      for (int ix = 5; ix < 15; ++ix) sum += 1.0 - rho[sim.row_of(iy * 20 + ix)] / 2700.0;
-    return sum / 100.0;
   };
-  double sum = 0.0, duration = 0.0;
-  while (sim.state.time < 2e-5) {
-    sim.step();
-    if (sim.state.time > 2e-6) {
-      sum += volumetric() * sim.state.dt;
+  // Interior: ids iy * 20 + ix with 5 <= ix, iy < 15, more than two kernel radii
+  // from every free face, where the cut kernel under-reads the strain rate.
+  auto measure = [&](bool corrected, double& volumetric, double& growth) {
+    CoupledSimulation sim(scene(corrected));
+    const auto& rho = sim.state.particles.get<Field::Density>();
+    const auto& x = sim.state.particles.get<Field::Position>();
+    auto width = [&] {  // mean x of column 14 minus column 5, rows 5..14
+      double d = 0.0;
+      for (int iy = 5; iy < 15; ++iy) d += x[sim.row_of(iy * 20 + 14)][0] - x[sim.row_of(iy * 20 + 5)][0];
+      return d / 10.0;
+    };
+    auto strain = [&] {
+      double sum = 0.0;
+      for (int iy = 5; iy < 15; ++iy)
+        for (int ix = 5; ix < 15; ++ix) sum += 1.0 - rho[sim.row_of(iy * 20 + ix)] / 2700.0;
+      return sum / 100.0;
+    };
+    const double w0 = width();
+    double sv = 0.0, sw = 0.0, duration = 0.0;
+    while (sim.state.time < 2e-5) {
+      sim.step();
+      if (sim.state.time <= 2e-6) continue;
+      sv += strain() * sim.state.dt;
+      sw += (width() / w0 - 1.0) * sim.state.dt;
       duration += sim.state.dt;
     }
-  }
-  const double expected = 2.0 * (1.0 + nu) * alpha * dT;
-  // 3%: the plain SPH divergence reads the lattice moment (within 3% of I, README)
-  // and the mean is over a finite number of periods.
-  EXPECT_NEAR(sum / duration, expected, 0.03 * expected);
+    volumetric = sv / duration;
+    growth = sw / duration;
+  };
+  const double expected = (1.0 + nu) * alpha * dT;
+  double vol_plain, growth_plain, vol_corr, growth_corr;
+  measure(false, vol_plain, growth_plain);
+  measure(true, vol_corr, growth_corr);
+  std::printf("free block: expected strain %.4e; plain SPH: volumetric/2 %.4e, growth %.4e; corrected: %.4e, %.4e\n",
+              expected, 0.5 * vol_plain, growth_plain, 0.5 * vol_corr, growth_corr);
+  // 3%: the density the stress sees (lattice moment within 3% of I, README) and the
+  // mean over a finite number of periods.
+  EXPECT_NEAR(0.5 * vol_plain, expected, 0.03 * expected);
+  EXPECT_NEAR(0.5 * vol_corr, expected, 0.03 * expected);
+  // With the corrected gradient the continuity density follows the particles, so
+  // the block's size grows by the thermal strain itself.
+  EXPECT_NEAR(growth_corr, expected, 0.03 * expected);
 }
 
 TEST(Coupling, BlockConfinedAcrossXCarriesTheThermoElasticStress) {
