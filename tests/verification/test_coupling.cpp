@@ -95,6 +95,28 @@ TEST(Coupling, AdiabaticHeatingEqualsTaylorQuinneyWorkPlusViscousHeatPerParticle
   EXPECT_GT(max_rise, 5.0);  // the test heats: a 100 m/s Al impact warms the face by tens of K
 }
 
+TEST(Coupling, AdiabaticHeatingIsExactInTheEnthalpyWithTemperatureDependentHeatCapacity) {
+  // c(T) = c0 (1 + s (T - T_ref)), s = 2e-3 1/K: the step adds q to the enthalpy
+  // H(T) = c0 (u + s u^2 / 2) exactly, so H(T) - H(T0) = beta W_p + W_visc per particle.
+  CoupledSimulation sim(coupled_bar(-100.0, "specific_heat_slope = 2e-3"), {"coupling.conduction=\"off\""});
+  sim.run_until(5e-6);
+  const auto& p = sim.state.particles;
+  const auto& t = p.get<Field::Temperature>();
+  const auto& wp = p.get<Field::PlasticWork>();
+  const auto& wv = p.get<Field::ViscousWork>();
+  const ThermalMaterial& mat = sim.scene.thermal_materials[0];
+  double worst = 0.0, biggest = 0.0;
+  for (int j = 0; j < p.real_count(); ++j) {
+    const double added = mat.enthalpy(t[j]) - mat.enthalpy(293.15);
+    const double expected = 0.9 * wp[j] + wv[j];
+    worst = std::max(worst, std::abs(added - expected));
+    biggest = std::max(biggest, expected);
+  }
+  // Round-off of ~500 enthalpy inversions (each a square root) on H ~ 2e4 J/kg.
+  EXPECT_LT(worst, 1e-9 * biggest + 1e-9);
+  EXPECT_GT(biggest, 896.0 * 5.0);
+}
+
 TEST(Coupling, EnergyLedgerOfACoupledImpactCloses) {
   // Kinetic + elastic (computed independently from the stress) + thermal (sum m c dT)
   // + stored cold work = initial: the mechanics' eq 15 and the heat equation share
@@ -125,6 +147,11 @@ TEST(Coupling, EnergyLedgerOfACoupledImpactCloses) {
   // Bound 1%: the hypoelastic stress rate and the artificial stress's energy term
   // are not part of an elastic potential; the mechanics-only drift of this bar is
   // of that order (README: 0.15-0.3%).
+  std::printf(
+      "coupled ledger: kinetic %.3f + elastic %.3f + thermal %.3f + cold %.3f - wall %.3g = %.3f J/m of %.3f"
+      " (%.3f%%)\n",
+      kinetic, elastic, l.thermal, l.cold_work, sim.state.energy.wall_work, balance, initial,
+      100.0 * (balance - initial) / initial);
   EXPECT_NEAR(balance, initial, 0.01 * initial)
       << "kinetic " << kinetic << " elastic " << elastic << " thermal " << l.thermal << " cold " << l.cold_work;
   EXPECT_GT(l.thermal, 0.3 * initial);
