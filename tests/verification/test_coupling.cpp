@@ -290,7 +290,9 @@ normal = [-1.0, 0.0]
     sum += mean / count * sim.state.dt;
     duration += sim.state.dt;
   }
-  // 5%: as for the free block (free faces in y, finite averaging window).
+  std::printf("confined block: mean sigma_xx %.4e Pa, thermo-elastic %.4e Pa (%.2f%%)\n", sum / duration, expected,
+              100.0 * (sum / duration / expected - 1.0));
+  // 5%: free faces in y (cut kernels) and a finite averaging window.
   EXPECT_NEAR(sum / duration, expected, 0.05 * std::abs(expected));
 }
 
@@ -379,6 +381,8 @@ t_inf = 300.0
   }
   // 0.2%: Simpson's rule over 10 ms of a decay whose surface power still changes by
   // 25% within the first interval (the hot spot reaching the surface); CVODE at 1e-9.
+  std::printf("cooling: sum A = %.5f m for a perimeter of 0.03 m; worst |dQ - Simpson| %.2e relative\n", total_area,
+              worst);
   EXPECT_LT(worst, 0.002);
   EXPECT_LT(sim.coupling->ledger().surface_heat, 0.0);
 }
