@@ -289,8 +289,12 @@ int run_scene(const RunOptions& opt) {
       const PhaseSpec& phase = phases[ph];
       const auto phase_start = Clock::now();
       const double t_start = state.time;
-      const double out_interval = phase.output_interval > 0 ? phase.output_interval : scene.output.interval;
-      double next_snapshot = last_snapshot_time + out_interval;
+      // Snapshot interval: the phase's own, else output.interval, else 1/20 of the
+      // phase; snapshots land on its multiples (never before the phase's start).
+      const double out_interval = phase.output_interval > 0   ? phase.output_interval
+                                  : scene.output.interval > 0 ? scene.output.interval
+                                                              : (phase.end_time - t_start) / 20.0;
+      double next_snapshot = (std::floor(t_start / out_interval * (1.0 + 1e-9)) + 1.0) * out_interval;
       double next_record = state.time + scene.output.history_interval;
       const double end = phase.end_time;
       std::string ended = "end_time";
@@ -340,15 +344,17 @@ int run_scene(const RunOptions& opt) {
         // Cooling: particles keep their deformed positions; only conduction and
         // surface exchange run, with CVODE choosing its own (large) steps.
         const auto cool_start = Clock::now();
+        // The motion left at the switch is taken out of the mechanics and booked as
+        // such (energy ledger: frozen_kinetic), not lost from the balance.
+        state.energy.frozen_kinetic += kinetic_energy(state);
         auto& v = state.particles.get<Field::Velocity>();
         for (int j = 0; j < state.particles.real_count(); ++j) v[j].setZero();
-        coupling->set_interval(std::max(coupling->interval(), out_interval));
         // History rows at 10 per decade of the time since the phase began (from 1e-5
         // of its length), besides the snapshots: cooling spans decades.
         const double span = end - t_start;
         double next_history = t_start + 1e-5 * span;
         while (state.time < end * (1.0 - 1e-12)) {
-          const double target = std::min({end, next_snapshot, next_history});
+          const double target = std::max(state.time, std::min({end, next_snapshot, next_history}));
           coupling->conduct_to(target);
           state.time = target;
           record();
@@ -363,6 +369,13 @@ int run_scene(const RunOptions& opt) {
           progress.update(state.time, state.step);
         }
         cooling_seconds += std::chrono::duration<double>(Clock::now() - cool_start).count();
+      }
+      // The state at a phase switch is a snapshot of its own (the last phase's end
+      // is written below).
+      if (ph + 1 < phases.size() && scene.output.vtk && state.time > last_snapshot_time * (1.0 + 1e-9)) {
+        vtk.write(state.particles, state.time);
+        last_snapshot_time = state.time;
+        flush_tables();
       }
       phase_log.push_back({{"name", phase.name},
                            {"mechanics", phase.mechanics},
@@ -441,6 +454,7 @@ int run_scene(const RunOptions& opt) {
                                {"viscous_dissipation", r.viscous},
                                {"wall_work", r.wall_work},
                                {"heat_exchanged", r.heat_exchanged},
+                               {"frozen_kinetic", r.frozen_kinetic},
                                {"total", r.total},
                                {"initial_total", state.energy.initial_total},
                                {"relative_drift", r.drift}};

@@ -122,11 +122,24 @@ double ParticleHeatSystem<D>::heat_content(const double* temperature) const {
 
 template <int D>
 double ParticleHeatSystem<D>::boundary_power(const double* temperature) const {
+  // From the store (rows follow every reorder): the convection area of the last
+  // refresh, and the condition whose box holds the particle now (the last one wins,
+  // as in refresh).
+  const auto& p = state_.particles;
+  const auto& x = p.template get<Field::Position>();
+  const auto& area = p.template get<Field::ConvectionArea>();
   double sum = 0.0;
-  if (static_cast<int>(boundary_.surface_length.size()) != size()) return 0.0;  // before the first refresh
-  for (int j = 0; j < size(); ++j)
-    sum += boundary_.surface_length[j] *
-           (boundary_.convection_h[j] * (boundary_.convection_t_inf[j] - temperature[j]) + boundary_.flux[j]);
+  for (int j = 0; j < size(); ++j) {
+    if (area[j] <= 0.0) continue;
+    const SurfaceExchange<D>* applies = nullptr;
+    for (const auto& c : exchange_) {
+      bool inside = true;
+      for (int d = 0; d < D; ++d) inside &= x[j][d] >= c.box_min[d] && x[j][d] <= c.box_max[d];
+      if (inside) applies = &c;
+    }
+    if (!applies) continue;
+    sum += area[j] * (applies->convection ? applies->h * (applies->t_inf - temperature[j]) : applies->flux);
+  }
   return sum;
 }
 

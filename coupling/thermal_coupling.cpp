@@ -93,6 +93,17 @@ void ThermalCoupling<D>::heat_adiabatically(MechanicsState<D>& s) {
     source[j] = rate;
     t[j] = system_->material_of(j).heated(t[j], dt * rate);
   }
+  // Health (serial, after the loop: nothing throws inside it): a temperature must be
+  // finite and inside the range where the linear c(T), k(T) laws stay positive.
+  for (int j = 0; j < n; ++j)
+    if (!std::isfinite(t[j]) || !system_->material_of(j).valid_at(t[j])) {
+      const auto& id = p.template get<Field::ParticleId>();
+      std::ostringstream msg;
+      msg << "unstable at step " << s.step << ", t = " << s.time << " s: temperature " << t[j] << " K at particle id "
+          << id[j] << " (body '" << s.bodies[body[j]].name
+          << "') is non-finite or outside the range where c(T) and k(T) stay positive";
+      throw InstabilityError(msg.str(), s.step, s.time, id[j]);
+    }
 }
 
 template <int D>
@@ -135,7 +146,16 @@ void ThermalCoupling<D>::conduct_to(double t_end) {
     integrator_->restart(last_conduction_, work_.data());
   }
   const double before = system_->heat_content(work_.data());
-  integrator_->advance_to(t_end, work_.data());
+  try {
+    integrator_->advance_to(t_end, work_.data());
+  } catch (const std::logic_error&) {
+    throw;  // a programming error (stale pattern), not the physics
+  } catch (const std::exception& e) {
+    std::ostringstream msg;
+    msg << "unstable heat conduction at step " << state_.step << ", t = " << last_conduction_ << " -> " << t_end
+        << " s: " << e.what();
+    throw InstabilityError(msg.str(), state_.step, t_end, -1);
+  }
   for (int j = 0; j < n; ++j)
     if (!std::isfinite(work_[j])) {
       const auto& id = p.template get<Field::ParticleId>();
@@ -212,6 +232,8 @@ std::string ThermalCoupling<D>::solver_name() const {
 
 template <int D>
 double ThermalCoupling<D>::boundary_power() const {
+  // No surface exchange is applied while conduction is skipped (adiabatic).
+  if (!options_.conduction) return 0.0;
   return system_->boundary_power(state_.particles.template get<Field::Temperature>().data());
 }
 

@@ -281,11 +281,13 @@ void read_strength(Reader& r, Material& m, bool mechanics, bool coupled) {
   (void)coupled;
 }
 
-Material read_material(Reader& r, Physics physics, ThermalMaterial& thermal) {
+Material read_material(Reader& r, Physics physics, bool conducts, ThermalMaterial& thermal) {
   Material m;
   const bool coupled = physics == Physics::ThermoMechanical;
   const bool mechanics = physics == Physics::Mechanics || coupled;
   const bool heat = physics == Physics::Thermal || coupled;
+  // A coupled scene with coupling.conduction = "off" stores heat but never conducts it.
+  const bool conduction = physics == Physics::Thermal || (coupled && conducts);
   m.name = r.string("name", std::nullopt);
   m.density = r.number("density", std::nullopt, "kg/m^3");
   if (!(m.density > 0.0)) r.fail("density", Reader::num(m.density), "expected density > 0 (kg/m^3)");
@@ -298,6 +300,8 @@ Material read_material(Reader& r, Physics physics, ThermalMaterial& thermal) {
                 "by this scene: plastic heating and thermal expansion need scene.physics = \"thermomechanical\"");
   refuse_unless(r, heat, {"conductivity", "specific_heat", "conductivity_slope", "specific_heat_slope"},
                 "by a mechanics scene (isothermal: set scene.physics = \"thermomechanical\" to conduct heat)");
+  refuse_unless(r, conduction || !heat, {"conductivity", "conductivity_slope"},
+                "with coupling.conduction = \"off\" (adiabatic: heat is stored, never conducted)");
   // Mechanical constants are required only by scenes that run mechanics.
   const std::optional<double> mech_default = mechanics ? std::nullopt : std::optional<double>(0.0);
   m.youngs_modulus = r.number("youngs_modulus", mech_default, "Pa");
@@ -326,9 +330,9 @@ Material read_material(Reader& r, Physics physics, ThermalMaterial& thermal) {
     }
   }
   const std::optional<double> heat_default = heat ? std::nullopt : std::optional<double>(0.0);
-  thermal.conductivity = r.number("conductivity", heat_default, "W/m/K");
+  thermal.conductivity = r.number("conductivity", conduction ? heat_default : std::optional<double>(0.0), "W/m/K");
   thermal.specific_heat = r.number("specific_heat", heat_default, "J/kg/K");
-  if (heat && !(thermal.conductivity > 0.0))
+  if (conduction && !(thermal.conductivity > 0.0))
     r.fail("conductivity", Reader::num(thermal.conductivity), "expected k > 0 (W/m/K)");
   if (heat && !(thermal.specific_heat > 0.0))
     r.fail("specific_heat", Reader::num(thermal.specific_heat), "expected c > 0 (J/kg/K)");
@@ -337,6 +341,20 @@ Material read_material(Reader& r, Physics physics, ThermalMaterial& thermal) {
   thermal.dependence.specific_heat_slope =
       r.in_range("specific_heat_slope", 0.0, -0.01, 0.01, "1/K: c = c0 (1 + slope (T - T_ref))");
   thermal.dependence.reference_temperature = m.reference_temperature;
+  // A falling c(T) or k(T) must stay positive up to the melting point, where one is given.
+  const double melt = m.melting_point();
+  for (const auto& [key, slope] :
+       {std::pair<const char*, double>{"specific_heat_slope", thermal.dependence.specific_heat_slope},
+        {"conductivity_slope", thermal.dependence.conductivity_slope}})
+    if (melt > 0.0 && slope < 0.0 && 1.0 + slope * (melt - m.reference_temperature) <= 0.01)
+      r.fail(key, Reader::num(slope),
+             "the linear law reaches zero at T = " + Reader::num(m.reference_temperature - 1.0 / slope) +
+                 " K, below the melting point " + Reader::num(melt) + " K");
+  // Isothermal mechanics: the reference temperature matters only to a T-dependent strength.
+  if (physics == Physics::Mechanics && m.strength == StrengthModel::Bilinear && m.thermal_softening == 0.0 &&
+      m.melt_temperature == 0.0 && r.has("reference_temperature"))
+    r.fail("reference_temperature", "",
+           "not used by an isothermal mechanics scene whose strength does not depend on temperature; remove the key");
   r.finish();
   return m;
 }
@@ -380,6 +398,12 @@ void read_coupling(Reader& root, Scene& sc) {
     sc.end_time = cs.phases.back().end_time;
   }
   if (coupled && cs.phases.empty()) cs.phases.push_back(PhaseSpec{"impact", sc.end_time, true, 0.0, 0.0, 0});
+  if (cs.conduction == ConductionMode::Off)
+    for (std::size_t i = 0; i < cs.phases.size(); ++i)
+      if (!cs.phases[i].mechanics)
+        throw ConfigError("phase." + std::to_string(i) + ".mechanics", "false",
+                          "a cooling phase conducts heat: it needs coupling.conduction = \"auto\" or \"on\"", sc.file,
+                          cs.phases[i].line);
 }
 
 Scene read_scene(const toml::table& doc, Source& src) {
@@ -450,11 +474,12 @@ Scene read_scene(const toml::table& doc, Source& src) {
   mech.finish();
 
   std::map<std::string, int> material_index;
+  read_coupling(root, sc);  // before the materials: whether the scene conducts decides their keys
   auto mats = root.tables("material");
   if (mats.empty()) root.fail("material", "", "at least one [[material]] is required");
   for (auto& m : mats) {
     ThermalMaterial tm;
-    sc.materials.push_back(read_material(m, sc.physics, tm));
+    sc.materials.push_back(read_material(m, sc.physics, sc.coupling.conduction != ConductionMode::Off, tm));
     sc.thermal_materials.push_back(tm);
     if (material_index.count(sc.materials.back().name))
       m.fail("name", sc.materials.back().name, "duplicate material name");
@@ -638,6 +663,11 @@ Scene read_scene(const toml::table& doc, Source& src) {
     root.fail(
         sc.thermal_bcs.empty() ? "initial_temperature" : "thermal_bc", "",
         "thermal keys need scene.physics = \"thermal\" or \"thermomechanical\" (a mechanics scene is isothermal)");
+  if (sc.physics == Physics::ThermoMechanical && sc.coupling.conduction == ConductionMode::Off &&
+      !sc.thermal_bcs.empty())
+    throw ConfigError("thermal_bc", "",
+                      "not used with coupling.conduction = \"off\" (adiabatic: no surface exchange); remove it",
+                      src.file, sc.thermal_bcs.front().line);
   if (sc.physics == Physics::ThermoMechanical)
     for (const auto& bc : sc.thermal_bcs)
       if (bc.kind != ThermalBcSpec::Kind::Convection && bc.kind != ThermalBcSpec::Kind::Flux)
@@ -645,14 +675,14 @@ Scene read_scene(const toml::table& doc, Source& src) {
                           "a thermomechanical scene takes convection and flux conditions on its free surface (the "
                           "rigid walls are insulated); mirror walls and fixed boxes are for thermal scenes",
                           src.file, bc.line);
-  read_coupling(root, sc);
 
   Reader out = root.table("output");
   sc.output.interval = out.non_negative("interval", 0.0, "s, 0 = end_time/20");
   sc.output.history_interval = out.non_negative("history_interval", 0.0, "s, 0 = every 10 steps");
   sc.output.vtk = out.boolean("vtk", true);
   out.finish();
-  if (sc.output.interval == 0.0) sc.output.interval = sc.end_time / 20.0;
+  // 0 with [[phase]] blocks: each phase takes 1/20 of its own length (runner).
+  if (sc.output.interval == 0.0 && !root.has("phase")) sc.output.interval = sc.end_time / 20.0;
 
   root.finish();
   return sc;

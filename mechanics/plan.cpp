@@ -191,7 +191,8 @@ EnergyReport energy_report(const MechanicsState<D>& s) {
   }
   r.wall_work = s.energy.wall_work;
   r.heat_exchanged = s.energy.heat_exchanged;
-  r.total = r.kinetic + r.internal - r.wall_work - r.heat_exchanged;
+  r.frozen_kinetic = s.energy.frozen_kinetic;
+  r.total = r.kinetic + r.internal - r.wall_work - r.heat_exchanged + r.frozen_kinetic;
   const double scale = std::abs(s.energy.initial_total) > 0.0 ? std::abs(s.energy.initial_total) : 1.0;
   r.drift = (r.total - s.energy.initial_total) / scale;
   return r;

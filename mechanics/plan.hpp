@@ -34,7 +34,8 @@ void initialise_mechanics(MechanicsState<D>& s);
 
 /// Kinetic, internal, plastic and viscous energies and the balance, J (per depth in 2D).
 struct EnergyReport {
-  double kinetic = 0, internal = 0, plastic = 0, viscous = 0, wall_work = 0, heat_exchanged = 0, total = 0, drift = 0;
+  double kinetic = 0, internal = 0, plastic = 0, viscous = 0, wall_work = 0, heat_exchanged = 0, frozen_kinetic = 0,
+         total = 0, drift = 0;
 };
 template <int D>
 EnergyReport energy_report(const MechanicsState<D>& s);

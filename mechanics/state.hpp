@@ -28,6 +28,7 @@ struct EnergyAccounts {
   double wall_work = 0.0;       ///< work done by walls on the material
   double initial_total = 0.0;   ///< kinetic + internal at t = 0
   double heat_exchanged = 0.0;  ///< heat that entered through thermal boundaries (coupled runs; < 0: lost)
+  double frozen_kinetic = 0.0;  ///< kinetic energy taken out when a cooling phase froze the particles
 };
 
 template <int D>

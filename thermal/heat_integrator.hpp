@@ -81,7 +81,13 @@ class ExplicitHeatIntegrator final : public HeatIntegrator {
  public:
   ExplicitHeatIntegrator(HeatSystem& system, const HeatSolverOptions& options, double t0);
   void advance_to(double t_out, double* temperature) override;
-  void restart(double t, const double*) override { t_ = t; }
+  /// Counters restart with the state, as CVODE's do after CVodeReInit.
+  void restart(double t, const double*) override {
+    t_ = t;
+    const long re = stats_.reinitialisations + 1;
+    stats_ = HeatSolverStats{};
+    stats_.reinitialisations = re;
+  }
   HeatSolverStats stats() const override { return stats_; }
   std::string name() const override { return "explicit (forward Euler at its stability limit)"; }
 

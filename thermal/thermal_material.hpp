@@ -24,6 +24,12 @@ struct ThermalMaterial {
     return specific_heat *
            std::max(1e-6, 1.0 + dependence.specific_heat_slope * (t - dependence.reference_temperature));
   }
+  /// True where both linear laws stay clearly positive (factor > 1%): outside it
+  /// c(T) or k(T) is not a material property any more, and a run must stop.
+  bool valid_at(double t) const {
+    const double u = t - dependence.reference_temperature;
+    return 1.0 + dependence.specific_heat_slope * u > 0.01 && 1.0 + dependence.conductivity_slope * u > 0.01;
+  }
   /// H(T) = c0 [u + slope u^2 / 2], u = T - T_ref, J/kg.
   double enthalpy(double t) const {
     const double u = t - dependence.reference_temperature;
@@ -37,7 +43,7 @@ struct ThermalMaterial {
     if (s == 0.0) return t + q / specific_heat;
     const double target = (enthalpy(t) + q) / specific_heat;  // u' + s/2 u'^2 = target
     const double disc = 1.0 + 2.0 * s * target;
-    if (disc <= 0.0) return t + q / specific_heat_at(t);  // outside the law's range: linearise
+    if (disc <= 0.0) return std::nan("");  // beyond the maximum of H: c(T) reached 0 (health check reports it)
     return dependence.reference_temperature + 2.0 * target / (1.0 + std::sqrt(disc));
   }
 };

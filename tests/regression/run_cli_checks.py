@@ -8,6 +8,7 @@
    observables in tests/data/bar_wall_r05_10us.json (regenerate with
    tests/data/regenerate.sh after an intended change) and conserves energy.
 """
+import csv
 import json
 import os
 import subprocess
@@ -133,22 +134,46 @@ with tempfile.TemporaryDirectory() as tmp:
     r = run(["run", bad, "--out", os.path.join(tmp, "bad3"), "-q"])
     check(r.returncode == 2 and "taylor_quinney" in r.stderr and "thermomechanical" in r.stderr,
           "taylor_quinney in a mechanics scene exits 2: " + r.stderr.strip()[:160])
-    # a short coupled run: exit 0, temperatures and the heat ledger in the outputs
+    # a short coupled run: exit 0, temperatures and the heat ledger in the outputs.
+    # A fine cooling output interval must not send the clock back (a review found it).
     out = os.path.join(tmp, "coupled")
     r = run(["run", os.path.join(cases, "impact_then_cooling.toml"), "--out", out, "-q",
-             "--set", "sph.resolution=0.5", "--set", "phase.1.end_time=0.05", "--set", "phase.1.output_interval=0.025"])
+             "--set", "sph.resolution=0.5", "--set", "phase.1.end_time=0.05", "--set", "phase.1.output_interval=1e-3"])
     check(r.returncode == 0, "impact_then_cooling (short) exits 0 (got %d): %s" % (r.returncode, r.stderr[-300:]))
     if r.returncode == 0:
         s = json.load(open(os.path.join(out, "summary.json")))
         th = s["thermal"]
         check(th["max_temperature_K"] > 450.0, "the impact heats the face (max T %.1f K)" % th["max_temperature_K"])
-        check(abs(th["thermal_energy_J_per_m"] - (th["plastic_heat_J_per_m"] + th["viscous_heat_J_per_m"]
-                                                  + th["surface_heat_J_per_m"])) < 1e-4 * th["thermal_energy_J_per_m"],
-              "thermal energy = plastic + viscous heat + surface heat")
         check(th["surface_heat_J_per_m"] < 0.0, "convection removes heat during cooling")
         check([p["mechanics"] for p in s["phases"]] == [True, False], "impact phase then cooling phase")
-        hist = open(os.path.join(out, "history.csv")).readline()
-        check("max_temperature" in hist and "centre_temperature" in hist, "history.csv has temperatures")
+        check(abs(s["energy_J_per_m"]["relative_drift"]) < 0.005,
+              "energy ledger closed across the switch (frozen kinetic %.1f J/m booked; drift %.2e)"
+              % (s["energy_J_per_m"]["frozen_kinetic"], s["energy_J_per_m"]["relative_drift"]))
+        with open(os.path.join(out, "history.csv")) as f:
+            head = f.readline()
+            times = [float(line.split(",")[0]) for line in f]
+        check("max_temperature" in head and "centre_temperature" in head, "history.csv has temperatures")
+        check(all(b > a for a, b in zip(times, times[1:])), "history times strictly increase across the phases")
+        pvd = open(os.path.join(out, "particles.pvd")).read()
+        switch = s["phases"][0]["end_s"]
+        check(("timestep=\"%.12g\"" % switch) in pvd, "a snapshot at the phase switch (t = %.6g s)" % switch)
+        # Independent of the ledger's own bookkeeping: the heat that left (enthalpy
+        # change of the integrated ODE) equals the integral of the surface power
+        # sum A h (T_inf - T) over the recorded rows (trapezoid; 3%: rows are 10 per
+        # decade in the cooling phase).
+        rows = list(csv.DictReader(open(os.path.join(out, "energy.csv"))))
+        integral = sum(0.5 * (float(a["surface_power"]) + float(b["surface_power"])) * (float(b["time"]) - float(a["time"]))
+                       for a, b in zip(rows, rows[1:]))
+        lost = float(rows[-1]["surface_heat"])
+        check(abs(integral - lost) < 0.03 * abs(lost),
+              "surface heat %.4g J/m = integral of the surface power %.4g J/m" % (lost, integral))
+    # conduction off cannot cool; a c(T) that vanishes below the melting point is refused
+    r = run(["run", os.path.join(cases, "impact_then_cooling.toml"), "--out", os.path.join(tmp, "off"), "-q",
+             "--set", "coupling.conduction=\"off\""])
+    check(r.returncode == 2 and "cooling phase" in r.stderr, "conduction off with a cooling phase exits 2: " + r.stderr.strip()[:160])
+    r = run(["run", os.path.join(cases, "bar_wall_thermal.toml"), "--out", os.path.join(tmp, "slope"), "-q",
+             "--set", "material.0.specific_heat_slope=-0.004"])
+    check(r.returncode == 2 and "specific_heat_slope" in r.stderr, "c(T) vanishing below the solidus exits 2: " + r.stderr.strip()[:160])
 
 print("%d failure(s)" % len(failures))
 sys.exit(1 if failures else 0)

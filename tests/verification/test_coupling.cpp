@@ -18,12 +18,16 @@ namespace {
 
 // The seed's case-3.2 aluminium with thermal data; `extra` keys are appended to
 // the material (e.g. expansion), `scene_extra` to the file.
+// `adiabatic`: coupling.conduction = "off" (then no conductivity is given: it
+// would be refused as unused).
 std::string coupled_bar(double speed, const std::string& material_extra = "", const std::string& scene_extra = "",
-                        int nx = 50, int ny = 10) {
-  return R"([scene]
+                        bool adiabatic = false) {
+  const int nx = 50, ny = 10;
+  return std::string(R"([scene]
 physics = "thermomechanical"
 end_time = 1e-5
-[thermal]
+)") + (adiabatic ? "[coupling]\nconduction = \"off\"\n" : "") +
+         R"([thermal]
 solver = "cvode_pcg"
 relative_tolerance = 1e-8
 absolute_tolerance = 1e-8
@@ -34,10 +38,10 @@ youngs_modulus = 68.9e9
 poisson_ratio = 0.33
 yield_stress = 0.117e9
 tangent_modulus = 0.0068e9
-conductivity = 167.0
 specific_heat = 896.0
 taylor_quinney = 0.9
-)" + material_extra +
+)" + (adiabatic ? "" : "conductivity = 167.0\n") +
+         material_extra +
          R"(
 [[body]]
 name = "bar"
@@ -77,7 +81,7 @@ TEST(Coupling, MechanicsSceneBuildsNoThermalObject) {
 }
 
 TEST(Coupling, AdiabaticHeatingEqualsTaylorQuinneyWorkPlusViscousHeatPerParticle) {
-  CoupledSimulation sim(coupled_bar(-100.0), {"coupling.conduction=\"off\""});
+  CoupledSimulation sim(coupled_bar(-100.0, "", "", true));
   ASSERT_FALSE(sim.coupling->conducting());
   sim.run_until(5e-6);
   const auto& p = sim.state.particles;
@@ -98,7 +102,7 @@ TEST(Coupling, AdiabaticHeatingEqualsTaylorQuinneyWorkPlusViscousHeatPerParticle
 TEST(Coupling, AdiabaticHeatingIsExactInTheEnthalpyWithTemperatureDependentHeatCapacity) {
   // c(T) = c0 (1 + s (T - T_ref)), s = 2e-3 1/K: the step adds q to the enthalpy
   // H(T) = c0 (u + s u^2 / 2) exactly, so H(T) - H(T0) = beta W_p + W_visc per particle.
-  CoupledSimulation sim(coupled_bar(-100.0, "specific_heat_slope = 2e-3"), {"coupling.conduction=\"off\""});
+  CoupledSimulation sim(coupled_bar(-100.0, "specific_heat_slope = 2e-3", "", true));
   sim.run_until(5e-6);
   const auto& p = sim.state.particles;
   const auto& t = p.get<Field::Temperature>();
@@ -178,7 +182,6 @@ density = 2700.0
 youngs_modulus = 68.9e9
 poisson_ratio = 0.33
 yield_stress = 1e12
-conductivity = 167.0
 specific_heat = 896.0
 expansion_coefficient = 23.6e-6
 [[body]]
@@ -250,7 +253,6 @@ density = 2700.0
 youngs_modulus = 68.9e9
 poisson_ratio = 0.33
 yield_stress = 1e12
-conductivity = 167.0
 specific_heat = 896.0
 expansion_coefficient = 23.6e-6
 [[body]]
@@ -385,6 +387,51 @@ t_inf = 300.0
               worst);
   EXPECT_LT(worst, 0.002);
   EXPECT_LT(sim.coupling->ledger().surface_heat, 0.0);
+}
+
+TEST(Coupling, LumpedCoolingOfAWellConductingBlockFollowsTheExponential) {
+  // Biot number h L / k = 1000 x 0.005 / 1e5 = 5e-5: the block stays uniform and
+  // cools as T - T_inf = (T0 - T_inf) exp(-h P t / (rho c A)) with the true perimeter
+  // P = 0.03 m and area A = 5e-5 m^2 (per unit depth): an analytic check of the
+  // surface area the SPH surface carries, independent of the code's own areas.
+  const std::string scene = R"([scene]
+physics = "thermomechanical"
+end_time = 1.0
+[thermal]
+relative_tolerance = 1e-8
+absolute_tolerance = 1e-8
+[[material]]
+name = "al"
+density = 2700.0
+youngs_modulus = 68.9e9
+poisson_ratio = 0.33
+yield_stress = 1e12
+conductivity = 1.0e5
+specific_heat = 896.0
+[[body]]
+name = "block"
+material = "al"
+min = [0.0, 0.0]
+size = [0.01, 0.005]
+cells = [40, 20]
+temperature = 500.0
+[[thermal_bc]]
+kind = "convection"
+h = 1000.0
+t_inf = 300.0
+)";
+  CoupledSimulation sim(scene);
+  sim.coupling->conduct_to(1.0);
+  const auto& t = sim.state.particles.get<Field::Temperature>();
+  double mean = 0.0;
+  for (int j = 0; j < sim.state.particles.real_count(); ++j) mean += t[j] / sim.state.particles.real_count();
+  const double rate = 1000.0 * 0.03 / (2700.0 * 896.0 * 5e-5);
+  const double exact = 300.0 + 200.0 * std::exp(-rate * 1.0);
+  std::printf("lumped cooling: mean T %.4f K, exact %.4f K (excess %+.2f%%)\n", mean, exact,
+              100.0 * ((mean - 300.0) / (exact - 300.0) - 1.0));
+  // 1% of the excess: the SPH surface is 2.7% short of the perimeter (test above),
+  // i.e. 0.7% on the excess after rate x t = 0.25.
+  EXPECT_NEAR(mean - 300.0, exact - 300.0, 0.01 * (exact - 300.0));
 }
 
 TEST(Coupling, KluRefusesAPatternChangedWithoutRestart) {
