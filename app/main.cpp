@@ -2,7 +2,9 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdlib>
+#include <thread>
 #include <iostream>
 
 #include "app/runner.hpp"
@@ -36,7 +38,11 @@ int main(int argc, char** argv) {
                   "override a scene key, e.g. --set scene.end_time=1e-5 --set sph.kernel=wendland_c2")
       ->take_all()
       ->allow_extra_args(false);
-  run->add_option("--threads,-j", opt.threads, "OpenMP threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  // A small multiple of the cores: more threads than that only oversubscribe, and
+  // very large counts crash inside the OpenMP runtime.
+  const int max_threads = 4 * std::max(1u, std::thread::hardware_concurrency());
+  run->add_option("--threads,-j", opt.threads, "OpenMP threads (default: all cores; at most 4 x the cores)")
+      ->check(CLI::Range(0, max_threads));
   run->add_flag("--quiet,-q", opt.quiet, "no plan, no progress line");
   try {
     app.parse(argc, argv);

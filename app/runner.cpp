@@ -160,6 +160,7 @@ int run_scene(const RunOptions& opt) {
     std::cerr << "error: cannot create output folder " << opt.out_dir << ": " << ec.message() << "\n";
     return 1;
   }
+  claim_run_outputs(opt.out_dir);
   if (!opt.quiet) {
     std::cout << "thermosph " << THERMOSPH_VERSION << ": scene '" << scene.name << "' (" << scene.file << "), "
               << state.particles.real_count() << " particles, plane strain, "
@@ -505,8 +506,8 @@ int run_scene(const RunOptions& opt) {
     if (coupled)
       std::cout << "hottest: " << hottest.temperature << " K at t = " << hottest.time << " s (particle id "
                 << hottest.id << ")\n";
-    std::cout << "ParaView: open " << fs::absolute(vtk.pvd_path()).string() << "\n"
-              << "tables:   " << fs::absolute(opt.out_dir).string() << "/{history,energy}.csv, summary.json\n";
+    if (scene.output.vtk) std::cout << "ParaView: open " << fs::absolute(vtk.pvd_path()).string() << "\n";
+    std::cout << "tables:   " << fs::absolute(opt.out_dir).string() << "/{history,energy}.csv, summary.json\n";
   }
   return exit_code;
 }

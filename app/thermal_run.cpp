@@ -146,6 +146,7 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
     std::cerr << "error: cannot create output folder " << opt.out_dir << ": " << ec.message() << "\n";
     return 1;
   }
+  claim_run_outputs(opt.out_dir);
   const int n = problem.size();
   const double spectral = problem.op().spectral_bound();
   const double explicit_dt = spectral > 0 ? 2.0 / spectral : 0.0;
@@ -279,7 +280,8 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
   s["heat_content_J_per_m"] = {{"initial", heat0}, {"final", problem.heat_content(temperature.data())}};
   write_file_atomic(opt.out_dir + "/summary.json", s.dump(2) + "\n");
   if (!opt.quiet && code == 0)
-    std::cout << "done: " << wall << " s wall\nParaView: open " << std::filesystem::absolute(vtk.pvd_path()).string()
+    std::cout << "done: " << wall << " s wall\n"
+              << (scene.output.vtk ? "ParaView: open " + std::filesystem::absolute(vtk.pvd_path()).string() : std::string())
               << "\n";
   return code;
 }

@@ -1,5 +1,7 @@
 #include "io/atomic_file.hpp"
 
+#include <filesystem>
+
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -23,6 +25,12 @@ void write_file_atomic(const std::string& path, const std::string& content) {
     if (!out) throw std::runtime_error("write to " + tmp + " failed");
   }
   commit_file(tmp, path);
+}
+
+void claim_run_outputs(const std::string& dir) {
+  std::error_code ec;
+  for (const char* name : {"summary.json", "history.csv", "energy.csv", "history.png", "energy.png", "temperature.png"})
+    for (const std::string suffix : {"", ".tmp"}) std::filesystem::remove(dir + "/" + name + suffix, ec);
 }
 
 }  // namespace thermosph

@@ -1,6 +1,7 @@
 #include "io/scene_builder.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <sstream>
 
@@ -27,8 +28,9 @@ void build_mechanics_state(const Scene& scene, MechanicsState<2>& s) {
     s.particles.allocate(Field::Temperature);
     s.particles.allocate(Field::FlowStress);
   }
-  int total = 0;
-  for (const auto& b : scene.bodies) total += b.cells[0] * b.cells[1];
+  std::int64_t count = 0;  // the parser refused more than 2e9
+  for (const auto& b : scene.bodies) count += static_cast<std::int64_t>(b.cells[0]) * b.cells[1];
+  const int total = static_cast<int>(count);
   s.particles.resize(total, 0);
   auto& p = s.particles;
   auto& x = p.get<Field::Position>();
@@ -96,6 +98,9 @@ std::vector<int> locate_probes(const Scene& scene, const MechanicsState<2>& s) {
         best_d = (x[j] - target).norm();
         best = j;
       }
+    if (best < 0)
+      throw ConfigError("probe.position", "", "no particle of body '" + s.bodies[probe.body].name + "' to track",
+                        scene.file, probe.line);
     ids.push_back(id[best]);
   }
   return ids;

@@ -3,7 +3,10 @@
 // value and the accepted range.
 #include <toml++/toml.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <map>
 #include <set>
@@ -34,6 +37,26 @@ std::string to_text(const toml::node& n) {
   else if (n.is_table())
     s << "{...}";
   return s.str();
+}
+
+/// True if `s` is well-formed UTF-8 (no overlong forms, no surrogates, <= U+10FFFF).
+bool valid_utf8(const std::string& s) {
+  const auto* p = reinterpret_cast<const unsigned char*>(s.data());
+  const std::size_t n = s.size();
+  for (std::size_t i = 0; i < n;) {
+    const unsigned char c = p[i];
+    int len = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 0;
+    if (len == 0 || i + len > n) return false;
+    std::uint32_t cp = len == 1 ? c : len == 2 ? (c & 0x1F) : len == 3 ? (c & 0x0F) : (c & 0x07);
+    for (int k = 1; k < len; ++k) {
+      if ((p[i + k] >> 6) != 0x2) return false;
+      cp = (cp << 6) | (p[i + k] & 0x3F);
+    }
+    static constexpr std::uint32_t min_of[5] = {0, 0, 0x80, 0x800, 0x10000};
+    if (cp < min_of[len] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return false;
+    i += len;
+  }
+  return true;
 }
 
 /// Reads one TOML table, remembering which keys were consumed.
@@ -115,7 +138,9 @@ class Reader {
       fail(key, "", "is required: a string");
     }
     if (!n->is_string()) fail(key, to_text(*n), "wrong type: expected a string");
-    return *n->value<std::string>();
+    std::string v = *n->value<std::string>();
+    if (!valid_utf8(v)) fail(key, "", "expected a valid UTF-8 string (it reaches summary.json and the VTK files)");
+    return v;
   }
   template <class E>
   E choice(std::string_view key, E fallback, const std::vector<std::pair<std::string, E>>& options) {
@@ -142,7 +167,10 @@ class Reader {
     const toml::array* a = n->as_array();
     if (!a || a->size() != 2 || !(*a)[0].is_number() || !(*a)[1].is_number())
       fail(key, to_text(*n), "wrong type: expected an array of 2 numbers (" + unit + ")");
-    return {*(*a)[0].value<double>(), *(*a)[1].value<double>()};
+    const std::array<double, 2> v{*(*a)[0].value<double>(), *(*a)[1].value<double>()};
+    if (!std::isfinite(v[0]) || !std::isfinite(v[1]))
+      fail(key, "[" + num(v[0]) + ", " + num(v[1]) + "]", "expected two finite numbers (" + unit + ")");
+    return v;
   }
 
   /// Sub-table (optional): an empty reader if absent.
@@ -387,6 +415,8 @@ void read_coupling(Reader& root, Scene& sc) {
     if (!ph.mechanics && p.has("kinetic_fraction"))
       p.fail("kinetic_fraction", "", "only a mechanics phase can end on its kinetic energy");
     ph.output_interval = p.non_negative("output_interval", 0.0, "s, 0 = output.interval");
+    if (ph.output_interval > 0.0 && (ph.end_time - previous) / ph.output_interval > 1e5)
+      p.fail("output_interval", Reader::num(ph.output_interval), "gives more than 1e5 snapshots in this phase");
     p.finish();
     previous = ph.end_time;
     cs.phases.push_back(ph);
@@ -507,6 +537,9 @@ Scene read_scene(const toml::table& doc, Source& src) {
     spec.min = b.pair("min", std::nullopt, "m");
     spec.size = b.pair("size", std::nullopt, "m");
     if (!(spec.size[0] > 0 && spec.size[1] > 0)) b.fail("size", "", "expected both extents > 0 (m)");
+    for (int d = 0; d < 2; ++d)
+      if (!(std::abs(spec.min[d]) < 1e6 && spec.size[d] < 1e6))
+        b.fail(std::abs(spec.min[d]) < 1e6 ? "size" : "min", "", "expected a body within 1e6 m of the origin");
     {
       const auto cells = b.pair("cells", std::nullopt, "particles per axis");
       for (double c : cells)
@@ -517,8 +550,15 @@ Scene read_scene(const toml::table& doc, Source& src) {
                     static_cast<int>(std::lround(cells[1] * sc.resolution))};
       if (spec.cells[0] < 1 || spec.cells[1] < 1)
         b.fail("cells", "", "sph.resolution leaves zero particles on an axis");
+      for (int d = 0; d < 2; ++d)
+        if (!(spec.size[d] / spec.cells[d] >= 1e-9))
+          b.fail("size", Reader::num(spec.size[d]),
+                 "gives a particle spacing of " + Reader::num(spec.size[d] / spec.cells[d]) +
+                     " m; expected >= 1e-9 m (a continuum, not atoms)");
     }
     spec.velocity = b.pair("velocity", std::array<double, 2>{0.0, 0.0}, "m/s");
+    if (!(std::hypot(spec.velocity[0], spec.velocity[1]) <= 1e5))
+      b.fail("velocity", "", "expected a speed <= 1e5 m/s");
     if (!temperature_matters && b.has("temperature"))
       b.fail("temperature", "",
              "not used: this isothermal mechanics scene has no temperature-dependent strength (set scene.physics = "
@@ -528,6 +568,23 @@ Scene read_scene(const toml::table& doc, Source& src) {
     body_index[spec.name] = static_cast<int>(sc.bodies.size());
     b.finish();
     sc.bodies.push_back(spec);
+  }
+  // Particle count in 64 bits, and the memory it needs against this machine's.
+  {
+    std::int64_t total = 0;
+    for (const auto& b : sc.bodies) total += static_cast<std::int64_t>(b.cells[0]) * b.cells[1];
+    // ~2 KB per particle: fields (~0.6 KB), ~26 neighbour entries with kernel values
+    // and gradients (~0.9 KB), the conduction matrix row and solver vectors (~0.5 KB).
+    constexpr double bytes_per_particle = 2048.0;
+    const double need = static_cast<double>(total) * bytes_per_particle;
+    const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+    const double have = pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0.0;
+    if (total > 2'000'000'000 || (have > 0.0 && need > 0.8 * have)) {
+      std::ostringstream why;
+      why << total << " particles in all need about " << need / 1e9 << " GB (2 KB each); this machine has "
+          << have / 1e9 << " GB (limit 80%, and at most 2e9 particles)";
+      throw ConfigError("body.cells", "", why.str(), src.file, sc.bodies.back().line);
+    }
   }
   // Overlapping bodies: rectangles whose interiors intersect.
   for (std::size_t i = 0; i < sc.bodies.size(); ++i)
@@ -580,6 +637,9 @@ Scene read_scene(const toml::table& doc, Source& src) {
     ProbeSpec probe;
     probe.line = p.line();
     probe.name = p.string("name", std::nullopt);
+    if (probe.name.empty() || probe.name.find_first_of(",\"\n\r\t ") != std::string::npos)
+      p.fail("name", '"' + probe.name + '"',
+             "expected a non-empty name without commas, quotes or white space (it heads CSV columns)");
     const std::string body = p.string("body", std::nullopt);
     if (!body_index.count(body)) p.fail("body", '"' + body + '"', "no such body");
     probe.body = body_index[body];
@@ -681,6 +741,15 @@ Scene read_scene(const toml::table& doc, Source& src) {
   sc.output.history_interval = out.non_negative("history_interval", 0.0, "s, 0 = every 10 steps");
   sc.output.vtk = out.boolean("vtk", true);
   out.finish();
+  // Output times must advance: at most 1e7 history rows and 1e5 snapshots per run
+  // (so that t + interval > t in floating point, and the output stays readable).
+  if (!(sc.end_time >= 1e-12)) scene.fail("end_time", Reader::num(sc.end_time), "expected end_time >= 1e-12 s");
+  if (sc.output.history_interval > 0.0 && sc.end_time / sc.output.history_interval > 1e7)
+    out.fail("history_interval", Reader::num(sc.output.history_interval),
+             "gives more than 1e7 rows over end_time = " + Reader::num(sc.end_time) + " s; expected >= end_time/1e7");
+  if (sc.output.interval > 0.0 && sc.end_time / sc.output.interval > 1e5)
+    out.fail("interval", Reader::num(sc.output.interval),
+             "gives more than 1e5 snapshots over end_time = " + Reader::num(sc.end_time) + " s; expected >= end_time/1e5");
   // 0 with [[phase]] blocks: each phase takes 1/20 of its own length (runner).
   if (sc.output.interval == 0.0 && !root.has("phase")) sc.output.interval = sc.end_time / 20.0;
 

@@ -36,6 +36,9 @@ VtkSeries::VtkSeries(std::string dir, std::string stem) : dir_(std::move(dir)), 
     const bool digits = rest.size() >= 9 && std::all_of(rest.begin(), rest.begin() + 5, ::isdigit);
     if (digits && (rest.substr(5) == ".vtu" || rest.substr(5) == ".vtu.tmp")) fs::remove(entry.path(), ec);
   }
+  // The old index goes with its snapshots (a rerun with output.vtk = false writes none).
+  fs::remove(pvd_, ec);
+  fs::remove(pvd_ + ".tmp", ec);
 }
 
 namespace {

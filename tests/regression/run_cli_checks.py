@@ -175,5 +175,45 @@ with tempfile.TemporaryDirectory() as tmp:
              "--set", "material.0.specific_heat_slope=-0.004"])
     check(r.returncode == 2 and "specific_heat_slope" in r.stderr, "c(T) vanishing below the solidus exits 2: " + r.stderr.strip()[:160])
 
+    # 7. hostile input (issue 7's audit): every case exits 2, names the key, makes no folder
+    hostile = [
+        (["scene.end_time=2e-6", "output.history_interval=1e-30"], "output.history_interval"),
+        (["output.interval=1e-30"], "output.interval"),
+        (["scene.end_time=5e-324", "output.interval=0"], "scene.end_time"),
+        (["wall.0.normal=[inf,0]"], "wall.0.normal"),
+        (["wall.0.point=[-inf,0]"], "wall.0.point"),
+        (["body.0.velocity=[nan,0]"], "body.0.velocity"),
+        (["body.0.velocity=[-1e300,0]"], "body.0.velocity"),
+        (["body.0.min=[nan,0]"], "body.0.min"),
+        (["body.0.size=[inf,1]"], "body.0.size"),
+        (["body.0.size=[1e-300,1e-300]"], "body.0.size"),
+        (["probe.0.position=[nan,0]"], "probe.0.position"),
+        (["body.0.cells=[46341,46341]"], "body.cells"),
+        (["body.0.cells=[100000,100000]"], "body.cells"),
+        (["scene.name=bad\udcff\udcfename"], "scene.name"),
+        (["probe.0.name=a,b"], "probe.0.name"),
+    ]
+    for sets, key in hostile:
+        out = os.path.join(tmp, "hostile")
+        args = ["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q"]
+        for x in sets:
+            args += ["--set", x]
+        try:
+            r = subprocess.run([exe] + args, capture_output=True, text=True, timeout=20, errors="replace")
+            ok = r.returncode == 2 and key in r.stderr and not os.path.exists(out)
+            check(ok, "--set %s exits 2 naming %s, no folder (got %d: %s)" % (" ".join(sets), key, r.returncode, r.stderr.strip()[:120]))
+        except subprocess.TimeoutExpired:
+            check(False, "--set %s returns (it hung)" % " ".join(sets))
+    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", os.path.join(tmp, "thr"), "--threads", "100000"])
+    check(r.returncode == 2 and "--threads" in r.stderr, "--threads 100000 exits 2 with a message")
+    # a rerun with output.vtk = false leaves no old series or index behind, nor an old summary
+    out = os.path.join(tmp, "rerun")
+    run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q", "--set", "scene.end_time=1e-6"])
+    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "--set", "scene.end_time=1e-6",
+             "--set", "output.vtk=false"])
+    files = os.listdir(out)
+    check(not any(f.startswith("particles") for f in files) and "ParaView" not in r.stdout,
+          "a rerun without VTK output leaves no old .vtu/.pvd and names none: " + " ".join(sorted(files)))
+
 print("%d failure(s)" % len(failures))
 sys.exit(1 if failures else 0)
