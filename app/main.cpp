@@ -4,8 +4,8 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdlib>
-#include <thread>
 #include <iostream>
+#include <thread>
 
 #include "app/runner.hpp"
 #include "thermosph_version.hpp"

@@ -1,9 +1,11 @@
 #pragma once
 // The fields every summary.json starts with, whatever the physics.
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "app/runner.hpp"
+#include "io/atomic_file.hpp"
 #include "io/scene.hpp"
 #include "thermosph_version.hpp"
 
@@ -20,6 +22,28 @@ inline nlohmann::json summary_header(const Scene& scene, const RunOptions& opt, 
   if (!message.empty()) s["message"] = message;
   s["model"] = model;
   return s;
+}
+
+/// Write summary.json; if that fails (a full disk), try a minimal one with the
+/// status and the reason, and say so. Returns false if even that failed.
+inline bool write_summary(const std::string& dir, const nlohmann::json& summary) {
+  try {
+    write_file_atomic(dir + "/summary.json", summary.dump(2) + "\n");
+    return true;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    try {
+      nlohmann::json minimal;
+      for (const char* key : {"thermosph_version", "scene", "status", "message"})
+        if (summary.contains(key)) minimal[key] = summary[key];
+      minimal["summary_error"] = e.what();
+      write_file_atomic(dir + "/summary.json", minimal.dump(2) + "\n");
+      std::cerr << "a minimal summary.json (status and reason) was written instead\n";
+    } catch (const std::exception& e2) {
+      std::cerr << "error: summary.json could not be written either: " << e2.what() << "\n";
+    }
+    return false;
+  }
 }
 
 }  // namespace thermosph

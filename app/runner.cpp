@@ -400,6 +400,17 @@ int run_scene(const RunOptions& opt) {
               << "the last good output is kept in " << opt.out_dir << " (" << vtk.snapshots() << " snapshots)\n";
     flush_tables();
     exit_code = 3;
+  } catch (const SolverError& e) {
+    progress.done();
+    status = "solver failed";
+    message = e.what();
+    std::cerr << "error: " << e.what() << "\n"
+              << "the last good output is kept in " << opt.out_dir << " (" << vtk.snapshots() << " snapshots)\n";
+    try {
+      flush_tables();
+    } catch (const std::exception&) {
+    }
+    exit_code = 4;
   } catch (const std::exception& e) {
     // Anything else (a VTK write that failed, a full disk, particles spread too far
     // for the neighbour grid): report it, keep what was written, exit 1.
@@ -499,7 +510,12 @@ int run_scene(const RunOptions& opt) {
                               {"symbolic_analyses", st.symbolic_analyses}};
     summary["mechanics_clock"] = {{"steps", state.step}, {"last_dt_s", state.dt}};
   }
-  write_file_atomic(opt.out_dir + "/summary.json", summary.dump(2) + "\n");
+  if (exit_code == 0 && status == "stopped at max_steps") {
+    exit_code = 5;
+    std::cerr << "error: stopped at scene.max_steps = " << scene.max_steps << " steps, t = " << state.time << " s of "
+              << scene.end_time << " s (not finished; the output so far is kept)\n";
+  }
+  if (!write_summary(opt.out_dir, summary) && exit_code == 0) exit_code = 1;
   if (!opt.quiet && exit_code == 0) {
     std::cout << "done: " << state.step << " steps, " << std::setprecision(4) << wall << " s wall, "
               << summary["particle_steps_per_second"].get<double>() << " particle-steps/s\n";

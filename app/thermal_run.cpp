@@ -227,18 +227,27 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
       integrator->advance_to(target, temperature.data());
       t = target;
       for (double v : temperature)
-        if (!std::isfinite(v)) throw std::runtime_error("non-finite temperature");
+        if (!std::isfinite(v))
+          throw InstabilityError("unstable at t = " + std::to_string(target) + " s: non-finite temperature", 0, target,
+                                 -1);
       record(t);
       snapshot(t);
       if (!opt.quiet) std::fprintf(stderr, "%5.1f%%  t = %.4g s\n", 100.0 * t / scene.end_time, t);
     }
   } catch (const std::exception& e) {
-    status = "failed";
+    // 3: unstable; 4: the solver gave up; 1: anything else (I/O, a full disk).
+    const bool unstable = dynamic_cast<const InstabilityError*>(&e) != nullptr;
+    const bool solver = dynamic_cast<const SolverError*>(&e) != nullptr;
+    status = unstable ? "unstable" : solver ? "solver failed" : "failed";
     message = e.what();
     std::cerr << "error: at t = " << t << " s: " << e.what() << "\nthe last good output is kept in " << opt.out_dir
               << "\n";
-    write_file_atomic(opt.out_dir + "/history.csv", history.str());
-    code = 3;
+    try {
+      write_file_atomic(opt.out_dir + "/history.csv", history.str());
+    } catch (const std::exception&) {
+      // the same failure (a full disk) may stop this too; the message above stands
+    }
+    code = unstable ? 3 : solver ? 4 : 1;
   }
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
   nlohmann::json s =
@@ -278,10 +287,11 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
   }
   s["temperature_K"] = {{"min", lo}, {"max", hi}};
   s["heat_content_J_per_m"] = {{"initial", heat0}, {"final", problem.heat_content(temperature.data())}};
-  write_file_atomic(opt.out_dir + "/summary.json", s.dump(2) + "\n");
+  if (!write_summary(opt.out_dir, s) && code == 0) code = 1;
   if (!opt.quiet && code == 0)
     std::cout << "done: " << wall << " s wall\n"
-              << (scene.output.vtk ? "ParaView: open " + std::filesystem::absolute(vtk.pvd_path()).string() : std::string())
+              << (scene.output.vtk ? "ParaView: open " + std::filesystem::absolute(vtk.pvd_path()).string()
+                                   : std::string())
               << "\n";
   return code;
 }

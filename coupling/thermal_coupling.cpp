@@ -148,13 +148,11 @@ void ThermalCoupling<D>::conduct_to(double t_end) {
   const double before = system_->heat_content(work_.data());
   try {
     integrator_->advance_to(t_end, work_.data());
-  } catch (const std::logic_error&) {
-    throw;  // a programming error (stale pattern), not the physics
-  } catch (const std::exception& e) {
+  } catch (const SolverError& e) {
     std::ostringstream msg;
-    msg << "unstable heat conduction at step " << state_.step << ", t = " << last_conduction_ << " -> " << t_end
+    msg << "heat conduction at mechanical step " << state_.step << ", interval " << last_conduction_ << " -> " << t_end
         << " s: " << e.what();
-    throw InstabilityError(msg.str(), state_.step, t_end, -1);
+    throw SolverError(msg.str());
   }
   for (int j = 0; j < n; ++j)
     if (!std::isfinite(work_[j])) {

@@ -2,7 +2,6 @@
 // (a typo) is an error, not silently ignored; every error names file, line, key,
 // value and the accepted range.
 #include <toml++/toml.h>
-
 #include <unistd.h>
 
 #include <cmath>
@@ -557,8 +556,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
                      " m; expected >= 1e-9 m (a continuum, not atoms)");
     }
     spec.velocity = b.pair("velocity", std::array<double, 2>{0.0, 0.0}, "m/s");
-    if (!(std::hypot(spec.velocity[0], spec.velocity[1]) <= 1e5))
-      b.fail("velocity", "", "expected a speed <= 1e5 m/s");
+    if (!(std::hypot(spec.velocity[0], spec.velocity[1]) <= 1e5)) b.fail("velocity", "", "expected a speed <= 1e5 m/s");
     if (!temperature_matters && b.has("temperature"))
       b.fail("temperature", "",
              "not used: this isothermal mechanics scene has no temperature-dependent strength (set scene.physics = "
@@ -748,8 +746,9 @@ Scene read_scene(const toml::table& doc, Source& src) {
     out.fail("history_interval", Reader::num(sc.output.history_interval),
              "gives more than 1e7 rows over end_time = " + Reader::num(sc.end_time) + " s; expected >= end_time/1e7");
   if (sc.output.interval > 0.0 && sc.end_time / sc.output.interval > 1e5)
-    out.fail("interval", Reader::num(sc.output.interval),
-             "gives more than 1e5 snapshots over end_time = " + Reader::num(sc.end_time) + " s; expected >= end_time/1e5");
+    out.fail(
+        "interval", Reader::num(sc.output.interval),
+        "gives more than 1e5 snapshots over end_time = " + Reader::num(sc.end_time) + " s; expected >= end_time/1e5");
   // 0 with [[phase]] blocks: each phase takes 1/20 of its own length (runner).
   if (sc.output.interval == 0.0 && !root.has("phase")) sc.output.interval = sc.end_time / 20.0;
 

@@ -3,6 +3,7 @@
 #include <vtkCellArray.h>
 #include <vtkCellType.h>
 #include <vtkDoubleArray.h>
+#include <vtkErrorCode.h>
 #include <vtkIntArray.h>
 #include <vtkNew.h>
 #include <vtkPointData.h>
@@ -24,6 +25,8 @@ namespace thermosph {
 
 VtkSeries::VtkSeries(std::string dir, std::string stem) : dir_(std::move(dir)), stem_(std::move(stem)) {
   pvd_ = dir_ + "/" + stem_ + ".pvd";
+  // VTK's own error prints (pipeline dumps) are replaced by our one-line messages.
+  vtkObject::GlobalWarningDisplayOff();
   // A rerun into the same folder starts a new series: remove this series' own old
   // snapshots (<stem>_NNNNN.vtu[.tmp]) so none outlives the new index. Nothing else.
   namespace fs = std::filesystem;
@@ -156,10 +159,26 @@ void VtkSeries::write(const ParticleStore<D>& p, double time) {
   // LZ4: snapshot writes sit on the time loop; LZ4 is several times faster than
   // zlib for a similar ratio on these arrays, and ParaView reads it natively.
   writer->SetCompressorTypeToLZ4();
-  if (writer->Write() != 1) throw std::runtime_error("VTK could not write " + tmp);
+  // VTK can report success for a file it truncated (a full disk): check its error
+  // code too, and never rename a failed file into place.
+  const int ok = writer->Write();
+  const unsigned long code = writer->GetErrorCode();
+  if (ok != 1 || code != vtkErrorCode::NoError) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(
+        "cannot write " + tmp + ": " +
+        (code != vtkErrorCode::NoError ? vtkErrorCode::GetStringFromErrorCode(code) : "the VTK writer failed"));
+  }
   commit_file(tmp, path);
   entries_.emplace_back(time, name);
-  write_index();
+  try {
+    write_index();
+  } catch (...) {
+    // Keep the index and the series consistent: the snapshot it could not list goes.
+    entries_.pop_back();
+    std::remove(path.c_str());
+    throw;
+  }
 }
 
 void VtkSeries::write_index() {

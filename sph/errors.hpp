@@ -42,6 +42,13 @@ class ConfigError : public std::runtime_error {
   int line_ = 0;
 };
 
+/// A numerical solver gave up (CVODE: too many steps, repeated error-test or
+/// convergence failures): the program exits 4, distinct from an instability (3).
+class SolverError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// A run that went unstable: carries the step, time and particle for the report.
 class InstabilityError : public std::runtime_error {
  public:

@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "sph/errors.hpp"
+
 namespace thermosph {
 
 ExplicitHeatIntegrator::ExplicitHeatIntegrator(HeatSystem& system, const HeatSolverOptions& options, double t0)
@@ -36,8 +38,8 @@ void ExplicitHeatIntegrator::advance_to(double t_out, double* temperature) {
     ++stats_.steps;
     stats_.last_step = dt;
     if (++taken > options_.max_steps)
-      throw std::runtime_error("explicit heat integrator: more than max_steps = " + std::to_string(options_.max_steps) +
-                               " steps to reach t = " + std::to_string(t_out) + " s");
+      throw SolverError("explicit heat integrator: more than thermal.max_steps = " +
+                        std::to_string(options_.max_steps) + " steps to reach t = " + std::to_string(t_out) + " s");
   }
 }
 

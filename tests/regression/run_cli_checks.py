@@ -215,5 +215,38 @@ with tempfile.TemporaryDirectory() as tmp:
     check(not any(f.startswith("particles") for f in files) and "ParaView" not in r.stdout,
           "a rerun without VTK output leaves no old .vtu/.pvd and names none: " + " ".join(sorted(files)))
 
+    # exit codes of their own: 5 stopped at max_steps, 4 the heat solver gave up
+    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", os.path.join(tmp, "maxs"), "-q",
+             "--set", "scene.max_steps=10"])
+    check(r.returncode == 5 and "max_steps" in r.stderr, "max_steps reached exits 5 (got %d)" % r.returncode)
+    r = run(["run", os.path.join(cases, "heat_plate.toml"), "--out", os.path.join(tmp, "cv"), "-q",
+             "--set", "thermal.max_steps=2"])
+    check(r.returncode == 4 and "thermal.max_steps" in r.stderr,
+          "CVODE giving up exits 4 and says which setting (got %d: %s)" % (r.returncode, r.stderr.strip()[:160]))
+
+    # 8. a full disk (a 1.5 MB tmpfs, if this machine lets root mount one): the failing
+    # file and the reason are named, no temporary stays, every snapshot kept is complete
+    # and listed, summary.json says why.
+    small = os.path.join(tmp, "small")
+    os.makedirs(small)
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1500k", "tmpfs", small], capture_output=True).returncode == 0:
+        try:
+            out = os.path.join(small, "r")
+            r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q",
+                     "--set", "output.interval=1e-6", "--set", "scene.end_time=20e-6"])
+            files = os.listdir(out)
+            check(r.returncode == 1 and "OutOfDiskSpace" in r.stderr, "full disk exits 1 naming the reason: " + r.stderr.strip()[:160])
+            check(not any(f.endswith(".tmp") for f in files), "no temporary left on a full disk: " + " ".join(sorted(files)))
+            vtus = sorted(f for f in files if f.endswith(".vtu"))
+            pvd = open(os.path.join(out, "particles.pvd")).read()
+            check(all(v in pvd for v in vtus) and all(open(os.path.join(out, v), "rb").read().rstrip().endswith(b"</VTKFile>") for v in vtus),
+                  "every kept snapshot is complete and in the .pvd (%d)" % len(vtus))
+            summary = json.load(open(os.path.join(out, "summary.json")))
+            check(summary["status"] == "failed" and "OutOfDiskSpace" in summary.get("message", ""), "summary.json says why")
+        finally:
+            subprocess.run(["umount", small])
+    else:
+        print("skip full-disk check: cannot mount a tmpfs here")
+
 print("%d failure(s)" % len(failures))
 sys.exit(1 if failures else 0)

@@ -15,6 +15,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "sph/errors.hpp"
+
 namespace thermosph {
 
 namespace {
@@ -241,6 +243,8 @@ CvodeHeatIntegrator::CvodeHeatIntegrator(HeatSystem& system, const HeatSolverOpt
   std::copy(temperature, temperature + n, N_VGetArrayPointer(m.state.get()));
   check(CVodeInit(cv, Impl::rhs, t0, m.state.get()), "CVodeInit");
   check(CVodeSetUserData(cv, &m), "CVodeSetUserData");
+  // CVODE's own error prints are replaced by one message in the scene's terms.
+  check(CVodeSetErrFile(cv, nullptr), "CVodeSetErrFile");
   check(CVodeSStolerances(cv, options.relative_tolerance, options.absolute_tolerance), "CVodeSStolerances");
   m.load_weights(cv);
   if (m.symmetrised()) {  // start from u = W^{1/2} T
@@ -291,7 +295,30 @@ void CvodeHeatIntegrator::advance_to(double t_out, double* temperature) {
   realtype t_reached = m.t;
   const int flag = CVode(m.cvode.get(), t_out, m.state.get(), &t_reached, CV_NORMAL);
   m.rethrow_callback_error();
-  check(flag, "CVode");
+  if (flag < 0) {
+    // The solver gave up: say what it means in the scene's terms.
+    char* name = CVodeGetReturnFlagName(flag);
+    std::string what = std::string("CVODE stopped at t = ") + std::to_string(t_reached) + " s on its way to " +
+                       std::to_string(t_out) + " s (" + (name ? name : "?") + "): ";
+    std::free(name);
+    switch (flag) {
+      case CV_TOO_MUCH_WORK:
+        what += "more than thermal.max_steps = " + std::to_string(m.options.max_steps) + " internal steps";
+        break;
+      case CV_TOO_MUCH_ACC:
+        what += "the tolerances asked for are below machine precision (raise thermal.relative_tolerance)";
+        break;
+      case CV_ERR_FAILURE:
+        what += "repeated error-test failures (a discontinuous source or state?)";
+        break;
+      case CV_CONV_FAILURE:
+        what += "repeated Newton convergence failures (try thermal.solver = \"cvode_klu\")";
+        break;
+      default:
+        what += "see the SUNDIALS CVODE documentation of this flag";
+    }
+    throw SolverError(what);
+  }
   m.t = t_reached;
   m.from_state(N_VGetArrayPointer(m.state.get()), temperature);
 }
