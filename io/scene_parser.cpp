@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
@@ -459,7 +460,17 @@ Scene read_scene(const toml::table& doc, Source& src) {
   sc.max_steps = scene.integer("max_steps", 10'000'000, 1, 2'000'000'000);
   scene.finish();
 
+  // A thermal scene has no mechanics: its keys are refused, never ignored.
+  const bool thermal_only = sc.physics == Physics::Thermal;
+  for (const char* key : {"mechanics", "wall"})
+    if (thermal_only && root.has(key))
+      root.fail(key, "",
+                "not used by a thermal scene (no mechanics): remove it, or set scene.physics = "
+                "\"thermomechanical\"");
   Reader sph = root.table("sph");
+  if (thermal_only)
+    for (const char* key : {"skin", "reorder_every"})
+      if (sph.has(key)) sph.fail(key, "", "not used by a thermal scene (its particles do not move)");
   auto& mo = sc.mechanics;
   {
     const std::string k = sph.string("kernel", "cubic_spline");
@@ -555,6 +566,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
                  "gives a particle spacing of " + Reader::num(spec.size[d] / spec.cells[d]) +
                      " m; expected >= 1e-9 m (a continuum, not atoms)");
     }
+    if (thermal_only && b.has("velocity")) b.fail("velocity", "", "not used by a thermal scene (particles are fixed)");
     spec.velocity = b.pair("velocity", std::array<double, 2>{0.0, 0.0}, "m/s");
     if (!(std::hypot(spec.velocity[0], spec.velocity[1]) <= 1e5)) b.fail("velocity", "", "expected a speed <= 1e5 m/s");
     if (!temperature_matters && b.has("temperature"))
@@ -734,6 +746,34 @@ Scene read_scene(const toml::table& doc, Source& src) {
                           "rigid walls are insulated); mirror walls and fixed boxes are for thermal scenes",
                           src.file, bc.line);
 
+  // Temperature-dependent k(T), c(T): both must stay positive over the temperatures
+  // the scene starts from and holds its boundaries at (conduction stays within them;
+  // a coupled run also checks as it heats).
+  if (sc.physics != Physics::Mechanics) {
+    double lo = 1e300, hi = -1e300;
+    auto span = [&](double t) {
+      lo = std::min(lo, t);
+      hi = std::max(hi, t);
+    };
+    for (const auto& b : sc.bodies) span(b.temperature);
+    for (const auto& r : sc.temperature_regions) span(r.temperature);
+    for (const auto& bc : sc.thermal_bcs) {
+      if (bc.kind == ThermalBcSpec::Kind::Dirichlet || bc.kind == ThermalBcSpec::Kind::Fixed) span(bc.temperature);
+      if (bc.kind == ThermalBcSpec::Kind::Convection) span(bc.t_inf);
+    }
+    for (std::size_t i = 0; i < sc.materials.size(); ++i) {
+      const auto& d = sc.thermal_materials[i].dependence;
+      for (const auto& [key, slope] : {std::pair<const char*, double>{"specific_heat_slope", d.specific_heat_slope},
+                                       {"conductivity_slope", d.conductivity_slope}})
+        for (double t : {lo, hi})
+          if (!(1.0 + slope * (t - d.reference_temperature) > 0.01))
+            mats[i].fail(key, Reader::num(slope),
+                         "makes the property vanish at " + Reader::num(t) +
+                             " K, inside the scene's temperature range [" + Reader::num(lo) + ", " + Reader::num(hi) +
+                             "] K");
+    }
+  }
+
   Reader out = root.table("output");
   sc.output.interval = out.non_negative("interval", 0.0, "s, 0 = end_time/20");
   sc.output.history_interval = out.non_negative("history_interval", 0.0, "s, 0 = every 10 steps");
@@ -771,6 +811,16 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::v
 }
 
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+  // A scene is a regular file of reasonable size (not a FIFO, a device or a folder).
+  {
+    std::error_code ec;
+    const auto status = std::filesystem::status(path, ec);
+    if (ec || !std::filesystem::is_regular_file(status))
+      throw ConfigError("(file)", path, "expected a regular file (not a folder, device or pipe)", path, 0);
+    const auto size = std::filesystem::file_size(path, ec);
+    if (ec || size > 16u * 1024u * 1024u)
+      throw ConfigError("(file)", path, "expected a scene file of at most 16 MB", path, 0);
+  }
   std::ifstream in(path);
   if (!in) throw ConfigError("(file)", path, "cannot open the scene file", path, 0);
   std::stringstream buf;

@@ -53,8 +53,12 @@ void validate_johnson_cook(const JohnsonCookParameters& jc) {
 }  // namespace
 
 void Material::validate() const {
-  if (!(density > 0.0)) throw ConfigError("density", num(density), "expected density > 0 (kg/m^3)");
-  if (!(youngs_modulus > 0.0)) throw ConfigError("youngs_modulus", num(youngs_modulus), "expected E > 0 (Pa)");
+  // Upper bounds a solid can have (osmium 22.6e3 kg/m^3, diamond ~1.2e12 Pa), with
+  // margin: beyond them a number is a typo, and the time step would underflow.
+  if (!(density > 0.0 && density <= 1e5))
+    throw ConfigError("density", num(density), "expected 0 < density <= 1e5 (kg/m^3)");
+  if (!(youngs_modulus > 0.0 && youngs_modulus <= 1e13))
+    throw ConfigError("youngs_modulus", num(youngs_modulus), "expected 0 < E <= 1e13 (Pa)");
   if (!(poisson_ratio > -1.0 && poisson_ratio < 0.5))
     throw ConfigError("poisson_ratio", num(poisson_ratio), "expected -1 < nu < 0.5 (dimensionless)");
   // Johnson-Cook carries its own initial yield stress A; sigma_s is then unused.

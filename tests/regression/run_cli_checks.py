@@ -204,6 +204,24 @@ with tempfile.TemporaryDirectory() as tmp:
             check(ok, "--set %s exits 2 naming %s, no folder (got %d: %s)" % (" ".join(sets), key, r.returncode, r.stderr.strip()[:120]))
         except subprocess.TimeoutExpired:
             check(False, "--set %s returns (it hung)" % " ".join(sets))
+    more = [("bar_wall.toml", ["material.0.youngs_modulus=1e300"], "youngs_modulus"),
+            ("heat_plate.toml", ["body.0.velocity=[1,0]"], "velocity"),
+            ("heat_plate.toml", ["mechanics.cfl=0.2"], "mechanics"),
+            ("heat_plate.toml", ["material.0.conductivity_slope=-0.005"], "conductivity_slope"),
+            ("bar_wall.toml", ["material.0.reference_temperature=500"], "reference_temperature")]
+    for case, sets, key in more:
+        out = os.path.join(tmp, "hostile2")
+        args = ["run", os.path.join(cases, case), "--out", out, "-q"]
+        for x in sets:
+            args += ["--set", x]
+        r = run(args)
+        check(r.returncode == 2 and key in r.stderr and not os.path.exists(out),
+              "%s --set %s exits 2 naming %s (got %d)" % (case, " ".join(sets), key, r.returncode))
+    r = run(["run", "/dev/zero", "--out", os.path.join(tmp, "zero")])
+    check(r.returncode == 2 and "regular file" in r.stderr, "/dev/zero as a scene exits 2")
+    with open(os.path.join(tmp, "rerun", "history.csv")) as f:
+        rows = f.read().splitlines()
+    check(len(rows) > 2 and rows[-1].split(",")[0] != rows[-2].split(",")[0], "the last history row is written once")
     r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", os.path.join(tmp, "thr"), "--threads", "100000"])
     check(r.returncode == 2 and "--threads" in r.stderr, "--threads 100000 exits 2 with a message")
     # a rerun with output.vtk = false leaves no old series or index behind, nor an old summary
