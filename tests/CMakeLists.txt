@@ -1,3 +1,4 @@
 add_subdirectory(unit)
 add_subdirectory(verification)
 add_subdirectory(regression)
+add_subdirectory(fuzz)
