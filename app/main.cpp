@@ -7,6 +7,7 @@
 #include <iostream>
 #include <thread>
 
+#include "app/interrupt.hpp"
 #include "app/runner.hpp"
 #include "thermosph_version.hpp"
 
@@ -50,6 +51,7 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
+  thermosph::install_interrupt_handlers();
   try {
     return thermosph::run_scene(opt);
   } catch (const std::exception& e) {  // last resort: never abort without a message

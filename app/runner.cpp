@@ -15,6 +15,7 @@
 #include <set>
 #include <sstream>
 
+#include "app/interrupt.hpp"
 #include "app/run_summary.hpp"
 #include "app/thermal_run.hpp"
 #include "coupling/thermal_coupling.hpp"
@@ -330,6 +331,10 @@ int run_scene(const RunOptions& opt) {
             while (next_snapshot <= state.time * (1.0 + 1e-9)) next_snapshot += out_interval;
           }
           progress.update(state.time, state.step);
+          if (interrupt_signal()) {
+            status = "interrupted";
+            break;
+          }
           if (phase.kinetic_fraction > 0.0 && state.step % 10 == 0 &&
               kinetic_energy(state) < phase.kinetic_fraction * kinetic0) {
             ended = "kinetic energy below " + csv_number(phase.kinetic_fraction) + " x initial";
@@ -368,6 +373,10 @@ int run_scene(const RunOptions& opt) {
             next_snapshot += out_interval;
           }
           progress.update(state.time, state.step);
+          if (interrupt_signal()) {
+            status = "interrupted";
+            break;
+          }
         }
         cooling_seconds += std::chrono::duration<double>(Clock::now() - cool_start).count();
       }
@@ -509,6 +518,11 @@ int run_scene(const RunOptions& opt) {
                               {"reinitialisations", st.reinitialisations},
                               {"symbolic_analyses", st.symbolic_analyses}};
     summary["mechanics_clock"] = {{"steps", state.step}, {"last_dt_s", state.dt}};
+  }
+  if (exit_code == 0 && status == "interrupted") {
+    exit_code = 128 + interrupt_signal();
+    std::cerr << "\ninterrupted by signal " << interrupt_signal() << " at step " << state.step << ", t = " << state.time
+              << " s: tables, snapshots and summary.json so far are kept\n";
   }
   if (exit_code == 0 && status == "stopped at max_steps") {
     exit_code = 5;

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "app/interrupt.hpp"
 #include "app/run_summary.hpp"
 #include "io/atomic_file.hpp"
 #include "io/vtk_output.hpp"
@@ -233,6 +234,11 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
       record(t);
       snapshot(t);
       if (!opt.quiet) std::fprintf(stderr, "%5.1f%%  t = %.4g s\n", 100.0 * t / scene.end_time, t);
+      if (interrupt_signal()) {
+        status = "interrupted";
+        code = 128 + interrupt_signal();
+        break;
+      }
     }
   } catch (const std::exception& e) {
     // 3: unstable; 4: the solver gave up; 1: anything else (I/O, a full disk).

@@ -242,6 +242,24 @@ with tempfile.TemporaryDirectory() as tmp:
     check(r.returncode == 4 and "thermal.max_steps" in r.stderr,
           "CVODE giving up exits 4 and says which setting (got %d: %s)" % (r.returncode, r.stderr.strip()[:160]))
 
+    # SIGINT / SIGTERM: stop at the next step, keep everything, say so, exit 128 + signal
+    import signal
+    import time
+    for sig, code in ((signal.SIGINT, 130), (signal.SIGTERM, 143)):
+        out = os.path.join(tmp, "sig%d" % code)
+        p = subprocess.Popen([exe, "run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(1.5)
+        p.send_signal(sig)
+        _, err = p.communicate(timeout=60)
+        files = os.listdir(out) if os.path.isdir(out) else []
+        ok = p.returncode == code and "interrupted" in err and not any(f.endswith(".tmp") for f in files)
+        if ok:
+            s = json.load(open(os.path.join(out, "summary.json")))
+            pvd = open(os.path.join(out, "particles.pvd")).read()
+            ok = s["status"] == "interrupted" and all(f in pvd for f in files if f.endswith(".vtu"))
+        check(ok, "signal %d: exit %d (got %s), status interrupted, no temporaries, the .pvd complete" % (sig, code, p.returncode))
+
     # 8. a full disk (a 1.5 MB tmpfs, if this machine lets root mount one): the failing
     # file and the reason are named, no temporary stays, every snapshot kept is complete
     # and listed, summary.json says why.
