@@ -45,6 +45,8 @@ int main(int argc, char** argv) {
   run->add_option("--threads,-j", opt.threads, "OpenMP threads (default: all cores; at most 4 x the cores)")
       ->check(CLI::Range(0, max_threads));
   run->add_flag("--quiet,-q", opt.quiet, "no plan, no progress line");
+  run->add_flag("--restart", opt.restart,
+                "continue the run in --out from its checkpoint.bin (same scene; end_time and max_steps may change)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

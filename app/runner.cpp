@@ -8,8 +8,10 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -20,6 +22,7 @@
 #include "app/thermal_run.hpp"
 #include "coupling/thermal_coupling.hpp"
 #include "io/atomic_file.hpp"
+#include "io/checkpoint.hpp"
 #include "io/scene.hpp"
 #include "io/scene_builder.hpp"
 #include "io/vtk_output.hpp"
@@ -103,6 +106,13 @@ class Progress {
   double next_fraction_ = 0.0;
 };
 
+std::string read_text_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
 double kinetic_energy(const MechanicsState<2>& s) {
   const auto& v = s.particles.get<Field::Velocity>();
   const auto& m = s.particles.get<Field::Mass>();
@@ -132,7 +142,13 @@ int run_scene(const RunOptions& opt) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   }
-  if (scene.physics == Physics::Thermal) return run_thermal_scene(scene, opt);
+  if (scene.physics == Physics::Thermal) {
+    if (opt.restart) {
+      std::cerr << "error: --restart: thermal scenes do not checkpoint yet (they run in seconds: run again)\n";
+      return 2;
+    }
+    return run_thermal_scene(scene, opt);
+  }
   const bool coupled = scene.physics == Physics::ThermoMechanical;
   std::vector<PhaseSpec> phases = scene.coupling.phases;
   if (phases.empty()) phases.push_back(PhaseSpec{"mechanics", scene.end_time, true, 0.0, 0.0, 0});
@@ -156,12 +172,29 @@ int run_scene(const RunOptions& opt) {
 
   namespace fs = std::filesystem;
   std::error_code ec;
-  fs::create_directories(opt.out_dir, ec);
-  if (ec) {
-    std::cerr << "error: cannot create output folder " << opt.out_dir << ": " << ec.message() << "\n";
-    return 1;
+  // A restart continues the run in its own folder from its checkpoint; a fresh run
+  // creates the folder and claims its outputs.
+  RunResume resume;
+  long restart_step = -1;
+  const std::string fingerprint = scene_fingerprint(read_text_file(opt.scene_path), opt.overrides);
+  const std::string checkpoint_path = opt.out_dir + "/checkpoint.bin";
+  if (opt.restart) {
+    try {
+      read_checkpoint(checkpoint_path, fingerprint, resume, state, coupling.get());
+      restart_step = state.step;
+    } catch (const ConfigError& e) {
+      std::cerr << "error: " << e.what() << "\n";
+      return 2;
+    }
+  } else {
+    fs::create_directories(opt.out_dir, ec);
+    if (ec) {
+      std::cerr << "error: cannot create output folder " << opt.out_dir << ": " << ec.message() << "\n";
+      return 1;
+    }
+    claim_run_outputs(opt.out_dir);
+    fs::remove(checkpoint_path, ec);
   }
-  claim_run_outputs(opt.out_dir);
   if (!opt.quiet) {
     std::cout << "thermosph " << THERMOSPH_VERSION << ": scene '" << scene.name << "' (" << scene.file << "), "
               << state.particles.real_count() << " particles, plane strain, "
@@ -181,19 +214,25 @@ int run_scene(const RunOptions& opt) {
     }
   }
 
-  VtkSeries vtk(opt.out_dir, "particles");
+  VtkSeries vtk =
+      opt.restart ? VtkSeries(opt.out_dir, "particles", resume.vtk_entries) : VtkSeries(opt.out_dir, "particles");
   const bool has_temperature = state.particles.has(Field::Temperature);
   std::ostringstream history, energy;
-  history << "time";
-  for (const auto& p : scene.probes) {
-    for (const char* c : {"_x", "_y", "_ux", "_uy", "_eps_p"}) history << ',' << p.name << c;
-    if (has_temperature) history << ',' << p.name << "_temperature";
+  if (opt.restart) {
+    history << resume.history;
+    energy << resume.energy;
+  } else {
+    history << "time";
+    for (const auto& p : scene.probes) {
+      for (const char* c : {"_x", "_y", "_ux", "_uy", "_eps_p"}) history << ',' << p.name << c;
+      if (has_temperature) history << ',' << p.name << "_temperature";
+    }
+    if (coupled) history << ",max_temperature";
+    history << '\n';
+    energy << "time,step,kinetic,internal,plastic_dissipation,viscous_dissipation,wall_work,total,relative_drift";
+    if (coupled) energy << ",thermal,cold_work,surface_heat,surface_power";
+    energy << '\n';
   }
-  if (coupled) history << ",max_temperature";
-  history << '\n';
-  energy << "time,step,kinetic,internal,plastic_dissipation,viscous_dissipation,wall_work,total,relative_drift";
-  if (coupled) energy << ",thermal,cold_work,surface_heat,surface_power";
-  energy << '\n';
 
   struct Hottest {
     double temperature = -1.0, time = 0.0;
@@ -279,28 +318,78 @@ int run_scene(const RunOptions& opt) {
   Progress progress(scene.end_time, !opt.quiet);
   nlohmann::json phase_log = nlohmann::json::array();
   double cooling_seconds = 0.0;
+  double kinetic0 = 0.0, last_snapshot_time = 0.0;
+  std::size_t first_phase = 0;
+  // Checkpoint: the full state at a step boundary, and the runner's schedule.
+  auto save_checkpoint = [&](std::size_t ph, double t_start, double next_snapshot, double next_record) {
+    RunResume r;
+    r.phase = static_cast<int>(ph);
+    r.phase_start = t_start;
+    r.next_snapshot = next_snapshot;
+    r.next_record = next_record;
+    r.last_snapshot_time = last_snapshot_time;
+    r.last_record_time = last_record_time;
+    r.kinetic0 = kinetic0;
+    r.vtk_entries = vtk.entries();
+    r.history = history.str();
+    r.energy = energy.str();
+    nlohmann::json extra = {
+        {"hottest", {hottest.temperature, hottest.time, hottest.id, hottest.position[0], hottest.position[1]}},
+        {"max_drift", max_drift},
+        {"melted_max", melted_max},
+        {"melt_reported", melt_reported},
+        {"phase_log", phase_log},
+        {"cooling_seconds", cooling_seconds}};
+    r.extra = extra.dump();
+    write_checkpoint(checkpoint_path, fingerprint, r, state, coupling.get());
+  };
+  const double checkpoint_interval = scene.output.checkpoint_interval;
+  double next_checkpoint = std::numeric_limits<double>::infinity();
   try {
-    initialise_mechanics(state);
-    if (coupling) coupling->start();
-    const double kinetic0 = kinetic_energy(state);
-    record();
-    if (scene.output.vtk) vtk.write(state.particles, state.time);
-    flush_tables();
-    double last_snapshot_time = state.time;
-    for (std::size_t ph = 0; ph < phases.size(); ++ph) {
+    if (!opt.restart) {
+      initialise_mechanics(state);
+      if (coupling) coupling->start();
+      kinetic0 = kinetic_energy(state);
+      record();
+      if (scene.output.vtk) vtk.write(state.particles, state.time);
+      flush_tables();
+      last_snapshot_time = state.time;
+    } else {
+      const auto extra = nlohmann::json::parse(resume.extra);
+      const auto& h = extra["hottest"];
+      hottest = {h[0].get<double>(), h[1].get<double>(), h[2].get<int>(),
+                 Vec<2>(h[3].get<double>(), h[4].get<double>())};
+      max_drift = extra["max_drift"].get<double>();
+      melted_max = extra["melted_max"].get<int>();
+      melt_reported = extra["melt_reported"].get<bool>();
+      phase_log = extra["phase_log"];
+      cooling_seconds = extra["cooling_seconds"].get<double>();
+      kinetic0 = resume.kinetic0;
+      last_snapshot_time = resume.last_snapshot_time;
+      last_record_time = resume.last_record_time;
+      first_phase = static_cast<std::size_t>(resume.phase);
+      if (!opt.quiet)
+        std::cout << "restarted from " << checkpoint_path << " at step " << state.step << ", t = " << state.time
+                  << " s\n";
+    }
+    if (checkpoint_interval > 0.0)
+      next_checkpoint = (std::floor(state.time / checkpoint_interval * (1.0 + 1e-9)) + 1.0) * checkpoint_interval;
+    for (std::size_t ph = first_phase; ph < phases.size(); ++ph) {
       const PhaseSpec& phase = phases[ph];
       const auto phase_start = Clock::now();
-      const double t_start = state.time;
+      const bool resumed_phase = opt.restart && ph == first_phase;
+      const double t_start = resumed_phase ? resume.phase_start : state.time;
       // Snapshot interval: the phase's own, else output.interval, else 1/20 of the
       // phase; snapshots land on its multiples (never before the phase's start).
       const double out_interval = phase.output_interval > 0   ? phase.output_interval
                                   : scene.output.interval > 0 ? scene.output.interval
                                                               : (phase.end_time - t_start) / 20.0;
-      double next_snapshot = (std::floor(t_start / out_interval * (1.0 + 1e-9)) + 1.0) * out_interval;
-      double next_record = state.time + scene.output.history_interval;
+      double next_snapshot = resumed_phase ? resume.next_snapshot
+                                           : (std::floor(t_start / out_interval * (1.0 + 1e-9)) + 1.0) * out_interval;
+      double next_record = resumed_phase ? resume.next_record : state.time + scene.output.history_interval;
       const double end = phase.end_time;
       std::string ended = "end_time";
-      if (coupling) {
+      if (coupling && !resumed_phase) {
         coupling->set_conduction(schedule.conduct[ph]);
         coupling->set_clock(state.time);
       }
@@ -308,6 +397,7 @@ int run_scene(const RunOptions& opt) {
         while (state.time < end * (1.0 - 1e-12)) {
           if (state.step >= scene.max_steps) {
             status = "stopped at max_steps";
+            save_checkpoint(ph, t_start, next_snapshot, next_record);
             break;
           }
           // Land exactly on the end time (the leapfrog accepts a variable dt).
@@ -331,8 +421,13 @@ int run_scene(const RunOptions& opt) {
             while (next_snapshot <= state.time * (1.0 + 1e-9)) next_snapshot += out_interval;
           }
           progress.update(state.time, state.step);
+          if (state.time >= next_checkpoint * (1.0 - 1e-12)) {
+            save_checkpoint(ph, t_start, next_snapshot, next_record);
+            while (next_checkpoint <= state.time * (1.0 + 1e-12)) next_checkpoint += checkpoint_interval;
+          }
           if (interrupt_signal()) {
             status = "interrupted";
+            save_checkpoint(ph, t_start, next_snapshot, next_record);
             break;
           }
           if (phase.kinetic_fraction > 0.0 && state.step % 10 == 0 &&
@@ -375,6 +470,8 @@ int run_scene(const RunOptions& opt) {
           progress.update(state.time, state.step);
           if (interrupt_signal()) {
             status = "interrupted";
+            // A restart from here restarts CVODE (within its tolerance, not bit for bit).
+            save_checkpoint(ph, t_start, next_snapshot, next_record);
             break;
           }
         }
@@ -440,6 +537,8 @@ int run_scene(const RunOptions& opt) {
 
   nlohmann::json summary =
       summary_header(scene, opt, status, message, coupled ? "2D plane strain, thermo-mechanical" : "2D plane strain");
+  if (opt.restart) summary["restarted_from"] = {{"file", checkpoint_path}, {"step", restart_step}};
+  if (checkpoint_interval > 0.0 || fs::exists(checkpoint_path)) summary["checkpoint"] = checkpoint_path;
   summary["particles"] = state.particles.real_count();
   summary["steps"] = state.step;
   summary["simulated_time_s"] = state.time;

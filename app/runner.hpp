@@ -12,6 +12,7 @@ struct RunOptions {
   std::vector<std::string> overrides;  ///< "key=value" (--set)
   int threads = 0;                     ///< 0: OpenMP default
   bool quiet = false;                  ///< no progress, no plan
+  bool restart = false;                ///< continue from out_dir/checkpoint.bin
 };
 
 /// Exit codes: 0 success, 2 configuration error, 3 instability, 1 other failure.

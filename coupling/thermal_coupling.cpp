@@ -176,6 +176,33 @@ void ThermalCoupling<D>::conduct_to(double t_end) {
 }
 
 template <int D>
+typename ThermalCoupling<D>::Snapshot ThermalCoupling<D>::snapshot() const {
+  Snapshot s;
+  s.last_conduction = last_conduction_;
+  s.next_conduction = next_conduction_;
+  s.heat0 = heat0_;
+  s.step_at_last_conduction = step_at_last_conduction_;
+  s.conduction = options_.conduction;
+  s.interval = options_.interval;
+  s.ledger = ledger_;
+  s.stats = solver_stats();
+  return s;
+}
+
+template <int D>
+void ThermalCoupling<D>::restore(const Snapshot& s) {
+  last_conduction_ = s.last_conduction;
+  next_conduction_ = s.next_conduction;
+  heat0_ = s.heat0;
+  step_at_last_conduction_ = -1;  // the next interval starts a new integrator
+  options_.conduction = s.conduction;
+  options_.interval = s.interval;
+  ledger_ = s.ledger;
+  previous_stats_ = s.stats;
+  integrator_.reset();  // the next interval refreshes the operator and starts CVODE anew
+}
+
+template <int D>
 HeatLedger ThermalCoupling<D>::ledger() const {
   HeatLedger l = ledger_;
   const auto& p = state_.particles;

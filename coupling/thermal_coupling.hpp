@@ -73,6 +73,21 @@ class ThermalCoupling {
   /// Move the conduction clock (when a phase starts with conduction switched on).
   void set_clock(double t);
 
+  /// What a checkpoint keeps of the coupling: the conduction clock, the ledger and
+  /// the solver totals. CVODE itself restarts at every interval of a mechanics phase,
+  /// so its internals are not needed there (a restart inside a cooling phase
+  /// restarts CVODE: within its tolerance, not bit for bit).
+  struct Snapshot {
+    double last_conduction = 0.0, next_conduction = 0.0, heat0 = 0.0;
+    long step_at_last_conduction = -1;
+    bool conduction = true;
+    double interval = 0.0;
+    HeatLedger ledger;
+    HeatSolverStats stats;
+  };
+  Snapshot snapshot() const;
+  void restore(const Snapshot& s);
+
   HeatLedger ledger() const;
   HeatSolverStats solver_stats() const;
   std::string solver_name() const;

@@ -778,7 +778,14 @@ Scene read_scene(const toml::table& doc, Source& src) {
   sc.output.interval = out.non_negative("interval", 0.0, "s, 0 = end_time/20");
   sc.output.history_interval = out.non_negative("history_interval", 0.0, "s, 0 = every 10 steps");
   sc.output.vtk = out.boolean("vtk", true);
+  sc.output.checkpoint_interval =
+      out.non_negative("checkpoint_interval", 0.0, "s of simulated time, 0 = only when a run stops early");
+  if (sc.physics == Physics::Thermal && out.has("checkpoint_interval"))
+    out.fail("checkpoint_interval", "", "thermal scenes do not checkpoint yet (they take seconds)");
   out.finish();
+  if (sc.output.checkpoint_interval > 0.0 && sc.end_time / sc.output.checkpoint_interval > 1e4)
+    out.fail("checkpoint_interval", Reader::num(sc.output.checkpoint_interval),
+             "gives more than 1e4 checkpoints over the run");
   // Output times must advance: at most 1e7 history rows and 1e5 snapshots per run
   // (so that t + interval > t in floating point, and the output stays readable).
   if (!(sc.end_time >= 1e-12)) scene.fail("end_time", Reader::num(sc.end_time), "expected end_time >= 1e-12 s");

@@ -25,23 +25,37 @@ namespace thermosph {
 
 VtkSeries::VtkSeries(std::string dir, std::string stem) : dir_(std::move(dir)), stem_(std::move(stem)) {
   pvd_ = dir_ + "/" + stem_ + ".pvd";
+  // A rerun into the same folder starts a new series: remove this series' own old
+  // snapshots and index so none outlives the new one (a rerun with output.vtk =
+  // false writes none). Nothing else.
+  remove_unlisted_snapshots();
+  std::error_code ec;
+  std::filesystem::remove(pvd_, ec);
+  std::filesystem::remove(pvd_ + ".tmp", ec);
+}
+
+VtkSeries::VtkSeries(std::string dir, std::string stem, std::vector<std::pair<double, std::string>> entries)
+    : dir_(std::move(dir)), stem_(std::move(stem)), entries_(std::move(entries)) {
+  pvd_ = dir_ + "/" + stem_ + ".pvd";
+  remove_unlisted_snapshots();  // those written after the checkpoint
+  write_index();
+}
+
+void VtkSeries::remove_unlisted_snapshots() {
   // VTK's own error prints (pipeline dumps) are replaced by our one-line messages.
   vtkObject::GlobalWarningDisplayOff();
-  // A rerun into the same folder starts a new series: remove this series' own old
-  // snapshots (<stem>_NNNNN.vtu[.tmp]) so none outlives the new index. Nothing else.
   namespace fs = std::filesystem;
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(dir_, ec)) {
     const std::string name = entry.path().filename().string();
     const std::string prefix = stem_ + "_";
     if (name.rfind(prefix, 0) != 0) continue;
-    const std::string rest = name.substr(prefix.size());
-    const bool digits = rest.size() >= 9 && std::all_of(rest.begin(), rest.begin() + 5, ::isdigit);
-    if (digits && (rest.substr(5) == ".vtu" || rest.substr(5) == ".vtu.tmp")) fs::remove(entry.path(), ec);
+    const std::string rest = name.substr(prefix.size());  // NNNNN.vtu or NNNNN.vtu.tmp
+    const bool ours = rest.size() >= 9 && std::all_of(rest.begin(), rest.begin() + 5, ::isdigit) &&
+                      (rest.substr(5) == ".vtu" || rest.substr(5) == ".vtu.tmp");
+    const bool listed = std::any_of(entries_.begin(), entries_.end(), [&](const auto& e) { return e.second == name; });
+    if (ours && !listed) fs::remove(entry.path(), ec);
   }
-  // The old index goes with its snapshots (a rerun with output.vtk = false writes none).
-  fs::remove(pvd_, ec);
-  fs::remove(pvd_ + ".tmp", ec);
 }
 
 namespace {

@@ -13,6 +13,10 @@ class VtkSeries {
  public:
   /// `dir` must exist; files are dir/<stem>_NNNNN.vtu and dir/<stem>.pvd.
   VtkSeries(std::string dir, std::string stem);
+  /// Continue a series after a restart: keep the snapshots `entries` lists, remove
+  /// any later ones (written after the checkpoint), rewrite the index.
+  VtkSeries(std::string dir, std::string stem, std::vector<std::pair<double, std::string>> entries);
+  const std::vector<std::pair<double, std::string>>& entries() const { return entries_; }
 
   /// Write the real particles of `p` at time t (s); rewrites the .pvd index.
   /// Point data: every allocated output field plus displacement, the full 3x3
@@ -25,6 +29,7 @@ class VtkSeries {
 
  private:
   void write_index();
+  void remove_unlisted_snapshots();
   std::string dir_, stem_, pvd_;
   std::vector<std::pair<double, std::string>> entries_;
 };

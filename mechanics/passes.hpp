@@ -25,6 +25,15 @@ void drift(MechanicsState<D>& s);
 template <int D>
 void update_neighbours(MechanicsState<D>& s);
 
+/// The rebuild itself: ghost set, resize, ghost refresh, CSR list, position_at_build.
+template <int D>
+void build_ghosts_and_list(MechanicsState<D>& s);
+
+/// After a restart: rebuild the list and ghost set exactly as they were built from
+/// position_at_build (no reorder, rebuild count unchanged), ghosts at the current positions.
+template <int D>
+void restore_neighbours(MechanicsState<D>& s);
+
 /// Ghost rows take their parent's state, mirrored in their wall:
 /// x_g = x - 2 d n, v_g = R v (slip) or -v (no slip), S_g = R S R, R = I - 2 n n^T.
 template <int D>

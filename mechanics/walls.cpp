@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "mechanics/passes.hpp"
 #include "sph/parallel.hpp"
@@ -68,6 +69,15 @@ void update_neighbours(MechanicsState<D>& s) {
     for (int j = 0; j < n; ++j) s.index_of_id[id[j]] = j;
   }
 
+  build_ghosts_and_list(s);
+}
+
+template <int D>
+void build_ghosts_and_list(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  const int n = p.real_count();
+  const auto& h = p.template get<Field::SmoothingLength>();
+  const double support = kernel_support(s.options.kernel);
   // Ghost set: the mirror of a particle at distance d lies d behind the wall, so
   // it is within reach of a real particle (at distance >= 0) whenever
   // d < support h; with the skin the set stays valid until the next rebuild.
@@ -94,6 +104,25 @@ void update_neighbours(MechanicsState<D>& s) {
   s.position_at_build.assign(x.begin(), x.begin() + n);
   ++s.rebuilds;
   s.force_rebuild = false;
+}
+
+template <int D>
+void restore_neighbours(MechanicsState<D>& s) {
+  // The list and ghost set a run held at its last rebuild are a function of the
+  // positions at that rebuild: build them from position_at_build (no reorder), then
+  // mirror the ghosts at the current positions, as the time step would.
+  auto& x = s.particles.template get<Field::Position>();
+  const int n = s.particles.real_count();
+  if (static_cast<int>(s.position_at_build.size()) != n)
+    throw std::logic_error("restore_neighbours: position_at_build does not match the particles");
+  const Array<Vec<D>> current(x.begin(), x.begin() + n);
+  std::copy(s.position_at_build.begin(), s.position_at_build.end(), x.begin());
+  const long rebuilds = s.rebuilds;
+  build_ghosts_and_list(s);
+  s.rebuilds = rebuilds;
+  auto& xx = s.particles.template get<Field::Position>();  // rows resized: refetch
+  std::copy(current.begin(), current.end(), xx.begin());
+  refresh_ghosts(s);
 }
 
 template <int D>
@@ -131,10 +160,12 @@ void account_wall_work(MechanicsState<D>& s) {
   s.energy.wall_work += s.dt * total;
 }
 
-#define THERMOSPH_INSTANTIATE(D)                          \
-  template void refresh_ghosts<D>(MechanicsState<D>&);    \
-  template void update_neighbours<D>(MechanicsState<D>&); \
-  template void repulsive_walls<D>(MechanicsState<D>&);   \
+#define THERMOSPH_INSTANTIATE(D)                              \
+  template void refresh_ghosts<D>(MechanicsState<D>&);        \
+  template void update_neighbours<D>(MechanicsState<D>&);     \
+  template void build_ghosts_and_list<D>(MechanicsState<D>&); \
+  template void restore_neighbours<D>(MechanicsState<D>&);    \
+  template void repulsive_walls<D>(MechanicsState<D>&);       \
   template void account_wall_work<D>(MechanicsState<D>&);
 THERMOSPH_INSTANTIATE(2)
 THERMOSPH_INSTANTIATE(3)

@@ -48,6 +48,32 @@ class ParticleStore {
 
   bool has(Field f) const { return !std::holds_alternative<std::monostate>(columns_[index(f)]); }
 
+  /// Raw view of an allocated column for checkpoints: bytes per row and row 0.
+  /// Rows are contiguous (std::vector of fixed-size values).
+  std::size_t row_bytes(Field f) const {
+    return std::visit(
+        [](const auto& v) -> std::size_t {
+          using V = std::decay_t<decltype(v)>;
+          if constexpr (is_storage<V>)
+            return sizeof(typename V::value_type);
+          else
+            return 0;
+        },
+        columns_[index(f)]);
+  }
+  void* row_data(Field f) {
+    return std::visit(
+        [](auto& v) -> void* {
+          using V = std::decay_t<decltype(v)>;
+          if constexpr (is_storage<V>)
+            return static_cast<void*>(v.data());
+          else
+            return nullptr;
+        },
+        columns_[index(f)]);
+  }
+  const void* row_data(Field f) const { return const_cast<ParticleStore*>(this)->row_data(f); }
+
   template <Field F>
   auto& get() {
     using T = field_t<F, D>;

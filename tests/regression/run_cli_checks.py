@@ -260,6 +260,34 @@ with tempfile.TemporaryDirectory() as tmp:
             ok = s["status"] == "interrupted" and all(f in pvd for f in files if f.endswith(".vtu"))
         check(ok, "signal %d: exit %d (got %s), status interrupted, no temporaries, the .pvd complete" % (sig, code, p.returncode))
 
+    # checkpoint / restart: a run stopped early (max_steps, a signal) writes
+    # checkpoint.bin; --restart continues it, and the continued run matches the
+    # uninterrupted one bit for bit (same thread count): tables, index, snapshots.
+    for case, extra in (("bar_wall.toml", []),
+                        ("bar_wall_thermal.toml", ["sph.resolution=0.5", "coupling.conduction=\"on\""])):
+        base = ["scene.end_time=4e-6", "output.interval=1e-6"] + extra
+        def sets(lst):
+            out = []
+            for x in lst:
+                out += ["--set", x]
+            return out
+        ref, cont = os.path.join(tmp, "ref_" + case), os.path.join(tmp, "cont_" + case)
+        run(["run", os.path.join(cases, case), "--out", ref, "-q"] + sets(base))
+        r1 = run(["run", os.path.join(cases, case), "--out", cont, "-q"] + sets(base + ["scene.max_steps=100"]))
+        has_ckpt = os.path.exists(os.path.join(cont, "checkpoint.bin"))
+        r2 = run(["run", os.path.join(cases, case), "--out", cont, "-q", "--restart"] + sets(base))
+        same = all(open(os.path.join(ref, f), "rb").read() == open(os.path.join(cont, f), "rb").read()
+                   for f in ("history.csv", "energy.csv", "particles.pvd", "particles_00004.vtu"))
+        check(r1.returncode == 5 and has_ckpt and r2.returncode == 0 and same,
+              "%s stopped at step 100 and restarted matches the uninterrupted run bit for bit (exit %d, %d)"
+              % (case, r1.returncode, r2.returncode))
+        r3 = run(["run", os.path.join(cases, case), "--out", cont, "-q", "--restart"]
+                 + sets(base + ["material.0.density=2800"]))
+        check(r3.returncode == 2 and "another scene" in r3.stderr, "a checkpoint of another scene is refused")
+    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", os.path.join(tmp, "nockpt"), "-q", "--restart"])
+    check(r.returncode == 2 and "checkpoint" in r.stderr, "--restart without a checkpoint exits 2")
+    check(os.path.exists(os.path.join(tmp, "sig130", "checkpoint.bin")), "SIGINT wrote a checkpoint")
+
     # 8. a full disk (a 1.5 MB tmpfs, if this machine lets root mount one): the failing
     # file and the reason are named, no temporary stays, every snapshot kept is complete
     # and listed, summary.json says why.

@@ -1,0 +1,229 @@
+#include "io/checkpoint.hpp"
+
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "io/atomic_file.hpp"
+#include "mechanics/passes.hpp"
+#include "sph/errors.hpp"
+#include "thermosph_version.hpp"
+
+namespace thermosph {
+
+namespace {
+
+constexpr char magic[8] = {'T', 'S', 'P', 'H', 'C', 'K', 'P', '1'};
+
+// Native-endian, length-prefixed binary; POD values only.
+class Out {
+ public:
+  template <class T>
+  void put(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    buf_.append(reinterpret_cast<const char*>(&v), sizeof(T));
+  }
+  void bytes(const void* p, std::size_t n) {
+    put<std::uint64_t>(n);
+    buf_.append(static_cast<const char*>(p), n);
+  }
+  void text(const std::string& s) { bytes(s.data(), s.size()); }
+  const std::string& str() const { return buf_; }
+
+ private:
+  std::string buf_;
+};
+
+class In {
+ public:
+  In(std::string data, std::string path) : buf_(std::move(data)), path_(std::move(path)) {}
+  template <class T>
+  T get() {
+    T v;
+    need(sizeof(T));
+    std::memcpy(&v, buf_.data() + at_, sizeof(T));
+    at_ += sizeof(T);
+    return v;
+  }
+  std::string text() {
+    const auto n = get<std::uint64_t>();
+    need(n);
+    std::string s = buf_.substr(at_, n);
+    at_ += n;
+    return s;
+  }
+  void bytes_into(void* p, std::size_t expected) {
+    const auto n = get<std::uint64_t>();
+    if (n != expected)
+      damaged("a field's size differs from this scene's (" + std::to_string(n) + " bytes, expected " +
+              std::to_string(expected) + ")");
+    need(n);
+    std::memcpy(p, buf_.data() + at_, n);
+    at_ += n;
+  }
+  [[noreturn]] void damaged(const std::string& why) const {
+    throw ConfigError("--restart", path_, "not a usable checkpoint of this scene: " + why, path_, 0);
+  }
+
+ private:
+  void need(std::uint64_t n) const {
+    if (at_ + n > buf_.size()) damaged("truncated");
+  }
+  std::string buf_, path_;
+  std::size_t at_ = 0;
+};
+
+bool keeps_fingerprint(const std::string& override_spec) {
+  for (const char* key : {"scene.end_time=", "scene.max_steps=", "output.checkpoint_interval="})
+    if (override_spec.rfind(key, 0) == 0) return false;
+  return true;
+}
+
+}  // namespace
+
+std::string scene_fingerprint(const std::string& scene_text, const std::vector<std::string>& overrides) {
+  // FNV-1a over the file and the overrides that change the physics.
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&](const std::string& s) {
+    for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
+    h = (h ^ 0xff) * 1099511628211ull;
+  };
+  mix(scene_text);
+  std::vector<std::string> kept;
+  for (const auto& o : overrides)
+    if (keeps_fingerprint(o)) kept.push_back(o);
+  std::sort(kept.begin(), kept.end());
+  for (const auto& o : kept) mix(o);
+  std::ostringstream s;
+  s << std::hex << h;
+  return s.str();
+}
+
+void write_checkpoint(const std::string& path, const std::string& fingerprint, const RunResume& run,
+                      const MechanicsState<2>& s, const ThermalCoupling<2>* coupling) {
+  Out o;
+  o.bytes(magic, sizeof magic);
+  o.text(THERMOSPH_VERSION);
+  o.text(fingerprint);
+  // Runner.
+  o.put(run.phase);
+  for (double v : {run.phase_start, run.next_snapshot, run.next_record, run.last_snapshot_time, run.last_record_time,
+                   run.kinetic0})
+    o.put(v);
+  o.put<std::uint64_t>(run.vtk_entries.size());
+  for (const auto& [t, name] : run.vtk_entries) {
+    o.put(t);
+    o.text(name);
+  }
+  o.text(run.history);
+  o.text(run.energy);
+  o.text(run.extra);
+  // Mechanics clocks, neighbour-list state, accounts, wall defaults.
+  const auto& p = s.particles;
+  const int n = p.real_count();
+  o.put(n);
+  o.put(s.time);
+  o.put(s.dt);
+  o.put(s.step);
+  o.put(s.rebuilds);
+  o.put(s.skin_distance);
+  o.put(s.search_radius);
+  o.put(s.kernel_at_spacing_unit);
+  o.put(s.energy);
+  o.put<std::uint64_t>(s.walls.size());
+  for (const auto& w : s.walls) {
+    o.put(w.strength);
+    o.put(w.range);
+  }
+  o.bytes(s.index_of_id.data(), s.index_of_id.size() * sizeof(int));
+  o.bytes(s.position_at_build.data(), s.position_at_build.size() * sizeof(Vec<2>));
+  // Every allocated field, real rows.
+  int fields = 0;
+  for (int f = 0; f < static_cast<int>(Field::Count); ++f) fields += p.has(static_cast<Field>(f));
+  o.put(fields);
+  for (int f = 0; f < static_cast<int>(Field::Count); ++f) {
+    const Field field = static_cast<Field>(f);
+    if (!p.has(field)) continue;
+    o.put(f);
+    o.bytes(p.row_data(field), p.row_bytes(field) * static_cast<std::size_t>(n));
+  }
+  // Coupling.
+  o.put<std::uint8_t>(coupling ? 1 : 0);
+  if (coupling) o.put(coupling->snapshot());
+  write_file_atomic(path, o.str());
+}
+
+void read_checkpoint(const std::string& path, const std::string& fingerprint, RunResume& run, MechanicsState<2>& s,
+                     ThermalCoupling<2>* coupling) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file)
+    throw ConfigError("--restart", path, "no checkpoint to continue from (is this the run's folder?)", path, 0);
+  std::stringstream buf;
+  buf << file.rdbuf();
+  In in(buf.str(), path);
+  char m[sizeof magic];
+  in.bytes_into(m, sizeof magic);
+  if (std::memcmp(m, magic, sizeof magic) != 0) in.damaged("not a thermosph checkpoint");
+  const std::string version = in.text();
+  if (version != THERMOSPH_VERSION)
+    in.damaged("written by thermosph " + version + ", this is " + std::string(THERMOSPH_VERSION));
+  if (in.text() != fingerprint)
+    in.damaged(
+        "written for another scene (its file or its --set overrides differ; only scene.end_time, "
+        "scene.max_steps and output.checkpoint_interval may change)");
+  run.phase = in.get<int>();
+  for (double* v : {&run.phase_start, &run.next_snapshot, &run.next_record, &run.last_snapshot_time,
+                    &run.last_record_time, &run.kinetic0})
+    *v = in.get<double>();
+  run.vtk_entries.resize(in.get<std::uint64_t>());
+  for (auto& [t, name] : run.vtk_entries) {
+    t = in.get<double>();
+    name = in.text();
+  }
+  run.history = in.text();
+  run.energy = in.text();
+  run.extra = in.text();
+  auto& p = s.particles;
+  const int n = in.get<int>();
+  if (n != p.real_count())
+    in.damaged(std::to_string(n) + " particles, the scene has " + std::to_string(p.real_count()));
+  s.time = in.get<double>();
+  s.dt = in.get<double>();
+  s.step = in.get<long>();
+  s.rebuilds = in.get<long>();
+  s.skin_distance = in.get<double>();
+  s.search_radius = in.get<double>();
+  s.kernel_at_spacing_unit = in.get<double>();
+  s.energy = in.get<EnergyAccounts>();
+  if (in.get<std::uint64_t>() != s.walls.size()) in.damaged("the number of walls differs");
+  for (auto& w : s.walls) {
+    w.strength = in.get<double>();
+    w.range = in.get<double>();
+  }
+  // index_of_id and position_at_build: sized from the scene.
+  int max_id = 0;
+  const auto& id0 = p.get<Field::ParticleId>();
+  for (int j = 0; j < n; ++j) max_id = std::max(max_id, id0[j]);
+  s.index_of_id.assign(max_id + 1, -1);
+  in.bytes_into(s.index_of_id.data(), s.index_of_id.size() * sizeof(int));
+  s.position_at_build.resize(n);
+  in.bytes_into(s.position_at_build.data(), s.position_at_build.size() * sizeof(Vec<2>));
+  p.resize(n, 0);
+  const int fields = in.get<int>();
+  for (int i = 0; i < fields; ++i) {
+    const int f = in.get<int>();
+    if (f < 0 || f >= static_cast<int>(Field::Count) || !p.has(static_cast<Field>(f)))
+      in.damaged("it holds a field this scene does not allocate");
+    const Field field = static_cast<Field>(f);
+    in.bytes_into(p.row_data(field), p.row_bytes(field) * static_cast<std::size_t>(n));
+  }
+  const bool has_coupling = in.get<std::uint8_t>() != 0;
+  if (has_coupling != (coupling != nullptr)) in.damaged("the physics differs");
+  s.force_rebuild = false;
+  restore_neighbours(s);
+  if (coupling) coupling->restore(in.get<ThermalCoupling<2>::Snapshot>());
+}
+
+}  // namespace thermosph
