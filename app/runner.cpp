@@ -468,9 +468,17 @@ int run_scene(const RunOptions& opt) {
             next_snapshot += out_interval;
           }
           progress.update(state.time, state.step);
+          if (state.time >= next_checkpoint * (1.0 - 1e-12) && state.time < end * (1.0 - 1e-12)) {
+            // CVODE's history is not in the checkpoint: the running integrator restarts
+            // here as a restarted run will, so both continue bit for bit alike.
+            coupling->restart_integrator();
+            save_checkpoint(ph, t_start, next_snapshot, next_record);
+            while (next_checkpoint <= state.time * (1.0 + 1e-12)) next_checkpoint += checkpoint_interval;
+          }
           if (interrupt_signal()) {
             status = "interrupted";
-            // A restart from here restarts CVODE (within its tolerance, not bit for bit).
+            // A restart from here restarts CVODE: within its tolerance of the
+            // uninterrupted run, not bit for bit.
             save_checkpoint(ph, t_start, next_snapshot, next_record);
             break;
           }

@@ -86,6 +86,9 @@ class ThermalCoupling {
     HeatSolverStats stats;
   };
   Snapshot snapshot() const;
+  /// The next interval starts CVODE anew (as after a restore), even without a
+  /// mechanical step in between.
+  void restart_integrator() { step_at_last_conduction_ = -1; }
   void restore(const Snapshot& s);
 
   HeatLedger ledger() const;

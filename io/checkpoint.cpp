@@ -139,6 +139,9 @@ void write_checkpoint(const std::string& path, const std::string& fingerprint, c
   }
   o.bytes(s.index_of_id.data(), s.index_of_id.size() * sizeof(int));
   o.bytes(s.position_at_build.data(), s.position_at_build.size() * sizeof(Vec<2>));
+  // The unilateral-contact flags of the last step (per list entry; the list is
+  // rebuilt in the same order), read by conduction between bodies.
+  o.bytes(s.contact_active.data(), s.contact_active.size());
   // Every allocated field, real rows.
   int fields = 0;
   for (int f = 0; f < static_cast<int>(Field::Count); ++f) fields += p.has(static_cast<Field>(f));
@@ -210,6 +213,7 @@ void read_checkpoint(const std::string& path, const std::string& fingerprint, Ru
   in.bytes_into(s.index_of_id.data(), s.index_of_id.size() * sizeof(int));
   s.position_at_build.resize(n);
   in.bytes_into(s.position_at_build.data(), s.position_at_build.size() * sizeof(Vec<2>));
+  const std::string contact = in.text();
   p.resize(n, 0);
   const int fields = in.get<int>();
   for (int i = 0; i < fields; ++i) {
@@ -223,6 +227,14 @@ void read_checkpoint(const std::string& path, const std::string& fingerprint, Ru
   if (has_coupling != (coupling != nullptr)) in.damaged("the physics differs");
   s.force_rebuild = false;
   restore_neighbours(s);
+  // Kernel values at the current positions, as the last step left them (the
+  // gradient correction, a store field, is restored and recomputed by the next step).
+  evaluate_pair_kernel<2>(s.options.kernel, p.get<Field::Position>(), p.get<Field::SmoothingLength>(), s.neighbours,
+                          s.kernel);
+  if (!contact.empty() && contact.size() != s.neighbours.entries())
+    in.damaged("the neighbour list rebuilt differently (" + std::to_string(s.neighbours.entries()) + " entries, " +
+               std::to_string(contact.size()) + " saved)");
+  s.contact_active.assign(contact.begin(), contact.end());
   if (coupling) coupling->restore(in.get<ThermalCoupling<2>::Snapshot>());
 }
 

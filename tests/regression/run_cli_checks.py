@@ -284,6 +284,23 @@ with tempfile.TemporaryDirectory() as tmp:
         r3 = run(["run", os.path.join(cases, case), "--out", cont, "-q", "--restart"]
                  + sets(base + ["material.0.density=2800"]))
         check(r3.returncode == 2 and "another scene" in r3.stderr, "a checkpoint of another scene is refused")
+    # inside a cooling phase: interval checkpoints restart CVODE in the running run too,
+    # so a restart from the last one (at 0.04 s of 0.05 s) reproduces the tail exactly
+    import shutil
+    base = ["sph.resolution=0.5", "phase.1.end_time=0.05", "phase.1.output_interval=0.01",
+            "output.checkpoint_interval=0.02"]
+    ia, ib = os.path.join(tmp, "cool_a"), os.path.join(tmp, "cool_b")
+    sets = []
+    for x in base:
+        sets += ["--set", x]
+    ra = run(["run", os.path.join(cases, "impact_then_cooling.toml"), "--out", ia, "-q"] + sets)
+    shutil.copytree(ia, ib)
+    rb = run(["run", os.path.join(cases, "impact_then_cooling.toml"), "--out", ib, "-q", "--restart"] + sets)
+    vtus = sorted(f for f in os.listdir(ia) if f.endswith(".vtu"))
+    same = all(open(os.path.join(ia, f), "rb").read() == open(os.path.join(ib, f), "rb").read()
+               for f in ["history.csv", "energy.csv", "particles.pvd"] + vtus)
+    check(ra.returncode == 0 and rb.returncode == 0 and same,
+          "a restart inside the cooling phase reproduces its tail bit for bit (%d snapshots)" % len(vtus))
     r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", os.path.join(tmp, "nockpt"), "-q", "--restart"])
     check(r.returncode == 2 and "checkpoint" in r.stderr, "--restart without a checkpoint exits 2")
     check(os.path.exists(os.path.join(tmp, "sig130", "checkpoint.bin")), "SIGINT wrote a checkpoint")
