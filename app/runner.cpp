@@ -106,13 +106,6 @@ class Progress {
   double next_fraction_ = 0.0;
 };
 
-std::string read_text_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 double kinetic_energy(const MechanicsState<2>& s) {
   const auto& v = s.particles.get<Field::Velocity>();
   const auto& m = s.particles.get<Field::Mass>();
@@ -142,13 +135,7 @@ int run_scene(const RunOptions& opt) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   }
-  if (scene.physics == Physics::Thermal) {
-    if (opt.restart) {
-      std::cerr << "error: --restart: thermal scenes do not checkpoint yet (they run in seconds: run again)\n";
-      return 2;
-    }
-    return run_thermal_scene(scene, opt);
-  }
+  if (scene.physics == Physics::Thermal) return run_thermal_scene(scene, opt);
   const bool coupled = scene.physics == Physics::ThermoMechanical;
   std::vector<PhaseSpec> phases = scene.coupling.phases;
   if (phases.empty()) phases.push_back(PhaseSpec{"mechanics", scene.end_time, true, 0.0, 0.0, 0});
@@ -176,7 +163,7 @@ int run_scene(const RunOptions& opt) {
   // creates the folder and claims its outputs.
   RunResume resume;
   long restart_step = -1;
-  const std::string fingerprint = scene_fingerprint(read_text_file(opt.scene_path), opt.overrides);
+  const std::string fingerprint = scene_fingerprint(read_file_text(opt.scene_path), opt.overrides);
   const std::string checkpoint_path = opt.out_dir + "/checkpoint.bin";
   if (opt.restart) {
     try {

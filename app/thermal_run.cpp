@@ -5,14 +5,17 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "app/interrupt.hpp"
 #include "app/run_summary.hpp"
 #include "io/atomic_file.hpp"
+#include "io/checkpoint.hpp"
 #include "io/vtk_output.hpp"
 #include "sph/errors.hpp"
 #include "thermosph_version.hpp"
@@ -142,13 +145,28 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
   }
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
   std::error_code ec;
-  std::filesystem::create_directories(opt.out_dir, ec);
-  if (ec) {
-    std::cerr << "error: cannot create output folder " << opt.out_dir << ": " << ec.message() << "\n";
-    return 1;
-  }
-  claim_run_outputs(opt.out_dir);
   const int n = problem.size();
+  // Restart: continue from the folder's checkpoint; a fresh run claims its folder.
+  ThermalResume resume;
+  const std::string checkpoint_path = opt.out_dir + "/checkpoint.bin";
+  const std::string fingerprint = scene_fingerprint(read_file_text(opt.scene_path), opt.overrides);
+  if (opt.restart) {
+    try {
+      read_thermal_checkpoint(checkpoint_path, fingerprint, resume, static_cast<std::size_t>(n));
+    } catch (const ConfigError& e) {
+      std::cerr << "error: " << e.what() << "\n";
+      return 2;
+    }
+    temperature = resume.temperature;
+  } else {
+    std::filesystem::create_directories(opt.out_dir, ec);
+    if (ec) {
+      std::cerr << "error: cannot create output folder " << opt.out_dir << ": " << ec.message() << "\n";
+      return 1;
+    }
+    claim_run_outputs(opt.out_dir);
+    std::filesystem::remove(checkpoint_path, ec);
+  }
   const double spectral = problem.op().spectral_bound();
   const double explicit_dt = spectral > 0 ? 2.0 / spectral : 0.0;
 
@@ -189,7 +207,8 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
               << "explicit stability limit 2/|L| = " << explicit_dt << " s; end time = " << scene.end_time / explicit_dt
               << " x that\n";
 
-  VtkSeries vtk(opt.out_dir, "particles");
+  VtkSeries vtk =
+      opt.restart ? VtkSeries(opt.out_dir, "particles", resume.vtk_entries) : VtkSeries(opt.out_dir, "particles");
   std::ostringstream history;
   history << "time,t_min,t_max,t_mean,heat_content";
   for (const auto& pr : scene.probes) history << ',' << pr.name << "_temperature";
@@ -212,18 +231,40 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
     write_file_atomic(opt.out_dir + "/history.csv", history.str());
   };
 
-  const double heat0 = problem.heat_content(temperature.data());
+  const double heat0 = opt.restart ? resume.heat0 : problem.heat_content(temperature.data());
   const auto start = Clock::now();
   std::string status = "completed", message;
   int code = 0;
   std::unique_ptr<HeatIntegrator> integrator;
-  double t = 0.0;
+  double t = opt.restart ? resume.time : 0.0;
+  const double checkpoint_interval = scene.output.checkpoint_interval;
+  double next_checkpoint = checkpoint_interval > 0.0
+                               ? (std::floor(t / checkpoint_interval * (1.0 + 1e-9)) + 1.0) * checkpoint_interval
+                               : std::numeric_limits<double>::infinity();
+  auto save_checkpoint = [&](int next_output) {
+    ThermalResume r;
+    r.next_output = next_output;
+    r.time = t;
+    r.heat0 = heat0;
+    r.temperature = temperature;
+    r.vtk_entries = vtk.entries();
+    r.history = history.str();
+    write_thermal_checkpoint(checkpoint_path, fingerprint, r);
+  };
   try {
-    integrator = make_heat_integrator(problem, scene.thermal.solver, 0.0, temperature.data());
-    record(0.0);
-    snapshot(0.0);
+    integrator = make_heat_integrator(problem, scene.thermal.solver, t, temperature.data());
+    int first = 1;
+    if (opt.restart) {
+      history.str("");
+      history << resume.history;
+      first = resume.next_output;
+      if (!opt.quiet) std::cout << "restarted from " << checkpoint_path << " at t = " << t << " s\n";
+    } else {
+      record(0.0);
+      snapshot(0.0);
+    }
     const double dt_out = scene.output.interval;
-    for (int i = 1; t < scene.end_time * (1 - 1e-12); ++i) {
+    for (int i = first; t < scene.end_time * (1 - 1e-12); ++i) {
       const double target = std::min(scene.end_time, i * dt_out);
       integrator->advance_to(target, temperature.data());
       t = target;
@@ -234,9 +275,17 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
       record(t);
       snapshot(t);
       if (!opt.quiet) std::fprintf(stderr, "%5.1f%%  t = %.4g s\n", 100.0 * t / scene.end_time, t);
+      if (t >= next_checkpoint * (1.0 - 1e-12) && t < scene.end_time * (1.0 - 1e-12)) {
+        // CVODE's history is not saved: the running integrator restarts here as a
+        // restarted run's will, so both continue bit for bit alike.
+        integrator->restart(t, temperature.data());
+        save_checkpoint(i + 1);
+        while (next_checkpoint <= t * (1.0 + 1e-12)) next_checkpoint += checkpoint_interval;
+      }
       if (interrupt_signal()) {
         status = "interrupted";
         code = 128 + interrupt_signal();
+        save_checkpoint(i + 1);
         break;
       }
     }

@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace thermosph {
@@ -45,6 +47,13 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   }
   if (::close(fd) != 0) fail("close", errno);
   commit_file(tmp, path);
+}
+
+std::string read_file_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 void claim_run_outputs(const std::string& dir) {

@@ -16,4 +16,7 @@ void commit_file(const std::string& tmp, const std::string& path);
 /// rerun never leaves an old "completed" summary beside its new series. Nothing else.
 void claim_run_outputs(const std::string& dir);
 
+/// The whole content of a file ("" if it cannot be read).
+std::string read_file_text(const std::string& path);
+
 }  // namespace thermosph

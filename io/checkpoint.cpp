@@ -107,6 +107,7 @@ void write_checkpoint(const std::string& path, const std::string& fingerprint, c
   o.bytes(magic, sizeof magic);
   o.text(THERMOSPH_VERSION);
   o.text(fingerprint);
+  o.text("particles");
   // Runner.
   o.put(run.phase);
   for (double v : {run.phase_start, run.next_snapshot, run.next_record, run.last_snapshot_time, run.last_record_time,
@@ -158,8 +159,10 @@ void write_checkpoint(const std::string& path, const std::string& fingerprint, c
   write_file_atomic(path, o.str());
 }
 
-void read_checkpoint(const std::string& path, const std::string& fingerprint, RunResume& run, MechanicsState<2>& s,
-                     ThermalCoupling<2>* coupling) {
+namespace {
+
+// Open a checkpoint and check its magic, program version, scene fingerprint and kind.
+In open_checkpoint(const std::string& path, const std::string& fingerprint, const char* kind) {
   std::ifstream file(path, std::ios::binary);
   if (!file)
     throw ConfigError("--restart", path, "no checkpoint to continue from (is this the run's folder?)", path, 0);
@@ -176,6 +179,15 @@ void read_checkpoint(const std::string& path, const std::string& fingerprint, Ru
     in.damaged(
         "written for another scene (its file or its --set overrides differ; only scene.end_time, "
         "scene.max_steps and output.checkpoint_interval may change)");
+  if (in.text() != kind) in.damaged("written by a run of another physics");
+  return in;
+}
+
+}  // namespace
+
+void read_checkpoint(const std::string& path, const std::string& fingerprint, RunResume& run, MechanicsState<2>& s,
+                     ThermalCoupling<2>* coupling) {
+  In in = open_checkpoint(path, fingerprint, "particles");
   run.phase = in.get<int>();
   for (double* v : {&run.phase_start, &run.next_snapshot, &run.next_record, &run.last_snapshot_time,
                     &run.last_record_time, &run.kinetic0})
@@ -236,6 +248,41 @@ void read_checkpoint(const std::string& path, const std::string& fingerprint, Ru
                std::to_string(contact.size()) + " saved)");
   s.contact_active.assign(contact.begin(), contact.end());
   if (coupling) coupling->restore(in.get<ThermalCoupling<2>::Snapshot>());
+}
+
+void write_thermal_checkpoint(const std::string& path, const std::string& fingerprint, const ThermalResume& run) {
+  Out o;
+  o.bytes(magic, sizeof magic);
+  o.text(THERMOSPH_VERSION);
+  o.text(fingerprint);
+  o.text("thermal");
+  o.put(run.next_output);
+  o.put(run.time);
+  o.put(run.heat0);
+  o.bytes(run.temperature.data(), run.temperature.size() * sizeof(double));
+  o.put<std::uint64_t>(run.vtk_entries.size());
+  for (const auto& [t, name] : run.vtk_entries) {
+    o.put(t);
+    o.text(name);
+  }
+  o.text(run.history);
+  write_file_atomic(path, o.str());
+}
+
+void read_thermal_checkpoint(const std::string& path, const std::string& fingerprint, ThermalResume& run,
+                             std::size_t unknowns) {
+  In in = open_checkpoint(path, fingerprint, "thermal");
+  run.next_output = in.get<int>();
+  run.time = in.get<double>();
+  run.heat0 = in.get<double>();
+  run.temperature.resize(unknowns);
+  in.bytes_into(run.temperature.data(), unknowns * sizeof(double));
+  run.vtk_entries.resize(in.get<std::uint64_t>());
+  for (auto& [t, name] : run.vtk_entries) {
+    t = in.get<double>();
+    name = in.text();
+  }
+  run.history = in.text();
 }
 
 }  // namespace thermosph

@@ -39,4 +39,18 @@ void write_checkpoint(const std::string& path, const std::string& fingerprint, c
 void read_checkpoint(const std::string& path, const std::string& fingerprint, RunResume& run, MechanicsState<2>& s,
                      ThermalCoupling<2>* coupling);
 
+/// A thermal-only run: the temperatures, the clock, the output schedule and table.
+struct ThermalResume {
+  int next_output = 1;  ///< index of the next output time i * output.interval
+  double time = 0.0, heat0 = 0.0;
+  std::vector<double> temperature;
+  std::vector<std::pair<double, std::string>> vtk_entries;
+  std::string history;
+};
+
+void write_thermal_checkpoint(const std::string& path, const std::string& fingerprint, const ThermalResume& run);
+/// Throws ConfigError (exit 2) for a foreign or damaged checkpoint, or one of another size.
+void read_thermal_checkpoint(const std::string& path, const std::string& fingerprint, ThermalResume& run,
+                             std::size_t unknowns);
+
 }  // namespace thermosph

@@ -780,8 +780,6 @@ Scene read_scene(const toml::table& doc, Source& src) {
   sc.output.vtk = out.boolean("vtk", true);
   sc.output.checkpoint_interval =
       out.non_negative("checkpoint_interval", 0.0, "s of simulated time, 0 = only when a run stops early");
-  if (sc.physics == Physics::Thermal && out.has("checkpoint_interval"))
-    out.fail("checkpoint_interval", "", "thermal scenes do not checkpoint yet (they take seconds)");
   out.finish();
   if (sc.output.checkpoint_interval > 0.0 && sc.end_time / sc.output.checkpoint_interval > 1e4)
     out.fail("checkpoint_interval", Reader::num(sc.output.checkpoint_interval),

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "io/atomic_file.hpp"
 #include "io/scene.hpp"
 #include "io/scene_builder.hpp"
 #include "mechanics/plan.hpp"
@@ -23,13 +24,6 @@ namespace fs = std::filesystem;
 using namespace thermosph;
 
 namespace {
-
-std::string read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // Values that have broken readers before: non-finite, extreme, wrong type, empty.
 const std::vector<std::string> nasty = {"nan",
@@ -146,7 +140,7 @@ int main(int argc, char** argv) {
     if (fs::is_directory(dir))
       for (const auto& e : fs::directory_iterator(dir))
         if (e.is_regular_file() && e.path().extension() == ".toml")
-          seeds.emplace_back(e.path().filename(), read(e.path()));
+          seeds.emplace_back(e.path().filename(), read_file_text(e.path().string()));
   std::sort(seeds.begin(), seeds.end());
   int failures = 0;
   long tried = 0;

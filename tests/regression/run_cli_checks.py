@@ -301,6 +301,16 @@ with tempfile.TemporaryDirectory() as tmp:
                for f in ["history.csv", "energy.csv", "particles.pvd"] + vtus)
     check(ra.returncode == 0 and rb.returncode == 0 and same,
           "a restart inside the cooling phase reproduces its tail bit for bit (%d snapshots)" % len(vtus))
+    # thermal scenes: a restart from the last interval checkpoint reproduces the tail
+    ta, tb = os.path.join(tmp, "heat_a"), os.path.join(tmp, "heat_b")
+    ra = run(["run", os.path.join(cases, "heat_plate.toml"), "--out", ta, "-q", "--set", "output.checkpoint_interval=50"])
+    shutil.copytree(ta, tb)
+    rb = run(["run", os.path.join(cases, "heat_plate.toml"), "--out", tb, "-q", "--restart",
+              "--set", "output.checkpoint_interval=50"])
+    files = sorted(f for f in os.listdir(ta) if f.endswith((".vtu", ".csv", ".pvd")))
+    same = all(open(os.path.join(ta, f), "rb").read() == open(os.path.join(tb, f), "rb").read() for f in files)
+    check(ra.returncode == 0 and rb.returncode == 0 and same,
+          "a thermal restart from its checkpoint reproduces the run bit for bit (%d files)" % len(files))
     r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", os.path.join(tmp, "nockpt"), "-q", "--restart"])
     check(r.returncode == 2 and "checkpoint" in r.stderr, "--restart without a checkpoint exits 2")
     check(os.path.exists(os.path.join(tmp, "sig130", "checkpoint.bin")), "SIGINT wrote a checkpoint")
