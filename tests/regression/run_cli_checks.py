@@ -311,6 +311,15 @@ with tempfile.TemporaryDirectory() as tmp:
     same = all(open(os.path.join(ta, f), "rb").read() == open(os.path.join(tb, f), "rb").read() for f in files)
     check(ra.returncode == 0 and rb.returncode == 0 and same,
           "a thermal restart from its checkpoint reproduces the run bit for bit (%d files)" % len(files))
+    # a checkpoint of another program version is refused with a clear message
+    ver = subprocess.run([exe, "--version"], capture_output=True, text=True).stdout.split()[-1].encode()
+    path = os.path.join(tb, "checkpoint.bin")
+    data = open(path, "rb").read()
+    open(path, "wb").write(data.replace(ver, b"9" * len(ver), 1))
+    r = run(["run", os.path.join(cases, "heat_plate.toml"), "--out", tb, "-q", "--restart",
+             "--set", "output.checkpoint_interval=50"])
+    check(r.returncode == 2 and "written by thermosph 9" in r.stderr, "a checkpoint of another version is refused: "
+          + r.stderr.strip()[:140])
     r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", os.path.join(tmp, "nockpt"), "-q", "--restart"])
     check(r.returncode == 2 and "checkpoint" in r.stderr, "--restart without a checkpoint exits 2")
     check(os.path.exists(os.path.join(tmp, "sig130", "checkpoint.bin")), "SIGINT wrote a checkpoint")
