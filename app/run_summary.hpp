@@ -24,6 +24,26 @@ inline nlohmann::json summary_header(const Scene& scene, const RunOptions& opt, 
   return s;
 }
 
+/// A heat solver's settings and statistics, the same block for every physics.
+inline nlohmann::json solver_summary(const HeatSolverOptions& o, const HeatSolverStats& st) {
+  return {{"name", heat_solver_name(o)},
+          {"relative_tolerance", o.relative_tolerance},
+          {"absolute_tolerance_K", o.absolute_tolerance},
+          {"max_order", o.max_order},
+          {"steps", st.steps},
+          {"rhs_evaluations", st.rhs_evaluations},
+          {"jacobian_evaluations", st.jacobian_evaluations},
+          {"linear_solver_setups", st.linear_setups},
+          {"nonlinear_iterations", st.nonlinear_iterations},
+          {"linear_iterations", st.linear_iterations},
+          {"error_test_failures", st.error_test_failures},
+          {"nonlinear_convergence_failures", st.nonlinear_convergence_failures},
+          {"linear_convergence_failures", st.linear_convergence_failures},
+          {"reinitialisations", st.reinitialisations},
+          {"symbolic_analyses", st.symbolic_analyses},
+          {"last_step_s", st.last_step}};
+}
+
 /// Write summary.json; if that fails (a full disk), try a minimal one with the
 /// status and the reason, and say so. Returns false if even that failed.
 inline bool write_summary(const std::string& dir, const nlohmann::json& summary) {

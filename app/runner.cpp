@@ -297,6 +297,12 @@ int run_scene(const RunOptions& opt) {
     write_file_atomic(opt.out_dir + "/history.csv", history.str());
     write_file_atomic(opt.out_dir + "/energy.csv", energy.str());
   };
+  double last_snapshot_time = 0.0;
+  auto snapshot = [&] {
+    if (scene.output.vtk) vtk.write(state.particles, state.time);
+    last_snapshot_time = state.time;
+    flush_tables();
+  };
 
   std::vector<double> step_seconds(plan.size(), 0.0);
   const auto wall_start = Clock::now();
@@ -305,7 +311,7 @@ int run_scene(const RunOptions& opt) {
   Progress progress(scene.end_time, !opt.quiet);
   nlohmann::json phase_log = nlohmann::json::array();
   double cooling_seconds = 0.0;
-  double kinetic0 = 0.0, last_snapshot_time = 0.0;
+  double kinetic0 = 0.0;
   std::size_t first_phase = 0;
   // Checkpoint: the full state at a step boundary, and the runner's schedule.
   auto save_checkpoint = [&](std::size_t ph, double t_start, double next_snapshot, double next_record) {
@@ -332,15 +338,17 @@ int run_scene(const RunOptions& opt) {
   };
   const double checkpoint_interval = scene.output.checkpoint_interval;
   double next_checkpoint = std::numeric_limits<double>::infinity();
+  auto checkpoint_on_schedule = [&](std::size_t ph, double t_start, double next_snapshot, double next_record) {
+    save_checkpoint(ph, t_start, next_snapshot, next_record);
+    while (next_checkpoint <= state.time * (1.0 + 1e-12)) next_checkpoint += checkpoint_interval;
+  };
   try {
     if (!opt.restart) {
       initialise_mechanics(state);
       if (coupling) coupling->start();
       kinetic0 = kinetic_energy(state);
       record();
-      if (scene.output.vtk) vtk.write(state.particles, state.time);
-      flush_tables();
-      last_snapshot_time = state.time;
+      snapshot();
     } else {
       const auto extra = nlohmann::json::parse(resume.extra);
       const auto& h = extra["hottest"];
@@ -402,16 +410,12 @@ int run_scene(const RunOptions& opt) {
               while (next_record <= state.time * (1.0 + 1e-12)) next_record += scene.output.history_interval;
           }
           if (state.time >= next_snapshot * (1.0 - 1e-9)) {
-            if (scene.output.vtk) vtk.write(state.particles, state.time);
-            last_snapshot_time = state.time;
-            flush_tables();
+            snapshot();
             while (next_snapshot <= state.time * (1.0 + 1e-9)) next_snapshot += out_interval;
           }
           progress.update(state.time, state.step);
-          if (state.time >= next_checkpoint * (1.0 - 1e-12)) {
-            save_checkpoint(ph, t_start, next_snapshot, next_record);
-            while (next_checkpoint <= state.time * (1.0 + 1e-12)) next_checkpoint += checkpoint_interval;
-          }
+          if (state.time >= next_checkpoint * (1.0 - 1e-12))
+            checkpoint_on_schedule(ph, t_start, next_snapshot, next_record);
           if (interrupt_signal()) {
             status = "interrupted";
             save_checkpoint(ph, t_start, next_snapshot, next_record);
@@ -449,18 +453,15 @@ int run_scene(const RunOptions& opt) {
           while (next_history <= state.time * (1.0 + 1e-12))
             next_history = t_start + (next_history - t_start) * std::pow(10.0, 0.1);
           if (state.time >= next_snapshot * (1.0 - 1e-9)) {
-            if (scene.output.vtk) vtk.write(state.particles, state.time);
-            last_snapshot_time = state.time;
-            flush_tables();
-            next_snapshot += out_interval;
+            snapshot();
+            while (next_snapshot <= state.time * (1.0 + 1e-9)) next_snapshot += out_interval;
           }
           progress.update(state.time, state.step);
           if (state.time >= next_checkpoint * (1.0 - 1e-12) && state.time < end * (1.0 - 1e-12)) {
             // CVODE's history is not in the checkpoint: the running integrator restarts
             // here as a restarted run will, so both continue bit for bit alike.
             coupling->restart_integrator();
-            save_checkpoint(ph, t_start, next_snapshot, next_record);
-            while (next_checkpoint <= state.time * (1.0 + 1e-12)) next_checkpoint += checkpoint_interval;
+            checkpoint_on_schedule(ph, t_start, next_snapshot, next_record);
           }
           if (interrupt_signal()) {
             status = "interrupted";
@@ -474,11 +475,7 @@ int run_scene(const RunOptions& opt) {
       }
       // The state at a phase switch is a snapshot of its own (the last phase's end
       // is written below).
-      if (ph + 1 < phases.size() && scene.output.vtk && state.time > last_snapshot_time * (1.0 + 1e-9)) {
-        vtk.write(state.particles, state.time);
-        last_snapshot_time = state.time;
-        flush_tables();
-      }
+      if (ph + 1 < phases.size() && state.time > last_snapshot_time * (1.0 + 1e-9)) snapshot();
       phase_log.push_back({{"name", phase.name},
                            {"mechanics", phase.mechanics},
                            {"conduction", coupling ? static_cast<bool>(schedule.conduct[ph]) : false},
@@ -490,8 +487,7 @@ int run_scene(const RunOptions& opt) {
     }
     progress.update(state.time, state.step, true);
     record();
-    if (scene.output.vtk && (vtk.snapshots() == 0 || state.time > last_snapshot_time * (1.0 + 1e-9)))
-      vtk.write(state.particles, state.time);
+    if (state.time > last_snapshot_time * (1.0 + 1e-9)) snapshot();  // the end, unless just written
     flush_tables();
   } catch (const InstabilityError& e) {
     progress.done();
@@ -600,17 +596,7 @@ int run_scene(const RunOptions& opt) {
         {"coupling_interval_s", schedule.interval},
         {"conduction_intervals", l.conduction_intervals},
         {"cooling_wall_time_s", cooling_seconds}};
-    summary["heat_solver"] = {{"name", coupling->solver_name()},
-                              {"steps", st.steps},
-                              {"rhs_evaluations", st.rhs_evaluations},
-                              {"jacobian_evaluations", st.jacobian_evaluations},
-                              {"linear_solver_setups", st.linear_setups},
-                              {"nonlinear_iterations", st.nonlinear_iterations},
-                              {"linear_iterations", st.linear_iterations},
-                              {"error_test_failures", st.error_test_failures},
-                              {"nonlinear_convergence_failures", st.nonlinear_convergence_failures},
-                              {"reinitialisations", st.reinitialisations},
-                              {"symbolic_analyses", st.symbolic_analyses}};
+    summary["heat_solver"] = solver_summary(scene.thermal.solver, st);
     summary["mechanics_clock"] = {{"steps", state.step}, {"last_dt_s", state.dt}};
   }
   if (exit_code == 0 && status == "interrupted") {

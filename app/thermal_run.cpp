@@ -16,6 +16,7 @@
 #include "app/run_summary.hpp"
 #include "io/atomic_file.hpp"
 #include "io/checkpoint.hpp"
+#include "io/scene_builder.hpp"
 #include "io/vtk_output.hpp"
 #include "sph/errors.hpp"
 #include "thermosph_version.hpp"
@@ -56,7 +57,7 @@ void build_conduction_problem(const Scene& scene, ConductionProblem<2>& p, std::
         p.conductivity.push_back(tm.conductivity);
         p.specific_heat.push_back(tm.specific_heat);
         p.material.push_back(spec.material);
-        temperature.push_back(spec.temperature);
+        temperature.push_back(initial_temperature(scene, b, x));
         body_of.push_back(b);
         // Block faces this particle sits on: x-min, x-max, y-min, y-max.
         Faces f{};
@@ -78,9 +79,6 @@ void build_conduction_problem(const Scene& scene, ConductionProblem<2>& p, std::
   p.eta_factor = scene.thermal.eta;
   p.normalise = scene.thermal.normalise;
   const int n = static_cast<int>(p.position.size());
-  for (const auto& reg : scene.temperature_regions)
-    for (int j = 0; j < n; ++j)
-      if ((p.position[j] - Vec<2>(reg.center[0], reg.center[1])).norm() <= reg.radius) temperature[j] = reg.temperature;
   p.boundary.resize(n);
   // A block face is free unless it lies on a mirror wall's plane facing it.
   auto covered = [&](const Vec<2>& centre, const Vec<2>& outward) {
@@ -236,6 +234,7 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
   std::string status = "completed", message;
   int code = 0;
   std::unique_ptr<HeatIntegrator> integrator;
+  HeatSolverStats solver_totals;  ///< over integrator restarts (checkpoints)
   double t = opt.restart ? resume.time : 0.0;
   const double checkpoint_interval = scene.output.checkpoint_interval;
   double next_checkpoint = checkpoint_interval > 0.0
@@ -246,6 +245,7 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
     r.next_output = next_output;
     r.time = t;
     r.heat0 = heat0;
+    r.solver = solver_totals;
     r.temperature = temperature;
     r.vtk_entries = vtk.entries();
     r.history = history.str();
@@ -258,6 +258,7 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
       history.str("");
       history << resume.history;
       first = resume.next_output;
+      solver_totals = resume.solver;
       if (!opt.quiet) std::cout << "restarted from " << checkpoint_path << " at t = " << t << " s\n";
     } else {
       record(0.0);
@@ -278,6 +279,7 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
       if (t >= next_checkpoint * (1.0 - 1e-12) && t < scene.end_time * (1.0 - 1e-12)) {
         // CVODE's history is not saved: the running integrator restarts here as a
         // restarted run's will, so both continue bit for bit alike.
+        solver_totals.accumulate(integrator->stats());  // restart zeroes CVODE's counters
         integrator->restart(t, temperature.data());
         save_checkpoint(i + 1);
         while (next_checkpoint <= t * (1.0 + 1e-12)) next_checkpoint += checkpoint_interval;
@@ -315,21 +317,8 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
   s["explicit_stability_limit_s"] = explicit_dt;
   s["end_time_over_explicit_limit"] = explicit_dt > 0 ? scene.end_time / explicit_dt : 0.0;
   if (integrator) {
-    const HeatSolverStats st = integrator->stats();
-    s["solver"] = {{"name", integrator->name()},
-                   {"relative_tolerance", scene.thermal.solver.relative_tolerance},
-                   {"absolute_tolerance_K", scene.thermal.solver.absolute_tolerance},
-                   {"max_order", scene.thermal.solver.max_order},
-                   {"steps", st.steps},
-                   {"rhs_evaluations", st.rhs_evaluations},
-                   {"jacobian_evaluations", st.jacobian_evaluations},
-                   {"linear_solver_setups", st.linear_setups},
-                   {"nonlinear_iterations", st.nonlinear_iterations},
-                   {"linear_iterations", st.linear_iterations},
-                   {"error_test_failures", st.error_test_failures},
-                   {"nonlinear_convergence_failures", st.nonlinear_convergence_failures},
-                   {"linear_convergence_failures", st.linear_convergence_failures},
-                   {"last_step_s", st.last_step}};
+    const HeatSolverStats st = HeatSolverStats(solver_totals).accumulate(integrator->stats());
+    s["solver"] = solver_summary(scene.thermal.solver, st);
     if (!opt.quiet)
       std::cout << "solver " << integrator->name() << ": " << st.steps << " steps, " << st.rhs_evaluations << " RHS, "
                 << st.jacobian_evaluations << " Jacobian evaluations, " << st.nonlinear_iterations << " Newton and "

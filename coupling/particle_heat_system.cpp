@@ -22,6 +22,18 @@ const ThermalMaterial& ParticleHeatSystem<D>::material_of(int row) const {
 }
 
 template <int D>
+const SurfaceExchange<D>* ParticleHeatSystem<D>::exchange_at(const Vec<D>& x) const {
+  // The last condition whose box holds x applies (later conditions override).
+  const SurfaceExchange<D>* found = nullptr;
+  for (const auto& c : exchange_) {
+    bool inside = true;
+    for (int d = 0; d < D; ++d) inside &= x[d] >= c.box_min[d] && x[d] <= c.box_max[d];
+    if (inside) found = &c;
+  }
+  return found;
+}
+
+template <int D>
 void ParticleHeatSystem<D>::refresh(const double* temperature) {
   auto& p = state_.particles;
   const int n = p.real_count();
@@ -44,19 +56,17 @@ void ParticleHeatSystem<D>::refresh(const double* temperature) {
     // on the surface; particles sample only its inner half (1 -> 1/2), hence the 2.
     area[j] = 2.0 * (m[j] / rho[j]) * g.norm();
   }
-  for (const auto& c : exchange_)
-    for (int j = 0; j < n; ++j) {
-      bool inside = true;
-      for (int d = 0; d < D; ++d) inside &= x[j][d] >= c.box_min[d] && x[j][d] <= c.box_max[d];
-      if (!inside || area[j] <= 0.0) continue;
-      if (c.convection) {
-        boundary_.convection_h[j] = c.h;
-        boundary_.convection_t_inf[j] = c.t_inf;
-      } else {
-        boundary_.flux[j] = c.flux;
-      }
-      boundary_.surface_length[j] = area[j];
+  for (int j = 0; j < n; ++j) {
+    const SurfaceExchange<D>* c = exchange_at(x[j]);
+    if (!c || area[j] <= 0.0) continue;
+    if (c->convection) {
+      boundary_.convection_h[j] = c->h;
+      boundary_.convection_t_inf[j] = c->t_inf;
+    } else {
+      boundary_.flux[j] = c->flux;
     }
+    boundary_.surface_length[j] = area[j];
+  }
   const int ghosts = p.ghost_count();
   ghost_sign_.assign(ghosts, 1.0);  // rigid walls are insulated: T_g = T_parent
   ghost_offset_.assign(ghosts, 0.0);
@@ -123,20 +133,14 @@ double ParticleHeatSystem<D>::heat_content(const double* temperature) const {
 template <int D>
 double ParticleHeatSystem<D>::boundary_power(const double* temperature) const {
   // From the store (rows follow every reorder): the convection area of the last
-  // refresh, and the condition whose box holds the particle now (the last one wins,
-  // as in refresh).
+  // refresh, and the condition whose box holds the particle now.
   const auto& p = state_.particles;
   const auto& x = p.template get<Field::Position>();
   const auto& area = p.template get<Field::ConvectionArea>();
   double sum = 0.0;
   for (int j = 0; j < size(); ++j) {
     if (area[j] <= 0.0) continue;
-    const SurfaceExchange<D>* applies = nullptr;
-    for (const auto& c : exchange_) {
-      bool inside = true;
-      for (int d = 0; d < D; ++d) inside &= x[j][d] >= c.box_min[d] && x[j][d] <= c.box_max[d];
-      if (inside) applies = &c;
-    }
+    const SurfaceExchange<D>* applies = exchange_at(x[j]);
     if (!applies) continue;
     sum += area[j] * (applies->convection ? applies->h * (applies->t_inf - temperature[j]) : applies->flux);
   }

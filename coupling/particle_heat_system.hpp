@@ -59,11 +59,11 @@ class ParticleHeatSystem final : public HeatSystem {
   double boundary_power(const double* temperature) const;
   const ConductionOperator<D>& op() const { return operator_; }
   const ThermalMaterial& material_of(int row) const;
-  bool temperature_dependent() const { return dependent_; }
 
  private:
   void update_coefficients(const double* temperature);
   void assemble();
+  const SurfaceExchange<D>* exchange_at(const Vec<D>& x) const;
   MechanicsState<D>& state_;
   std::vector<ThermalMaterial> materials_;
   std::vector<SurfaceExchange<D>> exchange_;

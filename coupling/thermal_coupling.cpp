@@ -133,16 +133,7 @@ void ThermalCoupling<D>::conduct_to(double t_end) {
   } else if (!continuing) {
     // The temperatures changed outside the integrator (adiabatic heating): restart.
     // CVodeReInit zeroes CVODE's counters, so keep the totals.
-    const HeatSolverStats now = integrator_->stats();
-    previous_stats_.steps += now.steps;
-    previous_stats_.rhs_evaluations += now.rhs_evaluations;
-    previous_stats_.jacobian_evaluations += now.jacobian_evaluations;
-    previous_stats_.linear_setups += now.linear_setups;
-    previous_stats_.nonlinear_iterations += now.nonlinear_iterations;
-    previous_stats_.linear_iterations += now.linear_iterations;
-    previous_stats_.error_test_failures += now.error_test_failures;
-    previous_stats_.nonlinear_convergence_failures += now.nonlinear_convergence_failures;
-    previous_stats_.linear_convergence_failures += now.linear_convergence_failures;
+    previous_stats_.accumulate(integrator_->stats());
     integrator_->restart(last_conduction_, work_.data());
   }
   const double before = system_->heat_content(work_.data());
@@ -181,7 +172,6 @@ typename ThermalCoupling<D>::Snapshot ThermalCoupling<D>::snapshot() const {
   s.last_conduction = last_conduction_;
   s.next_conduction = next_conduction_;
   s.heat0 = heat0_;
-  s.step_at_last_conduction = step_at_last_conduction_;
   s.conduction = options_.conduction;
   s.interval = options_.interval;
   s.ledger = ledger_;
@@ -224,35 +214,12 @@ HeatLedger ThermalCoupling<D>::ledger() const {
 template <int D>
 HeatSolverStats ThermalCoupling<D>::solver_stats() const {
   HeatSolverStats s = previous_stats_;
-  if (!integrator_) return s;
-  const HeatSolverStats now = integrator_->stats();
-  s.steps += now.steps;
-  s.rhs_evaluations += now.rhs_evaluations;
-  s.jacobian_evaluations += now.jacobian_evaluations;
-  s.linear_setups += now.linear_setups;
-  s.nonlinear_iterations += now.nonlinear_iterations;
-  s.linear_iterations += now.linear_iterations;
-  s.error_test_failures += now.error_test_failures;
-  s.nonlinear_convergence_failures += now.nonlinear_convergence_failures;
-  s.linear_convergence_failures += now.linear_convergence_failures;
-  s.reinitialisations = now.reinitialisations;
-  s.symbolic_analyses = now.symbolic_analyses;
-  s.last_step = now.last_step;
-  return s;
+  return integrator_ ? s.accumulate(integrator_->stats()) : s;
 }
 
 template <int D>
 std::string ThermalCoupling<D>::solver_name() const {
-  switch (options_.solver.kind) {
-    case HeatSolverKind::CvodeKlu:
-      return "CVODE BDF + KLU";
-    case HeatSolverKind::CvodePcg:
-      return "CVODE BDF + Jacobi-PCG";
-    case HeatSolverKind::CvodeSpgmr:
-      return "CVODE BDF + Jacobi-SPGMR";
-    default:
-      return "explicit Euler";
-  }
+  return heat_solver_name(options_.solver);
 }
 
 template <int D>

@@ -69,7 +69,6 @@ class ThermalCoupling {
   void set_conduction(bool on) { options_.conduction = on; }
   bool conducting() const { return options_.conduction; }
   double interval() const { return options_.interval; }
-  void set_interval(double dt) { options_.interval = dt; }
   /// Move the conduction clock (when a phase starts with conduction switched on).
   void set_clock(double t);
 
@@ -79,7 +78,6 @@ class ThermalCoupling {
   /// restarts CVODE: within its tolerance, not bit for bit).
   struct Snapshot {
     double last_conduction = 0.0, next_conduction = 0.0, heat0 = 0.0;
-    long step_at_last_conduction = -1;
     bool conduction = true;
     double interval = 0.0;
     HeatLedger ledger;

@@ -30,6 +30,21 @@ class Out {
     buf_.append(static_cast<const char*>(p), n);
   }
   void text(const std::string& s) { bytes(s.data(), s.size()); }
+  /// Magic, program version, scene fingerprint and kind of run: what a restart checks.
+  void header(const std::string& fingerprint, const char* kind) {
+    bytes(magic, sizeof magic);
+    text(THERMOSPH_VERSION);
+    text(fingerprint);
+    text(kind);
+  }
+  /// The .pvd's (time, file) entries.
+  void entries(const std::vector<std::pair<double, std::string>>& list) {
+    put<std::uint64_t>(list.size());
+    for (const auto& [t, name] : list) {
+      put(t);
+      text(name);
+    }
+  }
   const std::string& str() const { return buf_; }
 
  private:
@@ -53,6 +68,14 @@ class In {
     std::string s = buf_.substr(at_, n);
     at_ += n;
     return s;
+  }
+  std::vector<std::pair<double, std::string>> entries() {
+    std::vector<std::pair<double, std::string>> list(get<std::uint64_t>());
+    for (auto& [t, name] : list) {
+      t = get<double>();
+      name = text();
+    }
+    return list;
   }
   void bytes_into(void* p, std::size_t expected) {
     const auto n = get<std::uint64_t>();
@@ -104,20 +127,13 @@ std::string scene_fingerprint(const std::string& scene_text, const std::vector<s
 void write_checkpoint(const std::string& path, const std::string& fingerprint, const RunResume& run,
                       const MechanicsState<2>& s, const ThermalCoupling<2>* coupling) {
   Out o;
-  o.bytes(magic, sizeof magic);
-  o.text(THERMOSPH_VERSION);
-  o.text(fingerprint);
-  o.text("particles");
+  o.header(fingerprint, "particles");
   // Runner.
   o.put(run.phase);
   for (double v : {run.phase_start, run.next_snapshot, run.next_record, run.last_snapshot_time, run.last_record_time,
                    run.kinetic0})
     o.put(v);
-  o.put<std::uint64_t>(run.vtk_entries.size());
-  for (const auto& [t, name] : run.vtk_entries) {
-    o.put(t);
-    o.text(name);
-  }
+  o.entries(run.vtk_entries);
   o.text(run.history);
   o.text(run.energy);
   o.text(run.extra);
@@ -192,11 +208,7 @@ void read_checkpoint(const std::string& path, const std::string& fingerprint, Ru
   for (double* v : {&run.phase_start, &run.next_snapshot, &run.next_record, &run.last_snapshot_time,
                     &run.last_record_time, &run.kinetic0})
     *v = in.get<double>();
-  run.vtk_entries.resize(in.get<std::uint64_t>());
-  for (auto& [t, name] : run.vtk_entries) {
-    t = in.get<double>();
-    name = in.text();
-  }
+  run.vtk_entries = in.entries();
   run.history = in.text();
   run.energy = in.text();
   run.extra = in.text();
@@ -252,19 +264,13 @@ void read_checkpoint(const std::string& path, const std::string& fingerprint, Ru
 
 void write_thermal_checkpoint(const std::string& path, const std::string& fingerprint, const ThermalResume& run) {
   Out o;
-  o.bytes(magic, sizeof magic);
-  o.text(THERMOSPH_VERSION);
-  o.text(fingerprint);
-  o.text("thermal");
+  o.header(fingerprint, "thermal");
   o.put(run.next_output);
   o.put(run.time);
   o.put(run.heat0);
+  o.put(run.solver);
   o.bytes(run.temperature.data(), run.temperature.size() * sizeof(double));
-  o.put<std::uint64_t>(run.vtk_entries.size());
-  for (const auto& [t, name] : run.vtk_entries) {
-    o.put(t);
-    o.text(name);
-  }
+  o.entries(run.vtk_entries);
   o.text(run.history);
   write_file_atomic(path, o.str());
 }
@@ -275,13 +281,10 @@ void read_thermal_checkpoint(const std::string& path, const std::string& fingerp
   run.next_output = in.get<int>();
   run.time = in.get<double>();
   run.heat0 = in.get<double>();
+  run.solver = in.get<HeatSolverStats>();
   run.temperature.resize(unknowns);
   in.bytes_into(run.temperature.data(), unknowns * sizeof(double));
-  run.vtk_entries.resize(in.get<std::uint64_t>());
-  for (auto& [t, name] : run.vtk_entries) {
-    t = in.get<double>();
-    name = in.text();
-  }
+  run.vtk_entries = in.entries();
   run.history = in.text();
 }
 

@@ -43,6 +43,7 @@ void read_checkpoint(const std::string& path, const std::string& fingerprint, Ru
 struct ThermalResume {
   int next_output = 1;  ///< index of the next output time i * output.interval
   double time = 0.0, heat0 = 0.0;
+  HeatSolverStats solver;  ///< solver totals so far
   std::vector<double> temperature;
   std::vector<std::pair<double, std::string>> vtk_entries;
   std::string history;

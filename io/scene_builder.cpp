@@ -11,6 +11,13 @@
 
 namespace thermosph {
 
+double initial_temperature(const Scene& scene, int body, const Vec<2>& x) {
+  double t = scene.bodies[body].temperature;
+  for (const auto& reg : scene.temperature_regions)
+    if ((x - Vec<2>(reg.center[0], reg.center[1])).norm() <= reg.radius) t = reg.temperature;
+  return t;
+}
+
 void build_mechanics_state(const Scene& scene, MechanicsState<2>& s) {
   s.options = scene.mechanics;
   s.materials = scene.materials;
@@ -19,9 +26,7 @@ void build_mechanics_state(const Scene& scene, MechanicsState<2>& s) {
   // A temperature field exists where something reads it: a coupled scene, or an
   // isothermal mechanics scene whose strength depends on temperature (held fixed).
   bool temperature_dependent = false;
-  for (const auto& m : s.materials)
-    temperature_dependent |= m.strength == StrengthModel::JohnsonCook || m.thermal_softening > 0.0 ||
-                             m.melt_temperature > 0.0 || m.expansion_coefficient > 0.0;
+  for (const auto& m : s.materials) temperature_dependent |= m.temperature_dependent_strength();
   if (scene.physics == Physics::ThermoMechanical)
     ThermalCoupling<2>::allocate_fields(s);
   else if (temperature_dependent) {
@@ -67,10 +72,7 @@ void build_mechanics_state(const Scene& scene, MechanicsState<2>& s) {
   }
   if (p.has(Field::Temperature)) {
     auto& t = p.get<Field::Temperature>();
-    for (int i = 0; i < total; ++i) t[i] = scene.bodies[body[i]].temperature;
-    for (const auto& reg : scene.temperature_regions)
-      for (int i = 0; i < total; ++i)
-        if ((x[i] - Vec<2>(reg.center[0], reg.center[1])).norm() <= reg.radius) t[i] = reg.temperature;
+    for (int i = 0; i < total; ++i) t[i] = initial_temperature(scene, body[i], x[i]);
   }
   s.index_of_id.resize(total);
   for (int i = 0; i < total; ++i) s.index_of_id[i] = i;

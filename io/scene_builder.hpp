@@ -14,6 +14,10 @@ namespace thermosph {
 /// Fill `s` from `scene` (fields allocated for the scene's options).
 void build_mechanics_state(const Scene& scene, MechanicsState<2>& s);
 
+/// Initial temperature at x in body b: the body's, or the last [[initial_temperature]]
+/// circle containing x, K.
+double initial_temperature(const Scene& scene, int body, const Vec<2>& x);
+
 /// Particle id of each probe (nearest particle of its body at t = 0).
 std::vector<int> locate_probes(const Scene& scene, const MechanicsState<2>& s);
 

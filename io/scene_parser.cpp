@@ -280,7 +280,7 @@ void refuse_unless(Reader& r, bool used, std::initializer_list<const char*> keys
     if (r.has(k)) r.fail(k, "", "not used " + why + "; remove the key");
 }
 
-void read_strength(Reader& r, Material& m, bool mechanics, bool coupled) {
+void read_strength(Reader& r, Material& m, bool mechanics) {
   m.strength =
       r.choice<StrengthModel>("strength", StrengthModel::Bilinear,
                               {{"bilinear", StrengthModel::Bilinear}, {"johnson_cook", StrengthModel::JohnsonCook}});
@@ -306,7 +306,6 @@ void read_strength(Reader& r, Material& m, bool mechanics, bool coupled) {
     m.thermal_softening = r.number("thermal_softening", 0.0, "1/K: sigma_y x (1 - this (T - T_ref))");
     m.melt_temperature = r.number("melt_temperature", 0.0, "K, 0 = none");
   }
-  (void)coupled;
 }
 
 Material read_material(Reader& r, Physics physics, bool conducts, ThermalMaterial& thermal) {
@@ -334,7 +333,7 @@ Material read_material(Reader& r, Physics physics, bool conducts, ThermalMateria
   const std::optional<double> mech_default = mechanics ? std::nullopt : std::optional<double>(0.0);
   m.youngs_modulus = r.number("youngs_modulus", mech_default, "Pa");
   m.poisson_ratio = r.number("poisson_ratio", mech_default, "dimensionless");
-  read_strength(r, m, mechanics, coupled);
+  read_strength(r, m, mechanics);
   m.eos = r.choice<EosKind>("eos", EosKind::Linear,
                             {{"linear", EosKind::Linear}, {"mie_gruneisen", EosKind::MieGruneisen}});
   Reader mg = r.table("mie_gruneisen");
@@ -371,16 +370,11 @@ Material read_material(Reader& r, Physics physics, bool conducts, ThermalMateria
   thermal.dependence.reference_temperature = m.reference_temperature;
   // A falling c(T) or k(T) must stay positive up to the melting point, where one is given.
   const double melt = m.melting_point();
-  for (const auto& [key, slope] :
-       {std::pair<const char*, double>{"specific_heat_slope", thermal.dependence.specific_heat_slope},
-        {"conductivity_slope", thermal.dependence.conductivity_slope}})
-    if (melt > 0.0 && slope < 0.0 && 1.0 + slope * (melt - m.reference_temperature) <= 0.01)
-      r.fail(key, Reader::num(slope),
-             "the linear law reaches zero at T = " + Reader::num(m.reference_temperature - 1.0 / slope) +
-                 " K, below the melting point " + Reader::num(melt) + " K");
+  if (melt > 0.0 && !thermal.dependence.valid_at(melt))
+    r.fail(thermal.dependence.specific_heat_factor(melt) > 0.01 ? "conductivity_slope" : "specific_heat_slope", "",
+           "makes the property vanish below the melting point " + Reader::num(melt) + " K");
   // Isothermal mechanics: the reference temperature matters only to a T-dependent strength.
-  if (physics == Physics::Mechanics && m.strength == StrengthModel::Bilinear && m.thermal_softening == 0.0 &&
-      m.melt_temperature == 0.0 && r.has("reference_temperature"))
+  if (physics == Physics::Mechanics && !m.temperature_dependent_strength() && r.has("reference_temperature"))
     r.fail("reference_temperature", "",
            "not used by an isothermal mechanics scene whose strength does not depend on temperature; remove the key");
   r.finish();
@@ -527,9 +521,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
   }
 
   bool temperature_matters = sc.physics != Physics::Mechanics;
-  for (const auto& m : sc.materials)
-    temperature_matters |=
-        m.strength == StrengthModel::JohnsonCook || m.thermal_softening > 0.0 || m.melt_temperature > 0.0;
+  for (const auto& m : sc.materials) temperature_matters |= m.temperature_dependent_strength();
   std::map<std::string, int> body_index;
   auto bodies = root.tables("body");
   if (bodies.empty()) root.fail("body", "", "at least one [[body]] is required (zero particles)");
@@ -763,14 +755,11 @@ Scene read_scene(const toml::table& doc, Source& src) {
     }
     for (std::size_t i = 0; i < sc.materials.size(); ++i) {
       const auto& d = sc.thermal_materials[i].dependence;
-      for (const auto& [key, slope] : {std::pair<const char*, double>{"specific_heat_slope", d.specific_heat_slope},
-                                       {"conductivity_slope", d.conductivity_slope}})
-        for (double t : {lo, hi})
-          if (!(1.0 + slope * (t - d.reference_temperature) > 0.01))
-            mats[i].fail(key, Reader::num(slope),
-                         "makes the property vanish at " + Reader::num(t) +
-                             " K, inside the scene's temperature range [" + Reader::num(lo) + ", " + Reader::num(hi) +
-                             "] K");
+      for (double t : {lo, hi})
+        if (!d.valid_at(t))
+          mats[i].fail(d.specific_heat_factor(t) > 0.01 ? "conductivity_slope" : "specific_heat_slope", "",
+                       "makes the property vanish at " + Reader::num(t) + " K, inside the scene's temperature range [" +
+                           Reader::num(lo) + ", " + Reader::num(hi) + "] K");
     }
   }
 

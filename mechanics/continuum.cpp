@@ -139,8 +139,7 @@ void update_stress(MechanicsState<D>& s) {
   std::vector<unsigned char> thermal_strength(s.materials.size()), thermal_eos(s.materials.size());
   for (std::size_t i = 0; i < s.materials.size(); ++i) {
     const Material& m = s.materials[i];
-    thermal_strength[i] =
-        m.strength != StrengthModel::Bilinear || m.thermal_softening != 0.0 || m.melt_temperature > 0.0;
+    thermal_strength[i] = m.temperature_dependent_strength();
     thermal_eos[i] = m.expansion_coefficient != 0.0;
   }
 #pragma omp parallel for schedule(static) reduction(min : failed_row)

@@ -55,6 +55,11 @@ struct Material {
   double expansion_coefficient = 0.0;     ///< linear thermal expansion alpha, 1/K
   double taylor_quinney = 0.9;            ///< beta: fraction of plastic work turned into heat, -
 
+  /// True if the flow stress depends on temperature (Johnson-Cook, softening, melting).
+  bool temperature_dependent_strength() const {
+    return strength != StrengthModel::Bilinear || thermal_softening != 0.0 || melt_temperature > 0.0;
+  }
+
   /// Melting temperature of the active strength law, K (0: none).
   double melting_point() const {
     return strength == StrengthModel::JohnsonCook ? johnson_cook.melt_temperature : melt_temperature;

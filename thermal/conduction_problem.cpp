@@ -78,18 +78,14 @@ void ConductionProblem<D>::update_coefficients(const double* temperature) {
   for (int j = 0; j < n; ++j) {
     const TemperatureDependence& dep = dependence[material.empty() ? 0 : material[j]];
     if (!dep.active()) continue;
-    const double dt = temperature[j] - dep.reference_temperature;
-    const double fk = 1.0 + dep.conductivity_slope * dt, fc = 1.0 + dep.specific_heat_slope * dt;
-    // Outside the range where the linear laws stay positive they describe no
-    // material: stop (never clamp silently).
-    if (!(fk > 0.01 && fc > 0.01) && std::isfinite(temperature[j]))
+    if (!dep.valid_at(temperature[j]) && std::isfinite(temperature[j]))
       throw InstabilityError("temperature " + std::to_string(temperature[j]) + " K at particle " + std::to_string(j) +
                                  " left the range where k(T) and c(T) stay positive (slopes " +
                                  std::to_string(dep.conductivity_slope) + ", " +
                                  std::to_string(dep.specific_heat_slope) + " 1/K)",
                              0, 0.0, j);
-    k_now_[j] = conductivity[j] * fk;
-    c_now_[j] = specific_heat[j] * fc;
+    k_now_[j] = conductivity[j] * dep.conductivity_factor(temperature[j]);
+    c_now_[j] = specific_heat[j] * dep.specific_heat_factor(temperature[j]);
   }
 }
 

@@ -18,6 +18,12 @@ struct TemperatureDependence {
   double specific_heat_slope = 0.0;    ///< 1/K
   double reference_temperature = 0.0;  ///< K
   bool active() const { return conductivity_slope != 0.0 || specific_heat_slope != 0.0; }
+  /// k(T)/k0 and c(T)/c0 (unclamped).
+  double conductivity_factor(double t) const { return 1.0 + conductivity_slope * (t - reference_temperature); }
+  double specific_heat_factor(double t) const { return 1.0 + specific_heat_slope * (t - reference_temperature); }
+  /// True where both linear laws stay clearly positive (factor > 1%): outside it
+  /// they describe no material, and a run stops (never clamps silently).
+  bool valid_at(double t) const { return conductivity_factor(t) > 0.01 && specific_heat_factor(t) > 0.01; }
 };
 
 template <int D>

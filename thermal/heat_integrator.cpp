@@ -8,6 +8,21 @@
 
 namespace thermosph {
 
+std::string heat_solver_name(const HeatSolverOptions& o) {
+  const std::string jacobi = o.jacobi_preconditioner ? ", Jacobi-preconditioned)" : ")";
+  switch (o.kind) {
+    case HeatSolverKind::CvodeKlu:
+      return "CVODE BDF + Newton + KLU (sparse direct)";
+    case HeatSolverKind::CvodeSpgmr:
+      return "CVODE BDF + Newton + SPGMR (matrix-free" + jacobi;
+    case HeatSolverKind::CvodePcg:
+      return "CVODE BDF + Newton + PCG (matrix-free, symmetrised state" + jacobi;
+    case HeatSolverKind::Explicit:
+      return "explicit (forward Euler at its stability limit)";
+  }
+  return "?";
+}
+
 ExplicitHeatIntegrator::ExplicitHeatIntegrator(HeatSystem& system, const HeatSolverOptions& options, double t0)
     : system_(system), options_(options), t_(t0) {}
 

@@ -56,7 +56,29 @@ struct HeatSolverStats {
   long reinitialisations = 0;
   long symbolic_analyses = 0;  ///< KLU symbolic factorisations (first setup + pattern changes)
   double last_step = 0.0;      ///< s
+
+  /// Add the counters of a later integrator run (CVodeReInit zeroes CVODE's own);
+  /// the counts that describe the current integrator (re-initialisations, symbolic
+  /// analyses, last step) are taken from `later`.
+  HeatSolverStats& accumulate(const HeatSolverStats& later) {
+    steps += later.steps;
+    rhs_evaluations += later.rhs_evaluations;
+    jacobian_evaluations += later.jacobian_evaluations;
+    linear_setups += later.linear_setups;
+    nonlinear_iterations += later.nonlinear_iterations;
+    linear_iterations += later.linear_iterations;
+    error_test_failures += later.error_test_failures;
+    nonlinear_convergence_failures += later.nonlinear_convergence_failures;
+    linear_convergence_failures += later.linear_convergence_failures;
+    reinitialisations = later.reinitialisations;
+    symbolic_analyses = later.symbolic_analyses;
+    last_step = later.last_step;
+    return *this;
+  }
 };
+
+/// What the options integrate with, for plans, logs and summaries.
+std::string heat_solver_name(const HeatSolverOptions& options);
 
 class HeatIntegrator {
  public:
@@ -89,7 +111,7 @@ class ExplicitHeatIntegrator final : public HeatIntegrator {
     stats_.reinitialisations = re;
   }
   HeatSolverStats stats() const override { return stats_; }
-  std::string name() const override { return "explicit (forward Euler at its stability limit)"; }
+  std::string name() const override { return heat_solver_name(options_); }
 
  private:
   HeatSystem& system_;

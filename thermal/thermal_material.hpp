@@ -15,21 +15,12 @@ struct ThermalMaterial {
   double specific_heat = 0.0;  ///< c0, J/kg/K
   TemperatureDependence dependence;
 
-  /// k(T), W/m/K (floored at 1e-6 k0, as the thermal-only problem does).
-  double conductivity_at(double t) const {
-    return conductivity * std::max(1e-6, 1.0 + dependence.conductivity_slope * (t - dependence.reference_temperature));
-  }
-  /// c(T), J/kg/K.
-  double specific_heat_at(double t) const {
-    return specific_heat *
-           std::max(1e-6, 1.0 + dependence.specific_heat_slope * (t - dependence.reference_temperature));
-  }
-  /// True where both linear laws stay clearly positive (factor > 1%): outside it
-  /// c(T) or k(T) is not a material property any more, and a run must stop.
-  bool valid_at(double t) const {
-    const double u = t - dependence.reference_temperature;
-    return 1.0 + dependence.specific_heat_slope * u > 0.01 && 1.0 + dependence.conductivity_slope * u > 0.01;
-  }
+  /// k(T), c(T): the laws of TemperatureDependence, floored at 1e-6 of k0, c0 so
+  /// that a CVODE trial state outside the valid range cannot divide by zero (the
+  /// coupling's health check stops a run whose temperature leaves that range).
+  double conductivity_at(double t) const { return conductivity * std::max(1e-6, dependence.conductivity_factor(t)); }
+  double specific_heat_at(double t) const { return specific_heat * std::max(1e-6, dependence.specific_heat_factor(t)); }
+  bool valid_at(double t) const { return dependence.valid_at(t); }
   /// H(T) = c0 [u + slope u^2 / 2], u = T - T_ref, J/kg.
   double enthalpy(double t) const {
     const double u = t - dependence.reference_temperature;

@@ -366,20 +366,7 @@ HeatSolverStats CvodeHeatIntegrator::stats() const {
   return s;
 }
 
-std::string CvodeHeatIntegrator::name() const {
-  switch (impl_->options.kind) {
-    case HeatSolverKind::CvodeKlu:
-      return "CVODE BDF + Newton + KLU (sparse direct)";
-    case HeatSolverKind::CvodeSpgmr:
-      return impl_->options.jacobi_preconditioner ? "CVODE BDF + Newton + SPGMR (matrix-free, Jacobi-preconditioned)"
-                                                  : "CVODE BDF + Newton + SPGMR (matrix-free)";
-    case HeatSolverKind::CvodePcg:
-      return impl_->options.jacobi_preconditioner ? "CVODE BDF + Newton + PCG (matrix-free, Jacobi-preconditioned)"
-                                                  : "CVODE BDF + Newton + PCG (matrix-free)";
-    default:
-      return "CVODE";
-  }
-}
+std::string CvodeHeatIntegrator::name() const { return heat_solver_name(impl_->options); }
 
 std::unique_ptr<HeatIntegrator> make_heat_integrator(HeatSystem& system, const HeatSolverOptions& options, double t0,
                                                      const double* temperature) {
