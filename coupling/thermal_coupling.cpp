@@ -38,10 +38,13 @@ double ThermalCoupling<D>::max_diffusivity(const std::vector<ThermalMaterial>& m
 template <int D>
 void ThermalCoupling<D>::add_steps(std::vector<MechanicsStep<D>>& plan) {
   using F = Field;
-  std::size_t after = plan.size();
-  for (std::size_t i = 0; i < plan.size(); ++i)
-    if (plan[i].name.rfind("momentum", 0) == 0) after = i + 1;
-  if (after > plan.size()) throw std::logic_error("coupling: the plan has no momentum step");
+  // The heating reads this step's viscous heating: it goes right after the step
+  // that writes it (the momentum pass), found by its declared fields, not its name.
+  std::size_t after = plan.size() + 1;
+  for (std::size_t i = 0; i < plan.size() && after > plan.size(); ++i)
+    for (F f : plan[i].writes)
+      if (f == F::ViscousHeatingRate) after = i + 1;
+  if (after > plan.size()) throw std::logic_error("coupling: no step of the plan writes viscous_heating_rate");
   std::vector<F> reads{F::PlasticWorkRate, F::Temperature, F::BodyId};
   if (options_.viscous_heating) reads.push_back(F::ViscousHeatingRate);
   plan.insert(plan.begin() + static_cast<long>(after),
@@ -84,26 +87,29 @@ void ThermalCoupling<D>::heat_adiabatically(MechanicsState<D>& s) {
   auto& source = p.template get<Field::HeatSourceRate>();
   const double dt = s.dt;
   const bool viscous = options_.viscous_heating;
-#pragma omp parallel for schedule(static)
+  // Health in the same pass (nothing throws inside it): a temperature must be finite
+  // and inside the range where the linear c(T), k(T) laws stay positive; the first
+  // bad row in index order is reported after the loop.
+  int bad = n;
+#pragma omp parallel for schedule(static) reduction(min : bad)
   for (int j = 0; j < n; ++j) {
     const int mat = s.bodies[body[j]].material;
     // Taylor-Quinney: the fraction beta of the plastic work becomes heat; the rest
     // stays as stored cold work. The viscous dissipation is all heat.
     const double rate = s.materials[mat].taylor_quinney * wp_rate[j] + (viscous ? visc[j] : 0.0);
     source[j] = rate;
-    t[j] = system_->material_of(j).heated(t[j], dt * rate);
+    const ThermalMaterial& thermal = system_->material_of(j);
+    t[j] = thermal.heated(t[j], dt * rate);
+    if (!std::isfinite(t[j]) || !thermal.valid_at(t[j])) bad = std::min(bad, j);
   }
-  // Health (serial, after the loop: nothing throws inside it): a temperature must be
-  // finite and inside the range where the linear c(T), k(T) laws stay positive.
-  for (int j = 0; j < n; ++j)
-    if (!std::isfinite(t[j]) || !system_->material_of(j).valid_at(t[j])) {
-      const auto& id = p.template get<Field::ParticleId>();
-      std::ostringstream msg;
-      msg << "unstable at step " << s.step << ", t = " << s.time << " s: temperature " << t[j] << " K at particle id "
-          << id[j] << " (body '" << s.bodies[body[j]].name
-          << "') is non-finite or outside the range where c(T) and k(T) stay positive";
-      throw InstabilityError(msg.str(), s.step, s.time, id[j]);
-    }
+  if (bad < n) {
+    const auto& id = p.template get<Field::ParticleId>();
+    std::ostringstream msg;
+    msg << "unstable at step " << s.step << ", t = " << s.time << " s: temperature " << t[bad] << " K at particle id "
+        << id[bad] << " (body '" << s.bodies[body[bad]].name
+        << "') is non-finite or outside the range where c(T) and k(T) stay positive";
+    throw InstabilityError(msg.str(), s.step, s.time, id[bad]);
+  }
 }
 
 template <int D>

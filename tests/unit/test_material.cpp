@@ -5,10 +5,12 @@
 #include <cmath>
 #include <cstdio>
 
+#include "material_fixtures.hpp"
 #include "mechanics/material.hpp"
 #include "sph/errors.hpp"
 
 using namespace thermosph;
+using thermosph::testing::steel_4340;
 
 namespace {
 
@@ -198,19 +200,6 @@ TEST(MaterialValidation, RefusesNonPhysicalParameters) {
 #include "mechanics/artificial_stress.hpp"
 
 namespace {
-
-// 4340 steel, Johnson & Cook (1985): A = 792 MPa, B = 510 MPa, n = 0.26, C = 0.014,
-// m = 1.03, T_melt = 1793 K, T_room = 293 K, eps_dot_0 = 1/s; E = 200 GPa, nu = 0.29.
-Material steel_4340() {
-  Material m;
-  m.name = "4340";
-  m.density = 7830.0;
-  m.youngs_modulus = 200e9;
-  m.poisson_ratio = 0.29;
-  m.strength = StrengthModel::JohnsonCook;
-  m.johnson_cook = {792e6, 510e6, 0.26, 0.014, 1.0, 1.03, 293.0, 1793.0};
-  return m;
-}
 
 // A deviatoric tensor of von Mises stress q in a random direction.
 Mat3 random_deviator(std::mt19937& gen, double q) {

@@ -10,25 +10,14 @@
 #include <cmath>
 #include <cstdio>
 
+#include "material_fixtures.hpp"
 #include "mechanics/material.hpp"
 
 using namespace thermosph;
+using thermosph::testing::steel_4340;
 
 namespace {
 
-// 4340 steel: Johnson & Cook (1985) constants; rho, c, E, nu of the steel.
-Material steel_4340() {
-  Material m;
-  m.name = "4340";
-  m.density = 7830.0;
-  m.youngs_modulus = 200e9;
-  m.poisson_ratio = 0.29;
-  m.strength = StrengthModel::JohnsonCook;
-  m.johnson_cook = {792e6, 510e6, 0.26, 0.014, 1.0, 1.03, 293.0, 1793.0};
-  m.taylor_quinney = 0.9;
-  m.reference_temperature = 293.0;
-  return m;
-}
 constexpr double specific_heat = 477.0;  // c, J/(kg K)
 constexpr double strain_rate = 1e4;      // equivalent strain rate of the drive, 1/s
 constexpr double final_strain = 0.8;     // total equivalent strain at the end

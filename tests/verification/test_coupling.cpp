@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <map>
+#include <sstream>
 
 #include "test_support.hpp"
 #include "thermal/solver/cvode_heat_integrator.hpp"
@@ -59,6 +60,22 @@ point = [0.0, 0.0]
 normal = [1.0, 0.0]
 )" + scene_extra;
 }
+
+// A thermomechanical scene of one elastic aluminium block (testing::elastic_material:
+// yield far above any stress): `tables` go before the material ([coupling],
+// [thermal], [mechanics]), `material` adds keys to it, then one block of `cells`
+// particles over `size` at temperature `t0`, then `tail` (walls, conditions).
+std::string elastic_block(double end_time, const std::string& tables, const std::string& material,
+                          const std::string& size, const std::string& cells, double t0, const std::string& tail = "") {
+  std::ostringstream s;
+  s << "[scene]\nphysics = \"thermomechanical\"\nend_time = " << end_time << "\n"
+    << tables << elastic_material() << material << "[[body]]\nname = \"block\"\nmaterial = \"al\"\nmin = [0.0, 0.0]\n"
+    << "size = " << size << "\ncells = " << cells << "\ntemperature = " << t0 << "\n"
+    << tail;
+  return s.str();
+}
+
+const std::string convection_to_300K = "[[thermal_bc]]\nkind = \"convection\"\nh = 1000.0\nt_inf = 300.0\n";
 
 std::map<int, double> temperature_by_id(const MechanicsState<2>& s) {
   std::map<int, double> out;
@@ -168,30 +185,11 @@ TEST(Coupling, FreeBlockGrowsByThePlaneStrainThermalStrain) {
   // rings about its new size; time means over the interior particles are compared.
   const double alpha = 23.6e-6, dT = 100.0, nu = 0.33;
   auto scene = [](bool corrected) {
-    return std::string(R"([scene]
-physics = "thermomechanical"
-end_time = 2e-5
-[mechanics]
-kernel_correction = )") +
-           (corrected ? "true" : "false") + R"(
-[coupling]
-conduction = "off"
-[[material]]
-name = "al"
-density = 2700.0
-youngs_modulus = 68.9e9
-poisson_ratio = 0.33
-yield_stress = 1e12
-specific_heat = 896.0
-expansion_coefficient = 23.6e-6
-[[body]]
-name = "block"
-material = "al"
-min = [0.0, 0.0]
-size = [0.004, 0.004]
-cells = [20, 20]
-temperature = 393.15
-)";
+    return elastic_block(2e-5,
+                         std::string("[mechanics]\nkernel_correction = ") + (corrected ? "true" : "false") +
+                             "\n[coupling]\nconduction = \"off\"\n",
+                         "specific_heat = 896.0\nexpansion_coefficient = 23.6e-6\n", "[0.004, 0.004]", "[20, 20]",
+                         393.15);
   };
   // Interior: ids iy * 20 + ix with 5 <= ix, iy < 15, more than two kernel radii
   // from every free face, where the cut kernel under-reads the strain rate.
@@ -242,35 +240,11 @@ TEST(Coupling, BlockConfinedAcrossXCarriesTheThermoElasticStress) {
   // strain: sigma_yy = 0 gives eps_yy = 3 K alpha dT/(lambda + 2G) and
   //   sigma_xx = -3 K alpha dT 2G/(lambda + 2G).
   const double alpha = 23.6e-6, dT = 100.0;
-  const std::string scene = R"([scene]
-physics = "thermomechanical"
-end_time = 2e-5
-[coupling]
-conduction = "off"
-[[material]]
-name = "al"
-density = 2700.0
-youngs_modulus = 68.9e9
-poisson_ratio = 0.33
-yield_stress = 1e12
-specific_heat = 896.0
-expansion_coefficient = 23.6e-6
-[[body]]
-name = "block"
-material = "al"
-min = [0.0, 0.0]
-size = [0.004, 0.004]
-cells = [20, 20]
-temperature = 393.15
-[[wall]]
-kind = "symmetry"
-point = [0.0, 0.0]
-normal = [1.0, 0.0]
-[[wall]]
-kind = "symmetry"
-point = [0.004, 0.0]
-normal = [-1.0, 0.0]
-)";
+  const std::string scene =
+      elastic_block(2e-5, "[coupling]\nconduction = \"off\"\n",
+                    "specific_heat = 896.0\nexpansion_coefficient = 23.6e-6\n", "[0.004, 0.004]", "[20, 20]", 393.15,
+                    "[[wall]]\nkind = \"symmetry\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n"
+                    "[[wall]]\nkind = \"symmetry\"\npoint = [0.004, 0.0]\nnormal = [-1.0, 0.0]\n");
   CoupledSimulation sim(scene);
   const Material& m = sim.state.materials[0];
   const double k = m.bulk_modulus(), g = m.shear_modulus(), lambda = k - 2.0 * g / 3.0;
@@ -329,37 +303,10 @@ TEST(Coupling, CoolingLosesHeatAtTheConvectiveRate) {
   // A warm block at rest, convection on its whole surface: d/dt sum m c T equals
   // -sum h A_j (T_j - T_inf) (trapezoidal over short intervals), and sum A_j, the
   // smoothed-indicator surface, approximates the perimeter.
-  const std::string scene = R"([scene]
-physics = "thermomechanical"
-end_time = 1.0
-[thermal]
-solver = "cvode_pcg"
-relative_tolerance = 1e-9
-absolute_tolerance = 1e-9
-[[material]]
-name = "al"
-density = 2700.0
-youngs_modulus = 68.9e9
-poisson_ratio = 0.33
-yield_stress = 1e12
-conductivity = 167.0
-specific_heat = 896.0
-[[body]]
-name = "block"
-material = "al"
-min = [0.0, 0.0]
-size = [0.01, 0.005]
-cells = [40, 20]
-temperature = 500.0
-[[initial_temperature]]
-center = [0.005, 0.0025]
-radius = 0.002
-temperature = 900.0
-[[thermal_bc]]
-kind = "convection"
-h = 1000.0
-t_inf = 300.0
-)";
+  const std::string scene = elastic_block(
+      1.0, "[thermal]\nsolver = \"cvode_pcg\"\nrelative_tolerance = 1e-9\nabsolute_tolerance = 1e-9\n",
+      "conductivity = 167.0\nspecific_heat = 896.0\n", "[0.01, 0.005]", "[40, 20]", 500.0,
+      "[[initial_temperature]]\ncenter = [0.005, 0.0025]\nradius = 0.002\ntemperature = 900.0\n" + convection_to_300K);
   CoupledSimulation sim(scene);
   const auto& area = sim.state.particles.get<Field::ConvectionArea>();
   double total_area = 0.0;
@@ -394,32 +341,9 @@ TEST(Coupling, LumpedCoolingOfAWellConductingBlockFollowsTheExponential) {
   // cools as T - T_inf = (T0 - T_inf) exp(-h P t / (rho c A)) with the true perimeter
   // P = 0.03 m and area A = 5e-5 m^2 (per unit depth): an analytic check of the
   // surface area the SPH surface carries, independent of the code's own areas.
-  const std::string scene = R"([scene]
-physics = "thermomechanical"
-end_time = 1.0
-[thermal]
-relative_tolerance = 1e-8
-absolute_tolerance = 1e-8
-[[material]]
-name = "al"
-density = 2700.0
-youngs_modulus = 68.9e9
-poisson_ratio = 0.33
-yield_stress = 1e12
-conductivity = 1.0e5
-specific_heat = 896.0
-[[body]]
-name = "block"
-material = "al"
-min = [0.0, 0.0]
-size = [0.01, 0.005]
-cells = [40, 20]
-temperature = 500.0
-[[thermal_bc]]
-kind = "convection"
-h = 1000.0
-t_inf = 300.0
-)";
+  const std::string scene = elastic_block(1.0, "[thermal]\nrelative_tolerance = 1e-8\nabsolute_tolerance = 1e-8\n",
+                                          "conductivity = 1.0e5\nspecific_heat = 896.0\n", "[0.01, 0.005]", "[40, 20]",
+                                          500.0, convection_to_300K);
   CoupledSimulation sim(scene);
   sim.coupling->conduct_to(1.0);
   const auto& t = sim.state.particles.get<Field::Temperature>();

@@ -172,7 +172,8 @@ namespace {
 // that profile and the SPH interface temperature (linear extrapolation to x = 0 from
 // each side, averaged).
 double contact_error(ConductivityMean mean, double& interface, double& exact_tc,
-                     HeatSolverKind kind = HeatSolverKind::CvodeKlu, std::vector<double>* field = nullptr) {
+                     HeatSolverKind kind = HeatSolverKind::CvodeKlu, std::vector<double>* field = nullptr,
+                     HeatSolverStats* stats = nullptr) {
   const int cells = 400;
   const double length = 2.0, t1 = 400.0, t2 = 300.0, time = 2000.0;
   const Material1 a{50.0, 8000.0, 500.0}, b{5.0, 1000.0, 1000.0};  // k ratio 10
@@ -196,6 +197,7 @@ double contact_error(ConductivityMean mean, double& interface, double& exact_tc,
   auto integ = make_heat_integrator(p, options, 0.0, t.data());
   integ->advance_to(time, t.data());  // diffusion lengths 0.16 and 0.10: far from the ends
   if (field) *field = t;
+  if (stats) *stats = integ->stats();
   const double ea = std::sqrt(a.k * a.rho * a.c), eb = std::sqrt(b.k * b.rho * b.c);
   const double tc = (ea * t1 + eb * t2) / (ea + eb);
   const double la = 2.0 * std::sqrt(a.k / (a.rho * a.c) * time), lb = 2.0 * std::sqrt(b.k / (b.rho * b.c) * time);
@@ -235,7 +237,10 @@ TEST(HeatConduction, PcgServesTwoMaterialsThroughTheSymmetrisedState) {
   double tc, exact;
   std::vector<double> klu, pcg;
   contact_error(ConductivityMean::Harmonic, tc, exact, HeatSolverKind::CvodeKlu, &klu);
-  contact_error(ConductivityMean::Harmonic, tc, exact, HeatSolverKind::CvodePcg, &pcg);
+  HeatSolverStats st;
+  contact_error(ConductivityMean::Harmonic, tc, exact, HeatSolverKind::CvodePcg, &pcg, &st);
+  std::printf("PCG: %ld steps, %ld linear iterations, %ld linear convergence failures\n", st.steps,
+              st.linear_iterations, st.linear_convergence_failures);
   double worst = 0.0;
   for (std::size_t j = 0; j < klu.size(); ++j) worst = std::max(worst, std::abs(klu[j] - pcg[j]));
   std::printf("two materials: max |T_PCG - T_KLU| = %.3e K (of a 100 K jump)\n", worst);
