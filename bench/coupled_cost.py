@@ -52,7 +52,7 @@ rows = []
 configs = [("bar_wall.toml", ()), ("bar_wall_thermal.toml", ("thermal.solver=\"cvode_pcg\"",)),
            ("bar_wall_thermal.toml", ("thermal.solver=\"cvode_klu\"",)),
            ("bar_wall_thermal.toml", ("thermal.solver=\"cvode_spgmr\"",)),
-           ("bar_wall_thermal.toml", ("coupling.conduction=\"off\"",))]
+           ("bar_wall_thermal.toml", ("coupling.skip_ratio=10",))]  # auto: conduction skipped
 best = {}
 for rep in range(args.repeat):
     for case, sets in configs:  # interleaved, so drifts in machine load hit every config alike

@@ -779,10 +779,18 @@ Scene read_scene(const toml::table& doc, Source& src) {
   if (sc.output.history_interval > 0.0 && sc.end_time / sc.output.history_interval > 1e7)
     out.fail("history_interval", Reader::num(sc.output.history_interval),
              "gives more than 1e7 rows over end_time = " + Reader::num(sc.end_time) + " s; expected >= end_time/1e7");
-  if (sc.output.interval > 0.0 && sc.end_time / sc.output.interval > 1e5)
-    out.fail(
-        "interval", Reader::num(sc.output.interval),
-        "gives more than 1e5 snapshots over end_time = " + Reader::num(sc.end_time) + " s; expected >= end_time/1e5");
+  if (sc.output.interval > 0.0) {
+    // Snapshots per phase at its own interval (phase.output_interval), else this one.
+    double snapshots = 0.0, start = 0.0;
+    if (sc.coupling.phases.empty()) snapshots = sc.end_time / sc.output.interval;
+    for (const auto& ph : sc.coupling.phases) {
+      if (!(ph.output_interval > 0.0)) snapshots += (ph.end_time - start) / sc.output.interval;
+      start = ph.end_time;
+    }
+    if (snapshots > 1e5)
+      out.fail("interval", Reader::num(sc.output.interval),
+               "gives more than 1e5 snapshots over the run (" + Reader::num(snapshots) + ")");
+  }
   // 0 with [[phase]] blocks: each phase takes 1/20 of its own length (runner).
   if (sc.output.interval == 0.0 && !root.has("phase")) sc.output.interval = sc.end_time / 20.0;
 

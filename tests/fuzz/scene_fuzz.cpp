@@ -1,7 +1,7 @@
 // A bounded mutation fuzzer for the scene reader and its validation: every seed
 // scene in cases/ (and every input in tests/fuzz/corpus/, which keeps each input
 // that ever broke the reader) is mutated deterministically, and each mutant must
-// either parse or be refused with a ConfigError. Any other exception, a crash, or
+// either parse or be refused with a ConfigError (the seeds themselves must parse). Any other exception, a crash, or
 // (under the sanitizer build) a memory or UB error is a failure; the offending
 // input is written to the output folder for the corpus.
 //
@@ -145,6 +145,14 @@ int main(int argc, char** argv) {
   int failures = 0;
   long tried = 0;
   for (const auto& [name, text] : seeds) {
+    // Every shipped case and corpus entry must be accepted as it is (a refused seed
+    // would be a shipped scene the program rejects).
+    try {
+      parse_scene(text, name);
+    } catch (const ConfigError& e) {
+      std::cerr << "FAIL seed " << name << " is refused: " << e.what() << "\n";
+      ++failures;
+    }
     std::string why = exercise(text);  // every corpus entry is a regression test
     if (!why.empty()) {
       std::cerr << "FAIL " << name << ": " << why << "\n";
