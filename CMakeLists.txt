@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(thermosph VERSION 0.1.0 LANGUAGES CXX)
+project(thermosph VERSION 0.1.0 LANGUAGES C CXX)
 
 # Options -------------------------------------------------------------------
 option(THERMOSPH_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
@@ -27,6 +27,22 @@ find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel CommonMisc IOXML
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+# CHOLMOD (SuiteSparse; Debian ships no CMake config for SuiteSparse 5) and hypre
+# (BoomerAMG; built on Open MPI, used here on MPI_COMM_SELF). The supernodal
+# Cholesky kernels run on the system BLAS: install_deps.sh installs OpenBLAS.
+find_package(MPI REQUIRED COMPONENTS C)
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
+add_library(thermosph::cholmod INTERFACE IMPORTED)
+target_include_directories(thermosph::cholmod INTERFACE ${CHOLMOD_INCLUDE_DIR})
+target_link_libraries(thermosph::cholmod INTERFACE ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
+find_path(HYPRE_INCLUDE_DIR HYPRE.h PATH_SUFFIXES hypre REQUIRED)
+find_library(HYPRE_LIBRARY HYPRE REQUIRED)
+add_library(thermosph::hypre INTERFACE IMPORTED)
+target_include_directories(thermosph::hypre INTERFACE ${HYPRE_INCLUDE_DIR})
+target_link_libraries(thermosph::hypre INTERFACE ${HYPRE_LIBRARY} MPI::MPI_C)
+target_compile_definitions(thermosph::hypre INTERFACE OMPI_SKIP_MPICXX)
 
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/sph/version.hpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/thermosph_version.hpp @ONLY)

@@ -41,6 +41,8 @@ inline nlohmann::json solver_summary(const HeatSolverOptions& o, const HeatSolve
           {"linear_convergence_failures", st.linear_convergence_failures},
           {"reinitialisations", st.reinitialisations},
           {"symbolic_analyses", st.symbolic_analyses},
+          {"factorisations", st.factorisations},
+          {"factorisation_seconds", st.factorisation_seconds},
           {"last_step_s", st.last_step}};
 }
 

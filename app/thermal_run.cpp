@@ -322,7 +322,9 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
     if (!opt.quiet)
       std::cout << "solver " << integrator->name() << ": " << st.steps << " steps, " << st.rhs_evaluations << " RHS, "
                 << st.jacobian_evaluations << " Jacobian evaluations, " << st.nonlinear_iterations << " Newton and "
-                << st.linear_iterations << " linear iterations, " << st.error_test_failures << " error-test failures\n";
+                << st.linear_iterations << " linear iterations, " << st.error_test_failures << " error-test failures, "
+                << st.linear_setups << " linear-solver setups, " << st.factorisations << " factorisations/AMG builds ("
+                << st.factorisation_seconds << " s)\n";
   }
   double lo = 1e300, hi = -1e300;
   for (double v : temperature) {

@@ -124,7 +124,7 @@ int main(int argc, char** argv) {
       o.relative_tolerance = r.kind == HeatSolverKind::Explicit ? 1e-6 : r.tol;
       o.absolute_tolerance = r.kind == HeatSolverKind::Explicit ? 1e-8 : 1e-2 * r.tol;
       if (r.kind == HeatSolverKind::Explicit) o.explicit_safety = r.tol;
-      o.jacobi_preconditioner = r.jacobi;
+      o.preconditioner = r.jacobi ? HeatPreconditioner::Jacobi : HeatPreconditioner::None;
       o.max_steps = 100'000'000;
       const auto t0 = Clock::now();
       auto integ = make_heat_integrator(p, o, 0.0, t.data());

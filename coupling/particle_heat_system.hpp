@@ -47,6 +47,7 @@ class ParticleHeatSystem final : public HeatSystem {
   void refresh(const double* temperature);
 
   int size() const override { return state_.particles.real_count(); }
+  int dimension() const override { return D; }
   void rhs(double t, const double* temperature, double* rate) override;
   const SparseMatrixCsc& jacobian(double t, const double* temperature) override;
   std::uint64_t pattern_version() const override { return operator_.pattern_version(); }

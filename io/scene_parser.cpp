@@ -663,7 +663,9 @@ Scene read_scene(const toml::table& doc, Source& src) {
     const HeatSolverKind fallback =
         sc.physics == Physics::ThermoMechanical ? HeatSolverKind::CvodePcg : HeatSolverKind::CvodeKlu;
     so.kind = th.choice<HeatSolverKind>("solver", fallback,
-                                        {{"cvode_klu", HeatSolverKind::CvodeKlu},
+                                        {{"auto", HeatSolverKind::Auto},
+                                         {"cvode_klu", HeatSolverKind::CvodeKlu},
+                                         {"cvode_cholmod", HeatSolverKind::CvodeCholmod},
                                          {"cvode_spgmr", HeatSolverKind::CvodeSpgmr},
                                          {"cvode_pcg", HeatSolverKind::CvodePcg},
                                          {"explicit", HeatSolverKind::Explicit}});
@@ -676,7 +678,9 @@ Scene read_scene(const toml::table& doc, Source& src) {
     so.setup_frequency = th.integer("setup_frequency", 20, 1, 100000);
     so.delta_gamma_max = th.in_range("delta_gamma_max", 0.3, 0.01, 10.0, "fraction");
     so.klu_ordering = static_cast<int>(th.integer("klu_ordering", 0, 0, 1));
-    so.jacobi_preconditioner = th.choice<bool>("preconditioner", true, {{"jacobi", true}, {"none", false}});
+    so.preconditioner = th.choice<HeatPreconditioner>(
+        "preconditioner", HeatPreconditioner::Jacobi,
+        {{"jacobi", HeatPreconditioner::Jacobi}, {"amg", HeatPreconditioner::Amg}, {"none", HeatPreconditioner::None}});
     sc.thermal.mean = th.choice<ConductivityMean>(
         "conductivity_mean", ConductivityMean::Harmonic,
         {{"harmonic", ConductivityMean::Harmonic}, {"arithmetic", ConductivityMean::Arithmetic}});

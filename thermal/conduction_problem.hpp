@@ -51,6 +51,7 @@ class ConductionProblem final : public HeatSystem {
   void setup(const std::vector<double>& temperature);
 
   int size() const override { return static_cast<int>(mass.size()); }
+  int dimension() const override { return D; }
   void rhs(double t, const double* temperature, double* rate) override;
   const SparseMatrixCsc& jacobian(double t, const double* temperature) override;
   std::uint64_t pattern_version() const override { return operator_.pattern_version(); }

@@ -9,18 +9,35 @@
 namespace thermosph {
 
 std::string heat_solver_name(const HeatSolverOptions& o) {
-  const std::string jacobi = o.jacobi_preconditioner ? ", Jacobi-preconditioned)" : ")";
+  const std::string preconditioner = o.preconditioner == HeatPreconditioner::Jacobi ? ", Jacobi-preconditioned)"
+                                     : o.preconditioner == HeatPreconditioner::Amg  ? ", BoomerAMG-preconditioned)"
+                                                                                    : ")";
   switch (o.kind) {
+    case HeatSolverKind::Auto:
+      return "automatic choice (unresolved)";
     case HeatSolverKind::CvodeKlu:
-      return "CVODE BDF + Newton + KLU (sparse direct)";
+      return "CVODE BDF + Newton + KLU (sparse direct LU)";
+    case HeatSolverKind::CvodeCholmod:
+      return "CVODE BDF + Newton + CHOLMOD (supernodal Cholesky of W - gamma K)";
     case HeatSolverKind::CvodeSpgmr:
-      return "CVODE BDF + Newton + SPGMR (matrix-free" + jacobi;
+      return "CVODE BDF + Newton + SPGMR (matrix-free" + preconditioner;
     case HeatSolverKind::CvodePcg:
-      return "CVODE BDF + Newton + PCG (matrix-free, symmetrised state" + jacobi;
+      return "CVODE BDF + Newton + PCG (matrix-free, symmetrised state" + preconditioner;
     case HeatSolverKind::Explicit:
       return "explicit (forward Euler at its stability limit)";
   }
   return "?";
+}
+
+ResolvedHeatSolver resolve_heat_solver(const HeatSolverOptions& options, const HeatProblemFacts& facts) {
+  ResolvedHeatSolver r{options, "chosen in the scene"};
+  if (options.kind != HeatSolverKind::Auto) return r;
+  // Crossovers measured by bench/heat_scaling.py (README, "Heat solvers").
+  r.options.kind = HeatSolverKind::CvodePcg;
+  r.options.preconditioner = HeatPreconditioner::Amg;
+  r.reason = "auto: placeholder";
+  (void)facts;
+  return r;
 }
 
 ExplicitHeatIntegrator::ExplicitHeatIntegrator(HeatSystem& system, const HeatSolverOptions& options, double t0)

@@ -16,6 +16,9 @@ class HeatSystem {
  public:
   virtual ~HeatSystem() = default;
   virtual int size() const = 0;
+  /// Spatial dimension of the particles (1, 2 or 3): AMG's strength threshold and
+  /// the automatic solver choice depend on it.
+  virtual int dimension() const = 0;
   /// dT/dt at (t, T).
   virtual void rhs(double t, const double* temperature, double* rate) = 0;
   /// d f / d T at (t, T): the conduction matrix, reassembled if it depends on T.
@@ -31,11 +34,16 @@ class HeatSystem {
   virtual bool symmetric_weights(std::vector<double>& /*weights*/) const { return false; }
 };
 
-enum class HeatSolverKind { CvodeKlu, CvodeSpgmr, CvodePcg, Explicit };
+/// Auto is resolved before an integrator is made (resolve_heat_solver).
+enum class HeatSolverKind { Auto, CvodeKlu, CvodeCholmod, CvodeSpgmr, CvodePcg, Explicit };
+/// Preconditioner of the Krylov solvers: none, Jacobi diag(I - gamma J), or one
+/// BoomerAMG V-cycle on W (I - gamma J) (solver/amg_preconditioner.hpp).
+enum class HeatPreconditioner { None, Jacobi, Amg };
 
 /// Validated scene parameters (scene table [thermal]).
 struct HeatSolverOptions {
   HeatSolverKind kind = HeatSolverKind::CvodeKlu;
+  HeatPreconditioner preconditioner = HeatPreconditioner::Jacobi;  ///< Krylov solvers
   double relative_tolerance = 1e-6;
   double absolute_tolerance = 1e-6;   ///< K
   int max_order = 5;                  ///< BDF order 1..5
@@ -45,7 +53,9 @@ struct HeatSolverOptions {
   long setup_frequency = 20;          ///< CVODE: refactor I - gamma J at least every N steps (CVODE default 20)
   double delta_gamma_max = 0.3;       ///< CVODE: refactor when gamma changed by more than this fraction (default 0.3)
   int klu_ordering = 0;               ///< KLU fill-reducing ordering: 0 AMD, 1 COLAMD
-  bool jacobi_preconditioner = true;  ///< Krylov solvers: precondition with diag(I - gamma L)^-1
+  /// AMG: keep the hierarchy built for gamma_0 while |gamma / gamma_0 - 1| stays below
+  /// this and the Jacobian is current (a preconditioner need not be exact).
+  double amg_gamma_tolerance = 0.5;
 };
 
 /// Solver statistics, as CVODE counts them (the explicit integrator fills steps and rhs).
@@ -54,7 +64,9 @@ struct HeatSolverStats {
   long nonlinear_iterations = 0, linear_iterations = 0;
   long error_test_failures = 0, nonlinear_convergence_failures = 0, linear_convergence_failures = 0;
   long reinitialisations = 0;
-  long symbolic_analyses = 0;  ///< KLU symbolic factorisations (first setup + pattern changes)
+  long symbolic_analyses = 0;  ///< KLU/CHOLMOD symbolic factorisations (first setup + pattern changes)
+  long factorisations = 0;     ///< CHOLMOD numeric factorisations / AMG hierarchy builds
+  double factorisation_seconds = 0.0;  ///< their wall time (CHOLMOD: analysis included)
   double last_step = 0.0;      ///< s
 
   /// Add the counters of a later integrator run (CVodeReInit zeroes CVODE's own);
@@ -70,6 +82,8 @@ struct HeatSolverStats {
     error_test_failures += later.error_test_failures;
     nonlinear_convergence_failures += later.nonlinear_convergence_failures;
     linear_convergence_failures += later.linear_convergence_failures;
+    factorisations += later.factorisations;
+    factorisation_seconds += later.factorisation_seconds;
     reinitialisations = later.reinitialisations;
     symbolic_analyses = later.symbolic_analyses;
     last_step = later.last_step;
@@ -79,6 +93,19 @@ struct HeatSolverStats {
 
 /// What the options integrate with, for plans, logs and summaries.
 std::string heat_solver_name(const HeatSolverOptions& options);
+
+/// The facts the automatic choice looks at.
+struct HeatProblemFacts {
+  long unknowns = 0;
+  int dimension = 2;
+  bool pattern_changes = false;  ///< moving particles: the neighbour pattern is rebuilt during the run
+};
+/// Options with Auto replaced by a concrete solver (others unchanged), and why.
+struct ResolvedHeatSolver {
+  HeatSolverOptions options;
+  std::string reason;
+};
+ResolvedHeatSolver resolve_heat_solver(const HeatSolverOptions& options, const HeatProblemFacts& facts);
 
 class HeatIntegrator {
  public:

@@ -193,7 +193,7 @@ double contact_error(ConductivityMean mean, double& interface, double& exact_tc,
   p.setup(t);
   HeatSolverOptions options = tight();
   options.kind = kind;
-  options.jacobi_preconditioner = false;  // plain CG needs a symmetric matrix: nothing hides it
+  options.preconditioner = HeatPreconditioner::None;  // plain CG needs a symmetric matrix: nothing hides it
   auto integ = make_heat_integrator(p, options, 0.0, t.data());
   integ->advance_to(time, t.data());  // diffusion lengths 0.16 and 0.10: far from the ends
   if (field) *field = t;

@@ -16,6 +16,8 @@
 #include <string>
 
 #include "sph/errors.hpp"
+#include "thermal/solver/amg_preconditioner.hpp"
+#include "thermal/solver/cholmod_newton_solver.hpp"
 
 namespace thermosph {
 
@@ -69,19 +71,28 @@ struct CvodeHeatIntegrator::Impl {
   ContextPtr context;
   VectorPtr state;
   MatrixPtr jacobian;
-  SolverPtr linear_solver;
+  SolverPtr linear_solver;                       ///< KLU, SPGMR, PCG
+  std::unique_ptr<CholmodNewtonSolver> cholmod;  ///< owns its SUNDIALS handle; outlives cvode
+  std::unique_ptr<AmgPreconditioner> amg;
   CvodePtr cvode;
   std::exception_ptr callback_error;
   double t = 0.0;
   long reinitialisations = 0;
   long symbolic_analyses = 0;
-  std::uint64_t analysed_version = 0;  ///< pattern version of KLU's symbolic factorisation
+  std::uint64_t analysed_version = 0;  ///< pattern version of the direct solver's symbolic factorisation
   // PCG on the symmetrised state u = W^{1/2} T (see HeatSystem::symmetric_weights):
   // scale = sqrt(w) per unknown, empty when the state is T itself.
   std::vector<double> scale, scratch_t, scratch_v;
   VectorPtr absolute_tolerance;
+  // W = diag(m c) for CHOLMOD's B = W (I - gamma J) and AMG's hierarchy of it.
+  std::vector<double> weights;
 
   bool symmetrised() const { return !scale.empty(); }
+  bool direct() const { return options.kind == HeatSolverKind::CvodeKlu || options.kind == HeatSolverKind::CvodeCholmod; }
+  bool needs_weights() const {
+    return options.kind == HeatSolverKind::CvodeCholmod || options.kind == HeatSolverKind::CvodePcg ||
+           (options.kind == HeatSolverKind::CvodeSpgmr && options.preconditioner == HeatPreconditioner::Amg);
+  }
   // T -> state, state -> T.
   void to_state(const double* t, double* u) const {
     const std::size_t n = scratch_t.size();
@@ -97,17 +108,25 @@ struct CvodeHeatIntegrator::Impl {
     from_state(N_VGetArrayPointer(y), scratch_t.data());
     return scratch_t.data();
   }
-  // PCG: fetch the weights and scale the absolute tolerance with them (u = sqrt(w) T).
+  // Fetch the weights W (CHOLMOD, AMG, PCG); PCG also integrates u = sqrt(w) T and
+  // scales the absolute tolerance alike.
   void load_weights(void* cv) {
-    if (options.kind != HeatSolverKind::CvodePcg) return;
-    std::vector<double> w;
-    if (!system.symmetric_weights(w)) return;
-    scale.resize(w.size());
-    for (std::size_t j = 0; j < w.size(); ++j) {
-      if (!(w[j] > 0.0))
-        throw std::runtime_error("CVODE/PCG: non-positive symmetrising weight m c at unknown " + std::to_string(j));
-      scale[j] = std::sqrt(w[j]);
+    if (!needs_weights()) return;
+    std::vector<double>& w = weights;
+    if (!system.symmetric_weights(w)) {
+      if (options.kind == HeatSolverKind::CvodePcg && options.preconditioner != HeatPreconditioner::Amg) {
+        w.clear();
+        return;  // plain PCG on T: valid when J itself is symmetric (the caller's claim)
+      }
+      throw std::runtime_error(heat_solver_name(options) +
+                               " needs a heat system with symmetrising weights W (W J symmetric)");
     }
+    for (std::size_t j = 0; j < w.size(); ++j)
+      if (!(w[j] > 0.0))
+        throw std::runtime_error("CVODE: non-positive symmetrising weight m c at unknown " + std::to_string(j));
+    if (options.kind != HeatSolverKind::CvodePcg) return;
+    scale.resize(w.size());
+    for (std::size_t j = 0; j < w.size(); ++j) scale[j] = std::sqrt(w[j]);
     double* a = N_VGetArrayPointer(absolute_tolerance.get());
     for (std::size_t j = 0; j < w.size(); ++j) a[j] = options.absolute_tolerance * scale[j];
     check(CVodeSVtolerances(cv, options.relative_tolerance, absolute_tolerance.get()), "CVodeSVtolerances");
@@ -146,7 +165,7 @@ struct CvodeHeatIntegrator::Impl {
       // KLU refactors numerically on the pattern it analysed: a changed pattern
       // without restart() would silently reuse a stale symbolic factorisation.
       if (self->system.pattern_version() != self->analysed_version)
-        throw std::logic_error("CVODE/KLU: the Jacobian's sparsity pattern changed (version " +
+        throw std::logic_error("CVODE (direct solver): the Jacobian's sparsity pattern changed (version " +
                                std::to_string(self->system.pattern_version()) + ", analysed " +
                                std::to_string(self->analysed_version) + ") without a restart of the integrator");
       self->copy_matrix(l, J);
@@ -183,24 +202,34 @@ struct CvodeHeatIntegrator::Impl {
     }
   }
 
-  // Jacobi preconditioner P = diag(I - gamma J): setup stores the diagonal of J,
-  // solve divides by 1 - gamma J_jj. Cheap, linear in the particles, and enough
-  // for these diagonally dominant M-matrices.
+  // Preconditioners of the Krylov solvers. Jacobi: P = diag(I - gamma J), setup
+  // stores the diagonal of J, solve divides by 1 - gamma J_jj (the diagonal of
+  // W^{1/2} J W^{-1/2} is the diagonal of J). Cheap and linear in the particles,
+  // but its iteration count grows with the resolution. AMG: one BoomerAMG V-cycle
+  // on W (I - gamma J), rebuilt when the Jacobian is stale or gamma moved by more
+  // than options.amg_gamma_tolerance since the build.
   std::vector<double> jacobian_diagonal;
-  static int precondition_setup(realtype t, N_Vector y, N_Vector, booleantype jok, booleantype* jcur, realtype,
+  static int precondition_setup(realtype t, N_Vector y, N_Vector, booleantype jok, booleantype* jcur, realtype gamma,
                                 void* user) {
     auto* self = static_cast<Impl*>(user);
     try {
+      *jcur = SUNFALSE;
+      if (self->amg) {
+        const bool close = self->amg->ready() &&
+                           std::abs(gamma / self->amg->gamma() - 1.0) <= self->options.amg_gamma_tolerance;
+        if (!jok || !close) {
+          self->amg->setup(self->system.jacobian(t, self->temperatures(y)), self->weights, gamma);
+          *jcur = jok ? SUNFALSE : SUNTRUE;
+        }
+        return 0;
+      }
       if (!jok || self->jacobian_diagonal.empty()) {
-        // The diagonal of W^{1/2} J W^{-1/2} is the diagonal of J.
         const SparseMatrixCsc& l = self->system.jacobian(t, self->temperatures(y));
         self->jacobian_diagonal.assign(l.rows(), 0.0);
         for (int j = 0; j < l.outerSize(); ++j)
           for (SparseMatrixCsc::InnerIterator it(l, j); it; ++it)
             if (it.row() == j) self->jacobian_diagonal[j] = it.value();
         *jcur = SUNTRUE;
-      } else {
-        *jcur = SUNFALSE;
       }
       return 0;
     } catch (...) {
@@ -211,14 +240,24 @@ struct CvodeHeatIntegrator::Impl {
   static int precondition_solve(realtype, N_Vector, N_Vector, N_Vector r, N_Vector z, realtype gamma, realtype, int,
                                 void* user) {
     auto* self = static_cast<Impl*>(user);
-    const double* rr = N_VGetArrayPointer(r);
-    double* zz = N_VGetArrayPointer(z);
-    const std::size_t n = self->jacobian_diagonal.size();
-    for (std::size_t j = 0; j < n; ++j) zz[j] = rr[j] / (1.0 - gamma * self->jacobian_diagonal[j]);
-    return 0;
+    try {
+      const double* rr = N_VGetArrayPointer(r);
+      double* zz = N_VGetArrayPointer(z);
+      if (self->amg) {
+        self->amg->apply(rr, zz, self->symmetrised());
+        return 0;
+      }
+      const std::size_t n = self->jacobian_diagonal.size();
+      for (std::size_t j = 0; j < n; ++j) zz[j] = rr[j] / (1.0 - gamma * self->jacobian_diagonal[j]);
+      return 0;
+    } catch (...) {
+      self->callback_error = std::current_exception();
+      return -1;
+    }
   }
 
   void rethrow_callback_error() {
+    if (cholmod) cholmod->rethrow_error();
     if (callback_error) {
       auto e = callback_error;
       callback_error = nullptr;
@@ -255,27 +294,36 @@ CvodeHeatIntegrator::CvodeHeatIntegrator(HeatSystem& system, const HeatSolverOpt
   check(CVodeSetMaxNumSteps(cv, options.max_steps), "CVodeSetMaxNumSteps");
   check(CVodeSetLSetupFrequency(cv, options.setup_frequency), "CVodeSetLSetupFrequency");
   check(CVodeSetDeltaGammaMaxLSetup(cv, options.delta_gamma_max), "CVodeSetDeltaGammaMaxLSetup");
-  if (options.kind == HeatSolverKind::CvodeKlu) {
+  if (options.kind == HeatSolverKind::Auto)
+    throw std::logic_error("CvodeHeatIntegrator: resolve thermal.solver = \"auto\" first (resolve_heat_solver)");
+  if (m.direct()) {
     const SparseMatrixCsc& l = system.jacobian(t0, temperature);
     m.jacobian.reset(
         check_ptr(SUNSparseMatrix(n, n, std::max<sunindextype>(1, l.nonZeros()), CSC_MAT, ctx), "SUNSparseMatrix"));
     m.copy_matrix(l, m.jacobian.get());
     m.analysed_version = system.pattern_version();
-    m.symbolic_analyses = 1;
-    m.linear_solver.reset(check_ptr(SUNLinSol_KLU(m.state.get(), m.jacobian.get(), ctx), "SUNLinSol_KLU"));
-    check(SUNLinSol_KLUSetOrdering(m.linear_solver.get(), options.klu_ordering), "SUNLinSol_KLUSetOrdering");
-    check(CVodeSetLinearSolver(cv, m.linear_solver.get(), m.jacobian.get()), "CVodeSetLinearSolver");
+    if (options.kind == HeatSolverKind::CvodeKlu) {
+      m.symbolic_analyses = 1;
+      m.linear_solver.reset(check_ptr(SUNLinSol_KLU(m.state.get(), m.jacobian.get(), ctx), "SUNLinSol_KLU"));
+      check(SUNLinSol_KLUSetOrdering(m.linear_solver.get(), options.klu_ordering), "SUNLinSol_KLUSetOrdering");
+      check(CVodeSetLinearSolver(cv, m.linear_solver.get(), m.jacobian.get()), "CVodeSetLinearSolver");
+    } else {
+      m.cholmod = std::make_unique<CholmodNewtonSolver>(ctx, system, m.weights);
+      check(CVodeSetLinearSolver(cv, m.cholmod->get(), m.jacobian.get()), "CVodeSetLinearSolver");
+    }
     check(CVodeSetJacFn(cv, Impl::jac), "CVodeSetJacFn");
   } else {
     const int maxl = options.krylov_dimension;
-    const int prec = options.jacobi_preconditioner ? SUN_PREC_LEFT : SUN_PREC_NONE;
+    const bool preconditioned = options.preconditioner != HeatPreconditioner::None;
+    const int prec = preconditioned ? SUN_PREC_LEFT : SUN_PREC_NONE;
+    if (options.preconditioner == HeatPreconditioner::Amg) m.amg = std::make_unique<AmgPreconditioner>(system.dimension());
     if (options.kind == HeatSolverKind::CvodeSpgmr)
       m.linear_solver.reset(check_ptr(SUNLinSol_SPGMR(m.state.get(), prec, maxl, ctx), "SUNLinSol_SPGMR"));
     else
       m.linear_solver.reset(check_ptr(SUNLinSol_PCG(m.state.get(), prec, maxl, ctx), "SUNLinSol_PCG"));
     check(CVodeSetLinearSolver(cv, m.linear_solver.get(), nullptr), "CVodeSetLinearSolver");
     check(CVodeSetJacTimes(cv, nullptr, Impl::jtimes), "CVodeSetJacTimes");
-    if (options.jacobi_preconditioner)
+    if (preconditioned)
       check(CVodeSetPreconditioner(cv, Impl::precondition_setup, Impl::precondition_solve), "CVodeSetPreconditioner");
   }
   m.t = t0;
@@ -288,9 +336,9 @@ CvodeHeatIntegrator& CvodeHeatIntegrator::operator=(CvodeHeatIntegrator&&) noexc
 void CvodeHeatIntegrator::advance_to(double t_out, double* temperature) {
   Impl& m = *impl_;
   if (t_out <= m.t) return;
-  if (m.options.kind == HeatSolverKind::CvodeKlu && m.system.pattern_version() != m.analysed_version)
+  if (m.direct() && m.system.pattern_version() != m.analysed_version)
     throw std::logic_error("CvodeHeatIntegrator::advance_to: the system's sparsity pattern changed (version " +
-                           std::to_string(m.system.pattern_version()) + ", KLU analysed " +
+                           std::to_string(m.system.pattern_version()) + ", direct solver analysed " +
                            std::to_string(m.analysed_version) + "): call restart() first");
   realtype t_reached = m.t;
   const int flag = CVode(m.cvode.get(), t_out, m.state.get(), &t_reached, CV_NORMAL);
@@ -312,7 +360,7 @@ void CvodeHeatIntegrator::advance_to(double t_out, double* temperature) {
         what += "repeated error-test failures (a discontinuous source or state?)";
         break;
       case CV_CONV_FAILURE:
-        what += "repeated Newton convergence failures (try thermal.solver = \"cvode_klu\")";
+        what += "repeated Newton convergence failures (try thermal.solver = \"cvode_cholmod\")";
         break;
       default:
         what += "see the SUNDIALS CVODE documentation of this flag";
@@ -340,7 +388,14 @@ void CvodeHeatIntegrator::restart(double t, const double* temperature) {
     m.analysed_version = m.system.pattern_version();
     ++m.symbolic_analyses;
   }
+  // CHOLMOD compares the pattern version at its next setup and analyses again itself.
+  if (m.options.kind == HeatSolverKind::CvodeCholmod) m.analysed_version = m.system.pattern_version();
   m.jacobian_diagonal.clear();  // Jacobi preconditioner: refresh at the next setup
+  if (m.amg) {  // AMG: rebuild at the next setup (new matrix)
+    m.amg->invalidate();
+    m.amg->reset_stats();
+  }
+  if (m.cholmod) m.cholmod->reset_stats();
   check(CVodeReInit(m.cvode.get(), t, m.state.get()), "CVodeReInit");
   m.t = t;
   ++m.reinitialisations;
@@ -363,6 +418,16 @@ HeatSolverStats CvodeHeatIntegrator::stats() const {
   s.last_step = h;
   s.reinitialisations = impl_->reinitialisations;
   s.symbolic_analyses = impl_->symbolic_analyses;
+  if (impl_->cholmod) {
+    const CholmodStats& c = impl_->cholmod->stats();
+    s.symbolic_analyses = c.analyses;
+    s.factorisations = c.factorisations;
+    s.factorisation_seconds = c.analyse_seconds + c.factorise_seconds;
+  }
+  if (impl_->amg) {
+    s.factorisations = impl_->amg->stats().setups;
+    s.factorisation_seconds = impl_->amg->stats().setup_seconds;
+  }
   return s;
 }
 

@@ -1,0 +1,56 @@
+#pragma once
+// Algebraic multigrid for CVODE's Newton systems of the heat equation: one V-cycle
+// of hypre's BoomerAMG (classical Ruge-Stueben AMG) per preconditioner solve.
+// Included only by solver/*.cpp; the header does not include hypre (pimpl).
+//
+// The Newton matrix is A = I - gamma J, J = W^{-1} K (W = diag(m c), K symmetric,
+// HeatSystem::symmetric_weights). The hierarchy is built on the symmetric positive
+// definite M-matrix B = W - gamma K = W A, for which classical AMG is designed
+// (Ruge & Stueben 1987; Henson & Yang 2002 for BoomerAMG). Then
+//   state T (SPGMR):                   A^{-1} r   = B^{-1} W r
+//   symmetrised state u = W^{1/2} T:  A_s^{-1} r = W^{1/2} B^{-1} W^{1/2} r
+// with B^{-1} replaced by one V-cycle with a symmetric smoother (l1 Gauss-Seidel
+// forward down, backward up, lexicographic order), so the preconditioner is
+// symmetric positive definite, as PCG requires.
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "thermal/conduction_operator.hpp"
+
+namespace thermosph {
+
+struct AmgStats {
+  long setups = 0, applications = 0;
+  double setup_seconds = 0.0, apply_seconds = 0.0;
+};
+
+class AmgPreconditioner {
+ public:
+  /// `dimension` sets the strength threshold (0.25 in 2D, 0.5 in 3D, hypre's advice).
+  explicit AmgPreconditioner(int dimension);
+  ~AmgPreconditioner();
+  AmgPreconditioner(const AmgPreconditioner&) = delete;
+  AmgPreconditioner& operator=(const AmgPreconditioner&) = delete;
+
+  /// Build the hierarchy of B = W (I - gamma J).
+  void setup(const SparseMatrixCsc& jacobian, const std::vector<double>& weights, double gamma);
+  /// z = approximate A^{-1} r (state T) or A_s^{-1} r (symmetrised state, `symmetrised`).
+  void apply(const double* r, double* z, bool symmetrised);
+  /// The matrix changed (restart): the next setup builds a new hierarchy.
+  void invalidate() { ready_ = false; }
+  /// Counters restart with the integrator's (CVodeReInit zeroes CVODE's).
+  void reset_stats() { stats_ = AmgStats{}; }
+  double gamma() const { return gamma_; }
+  bool ready() const { return ready_; }
+  const AmgStats& stats() const { return stats_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  double gamma_ = 0.0;
+  bool ready_ = false;
+  AmgStats stats_;
+};
+
+}  // namespace thermosph
