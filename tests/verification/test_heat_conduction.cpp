@@ -66,15 +66,47 @@ ThermalWall<D> wall(double at, int axis, double sign, double temperature, bool i
   return w;
 }
 
+// The solvers every HeatConductionEachSolver test runs with: the exact solutions do
+// not depend on how CVODE's Newton systems are solved.
+struct SolverCase {
+  const char* name;
+  HeatSolverKind kind;
+  HeatPreconditioner preconditioner;
+};
+constexpr SolverCase klu_case{"klu", HeatSolverKind::CvodeKlu, HeatPreconditioner::Jacobi};
+const SolverCase solver_cases[] = {
+    klu_case,
+    {"cholmod", HeatSolverKind::CvodeCholmod, HeatPreconditioner::Jacobi},
+    {"pcg_jacobi", HeatSolverKind::CvodePcg, HeatPreconditioner::Jacobi},
+    {"pcg_amg", HeatSolverKind::CvodePcg, HeatPreconditioner::Amg},
+    {"spgmr_amg", HeatSolverKind::CvodeSpgmr, HeatPreconditioner::Amg},
+};
+// Set by the fixture for the test that runs (gtest runs one test at a time per process).
+SolverCase solver_under_test = klu_case;
+
+bool iterative(const SolverCase& c) {
+  return c.kind == HeatSolverKind::CvodePcg || c.kind == HeatSolverKind::CvodeSpgmr;
+}
+
 HeatSolverOptions tight() {
   HeatSolverOptions o;
   o.relative_tolerance = 1e-10;
   o.absolute_tolerance = 1e-12;
+  o.kind = solver_under_test.kind;
+  o.preconditioner = solver_under_test.preconditioner;
   return o;
 }
 
+void PrintTo(const SolverCase& c, std::ostream* os) { *os << c.name; }
+
+class HeatConductionEachSolver : public ::testing::TestWithParam<SolverCase> {
+ protected:
+  void SetUp() override { solver_under_test = GetParam(); }
+  void TearDown() override { solver_under_test = klu_case; }
+};
+
 // L2 error (RMS over particles) of the 1D slab against the two-term Fourier series.
-double slab_error_1d(int cells, double t_end, HeatSolverKind kind = HeatSolverKind::CvodeKlu) {
+double slab_error_1d(int cells, double t_end, HeatSolverKind kind = solver_under_test.kind) {
   auto p = lattice<1>({cells}, {1.0}, {});
   p.walls = {wall<1>(0.0, 0, 1.0, 0.0), wall<1>(1.0, 0, -1.0, 0.0)};
   std::vector<double> t(cells);
@@ -84,6 +116,7 @@ double slab_error_1d(int cells, double t_end, HeatSolverKind kind = HeatSolverKi
   for (int j = 0; j < cells; ++j) t[j] = exact(p.position[j][0], 0.0);
   p.setup(t);
   HeatSolverOptions o = tight();
+  if (o.kind != kind) o.preconditioner = HeatPreconditioner::Jacobi;
   o.kind = kind;
   auto integ = make_heat_integrator(p, o, 0.0, t.data());
   integ->advance_to(t_end, t.data());
@@ -94,7 +127,7 @@ double slab_error_1d(int cells, double t_end, HeatSolverKind kind = HeatSolverKi
 
 }  // namespace
 
-TEST(HeatConduction, SlabFourierSeriesConvergesAtSecondOrder1D) {
+TEST_P(HeatConductionEachSolver, SlabFourierSeriesConvergesAtSecondOrder1D) {
   // Dirichlet T = 0 at x = 0 and 1 by antisymmetric mirrors, T0 = sin(pi x) +
   // 0.3 sin(3 pi x), alpha = 1, t = 0.05. CVODE tolerances 1e-10: time error far
   // below the spatial error, so the order is the operator's.
@@ -131,7 +164,7 @@ double strip_2d_error(double jitter, double& worst) {
 }
 }  // namespace
 
-TEST(HeatConduction, SlabFourierSeries2DWithInsulatedSides) {
+TEST_P(HeatConductionEachSolver, SlabFourierSeries2DWithInsulatedSides) {
   double worst = 0.0;
   const double rms = strip_2d_error(0.0, worst);
   std::printf("2D slab: RMS error %.3e, max %.3e (amplitude %.3f)\n", rms, worst, std::exp(-pi * pi * 0.05));
@@ -142,7 +175,7 @@ TEST(HeatConduction, SlabFourierSeries2DWithInsulatedSides) {
   EXPECT_LT(worst, 4e-4);
 }
 
-TEST(HeatConduction, GaussianPulseSpreadsAsTheExactSolution2D) {
+TEST_P(HeatConductionEachSolver, GaussianPulseSpreadsAsTheExactSolution2D) {
   // T = A t0/(t0 + t) exp(-r^2 / (4 alpha (t0 + t))) in a plate large enough that the
   // pulse never sees the edges; alpha = 1, width at t0: sqrt(4 t0) = 0.1.
   const double t0 = 0.0025, t1 = 0.0075;
@@ -171,9 +204,8 @@ namespace {
 // T_c = (e1 T1 + e2 T2)/(e1 + e2), e = sqrt(k rho c). Returns the max error against
 // that profile and the SPH interface temperature (linear extrapolation to x = 0 from
 // each side, averaged).
-double contact_error(ConductivityMean mean, double& interface, double& exact_tc,
-                     HeatSolverKind kind = HeatSolverKind::CvodeKlu, std::vector<double>* field = nullptr,
-                     HeatSolverStats* stats = nullptr) {
+double contact_error(ConductivityMean mean, double& interface, double& exact_tc, SolverCase solver = solver_under_test,
+                     std::vector<double>* field = nullptr, HeatSolverStats* stats = nullptr) {
   const int cells = 400;
   const double length = 2.0, t1 = 400.0, t2 = 300.0, time = 2000.0;
   const Material1 a{50.0, 8000.0, 500.0}, b{5.0, 1000.0, 1000.0};  // k ratio 10
@@ -192,8 +224,8 @@ double contact_error(ConductivityMean mean, double& interface, double& exact_tc,
   p.mean = mean;
   p.setup(t);
   HeatSolverOptions options = tight();
-  options.kind = kind;
-  options.preconditioner = HeatPreconditioner::None;  // plain CG needs a symmetric matrix: nothing hides it
+  options.kind = solver.kind;
+  options.preconditioner = solver.preconditioner;
   auto integ = make_heat_integrator(p, options, 0.0, t.data());
   integ->advance_to(time, t.data());  // diffusion lengths 0.16 and 0.10: far from the ends
   if (field) *field = t;
@@ -215,7 +247,7 @@ double contact_error(ConductivityMean mean, double& interface, double& exact_tc,
 }
 }  // namespace
 
-TEST(HeatConduction, ContactTemperatureOfTwoMaterials) {
+TEST_P(HeatConductionEachSolver, ContactTemperatureOfTwoMaterials) {
   // The harmonic (Cleary-Monaghan) mean treats the jump in k (ratio 10) correctly:
   // the contact temperature and the whole erf profile match. The arithmetic mean
   // (k_j + k_k, the seed's eq 19) over-conducts across the interface.
@@ -236,9 +268,11 @@ TEST(HeatConduction, PcgServesTwoMaterialsThroughTheSymmetrisedState) {
   // symmetrisation CG would be applied to a non-symmetric matrix.
   double tc, exact;
   std::vector<double> klu, pcg;
-  contact_error(ConductivityMean::Harmonic, tc, exact, HeatSolverKind::CvodeKlu, &klu);
+  contact_error(ConductivityMean::Harmonic, tc, exact, klu_case, &klu);
   HeatSolverStats st;
-  contact_error(ConductivityMean::Harmonic, tc, exact, HeatSolverKind::CvodePcg, &pcg, &st);
+  // No preconditioner: plain CG needs a symmetric matrix, and nothing hides it.
+  contact_error(ConductivityMean::Harmonic, tc, exact, {"pcg", HeatSolverKind::CvodePcg, HeatPreconditioner::None},
+                &pcg, &st);
   std::printf("PCG: %ld steps, %ld linear iterations, %ld linear convergence failures\n", st.steps,
               st.linear_iterations, st.linear_convergence_failures);
   double worst = 0.0;
@@ -274,7 +308,7 @@ TEST(HeatConduction, PcgServesTwoMaterialsThroughTheSymmetrisedState) {
   EXPECT_GT(raw, 1e-3 * std::abs(l(19, 19)));  // L itself is not symmetric here
 }
 
-TEST(HeatConduction, SteadyParabolaWithUniformSource) {
+TEST_P(HeatConductionEachSolver, SteadyParabolaWithUniformSource) {
   // rho c T' = k T'' + rho s, Dirichlet T = 300 K at x = 0 and 1: steady
   // T = 300 + rho s x (1 - x) / (2 k). Integrated to t = 20 L^2/alpha in one call:
   // the implicit integrator takes large steps once transients have decayed.
@@ -283,7 +317,7 @@ TEST(HeatConduction, SteadyParabolaWithUniformSource) {
   p.source.assign(50, 8.0);  // W/kg
   std::vector<double> t(50, 300.0);
   p.setup(t);
-  HeatSolverOptions o;
+  HeatSolverOptions o = tight();
   o.relative_tolerance = 1e-8;
   o.absolute_tolerance = 1e-10;
   auto integ = make_heat_integrator(p, o, 0.0, t.data());
@@ -298,7 +332,7 @@ TEST(HeatConduction, SteadyParabolaWithUniformSource) {
   EXPECT_LT(integ->stats().steps, 2000);  // the explicit limit would need ~ 10 / (dx^2/2) = 50000
 }
 
-TEST(HeatConduction, ConvectionCoolingFollowsTheLumpedExponential) {
+TEST_P(HeatConductionEachSolver, ConvectionCoolingFollowsTheLumpedExponential) {
   // Small, well-conducting square (Biot number h L / k = 1e-3): mean temperature
   // T_inf + (T0 - T_inf) exp(-h P t / (rho c A)), P the perimeter, A the area.
   const double side = 0.01, k = 200.0, rho = 2700.0, c = 900.0, h = 20.0;
@@ -337,10 +371,10 @@ TEST(HeatConduction, ConvectionCoolingFollowsTheLumpedExponential) {
   EXPECT_NEAR(mean, exact, 1e-3 * 200.0);
 }
 
-TEST(HeatConduction, EnergyIsConservedToRoundOffWithoutBoundaryFlux) {
+TEST_P(HeatConductionEachSolver, EnergyIsConservedToRoundOffWithoutBoundaryFlux) {
   // Disordered particles, two materials, no walls: sum_j m_j c_j (L T)_j = 0 to
   // round-off for any T, and the integrated heat content stays constant (BDF keeps
-  // linear invariants; KLU solves the Newton systems exactly).
+  // linear invariants when the Newton systems are solved exactly).
   auto p = lattice<2>({30, 30}, {1.0, 1.0}, {}, 1.3, 0.15, 7);
   const int n = p.size();
   std::mt19937 gen(5);
@@ -367,14 +401,20 @@ TEST(HeatConduction, EnergyIsConservedToRoundOffWithoutBoundaryFlux) {
   const double e0 = p.heat_content(t.data());
   auto integ = make_heat_integrator(p, tight(), 0.0, t.data());
   integ->advance_to(0.05, t.data());
-  EXPECT_NEAR(p.heat_content(t.data()) / e0, 1.0, 1e-12);
+  const double drift = p.heat_content(t.data()) / e0 - 1.0;
+  std::printf("heat content drift %s: %.3e\n", GetParam().name, drift);
+  // Direct solvers: round-off (measured 3e-15). Krylov solvers stop each Newton
+  // system at CVODE's linear tolerance (0.05 of the Newton test), so sum w_j dT_j
+  // carries that residual: conserved to the integrator tolerance asked for, rtol 1e-10
+  // (measured 3e-11 Jacobi-PCG, 6e-12 AMG-PCG, 7e-12 AMG-SPGMR).
+  EXPECT_NEAR(drift, 0.0, iterative(GetParam()) ? tight().relative_tolerance : 1e-12);
   double spread = 0.0;
   const double mean_t = e0 / p.heat_content(std::vector<double>(n, 1.0).data());
   for (int j = 0; j < n; ++j) spread = std::max(spread, std::abs(t[j] - mean_t));
   EXPECT_LT(spread, 60.0);  // it did diffuse (initial spread 100 K)
 }
 
-TEST(HeatConduction, DisorderedParticlesKeepTheErrorBounded) {
+TEST_P(HeatConductionEachSolver, DisorderedParticlesKeepTheErrorBounded) {
   // The 2D slab on lattices jittered by 10% and 20% of dx: the error grows with the
   // disorder but stays bounded (Brookshaw's integral Laplacian needs no second
   // derivatives of the kernel).
@@ -404,7 +444,7 @@ TEST(HeatConduction, KrylovAndExplicitAgreeWithKlu) {
   EXPECT_NEAR(expl / klu, 1.0, 0.2);
 }
 
-TEST(HeatConduction, PatternChangeRestartsKluCorrectly) {
+TEST_P(HeatConductionEachSolver, PatternChangeRestartsTheSolverCorrectly) {
   // Move the particles (new neighbour list version), restart the same integrator,
   // and compare with a fresh integrator on the moved set: identical trajectories.
   auto p = lattice<2>({20, 20}, {1.0, 1.0}, {}, 1.3, 0.1, 11);
@@ -431,7 +471,7 @@ TEST(HeatConduction, PatternChangeRestartsKluCorrectly) {
   EXPECT_EQ(integ->stats().reinitialisations, 1);
 }
 
-TEST(HeatConduction, TemperatureDependentConductivityRefreshesTheJacobian) {
+TEST_P(HeatConductionEachSolver, TemperatureDependentConductivityRefreshesTheJacobian) {
   // k(T) = k0 (1 + beta T), Dirichlet T = 0 and T = 1 at x = 0, 1: the steady profile
   // solves (1 + beta T) T' = const, i.e. T + beta T^2 / 2 = (1 + beta/2) x.
   const double beta = 1.0;
@@ -443,7 +483,7 @@ TEST(HeatConduction, TemperatureDependentConductivityRefreshesTheJacobian) {
   std::vector<double> t(40, 0.5);
   p.setup(t);
   const double before = p.op().matrix().coeff(0, 0);
-  HeatSolverOptions o;
+  HeatSolverOptions o = tight();
   o.relative_tolerance = 1e-9;
   o.absolute_tolerance = 1e-11;
   auto integ = make_heat_integrator(p, o, 0.0, t.data());
@@ -457,10 +497,15 @@ TEST(HeatConduction, TemperatureDependentConductivityRefreshesTheJacobian) {
   }
   std::printf("k(T) steady profile: max error %.3e\n", worst);
   EXPECT_LT(worst, 2e-3);
-  EXPECT_GT(integ->stats().jacobian_evaluations, 1);
+  // Direct solvers count CVODE's Jacobian evaluations; the Krylov solvers take J
+  // from the system at each product and refresh the preconditioner at setups.
+  if (iterative(GetParam()))
+    EXPECT_GT(integ->stats().linear_setups, 1);
+  else
+    EXPECT_GT(integ->stats().jacobian_evaluations, 1);
 }
 
-TEST(HeatConduction, PrescribedFluxAddsHeatAtTheExactRate) {
+TEST_P(HeatConductionEachSolver, PrescribedFluxAddsHeatAtTheExactRate) {
   // 1D rod, flux q into the particle at x = 0 (surface length 1 per unit area),
   // insulated at x = 1: d/dt sum m c T = q exactly; at late times the profile is
   // the quadratic T(x,t) = q t/(rho c L) + q/(k) (x^2/(2L) - x + L/3) + T0.
@@ -488,3 +533,6 @@ TEST(HeatConduction, PrescribedFluxAddsHeatAtTheExactRate) {
   // profile near the heated end (dx = 0.02 of a 25 K profile).
   EXPECT_LT(worst, 0.03 * q / k * length / 2);
 }
+
+INSTANTIATE_TEST_SUITE_P(Solvers, HeatConductionEachSolver, ::testing::ValuesIn(solver_cases),
+                         [](const ::testing::TestParamInfo<SolverCase>& info) { return std::string(info.param.name); });
