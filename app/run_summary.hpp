@@ -27,6 +27,9 @@ inline nlohmann::json summary_header(const Scene& scene, const RunOptions& opt, 
 /// A heat solver's settings and statistics, the same block for every physics.
 inline nlohmann::json solver_summary(const HeatSolverOptions& o, const HeatSolverStats& st) {
   return {{"name", heat_solver_name(o)},
+          {"preconditioner", o.preconditioner == HeatPreconditioner::Amg      ? "amg"
+                             : o.preconditioner == HeatPreconditioner::Jacobi ? "jacobi"
+                                                                              : "none"},
           {"relative_tolerance", o.relative_tolerance},
           {"absolute_tolerance_K", o.absolute_tolerance},
           {"max_order", o.max_order},

@@ -191,6 +191,8 @@ int run_scene(const RunOptions& opt) {
               << describe_plan(plan);
     if (coupled) {
       std::cout << "coupling interval " << schedule.interval << " s: " << schedule.interval_reason << "\n";
+      std::cout << "heat solver: " << heat_solver_name(scene.thermal.solver) << " (" << scene.thermal.solver_reason
+                << ")\n";
       for (std::size_t i = 0; i < phases.size(); ++i)
         std::cout << "phase " << i + 1 << " '" << phases[i].name << "' to t = " << phases[i].end_time
                   << " s: " << (phases[i].mechanics ? "mechanics, " : "") << schedule.reason[i]
@@ -597,6 +599,7 @@ int run_scene(const RunOptions& opt) {
         {"conduction_intervals", l.conduction_intervals},
         {"cooling_wall_time_s", cooling_seconds}};
     summary["heat_solver"] = solver_summary(scene.thermal.solver, st);
+    summary["heat_solver"]["choice"] = scene.thermal.solver_reason;
     summary["mechanics_clock"] = {{"steps", state.step}, {"last_dt_s", state.dt}};
   }
   if (exit_code == 0 && status == "interrupted") {

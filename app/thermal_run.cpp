@@ -202,6 +202,8 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
               << problem.op().matrix().nonZeros() << " non-zeros\n"
               << "plan: no mechanics (no stress, no momentum equation, no mechanical time step); conduction operator "
                  "assembled once, integrated by the chosen solver between output times\n"
+              << "heat solver: " << heat_solver_name(scene.thermal.solver) << " (" << scene.thermal.solver_reason
+              << ")\n"
               << "explicit stability limit 2/|L| = " << explicit_dt << " s; end time = " << scene.end_time / explicit_dt
               << " x that\n";
 
@@ -319,6 +321,7 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
   if (integrator) {
     const HeatSolverStats st = HeatSolverStats(solver_totals).accumulate(integrator->stats());
     s["solver"] = solver_summary(scene.thermal.solver, st);
+    s["solver"]["choice"] = scene.thermal.solver_reason;
     if (!opt.quiet)
       std::cout << "solver " << integrator->name() << ": " << st.steps << " steps, " << st.rhs_evaluations << " RHS, "
                 << st.jacobian_evaluations << " Jacobian evaluations, " << st.nonlinear_iterations << " Newton and "

@@ -2,3 +2,7 @@
 add_executable(heat_work_precision heat_work_precision.cpp)
 target_link_libraries(heat_work_precision PRIVATE thermosph_thermal)
 target_compile_definitions(heat_work_precision PRIVATE THERMOSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(heat_scaling heat_scaling.cpp)
+target_link_libraries(heat_scaling PRIVATE thermosph_runner nlohmann_json::nlohmann_json)
+target_compile_definitions(heat_scaling PRIVATE THERMOSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

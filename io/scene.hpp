@@ -79,7 +79,8 @@ struct ThermalBcSpec {
 };
 
 struct ThermalSpec {
-  HeatSolverOptions solver;
+  HeatSolverOptions solver;   ///< never Auto after parsing: resolved for this scene
+  std::string solver_reason;  ///< why this solver (the plan prints it)
   ConductivityMean mean = ConductivityMean::Harmonic;
   double eta = 0.1;
   bool normalise = true;

@@ -657,12 +657,8 @@ Scene read_scene(const toml::table& doc, Source& src) {
                 "\"thermomechanical\", or remove the table");
     Reader th = root.table("thermal");
     auto& so = sc.thermal.solver;
-    // Coupled runs default to Jacobi-PCG: every coupling interval restarts CVODE on
-    // a new matrix, and KLU's refactorisation there cost 2.5x the whole mechanics in
-    // bar_wall_thermal (README); PCG is valid for any materials (symmetrised state).
-    const HeatSolverKind fallback =
-        sc.physics == Physics::ThermoMechanical ? HeatSolverKind::CvodePcg : HeatSolverKind::CvodeKlu;
-    so.kind = th.choice<HeatSolverKind>("solver", fallback,
+    // "auto" (the default) is resolved below from the particle count and physics.
+    so.kind = th.choice<HeatSolverKind>("solver", HeatSolverKind::Auto,
                                         {{"auto", HeatSolverKind::Auto},
                                          {"cvode_klu", HeatSolverKind::CvodeKlu},
                                          {"cvode_cholmod", HeatSolverKind::CvodeCholmod},
@@ -678,6 +674,8 @@ Scene read_scene(const toml::table& doc, Source& src) {
     so.setup_frequency = th.integer("setup_frequency", 20, 1, 100000);
     so.delta_gamma_max = th.in_range("delta_gamma_max", 0.3, 0.01, 10.0, "fraction");
     so.klu_ordering = static_cast<int>(th.integer("klu_ordering", 0, 0, 1));
+    so.amg_gamma_tolerance = th.in_range("amg_gamma_tolerance", so.amg_gamma_tolerance, 0.0, 100.0,
+                                         "relative change of gamma before the AMG hierarchy is rebuilt");
     so.preconditioner = th.choice<HeatPreconditioner>(
         "preconditioner", HeatPreconditioner::Jacobi,
         {{"jacobi", HeatPreconditioner::Jacobi}, {"amg", HeatPreconditioner::Amg}, {"none", HeatPreconditioner::None}});
@@ -686,7 +684,16 @@ Scene read_scene(const toml::table& doc, Source& src) {
         {{"harmonic", ConductivityMean::Harmonic}, {"arithmetic", ConductivityMean::Arithmetic}});
     sc.thermal.eta = th.in_range("eta", 0.1, 1e-4, 1.0, "fraction of h");
     sc.thermal.normalise = th.boolean("normalise", true);
+    const bool preconditioner_set = th.has("preconditioner");
     th.finish();
+    std::int64_t particles = 0;
+    for (const auto& b : sc.bodies) particles += static_cast<std::int64_t>(b.cells[0]) * b.cells[1];
+    if (so.kind == HeatSolverKind::Auto && preconditioner_set)
+      th.fail("preconditioner", "", "the automatic solver choice sets the preconditioner: name a thermal.solver too");
+    ResolvedHeatSolver resolved =
+        resolve_heat_solver(so, {static_cast<long>(particles), 2, sc.physics == Physics::ThermoMechanical});
+    so = resolved.options;
+    sc.thermal.solver_reason = resolved.reason;
   }
   for (auto& r : root.tables("initial_temperature")) {
     TemperatureRegion reg;

@@ -32,11 +32,28 @@ std::string heat_solver_name(const HeatSolverOptions& o) {
 ResolvedHeatSolver resolve_heat_solver(const HeatSolverOptions& options, const HeatProblemFacts& facts) {
   ResolvedHeatSolver r{options, "chosen in the scene"};
   if (options.kind != HeatSolverKind::Auto) return r;
-  // Crossovers measured by bench/heat_scaling.py (README, "Heat solvers").
+  // Crossovers measured by bench/heat_scaling.py and bench/coupled_cost.py (README,
+  // "Heat solvers"). PCG on the symmetrised state in every case: valid for any mix
+  // of materials, and in these measurements never slower than SPGMR.
   r.options.kind = HeatSolverKind::CvodePcg;
-  r.options.preconditioner = HeatPreconditioner::Amg;
-  r.reason = "auto: placeholder";
-  (void)facts;
+  // 2D: Jacobi-PCG won at 10k (0.46 s against AMG-PCG 0.70 s, heat_plate), AMG-PCG
+  // at 100k (9.1 s against 22 s at matched error). 3D (unit cube): Jacobi-PCG won
+  // at 10k and 100k (1.6 s against 8.7 s: AMG's setup on ~80-entry rows costs 0.9 s).
+  const long small = facts.dimension == 3 ? 200'000 : 30'000;
+  if (facts.pattern_changes) {
+    r.options.preconditioner = HeatPreconditioner::Jacobi;
+    r.reason =
+        "auto: coupled run, CVODE restarts every coupling interval on a new matrix, so a factorisation or "
+        "AMG hierarchy would be rebuilt each interval; Jacobi-PCG costs least there";
+  } else if (facts.unknowns < small) {
+    r.options.preconditioner = HeatPreconditioner::Jacobi;
+    r.reason = "auto: " + std::to_string(facts.unknowns) + " unknowns < " + std::to_string(small) +
+               ", where Jacobi-PCG beats AMG's setup cost";
+  } else {
+    r.options.preconditioner = HeatPreconditioner::Amg;
+    r.reason = "auto: " + std::to_string(facts.unknowns) + " unknowns >= " + std::to_string(small) +
+               ", where Jacobi's iteration count grows and one BoomerAMG V-cycle per iteration pays";
+  }
   return r;
 }
 

@@ -45,17 +45,17 @@ struct HeatSolverOptions {
   HeatSolverKind kind = HeatSolverKind::CvodeKlu;
   HeatPreconditioner preconditioner = HeatPreconditioner::Jacobi;  ///< Krylov solvers
   double relative_tolerance = 1e-6;
-  double absolute_tolerance = 1e-6;   ///< K
-  int max_order = 5;                  ///< BDF order 1..5
-  long max_steps = 1'000'000;         ///< per advance_to call
-  int krylov_dimension = 20;          ///< SPGMR/PCG maximum Krylov subspace
-  double explicit_safety = 0.9;       ///< dt = safety * 2 / spectral bound of L
-  long setup_frequency = 20;          ///< CVODE: refactor I - gamma J at least every N steps (CVODE default 20)
-  double delta_gamma_max = 0.3;       ///< CVODE: refactor when gamma changed by more than this fraction (default 0.3)
-  int klu_ordering = 0;               ///< KLU fill-reducing ordering: 0 AMD, 1 COLAMD
+  double absolute_tolerance = 1e-6;  ///< K
+  int max_order = 5;                 ///< BDF order 1..5
+  long max_steps = 1'000'000;        ///< per advance_to call
+  int krylov_dimension = 20;         ///< SPGMR/PCG maximum Krylov subspace
+  double explicit_safety = 0.9;      ///< dt = safety * 2 / spectral bound of L
+  long setup_frequency = 20;         ///< CVODE: refactor I - gamma J at least every N steps (CVODE default 20)
+  double delta_gamma_max = 0.3;      ///< CVODE: refactor when gamma changed by more than this fraction (default 0.3)
+  int klu_ordering = 0;              ///< KLU fill-reducing ordering: 0 AMD, 1 COLAMD
   /// AMG: keep the hierarchy built for gamma_0 while |gamma / gamma_0 - 1| stays below
   /// this and the Jacobian is current (a preconditioner need not be exact).
-  double amg_gamma_tolerance = 0.5;
+  double amg_gamma_tolerance = 2.0;
 };
 
 /// Solver statistics, as CVODE counts them (the explicit integrator fills steps and rhs).
@@ -64,10 +64,10 @@ struct HeatSolverStats {
   long nonlinear_iterations = 0, linear_iterations = 0;
   long error_test_failures = 0, nonlinear_convergence_failures = 0, linear_convergence_failures = 0;
   long reinitialisations = 0;
-  long symbolic_analyses = 0;  ///< KLU/CHOLMOD symbolic factorisations (first setup + pattern changes)
-  long factorisations = 0;     ///< CHOLMOD numeric factorisations / AMG hierarchy builds
+  long symbolic_analyses = 0;          ///< KLU/CHOLMOD symbolic factorisations (first setup + pattern changes)
+  long factorisations = 0;             ///< CHOLMOD numeric factorisations / AMG hierarchy builds
   double factorisation_seconds = 0.0;  ///< their wall time (CHOLMOD: analysis included)
-  double last_step = 0.0;      ///< s
+  double last_step = 0.0;              ///< s
 
   /// Add the counters of a later integrator run (CVodeReInit zeroes CVODE's own);
   /// the counts that describe the current integrator (re-initialisations, symbolic

@@ -110,8 +110,9 @@ with tempfile.TemporaryDirectory() as tmp:
              "--set", "output.interval=50"])
     check(r.returncode == 0, "heat_plate (1600 particles) runs: " + r.stderr.strip()[:200])
     s = json.load(open(os.path.join(out, "summary.json")))
-    check(s["solver"]["steps"] > 0 and s["solver"]["jacobian_evaluations"] > 0 and "KLU" in s["solver"]["name"],
-          "summary carries the CVODE statistics")
+    check(s["solver"]["steps"] > 0 and s["solver"]["linear_iterations"] > 0 and "PCG" in s["solver"]["name"]
+          and s["solver"]["choice"].startswith("auto: 1600 unknowns"),
+          "summary carries the CVODE statistics and the automatic solver choice")
     check(s["end_time_over_explicit_limit"] > 1000, "end time %.0f x the explicit limit" % s["end_time_over_explicit_limit"])
     # forward Euler would need end_time_over_explicit_limit steps; BDF needs far fewer
     # (134 measured at this coarse resolution, ratio 1139): a factor 5 margin.

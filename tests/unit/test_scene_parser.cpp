@@ -120,3 +120,59 @@ TEST(SceneParser, ResolutionScalesCells) {
   EXPECT_EQ(s.bodies[0].cells[0], 40);
   EXPECT_EQ(s.bodies[0].cells[1], 8);
 }
+
+namespace {
+// A thermal-only plate of `cells` x `cells` particles; `thermal` is the [thermal] table's body.
+std::string heat_scene(int cells, const std::string& thermal = "") {
+  return R"([scene]
+name = "h"
+physics = "thermal"
+end_time = 1.0
+
+[thermal]
+)" + thermal +
+         R"(
+
+[[material]]
+name = "steel"
+density = 7850.0
+conductivity = 45.0
+specific_heat = 490.0
+
+[[body]]
+name = "plate"
+material = "steel"
+min = [0.0, 0.0]
+size = [0.1, 0.1]
+cells = [)" +
+         std::to_string(cells) + ", " + std::to_string(cells) + R"(]
+temperature = 300.0
+)";
+}
+}  // namespace
+
+TEST(SceneParser, AutomaticHeatSolverFollowsTheMeasuredCrossovers) {
+  // Below 30 000 unknowns (2D) Jacobi-PCG, above it AMG-PCG; never left unresolved.
+  const Scene small = parse_scene(heat_scene(100), "h.toml");
+  EXPECT_EQ(small.thermal.solver.kind, HeatSolverKind::CvodePcg);
+  EXPECT_EQ(small.thermal.solver.preconditioner, HeatPreconditioner::Jacobi);
+  EXPECT_NE(small.thermal.solver_reason.find("auto: 10000 unknowns < 30000"), std::string::npos)
+      << small.thermal.solver_reason;
+  const Scene large = parse_scene(heat_scene(200), "h.toml");
+  EXPECT_EQ(large.thermal.solver.kind, HeatSolverKind::CvodePcg);
+  EXPECT_EQ(large.thermal.solver.preconditioner, HeatPreconditioner::Amg);
+  // A named solver is kept as named, with its preconditioner.
+  const Scene named = parse_scene(heat_scene(200, "solver = \"cvode_cholmod\""), "h.toml");
+  EXPECT_EQ(named.thermal.solver.kind, HeatSolverKind::CvodeCholmod);
+  EXPECT_EQ(named.thermal.solver_reason, "chosen in the scene");
+  const Scene amg = parse_scene(heat_scene(10, "solver = \"cvode_pcg\"\npreconditioner = \"amg\""), "h.toml");
+  EXPECT_EQ(amg.thermal.solver.preconditioner, HeatPreconditioner::Amg);
+  // Coupled runs restart CVODE each interval: Jacobi at any size; 3D: Jacobi to 200k.
+  HeatSolverOptions a;
+  a.kind = HeatSolverKind::Auto;
+  EXPECT_EQ(resolve_heat_solver(a, {500000, 2, true}).options.preconditioner, HeatPreconditioner::Jacobi);
+  EXPECT_EQ(resolve_heat_solver(a, {100000, 3, false}).options.preconditioner, HeatPreconditioner::Jacobi);
+  EXPECT_EQ(resolve_heat_solver(a, {300000, 3, false}).options.preconditioner, HeatPreconditioner::Amg);
+  // A preconditioner without a solver would be silently overridden by the choice: refused.
+  expect_error(heat_scene(10, "preconditioner = \"amg\""), -1, "thermal.preconditioner", "automatic solver choice");
+}

@@ -169,8 +169,7 @@ void AmgPreconditioner::setup(const SparseMatrixCsc& jacobian, const std::vector
   check(HYPRE_BoomerAMGSetCoarsenType(solver, 10), "HYPRE_BoomerAMGSetCoarsenType");  // HMIS
   check(HYPRE_BoomerAMGSetInterpType(solver, 6), "HYPRE_BoomerAMGSetInterpType");     // extended+i
   check(HYPRE_BoomerAMGSetPMaxElmts(solver, 4), "HYPRE_BoomerAMGSetPMaxElmts");
-  check(HYPRE_BoomerAMGSetStrongThreshold(solver, m.dimension == 3 ? 0.5 : 0.25),
-        "HYPRE_BoomerAMGSetStrongThreshold");
+  check(HYPRE_BoomerAMGSetStrongThreshold(solver, m.dimension == 3 ? 0.5 : 0.25), "HYPRE_BoomerAMGSetStrongThreshold");
   // Symmetric V-cycle: l1 Gauss-Seidel forward on the way down, backward on the way
   // up, in lexicographic order; Gaussian elimination on the coarsest level.
   check(HYPRE_BoomerAMGSetCycleRelaxType(solver, 13, 1), "HYPRE_BoomerAMGSetCycleRelaxType");

@@ -73,8 +73,8 @@ struct CholmodNewtonSolver::Impl {
     const double* values = SUNSparseMatrix_Data(a);
     if (SUNSparseMatrix_SparseType(a) != CSC_MAT) throw std::logic_error("CHOLMOD solver: expected a CSC matrix");
     if (static_cast<SUNDIALS_INDEX_TYPE>(weights.size()) != n)
-      throw std::logic_error("CHOLMOD solver: " + std::to_string(weights.size()) + " weights for " +
-                             std::to_string(n) + " unknowns");
+      throw std::logic_error("CHOLMOD solver: " + std::to_string(weights.size()) + " weights for " + std::to_string(n) +
+                             " unknowns");
     check_symmetric(n, colptr, rowind, values);
     lower_source.clear();
     std::vector<SUNDIALS_INDEX_TYPE> lower_colptr(n + 1, 0), lower_rows;

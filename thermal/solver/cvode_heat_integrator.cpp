@@ -88,7 +88,9 @@ struct CvodeHeatIntegrator::Impl {
   std::vector<double> weights;
 
   bool symmetrised() const { return !scale.empty(); }
-  bool direct() const { return options.kind == HeatSolverKind::CvodeKlu || options.kind == HeatSolverKind::CvodeCholmod; }
+  bool direct() const {
+    return options.kind == HeatSolverKind::CvodeKlu || options.kind == HeatSolverKind::CvodeCholmod;
+  }
   bool needs_weights() const {
     return options.kind == HeatSolverKind::CvodeCholmod || options.kind == HeatSolverKind::CvodePcg ||
            (options.kind == HeatSolverKind::CvodeSpgmr && options.preconditioner == HeatPreconditioner::Amg);
@@ -215,8 +217,8 @@ struct CvodeHeatIntegrator::Impl {
     try {
       *jcur = SUNFALSE;
       if (self->amg) {
-        const bool close = self->amg->ready() &&
-                           std::abs(gamma / self->amg->gamma() - 1.0) <= self->options.amg_gamma_tolerance;
+        const bool close =
+            self->amg->ready() && std::abs(gamma / self->amg->gamma() - 1.0) <= self->options.amg_gamma_tolerance;
         if (!jok || !close) {
           self->amg->setup(self->system.jacobian(t, self->temperatures(y)), self->weights, gamma);
           *jcur = jok ? SUNFALSE : SUNTRUE;
@@ -316,7 +318,8 @@ CvodeHeatIntegrator::CvodeHeatIntegrator(HeatSystem& system, const HeatSolverOpt
     const int maxl = options.krylov_dimension;
     const bool preconditioned = options.preconditioner != HeatPreconditioner::None;
     const int prec = preconditioned ? SUN_PREC_LEFT : SUN_PREC_NONE;
-    if (options.preconditioner == HeatPreconditioner::Amg) m.amg = std::make_unique<AmgPreconditioner>(system.dimension());
+    if (options.preconditioner == HeatPreconditioner::Amg)
+      m.amg = std::make_unique<AmgPreconditioner>(system.dimension());
     if (options.kind == HeatSolverKind::CvodeSpgmr)
       m.linear_solver.reset(check_ptr(SUNLinSol_SPGMR(m.state.get(), prec, maxl, ctx), "SUNLinSol_SPGMR"));
     else
@@ -391,7 +394,7 @@ void CvodeHeatIntegrator::restart(double t, const double* temperature) {
   // CHOLMOD compares the pattern version at its next setup and analyses again itself.
   if (m.options.kind == HeatSolverKind::CvodeCholmod) m.analysed_version = m.system.pattern_version();
   m.jacobian_diagonal.clear();  // Jacobi preconditioner: refresh at the next setup
-  if (m.amg) {  // AMG: rebuild at the next setup (new matrix)
+  if (m.amg) {                  // AMG: rebuild at the next setup (new matrix)
     m.amg->invalidate();
     m.amg->reset_stats();
   }

@@ -1,0 +1,114 @@
+#!/usr/bin/python3
+"""Heat-solver scaling study: heat_plate at 10k / 100k / 1M particles (2D) and the
+unit cube at 10k / 100k particles (3D), each implicit solver against the explicit
+method at its stability limit. Writes bench/results/heat_scaling.csv and .md.
+
+  /usr/bin/python3 bench/heat_scaling.py [--sizes 10k,100k,1m] [--cube 22,46]
+                                         [--skip klu] [--exe build/bench/heat_scaling]
+
+Error (2D): max |T - T_ref| over the particles at t = 200 s, T_ref from AMG-PCG at
+rtol 1e-10 / atol 1e-8 K on the same particles (so it measures the time integration
+and linear solves, not the spatial error, which all solvers share). 3D: max error
+against the exact Fourier mode. The explicit method at 1M particles runs 1/200 of
+the simulated time and its wall time is scaled by 200 (its cost per simulated
+second is constant); its error there is not measured.
+Peak memory: the process's maximum resident set (one process per run).
+"""
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RESOLUTION = {"10k": "1", "100k": "3.16", "1m": "10"}
+
+
+def run(exe, args, log):
+    cmd = [exe] + args
+    print("$", " ".join(cmd), flush=True)
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    if out.returncode != 0:
+        print(out.stderr, file=sys.stderr)
+        raise SystemExit(f"failed: {' '.join(cmd)}")
+    row = json.loads(out.stdout.strip().splitlines()[-1])
+    log.write(json.dumps(row) + "\n")
+    log.flush()
+    return row
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--sizes", default="10k,100k,1m")
+    ap.add_argument("--cube", default="22,46")
+    ap.add_argument("--skip", default="", help="comma-separated solver labels to skip")
+    ap.add_argument("--exe", default=os.path.join(ROOT, "build/bench/heat_scaling"))
+    ap.add_argument("--out", default=os.path.join(ROOT, "bench/results"))
+    a = ap.parse_args()
+    skip = set(s for s in a.skip.split(",") if s)
+    solvers = [
+        ("auto", ["--solver", "auto"]),
+        ("cholmod", ["--solver", "cvode_cholmod"]),
+        ("amg_pcg", ["--solver", "cvode_pcg", "--preconditioner", "amg"]),
+        ("jacobi_pcg", ["--solver", "cvode_pcg", "--preconditioner", "jacobi"]),
+        ("klu", ["--solver", "cvode_klu"]),
+        ("explicit", ["--solver", "explicit"]),
+    ]
+    rows = []
+    os.makedirs(a.out, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp, open(os.path.join(a.out, "heat_scaling.jsonl"), "w") as log:
+        for size in [s for s in a.sizes.split(",") if s]:
+            scene = ["--scene", os.path.join(ROOT, "cases/heat_plate.toml"), "--set",
+                     "sph.resolution=" + RESOLUTION[size]]
+            ref = os.path.join(tmp, f"ref_{size}.bin")
+            r = run(a.exe, scene + ["--solver", "cvode_pcg", "--preconditioner", "amg", "--rtol", "1e-10",
+                                    "--atol", "1e-8", "--save", ref], log)
+            r.update(case="heat_plate", label="reference")
+            rows.append(r)
+            for label, args in solvers:
+                if label in skip or (label == "klu" and size == "1m"):
+                    continue  # KLU at 1M: 560 s per factorisation (bench/results/heat_scaling_klu.log)
+                extra = ["--compare", ref]
+                if label == "explicit" and size == "1m":
+                    extra = ["--fraction", "0.005"]
+                r = run(a.exe, scene + args + extra, log)
+                r.update(case="heat_plate", label=label)
+                rows.append(r)
+        for cells in [c for c in a.cube.split(",") if c]:
+            for label, args in solvers:
+                if label in skip or (label == "klu" and int(cells) > 30):
+                    continue  # KLU in 3D at 100k: unfinished after 400 s (issue 11)
+                r = run(a.exe, ["--cube", cells] + args, log)
+                r.update(case="cube_3d", label=label)
+                rows.append(r)
+    keys = ["case", "label", "particles", "dimension", "nonzeros", "solver", "relative_tolerance", "steps",
+            "linear_setups", "linear_iterations", "factorisations", "factorisation_s", "build_s", "run_s",
+            "run_full_s", "fraction", "max_error_vs_reference_K", "max_error_vs_exact", "peak_rss_mb", "reason"]
+    with open(os.path.join(a.out, "heat_scaling.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow(r)
+    # Markdown: per case and size, wall time, speed-up over explicit, error, memory.
+    lines = ["| case | particles | solver | wall s | vs explicit | max error | setups (s) | peak MB |",
+             "|---|---|---|---|---|---|---|---|"]
+    explicit = {(r["case"], r["particles"]): r["run_full_s"] for r in rows if r["label"] == "explicit"}
+    for r in rows:
+        if r["label"] == "reference":
+            continue
+        e = explicit.get((r["case"], r["particles"]))
+        speed = f"{e / r['run_full_s']:.1f}x" if e and r["label"] != "explicit" else ""
+        err = r.get("max_error_vs_reference_K", r.get("max_error_vs_exact"))
+        err = f"{err:.2e}" if err is not None else "(not run)"
+        wall = f"{r['run_full_s']:.2f}" + (" (scaled)" if r["fraction"] != 1 else "")
+        lines.append(f"| {r['case']} | {r['particles']} | {r['label']} | {wall} | {speed} | {err} | "
+                     f"{r['factorisations']} ({r['factorisation_s']:.2f}) | {r['peak_rss_mb']:.0f} |")
+    with open(os.path.join(a.out, "heat_scaling.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
