@@ -26,10 +26,14 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESOLUTION = {"10k": "1", "100k": "3.16", "1m": "10"}
 
 
-def run(exe, args, log):
+def run(exe, args, log, timeout=None):
     cmd = [exe] + args
     print("$", " ".join(cmd), flush=True)
-    out = subprocess.run(cmd, capture_output=True, text=True)
+    try:
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        print(f"timed out after {timeout} s", flush=True)
+        return None
     if out.returncode != 0:
         print(out.stderr, file=sys.stderr)
         raise SystemExit(f"failed: {' '.join(cmd)}")
@@ -46,6 +50,7 @@ def main():
     ap.add_argument("--skip", default="", help="comma-separated solver labels to skip")
     ap.add_argument("--exe", default=os.path.join(ROOT, "build/bench/heat_scaling"))
     ap.add_argument("--out", default=os.path.join(ROOT, "bench/results"))
+    ap.add_argument("--timeout", type=float, default=300.0, help="per 3D run, s")
     a = ap.parse_args()
     skip = set(s for s in a.skip.split(",") if s)
     solvers = [
@@ -68,8 +73,8 @@ def main():
             r.update(case="heat_plate", label="reference")
             rows.append(r)
             for label, args in solvers:
-                if label in skip or (label == "klu" and size == "1m"):
-                    continue  # KLU at 1M: 560 s per factorisation (bench/results/heat_scaling_klu.log)
+                if label in skip or (label == "klu" and size != "10k"):
+                    continue  # KLU: 349 s at 100k (issue 11), 560 s per factorisation at 1M (heat_scaling_klu.log)
                 extra = ["--compare", ref]
                 if label == "explicit" and size == "1m":
                     extra = ["--fraction", "0.005"]
@@ -78,9 +83,14 @@ def main():
                 rows.append(r)
         for cells in [c for c in a.cube.split(",") if c]:
             for label, args in solvers:
-                if label in skip or (label == "klu" and int(cells) > 30):
-                    continue  # KLU in 3D at 100k: unfinished after 400 s (issue 11)
-                r = run(a.exe, ["--cube", cells] + args, log)
+                if label in skip or label == "klu":
+                    continue  # KLU in 3D: 108 s at 10k (README), unfinished after 400 s at 100k (issue 11)
+                r = run(a.exe, ["--cube", cells, "--atol", "1e-8"] + args, log, timeout=a.timeout)
+                if r is None:
+                    rows.append(dict(case="cube_3d", label=label, particles=int(cells) ** 3, dimension=3, solver=label,
+                                     run_s=float("nan"), run_full_s=float("nan"), fraction=1, factorisations=0,
+                                     factorisation_s=0.0, peak_rss_mb=float("nan"), reason=f"timeout {a.timeout} s"))
+                    continue
                 r.update(case="cube_3d", label=label)
                 rows.append(r)
     keys = ["case", "label", "particles", "dimension", "nonzeros", "solver", "relative_tolerance", "steps",

@@ -7,6 +7,11 @@ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTHERMOSPH_
   -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 cmake --build build-asan --parallel --target unit_tests verification_tests scene_fuzz
 # Leak checking stays on; OpenMP's thread pool is joined at exit, so it reports no leaks.
-export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
+# Open MPI (under hypre) keeps its start-up allocations: suppressed by library name,
+# with its plug-ins kept loaded and full unwinding so that every leak stack reaches a
+# named library (tests/lsan_mpi.supp).
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:fast_unwind_on_malloc=0"
+export LSAN_OPTIONS="suppressions=$(pwd)/tests/lsan_mpi.supp:print_suppressions=0"
+export OMPI_MCA_mca_base_component_disable_dlclose=1
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 ctest --test-dir build-asan --output-on-failure --parallel 2 -L "unit|verification"
