@@ -6,5 +6,5 @@ add_library(thermosph_thermal conduction_operator.cpp conduction_problem.cpp hea
             solver/amg_preconditioner.cpp)
 target_link_libraries(thermosph_thermal PUBLIC thermosph_sph
                       PRIVATE SUNDIALS::cvode SUNDIALS::sunlinsolklu SUNDIALS::sunlinsolspgmr
-                              SUNDIALS::sunlinsolpcg SUNDIALS::sunmatrixsparse SUNDIALS::nvecserial
+                              SUNDIALS::sunlinsolpcg SUNDIALS::sunmatrixsparse SUNDIALS::nvecserial SUNDIALS::nvecopenmp
                               thermosph::cholmod thermosph::hypre)

@@ -536,3 +536,46 @@ TEST_P(HeatConductionEachSolver, PrescribedFluxAddsHeatAtTheExactRate) {
 
 INSTANTIATE_TEST_SUITE_P(Solvers, HeatConductionEachSolver, ::testing::ValuesIn(solver_cases),
                          [](const ::testing::TestParamInfo<SolverCase>& info) { return std::string(info.param.name); });
+
+TEST(HeatConduction, LargeSystemsTakeTheThreadedKrylovPathToTheSameField) {
+  // 150 x 150 = 22 500 unknowns, above the size from which CVODE's vectors and the
+  // symmetrised J v product (a gather over CSC columns, valid because W J is
+  // symmetric) run on threads. Two materials (rho c x 4, k x 3 on the right half),
+  // so the gather's use of the symmetry is exercised across a jump. Every Krylov
+  // solver must land on the direct (CHOLMOD) field.
+  auto make = [] {
+    auto p = lattice<2>({150, 150}, {1.0, 1.0}, {});
+    for (int j = 0; j < p.size(); ++j)
+      if (p.position[j][0] > 0.5) {
+        p.density[j] = 2.0;
+        p.mass[j] *= 2.0;
+        p.specific_heat[j] = 2.0;
+        p.conductivity[j] = 3.0;
+      }
+    return p;
+  };
+  auto field = [&](HeatSolverKind kind, HeatPreconditioner preconditioner) {
+    auto p = make();
+    std::vector<double> t(p.size());
+    for (int j = 0; j < p.size(); ++j) t[j] = std::exp(-(p.position[j] - Vec<2>(0.5, 0.5)).squaredNorm() / 0.01);
+    p.setup(t);
+    HeatSolverOptions o;
+    o.relative_tolerance = 1e-8;
+    o.absolute_tolerance = 1e-10;
+    o.kind = kind;
+    o.preconditioner = preconditioner;
+    auto integ = make_heat_integrator(p, o, 0.0, t.data());
+    integ->advance_to(2e-3, t.data());
+    return t;
+  };
+  const auto direct = field(HeatSolverKind::CvodeCholmod, HeatPreconditioner::Jacobi);
+  for (auto [kind, pre, name] : {std::tuple{HeatSolverKind::CvodePcg, HeatPreconditioner::Jacobi, "Jacobi-PCG"},
+                                 std::tuple{HeatSolverKind::CvodePcg, HeatPreconditioner::Amg, "AMG-PCG"},
+                                 std::tuple{HeatSolverKind::CvodeSpgmr, HeatPreconditioner::Amg, "AMG-SPGMR"}}) {
+    const auto t = field(kind, pre);
+    double worst = 0.0;
+    for (std::size_t j = 0; j < t.size(); ++j) worst = std::max(worst, std::abs(t[j] - direct[j]));
+    std::printf("22 500 unknowns: max |T_%s - T_CHOLMOD| = %.3e (peak 1)\n", name, worst);
+    EXPECT_LT(worst, 1e-6) << name;
+  }
+}

@@ -1,7 +1,9 @@
 #include "thermal/solver/cvode_heat_integrator.hpp"
 
 #include <cvode/cvode.h>
+#include <nvector/nvector_openmp.h>
 #include <nvector/nvector_serial.h>
+#include <omp.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_klu.h>
 #include <sunlinsol/sunlinsol_pcg.h>
@@ -24,6 +26,9 @@ namespace thermosph {
 namespace {
 
 static_assert(sizeof(sunindextype) == sizeof(std::int64_t), "SUNDIALS must use 64-bit indices like SparseMatrixCsc");
+
+// Unknowns from which CVODE's vectors and the Krylov products run on OpenMP threads.
+constexpr sunindextype kThreadedVectorSize = 20'000;
 
 // One checker for every SUNDIALS call: throws with the call's name and the flag name.
 void check(int flag, const char* call) {
@@ -82,7 +87,7 @@ struct CvodeHeatIntegrator::Impl {
   std::uint64_t analysed_version = 0;  ///< pattern version of the direct solver's symbolic factorisation
   // PCG on the symmetrised state u = W^{1/2} T (see HeatSystem::symmetric_weights):
   // scale = sqrt(w) per unknown, empty when the state is T itself.
-  std::vector<double> scale, scratch_t, scratch_v;
+  std::vector<double> scale, scratch_t;
   VectorPtr absolute_tolerance;
   // W = diag(m c) for CHOLMOD's B = W (I - gamma J) and AMG's hierarchy of it.
   std::vector<double> weights;
@@ -190,13 +195,22 @@ struct CvodeHeatIntegrator::Impl {
         out.noalias() = l * vv;
         return 0;
       }
-      // (W^{1/2} J W^{-1/2}) v: symmetric, so PCG applies for any mix of materials.
+      // (S J S^{-1}) v with S = W^{1/2}: symmetric, so PCG applies for any mix of
+      // materials. W J symmetric gives (S J S^{-1})_ij = (s_j / s_i) J_ji, so row i of
+      // the product is a gather over column i of the CSC matrix: no scatter, and the
+      // columns split over threads without write conflicts.
       const double* vin = N_VGetArrayPointer(v);
-      self->scratch_v.resize(n);
-      for (Eigen::Index j = 0; j < n; ++j) self->scratch_v[j] = vin[j] / self->scale[j];
-      Eigen::Map<const Eigen::VectorXd> vv(self->scratch_v.data(), n);
-      out.noalias() = l * vv;
-      for (Eigen::Index j = 0; j < n; ++j) out[j] *= self->scale[j];
+      const double* s = self->scale.data();
+      const std::int64_t* start = l.outerIndexPtr();
+      const std::int64_t* rows = l.innerIndexPtr();
+      const double* values = l.valuePtr();
+      double* o = out.data();
+#pragma omp parallel for schedule(static) if (n >= kThreadedVectorSize)
+      for (Eigen::Index i = 0; i < n; ++i) {
+        double acc = 0.0;
+        for (std::int64_t k = start[i]; k < start[i + 1]; ++k) acc += values[k] * s[rows[k]] * vin[rows[k]];
+        o[i] = acc / s[i];
+      }
       return 0;
     } catch (...) {
       self->callback_error = std::current_exception();
@@ -276,8 +290,17 @@ CvodeHeatIntegrator::CvodeHeatIntegrator(HeatSystem& system, const HeatSolverOpt
   SUNContext ctx = nullptr;
   check(SUNContext_Create(nullptr, &ctx), "SUNContext_Create");
   m.context.reset(ctx);
-  m.state.reset(check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial"));
-  m.absolute_tolerance.reset(check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial"));
+  // CVODE's vector operations (norms, dot products, linear combinations) are a
+  // sixth of a large Krylov run (perf, 100k particles): threaded above a size where
+  // a fork/join per operation costs less than the loop.
+  const int threads = omp_get_max_threads();
+  if (n >= kThreadedVectorSize && threads > 1) {
+    m.state.reset(check_ptr(N_VNew_OpenMP(n, threads, ctx), "N_VNew_OpenMP"));
+    m.absolute_tolerance.reset(check_ptr(N_VNew_OpenMP(n, threads, ctx), "N_VNew_OpenMP"));
+  } else {
+    m.state.reset(check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial"));
+    m.absolute_tolerance.reset(check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial"));
+  }
   m.scratch_t.resize(n);
   m.cvode.reset(check_ptr(CVodeCreate(CV_BDF, ctx), "CVodeCreate"));
   void* cv = m.cvode.get();
@@ -377,7 +400,7 @@ void CvodeHeatIntegrator::advance_to(double t_out, double* temperature) {
 void CvodeHeatIntegrator::restart(double t, const double* temperature) {
   Impl& m = *impl_;
   const int n = m.system.size();
-  if (N_VGetLength_Serial(m.state.get()) != n)
+  if (N_VGetLength(m.state.get()) != n)
     throw std::logic_error("CvodeHeatIntegrator::restart: the number of unknowns changed; make a new integrator");
   m.load_weights(m.cvode.get());  // c(T) may have changed: new weights, new tolerances
   m.to_state(temperature, N_VGetArrayPointer(m.state.get()));
