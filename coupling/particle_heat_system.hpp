@@ -51,6 +51,7 @@ class ParticleHeatSystem final : public HeatSystem {
   void rhs(double t, const double* temperature, double* rate) override;
   const SparseMatrixCsc& jacobian(double t, const double* temperature) override;
   std::uint64_t pattern_version() const override { return operator_.pattern_version(); }
+  std::uint64_t values_version() const override { return operator_.values_version(); }
   /// w_j = m_j c_j(T) of the last assembly (any mix of materials).
   bool symmetric_weights(std::vector<double>& w) const override;
 

@@ -676,6 +676,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
     so.klu_ordering = static_cast<int>(th.integer("klu_ordering", 0, 0, 1));
     so.amg_gamma_tolerance = th.in_range("amg_gamma_tolerance", so.amg_gamma_tolerance, 0.0, 100.0,
                                          "relative change of gamma before the AMG hierarchy is rebuilt");
+    so.amg_aggressive_levels = static_cast<int>(th.integer("amg_aggressive_levels", 0, 0, 10));
     so.preconditioner = th.choice<HeatPreconditioner>(
         "preconditioner", HeatPreconditioner::Jacobi,
         {{"jacobi", HeatPreconditioner::Jacobi}, {"amg", HeatPreconditioner::Amg}, {"none", HeatPreconditioner::None}});

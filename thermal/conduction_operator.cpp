@@ -48,6 +48,7 @@ void ConductionOperator<D>::build_pattern(const NeighbourList& list) {
 template <int D>
 void ConductionOperator<D>::assemble(const NeighbourList& list, const PairKernel<D>& kernel, const Inputs& in) {
   const int n = list.rows();
+  ++values_version_;
   pattern_changed_ = list.version != version_ || matrix_.rows() != n;
   if (pattern_changed_) build_pattern(list);
   const auto& x = *in.position;

@@ -104,6 +104,8 @@ class ConductionOperator {
   /// True if the last assemble rebuilt the sparsity pattern.
   bool pattern_changed() const { return pattern_changed_; }
   std::uint64_t pattern_version() const { return version_; }
+  /// Counts assemblies (1 after the first): the values changed since a version was seen.
+  std::uint64_t values_version() const { return values_version_; }
 
   /// f = L T + b.
   void apply(const double* temperature, double* rate) const;
@@ -122,6 +124,7 @@ class ConductionOperator {
   std::vector<double> b_;
   std::vector<std::int64_t> diagonal_;  ///< CSC position of (j, j)
   std::uint64_t version_ = ~std::uint64_t(0);
+  std::uint64_t values_version_ = 0;
   bool pattern_changed_ = false;
 };
 

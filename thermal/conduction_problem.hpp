@@ -55,6 +55,7 @@ class ConductionProblem final : public HeatSystem {
   void rhs(double t, const double* temperature, double* rate) override;
   const SparseMatrixCsc& jacobian(double t, const double* temperature) override;
   std::uint64_t pattern_version() const override { return operator_.pattern_version(); }
+  std::uint64_t values_version() const override { return operator_.values_version(); }
   /// w_j = m_j c_j(T) of the last assembly: m_j c_j L_jk = m_j m_k kbar F/(rho_j rho_k) is symmetric.
   bool symmetric_weights(std::vector<double>& w) const override;
 

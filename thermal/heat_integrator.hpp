@@ -27,6 +27,10 @@ class HeatSystem {
   /// does (neighbour-list rebuild). A direct solver compares it with the version
   /// it analysed, so a stale symbolic factorisation is never reused.
   virtual std::uint64_t pattern_version() const { return 0; }
+  /// Version of the Jacobian's values: changes whenever they may have (each
+  /// assembly); 0 = not tracked. A preconditioner built on a version that still
+  /// holds is current, whatever CVODE's Jacobian-age heuristic says.
+  virtual std::uint64_t values_version() const { return 0; }
   /// Weights w_j > 0 such that diag(w) J is symmetric (the conduction operator:
   /// w_j = m_j c_j, for any mix of materials), or false if the system has none.
   /// PCG integrates the scaled state u = W^{1/2} T, whose Jacobian
@@ -56,6 +60,9 @@ struct HeatSolverOptions {
   /// AMG: keep the hierarchy built for gamma_0 while |gamma / gamma_0 - 1| stays below
   /// this and the Jacobian is current (a preconditioner need not be exact).
   double amg_gamma_tolerance = 2.0;
+  /// AMG: levels of aggressive coarsening (hypre AggNumLevels): cheaper hierarchy
+  /// and cycle, more iterations.
+  int amg_aggressive_levels = 0;
 };
 
 /// Solver statistics, as CVODE counts them (the explicit integrator fills steps and rhs).

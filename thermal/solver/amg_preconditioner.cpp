@@ -96,6 +96,7 @@ double* local_data(HYPRE_ParVector v) { return hypre_VectorData(hypre_ParVectorL
 
 struct AmgPreconditioner::Impl {
   int dimension;
+  int aggressive_levels = 0;
   HYPRE_BigInt n = 0;
   MatrixPtr matrix;
   VectorPtr rhs, solution;
@@ -107,9 +108,10 @@ struct AmgPreconditioner::Impl {
   std::vector<double> values;
 };
 
-AmgPreconditioner::AmgPreconditioner(int dimension) : impl_(std::make_unique<Impl>()) {
+AmgPreconditioner::AmgPreconditioner(int dimension, int aggressive_levels) : impl_(std::make_unique<Impl>()) {
   HypreRuntime::ensure();
   impl_->dimension = dimension;
+  impl_->aggressive_levels = aggressive_levels;
 }
 
 AmgPreconditioner::~AmgPreconditioner() = default;
@@ -169,6 +171,7 @@ void AmgPreconditioner::setup(const SparseMatrixCsc& jacobian, const std::vector
   check(HYPRE_BoomerAMGSetCoarsenType(solver, 10), "HYPRE_BoomerAMGSetCoarsenType");  // HMIS
   check(HYPRE_BoomerAMGSetInterpType(solver, 6), "HYPRE_BoomerAMGSetInterpType");     // extended+i
   check(HYPRE_BoomerAMGSetPMaxElmts(solver, 4), "HYPRE_BoomerAMGSetPMaxElmts");
+  check(HYPRE_BoomerAMGSetAggNumLevels(solver, m.aggressive_levels), "HYPRE_BoomerAMGSetAggNumLevels");
   check(HYPRE_BoomerAMGSetStrongThreshold(solver, m.dimension == 3 ? 0.5 : 0.25), "HYPRE_BoomerAMGSetStrongThreshold");
   // Symmetric V-cycle: l1 Gauss-Seidel forward on the way down, backward on the way
   // up, in lexicographic order; Gaussian elimination on the coarsest level.

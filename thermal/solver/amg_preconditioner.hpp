@@ -28,7 +28,7 @@ struct AmgStats {
 class AmgPreconditioner {
  public:
   /// `dimension` sets the strength threshold (0.25 in 2D, 0.5 in 3D, hypre's advice).
-  explicit AmgPreconditioner(int dimension);
+  explicit AmgPreconditioner(int dimension, int aggressive_levels = 0);
   ~AmgPreconditioner();
   AmgPreconditioner(const AmgPreconditioner&) = delete;
   AmgPreconditioner& operator=(const AmgPreconditioner&) = delete;

@@ -225,6 +225,7 @@ struct CvodeHeatIntegrator::Impl {
   // on W (I - gamma J), rebuilt when the Jacobian is stale or gamma moved by more
   // than options.amg_gamma_tolerance since the build.
   std::vector<double> jacobian_diagonal;
+  std::uint64_t amg_values_version = 0;  ///< values version the AMG hierarchy was built on
   static int precondition_setup(realtype t, N_Vector y, N_Vector, booleantype jok, booleantype* jcur, realtype gamma,
                                 void* user) {
     auto* self = static_cast<Impl*>(user);
@@ -233,9 +234,19 @@ struct CvodeHeatIntegrator::Impl {
       if (self->amg) {
         const bool close =
             self->amg->ready() && std::abs(gamma / self->amg->gamma() - 1.0) <= self->options.amg_gamma_tolerance;
-        if (!jok || !close) {
-          self->amg->setup(self->system.jacobian(t, self->temperatures(y)), self->weights, gamma);
+        // CVODE calls the Jacobian stale by age (every 51 steps); for a linear
+        // problem it never is: the values version says whether it changed.
+        const std::uint64_t values = self->system.values_version();
+        const bool current = jok || (values != 0 && values == self->amg_values_version);
+        if (!current || !close) {
+          const SparseMatrixCsc& l = self->system.jacobian(t, self->temperatures(y));
+          self->amg->setup(l, self->weights, gamma);
+          self->amg_values_version = self->system.values_version();
           *jcur = jok ? SUNFALSE : SUNTRUE;
+        } else if (!jok) {
+          // Reused on an unchanged Jacobian: say it is current, so that a Newton
+          // failure makes CVODE cut the step rather than ask for the same setup again.
+          *jcur = SUNTRUE;
         }
         return 0;
       }
@@ -342,7 +353,7 @@ CvodeHeatIntegrator::CvodeHeatIntegrator(HeatSystem& system, const HeatSolverOpt
     const bool preconditioned = options.preconditioner != HeatPreconditioner::None;
     const int prec = preconditioned ? SUN_PREC_LEFT : SUN_PREC_NONE;
     if (options.preconditioner == HeatPreconditioner::Amg)
-      m.amg = std::make_unique<AmgPreconditioner>(system.dimension());
+      m.amg = std::make_unique<AmgPreconditioner>(system.dimension(), options.amg_aggressive_levels);
     if (options.kind == HeatSolverKind::CvodeSpgmr)
       m.linear_solver.reset(check_ptr(SUNLinSol_SPGMR(m.state.get(), prec, maxl, ctx), "SUNLinSol_SPGMR"));
     else
