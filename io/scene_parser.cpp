@@ -677,6 +677,8 @@ Scene read_scene(const toml::table& doc, Source& src) {
     so.amg_gamma_tolerance = th.in_range("amg_gamma_tolerance", so.amg_gamma_tolerance, 0.0, 100.0,
                                          "relative change of gamma before the AMG hierarchy is rebuilt");
     so.amg_aggressive_levels = static_cast<int>(th.integer("amg_aggressive_levels", 0, 0, 10));
+    so.amg_min_stiffness = th.in_range("amg_min_stiffness", so.amg_min_stiffness, 0.0, 1e12,
+                                       "gamma max |J_jj| below which AMG hands over to Jacobi");
     so.preconditioner = th.choice<HeatPreconditioner>(
         "preconditioner", HeatPreconditioner::Jacobi,
         {{"jacobi", HeatPreconditioner::Jacobi}, {"amg", HeatPreconditioner::Amg}, {"none", HeatPreconditioner::None}});

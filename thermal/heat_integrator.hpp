@@ -63,6 +63,9 @@ struct HeatSolverOptions {
   /// AMG: levels of aggressive coarsening (hypre AggNumLevels): cheaper hierarchy
   /// and cycle, more iterations.
   int amg_aggressive_levels = 0;
+  /// AMG: precondition with Jacobi while gamma max_j |J_jj| is below this (the
+  /// Newton matrix is then close to its diagonal); 0 = AMG always.
+  double amg_min_stiffness = 25.0;
 };
 
 /// Solver statistics, as CVODE counts them (the explicit integrator fills steps and rhs).

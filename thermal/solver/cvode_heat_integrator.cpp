@@ -225,38 +225,42 @@ struct CvodeHeatIntegrator::Impl {
   // on W (I - gamma J), rebuilt when the Jacobian is stale or gamma moved by more
   // than options.amg_gamma_tolerance since the build.
   std::vector<double> jacobian_diagonal;
+  double jacobian_diagonal_max = 0.0;    ///< max_j |J_jj|
   std::uint64_t amg_values_version = 0;  ///< values version the AMG hierarchy was built on
+  bool amg_active = false;               ///< this setup preconditions with AMG (else Jacobi)
   static int precondition_setup(realtype t, N_Vector y, N_Vector, booleantype jok, booleantype* jcur, realtype gamma,
                                 void* user) {
     auto* self = static_cast<Impl*>(user);
     try {
       *jcur = SUNFALSE;
-      if (self->amg) {
-        const bool close =
-            self->amg->ready() && std::abs(gamma / self->amg->gamma() - 1.0) <= self->options.amg_gamma_tolerance;
-        // CVODE calls the Jacobian stale by age (every 51 steps); for a linear
-        // problem it never is: the values version says whether it changed.
-        const std::uint64_t values = self->system.values_version();
-        const bool current = jok || (values != 0 && values == self->amg_values_version);
-        if (!current || !close) {
-          const SparseMatrixCsc& l = self->system.jacobian(t, self->temperatures(y));
-          self->amg->setup(l, self->weights, gamma);
-          self->amg_values_version = self->system.values_version();
-          *jcur = jok ? SUNFALSE : SUNTRUE;
-        } else if (!jok) {
-          // Reused on an unchanged Jacobian: say it is current, so that a Newton
-          // failure makes CVODE cut the step rather than ask for the same setup again.
-          *jcur = SUNTRUE;
-        }
-        return 0;
-      }
       if (!jok || self->jacobian_diagonal.empty()) {
         const SparseMatrixCsc& l = self->system.jacobian(t, self->temperatures(y));
         self->jacobian_diagonal.assign(l.rows(), 0.0);
+        self->jacobian_diagonal_max = 0.0;
         for (int j = 0; j < l.outerSize(); ++j)
           for (SparseMatrixCsc::InnerIterator it(l, j); it; ++it)
-            if (it.row() == j) self->jacobian_diagonal[j] = it.value();
+            if (it.row() == j) {
+              self->jacobian_diagonal[j] = it.value();
+              self->jacobian_diagonal_max = std::max(self->jacobian_diagonal_max, std::abs(it.value()));
+            }
         *jcur = SUNTRUE;
+      }
+      if (!self->amg) return 0;
+      // While gamma |J_jj| is small, I - gamma J is close to its diagonal and Jacobi
+      // needs a few iterations: cheaper than building a hierarchy (CVODE's first,
+      // small steps, when gamma also changes fastest).
+      self->amg_active = gamma * self->jacobian_diagonal_max >= self->options.amg_min_stiffness;
+      if (!self->amg_active) return 0;
+      const bool close =
+          self->amg->ready() && std::abs(gamma / self->amg->gamma() - 1.0) <= self->options.amg_gamma_tolerance;
+      // CVODE calls the Jacobian stale by age (every 51 steps); for a linear
+      // problem it never is: the values version says whether it changed.
+      const std::uint64_t values = self->system.values_version();
+      const bool current = jok || (values != 0 && values == self->amg_values_version);
+      if (!current || !close) {
+        const SparseMatrixCsc& l = self->system.jacobian(t, self->temperatures(y));
+        self->amg->setup(l, self->weights, gamma);
+        self->amg_values_version = self->system.values_version();
       }
       return 0;
     } catch (...) {
@@ -270,7 +274,7 @@ struct CvodeHeatIntegrator::Impl {
     try {
       const double* rr = N_VGetArrayPointer(r);
       double* zz = N_VGetArrayPointer(z);
-      if (self->amg) {
+      if (self->amg && self->amg_active) {
         self->amg->apply(rr, zz, self->symmetrised());
         return 0;
       }
