@@ -689,14 +689,8 @@ Scene read_scene(const toml::table& doc, Source& src) {
     sc.thermal.normalise = th.boolean("normalise", true);
     const bool preconditioner_set = th.has("preconditioner");
     th.finish();
-    std::int64_t particles = 0;
-    for (const auto& b : sc.bodies) particles += static_cast<std::int64_t>(b.cells[0]) * b.cells[1];
     if (so.kind == HeatSolverKind::Auto && preconditioner_set)
       th.fail("preconditioner", "", "the automatic solver choice sets the preconditioner: name a thermal.solver too");
-    ResolvedHeatSolver resolved =
-        resolve_heat_solver(so, {static_cast<long>(particles), 2, sc.physics == Physics::ThermoMechanical});
-    so = resolved.options;
-    sc.thermal.solver_reason = resolved.reason;
   }
   for (auto& r : root.tables("initial_temperature")) {
     TemperatureRegion reg;
@@ -734,6 +728,25 @@ Scene read_scene(const toml::table& doc, Source& src) {
     }
     r.finish();
     sc.thermal_bcs.push_back(bc);
+  }
+  {  // The heat solver, now that the particle count and the conditions are known.
+    auto& so = sc.thermal.solver;
+    std::int64_t particles = 0;
+    for (const auto& b : sc.bodies) particles += static_cast<std::int64_t>(b.cells[0]) * b.cells[1];
+    bool fixed = false;
+    for (const auto& bc : sc.thermal_bcs) fixed |= bc.kind == ThermalBcSpec::Kind::Fixed;
+    // Fixed-temperature particles: zero rows, non-zero columns, so no W makes W L
+    // symmetric, and CG, Cholesky and the symmetric AMG cycle do not apply.
+    const bool needs_symmetry = so.kind == HeatSolverKind::CvodePcg || so.kind == HeatSolverKind::CvodeCholmod ||
+                                (so.kind == HeatSolverKind::CvodeSpgmr && so.preconditioner == HeatPreconditioner::Amg);
+    if (fixed && needs_symmetry)
+      root.fail("thermal.solver", heat_solver_name(so),
+                "needs a symmetric conduction operator, and a kind = \"fixed\" condition makes it unsymmetric: use "
+                "\"cvode_spgmr\" (Jacobi) or \"cvode_klu\"");
+    ResolvedHeatSolver resolved =
+        resolve_heat_solver(so, {static_cast<long>(particles), 2, sc.physics == Physics::ThermoMechanical, !fixed});
+    so = resolved.options;
+    sc.thermal.solver_reason = resolved.reason;
   }
   if (sc.physics == Physics::Mechanics && (!sc.thermal_bcs.empty() || !sc.temperature_regions.empty()))
     root.fail(

@@ -42,22 +42,6 @@ void ConductionOperator<D>::build_pattern(const NeighbourList& list) {
       rows[pos++] = j;
     }
   }
-  // Row i of L has the columns of column i's rows (the pattern is symmetric: the
-  // neighbour relation is): transpose_[k] is where entry (i, rows[k]) sits, for k in
-  // column i, so L T is a gather per row and splits over threads. An unsymmetric
-  // pattern (not expected) leaves it empty and apply() uses the serial CSC product.
-  transpose_.assign(col_start[n], -1);
-  for (int i = 0; i < n && !transpose_.empty(); ++i)
-    for (std::int64_t k = col_start[i]; k < col_start[i + 1]; ++k) {
-      const std::int64_t j = rows[k];
-      const auto first = rows + col_start[j], last = rows + col_start[j + 1];
-      const auto it = std::lower_bound(first, last, static_cast<std::int64_t>(i));
-      if (it == last || *it != i) {
-        transpose_.clear();
-        break;
-      }
-      transpose_[k] = it - rows;
-    }
   version_ = list.version;
 }
 
@@ -172,21 +156,8 @@ void ConductionOperator<D>::apply(const double* temperature, double* rate) const
   Eigen::Map<const Eigen::VectorXd> t(temperature, n);
   Eigen::Map<Eigen::VectorXd> out(rate, n);
   Eigen::Map<const Eigen::VectorXd> b(b_.data(), n);
-  if (transpose_.empty()) {
-    out.noalias() = matrix_ * t;
-    out += b;
-    return;
-  }
-  const std::int64_t* start = matrix_.outerIndexPtr();
-  const std::int64_t* rows = matrix_.innerIndexPtr();
-  const double* values = matrix_.valuePtr();
-  const std::int64_t* where = transpose_.data();
-#pragma omp parallel for schedule(static) if (n >= 20000)
-  for (int i = 0; i < n; ++i) {
-    double acc = b_[i];
-    for (std::int64_t k = start[i]; k < start[i + 1]; ++k) acc += values[where[k]] * temperature[rows[k]];
-    rate[i] = acc;
-  }
+  out.noalias() = matrix_ * t;
+  out += b;
 }
 
 template <int D>

@@ -122,8 +122,7 @@ class ConductionOperator {
   std::vector<double> moment_;
   SparseMatrixCsc matrix_;
   std::vector<double> b_;
-  std::vector<std::int64_t> diagonal_;   ///< CSC position of (j, j)
-  std::vector<std::int64_t> transpose_;  ///< per entry k of column i: position of (i, rows[k])
+  std::vector<std::int64_t> diagonal_;  ///< CSC position of (j, j)
   std::uint64_t version_ = ~std::uint64_t(0);
   std::uint64_t values_version_ = 0;
   bool pattern_changed_ = false;

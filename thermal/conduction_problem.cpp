@@ -148,6 +148,10 @@ std::vector<unsigned char> ConductionProblem<D>::surface() const {
 
 template <int D>
 bool ConductionProblem<D>::symmetric_weights(std::vector<double>& w) const {
+  // A fixed-temperature particle has a zero row (its rate is 0) but a non-zero
+  // column (its neighbours feel it): no diagonal scaling makes L symmetric then.
+  for (unsigned char f : boundary.fixed)
+    if (f) return false;
   w.resize(size());
   for (int j = 0; j < size(); ++j) w[j] = mass[j] * c_now_[j];
   return true;

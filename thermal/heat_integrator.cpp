@@ -40,7 +40,11 @@ ResolvedHeatSolver resolve_heat_solver(const HeatSolverOptions& options, const H
   // at 100k (9.1 s against 22 s at matched error). 3D (unit cube): Jacobi-PCG won
   // at 10k and 100k (1.6 s against 8.7 s: AMG's setup on ~80-entry rows costs 0.9 s).
   const long small = facts.dimension == 3 ? 200'000 : 30'000;
-  if (facts.pattern_changes) {
+  if (!facts.symmetric) {
+    r.options.kind = HeatSolverKind::CvodeSpgmr;
+    r.options.preconditioner = HeatPreconditioner::Jacobi;
+    r.reason = "auto: the operator is unsymmetric (fixed-temperature particles), so GMRES with Jacobi";
+  } else if (facts.pattern_changes) {
     r.options.preconditioner = HeatPreconditioner::Jacobi;
     r.reason =
         "auto: coupled run, CVODE restarts every coupling interval on a new matrix, so a factorisation or "

@@ -109,6 +109,7 @@ struct HeatProblemFacts {
   long unknowns = 0;
   int dimension = 2;
   bool pattern_changes = false;  ///< moving particles: the neighbour pattern is rebuilt during the run
+  bool symmetric = true;         ///< W L symmetric for some W > 0 (false with fixed-temperature particles)
 };
 /// Options with Auto replaced by a concrete solver (others unchanged), and why.
 struct ResolvedHeatSolver {

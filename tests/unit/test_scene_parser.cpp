@@ -173,6 +173,14 @@ TEST(SceneParser, AutomaticHeatSolverFollowsTheMeasuredCrossovers) {
   EXPECT_EQ(resolve_heat_solver(a, {500000, 2, true}).options.preconditioner, HeatPreconditioner::Jacobi);
   EXPECT_EQ(resolve_heat_solver(a, {100000, 3, false}).options.preconditioner, HeatPreconditioner::Jacobi);
   EXPECT_EQ(resolve_heat_solver(a, {300000, 3, false}).options.preconditioner, HeatPreconditioner::Amg);
+  // Fixed-temperature particles make the operator unsymmetric: auto takes GMRES, and
+  // the solvers that need symmetry are refused by name.
+  const std::string fixed =
+      "\n[[thermal_bc]]\nkind = \"fixed\"\ntemperature = 300.0\nmin = [0.0, 0.0]\nmax = [0.01, 0.1]\n";
+  const Scene held = parse_scene(heat_scene(200) + fixed, "h.toml");
+  EXPECT_EQ(held.thermal.solver.kind, HeatSolverKind::CvodeSpgmr);
+  expect_error(heat_scene(10, "solver = \"cvode_pcg\"") + fixed, -1, "thermal.solver", "unsymmetric");
+  expect_error(heat_scene(10, "solver = \"cvode_cholmod\"") + fixed, -1, "thermal.solver", "unsymmetric");
   // A preconditioner without a solver would be silently overridden by the choice: refused.
   expect_error(heat_scene(10, "preconditioner = \"amg\""), -1, "thermal.preconditioner", "automatic solver choice");
 }

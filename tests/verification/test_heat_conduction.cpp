@@ -579,3 +579,38 @@ TEST(HeatConduction, LargeSystemsTakeTheThreadedKrylovPathToTheSameField) {
     EXPECT_LT(worst, 1e-6) << name;
   }
 }
+
+TEST(HeatConduction, FixedTemperatureParticlesNeedAnUnsymmetricSolver) {
+  // A particle held at a temperature has a zero row of L (rate 0) but a non-zero
+  // column (its neighbours feel it): no diagonal W makes W L symmetric, so the
+  // system says it has no symmetrising weights, CG / Cholesky / AMG refuse it, and
+  // GMRES and KLU agree, with the held particle unchanged.
+  auto p = lattice<1>({40}, {1.0}, {});
+  std::vector<double> t(40, 0.0);
+  p.boundary.resize(40);
+  p.boundary.fixed[0] = 1;
+  t[0] = 1.0;
+  p.setup(t);
+  std::vector<double> w;
+  EXPECT_FALSE(p.symmetric_weights(w));
+  auto run = [&](HeatSolverKind kind, HeatPreconditioner pre) {
+    HeatSolverOptions o = tight();
+    o.kind = kind;
+    o.preconditioner = pre;
+    std::vector<double> u = t;
+    auto integ = make_heat_integrator(p, o, 0.0, u.data());
+    integ->advance_to(0.02, u.data());
+    return u;
+  };
+  const auto klu = run(HeatSolverKind::CvodeKlu, HeatPreconditioner::Jacobi);
+  const auto gmres = run(HeatSolverKind::CvodeSpgmr, HeatPreconditioner::Jacobi);
+  EXPECT_EQ(klu[0], 1.0);
+  EXPECT_EQ(gmres[0], 1.0);
+  EXPECT_GT(klu[1], 0.1);  // heat flowed in from the held end
+  double worst = 0.0;
+  for (int j = 0; j < 40; ++j) worst = std::max(worst, std::abs(klu[j] - gmres[j]));
+  EXPECT_LT(worst, 1e-7);
+  EXPECT_THROW(run(HeatSolverKind::CvodePcg, HeatPreconditioner::Jacobi), std::runtime_error);
+  EXPECT_THROW(run(HeatSolverKind::CvodeCholmod, HeatPreconditioner::Jacobi), std::runtime_error);
+  EXPECT_THROW(run(HeatSolverKind::CvodeSpgmr, HeatPreconditioner::Amg), std::runtime_error);
+}

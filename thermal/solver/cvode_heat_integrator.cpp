@@ -120,14 +120,10 @@ struct CvodeHeatIntegrator::Impl {
   void load_weights(void* cv) {
     if (!needs_weights()) return;
     std::vector<double>& w = weights;
-    if (!system.symmetric_weights(w)) {
-      if (options.kind == HeatSolverKind::CvodePcg && options.preconditioner != HeatPreconditioner::Amg) {
-        w.clear();
-        return;  // plain PCG on T: valid when J itself is symmetric (the caller's claim)
-      }
+    if (!system.symmetric_weights(w))
       throw std::runtime_error(heat_solver_name(options) +
-                               " needs a heat system with symmetrising weights W (W J symmetric)");
-    }
+                               " needs a heat system with symmetrising weights W (W J symmetric); this one has none "
+                               "(fixed-temperature particles?): use cvode_spgmr with Jacobi, or cvode_klu");
     for (std::size_t j = 0; j < w.size(); ++j)
       if (!(w[j] > 0.0))
         throw std::runtime_error("CVODE: non-positive symmetrising weight m c at unknown " + std::to_string(j));
