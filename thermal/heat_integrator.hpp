@@ -1,8 +1,8 @@
 #pragma once
 // Time integration of the heat equation T' = f(t, T) = L(T) T + b(t): the
 // interface the coupling and the thermal-only runner use. Implementations:
-// CVODE (BDF + Newton + KLU, or a Krylov solver) in solver/, and an explicit
-// forward-Euler integrator at its stability limit for comparison.
+// CVODE (BDF + Newton; KLU, CHOLMOD, or PCG/SPGMR with Jacobi or BoomerAMG) in
+// solver/, and an explicit forward-Euler integrator at its stability limit.
 #include <memory>
 #include <string>
 #include <vector>

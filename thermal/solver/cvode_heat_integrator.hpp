@@ -1,7 +1,9 @@
 #pragma once
 // CVODE (SUNDIALS 6) for the heat equation: BDF, Newton iteration, the
-// user-supplied sparse Jacobian (the conduction matrix) with SuiteSparse KLU, or a
-// matrix-free Krylov solver (SPGMR, PCG) whose J v products use the same matrix.
+// user-supplied sparse Jacobian (the conduction matrix) with SuiteSparse KLU or our
+// CHOLMOD solver of W (I - gamma J) (cholmod_newton_solver.hpp), or a matrix-free
+// Krylov solver (SPGMR, PCG) whose J v products use the same matrix, preconditioned
+// by Jacobi or a BoomerAMG V-cycle (amg_preconditioner.hpp).
 // This header does not include SUNDIALS (pimpl); only solver/*.cpp do.
 #include <memory>
 
@@ -20,8 +22,9 @@ class CvodeHeatIntegrator final : public HeatIntegrator {
   CvodeHeatIntegrator& operator=(const CvodeHeatIntegrator&) = delete;
 
   void advance_to(double t_out, double* temperature) override;
-  /// CVodeReInit; with KLU also SUNLinSol_KLUReInit when the pattern's size changed
-  /// (otherwise KLU would reuse a stale symbolic factorisation).
+  /// CVodeReInit; with KLU also SUNLinSol_KLUReInit when the pattern changed
+  /// (otherwise KLU would reuse a stale symbolic factorisation); CHOLMOD analyses
+  /// a new pattern at its next setup; the AMG hierarchy is rebuilt.
   void restart(double t, const double* temperature) override;
   HeatSolverStats stats() const override;
   std::string name() const override;
