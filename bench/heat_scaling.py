@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Heat-solver scaling study: heat_plate at 10k / 100k / 1M particles (2D) and the
 unit cube at 10k / 100k particles (3D), each implicit solver against the explicit
-method at its stability limit. Writes bench/results/heat_solvers.{csv,md,jsonl}.
+method at its stability limit. Writes bench/results/heat_solvers_driver.{csv,md,jsonl}.
 
   /usr/bin/python3 bench/heat_scaling.py [--sizes 10k,100k,1m] [--cube 22,46]
                                          [--skip klu] [--exe build/bench/heat_scaling]
@@ -63,7 +63,7 @@ def main():
     ]
     rows = []
     os.makedirs(a.out, exist_ok=True)
-    with tempfile.TemporaryDirectory() as tmp, open(os.path.join(a.out, "heat_solvers.jsonl"), "w") as log:
+    with tempfile.TemporaryDirectory() as tmp, open(os.path.join(a.out, "heat_solvers_driver.jsonl"), "w") as log:
         for size in [s for s in a.sizes.split(",") if s]:
             scene = ["--scene", os.path.join(ROOT, "cases/heat_plate.toml"), "--set",
                      "sph.resolution=" + RESOLUTION[size]]
@@ -96,7 +96,7 @@ def main():
     keys = ["case", "label", "particles", "dimension", "nonzeros", "solver", "relative_tolerance", "steps",
             "linear_setups", "linear_iterations", "factorisations", "factorisation_s", "build_s", "run_s",
             "run_full_s", "fraction", "max_error_vs_reference_K", "max_error_vs_exact", "peak_rss_mb", "reason"]
-    with open(os.path.join(a.out, "heat_solvers.csv"), "w", newline="") as f:
+    with open(os.path.join(a.out, "heat_solvers_driver.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
         w.writeheader()
         for r in rows:
@@ -115,7 +115,7 @@ def main():
         wall = f"{r['run_full_s']:.2f}" + (" (scaled)" if r["fraction"] != 1 else "")
         lines.append(f"| {r['case']} | {r['particles']} | {r['label']} | {wall} | {speed} | {err} | "
                      f"{r['factorisations']} ({r['factorisation_s']:.2f}) | {r['peak_rss_mb']:.0f} |")
-    with open(os.path.join(a.out, "heat_solvers.md"), "w") as f:
+    with open(os.path.join(a.out, "heat_solvers_driver.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     print("\n".join(lines))
 
