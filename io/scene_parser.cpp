@@ -572,9 +572,13 @@ Scene read_scene(const toml::table& doc, Source& src) {
     sc.bodies.push_back(spec);
   }
   // Particle count in 64 bits, and the memory it needs against this machine's.
-  {
+  const std::int64_t total_particles = [&] {
     std::int64_t total = 0;
     for (const auto& b : sc.bodies) total += static_cast<std::int64_t>(b.cells[0]) * b.cells[1];
+    return total;
+  }();
+  {
+    const std::int64_t total = total_particles;
     // ~2 KB per particle: fields (~0.6 KB), ~26 neighbour entries with kernel values
     // and gradients (~0.9 KB), the conduction matrix row and solver vectors (~0.5 KB).
     constexpr double bytes_per_particle = 2048.0;
@@ -731,20 +735,16 @@ Scene read_scene(const toml::table& doc, Source& src) {
   }
   {  // The heat solver, now that the particle count and the conditions are known.
     auto& so = sc.thermal.solver;
-    std::int64_t particles = 0;
-    for (const auto& b : sc.bodies) particles += static_cast<std::int64_t>(b.cells[0]) * b.cells[1];
     bool fixed = false;
     for (const auto& bc : sc.thermal_bcs) fixed |= bc.kind == ThermalBcSpec::Kind::Fixed;
     // Fixed-temperature particles: zero rows, non-zero columns, so no W makes W L
     // symmetric, and CG, Cholesky and the symmetric AMG cycle do not apply.
-    const bool needs_symmetry = so.kind == HeatSolverKind::CvodePcg || so.kind == HeatSolverKind::CvodeCholmod ||
-                                (so.kind == HeatSolverKind::CvodeSpgmr && so.preconditioner == HeatPreconditioner::Amg);
-    if (fixed && needs_symmetry)
+    if (fixed && needs_symmetric_weights(so))
       root.fail("thermal.solver", heat_solver_name(so),
                 "needs a symmetric conduction operator, and a kind = \"fixed\" condition makes it unsymmetric: use "
                 "\"cvode_spgmr\" (Jacobi) or \"cvode_klu\"");
-    ResolvedHeatSolver resolved =
-        resolve_heat_solver(so, {static_cast<long>(particles), 2, sc.physics == Physics::ThermoMechanical, !fixed});
+    ResolvedHeatSolver resolved = resolve_heat_solver(
+        so, {static_cast<long>(total_particles), 2, sc.physics == Physics::ThermoMechanical, !fixed});
     so = resolved.options;
     sc.thermal.solver_reason = resolved.reason;
   }

@@ -29,6 +29,11 @@ std::string heat_solver_name(const HeatSolverOptions& o) {
   return "?";
 }
 
+bool needs_symmetric_weights(const HeatSolverOptions& o) {
+  return o.kind == HeatSolverKind::CvodeCholmod || o.kind == HeatSolverKind::CvodePcg ||
+         (o.kind == HeatSolverKind::CvodeSpgmr && o.preconditioner == HeatPreconditioner::Amg);
+}
+
 ResolvedHeatSolver resolve_heat_solver(const HeatSolverOptions& options, const HeatProblemFacts& facts) {
   ResolvedHeatSolver r{options, "chosen in the scene"};
   if (options.kind != HeatSolverKind::Auto) return r;

@@ -104,6 +104,10 @@ struct HeatSolverStats {
 /// What the options integrate with, for plans, logs and summaries.
 std::string heat_solver_name(const HeatSolverOptions& options);
 
+/// True if the solver needs HeatSystem::symmetric_weights: CG, Cholesky and the
+/// AMG cycle all work on the symmetric W (I - gamma J).
+bool needs_symmetric_weights(const HeatSolverOptions& options);
+
 /// The facts the automatic choice looks at.
 struct HeatProblemFacts {
   long unknowns = 0;

@@ -101,7 +101,6 @@ struct AmgPreconditioner::Impl {
   MatrixPtr matrix;
   VectorPtr rhs, solution;
   SolverPtr amg;
-  std::vector<double> sqrt_weights, weights;
   // CSR of B (= CSC of J read column by column, B symmetric), reused between setups.
   std::vector<HYPRE_Int> row_sizes;
   std::vector<HYPRE_BigInt> rows, cols;
@@ -183,31 +182,27 @@ void AmgPreconditioner::setup(const SparseMatrixCsc& jacobian, const std::vector
   // The old hierarchy goes only once the new one stands (the solver refers to the matrix).
   m.amg = std::move(amg);
   m.matrix = std::move(matrix);
-  m.weights = weights;
-  m.sqrt_weights.resize(n);
-  for (HYPRE_BigInt j = 0; j < n; ++j) m.sqrt_weights[j] = std::sqrt(weights[j]);
   gamma_ = gamma;
   ready_ = true;
   ++stats_.setups;
   stats_.setup_seconds += seconds_since(start);
 }
 
-void AmgPreconditioner::apply(const double* r, double* z, bool symmetrised) {
+void AmgPreconditioner::apply(const double* r, double* z, const double* in_scale, const double* out_scale) {
   if (!ready_) throw std::logic_error("AmgPreconditioner::apply before setup");
   const auto start = std::chrono::steady_clock::now();
   Impl& m = *impl_;
   HYPRE_ParVector b = par_vector(m.rhs), x = par_vector(m.solution);
   double* bb = local_data(b);
   double* xx = local_data(x);
-  const auto& scale = symmetrised ? m.sqrt_weights : m.weights;
   for (HYPRE_BigInt j = 0; j < m.n; ++j) {
-    bb[j] = scale[j] * r[j];
+    bb[j] = in_scale[j] * r[j];
     xx[j] = 0.0;
   }
   void* object = nullptr;
   check(HYPRE_IJMatrixGetObject(m.matrix.get(), &object), "HYPRE_IJMatrixGetObject");
   check(HYPRE_BoomerAMGSolve(m.amg.get(), static_cast<HYPRE_ParCSRMatrix>(object), b, x), "HYPRE_BoomerAMGSolve");
-  for (HYPRE_BigInt j = 0; j < m.n; ++j) z[j] = symmetrised ? m.sqrt_weights[j] * xx[j] : xx[j];
+  for (HYPRE_BigInt j = 0; j < m.n; ++j) z[j] = out_scale ? out_scale[j] * xx[j] : xx[j];
   ++stats_.applications;
   stats_.apply_seconds += seconds_since(start);
 }

@@ -35,8 +35,10 @@ class AmgPreconditioner {
 
   /// Build the hierarchy of B = W (I - gamma J).
   void setup(const SparseMatrixCsc& jacobian, const std::vector<double>& weights, double gamma);
-  /// z = approximate A^{-1} r (state T) or A_s^{-1} r (symmetrised state, `symmetrised`).
-  void apply(const double* r, double* z, bool symmetrised);
+  /// z = out_scale * B^{-1} (in_scale * r), elementwise scales, B^{-1} one V-cycle:
+  /// state T: in_scale = W, no out_scale (A^{-1} = B^{-1} W); symmetrised state:
+  /// in_scale = out_scale = W^{1/2}. The caller owns the scales (no copies here).
+  void apply(const double* r, double* z, const double* in_scale, const double* out_scale);
   /// The matrix changed (restart): the next setup builds a new hierarchy.
   void invalidate() { ready_ = false; }
   /// Counters restart with the integrator's (CVodeReInit zeroes CVODE's).

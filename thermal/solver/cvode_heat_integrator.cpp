@@ -96,10 +96,7 @@ struct CvodeHeatIntegrator::Impl {
   bool direct() const {
     return options.kind == HeatSolverKind::CvodeKlu || options.kind == HeatSolverKind::CvodeCholmod;
   }
-  bool needs_weights() const {
-    return options.kind == HeatSolverKind::CvodeCholmod || options.kind == HeatSolverKind::CvodePcg ||
-           (options.kind == HeatSolverKind::CvodeSpgmr && options.preconditioner == HeatPreconditioner::Amg);
-  }
+  bool needs_weights() const { return needs_symmetric_weights(options); }
   // T -> state, state -> T.
   void to_state(const double* t, double* u) const {
     const std::size_t n = scratch_t.size();
@@ -271,7 +268,10 @@ struct CvodeHeatIntegrator::Impl {
       const double* rr = N_VGetArrayPointer(r);
       double* zz = N_VGetArrayPointer(z);
       if (self->amg && self->amg_active) {
-        self->amg->apply(rr, zz, self->symmetrised());
+        if (self->symmetrised())
+          self->amg->apply(rr, zz, self->scale.data(), self->scale.data());
+        else
+          self->amg->apply(rr, zz, self->weights.data(), nullptr);
         return 0;
       }
       const std::size_t n = self->jacobian_diagonal.size();
