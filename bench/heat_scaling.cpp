@@ -180,6 +180,8 @@ int run(int argc, char** argv) {
   out["linear_iterations"] = st.linear_iterations;
   out["factorisations"] = st.factorisations;
   out["factorisation_s"] = st.factorisation_seconds;
+  out["preconditioner_solves"] = st.preconditioner_solves;
+  out["preconditioner_s"] = st.preconditioner_seconds;
   out["peak_rss_mb"] = peak_rss_kb() / 1024.0;
   if (cube) {
     const double pi = std::numbers::pi, decay = std::exp(-3 * pi * pi * t_end);

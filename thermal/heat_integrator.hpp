@@ -74,10 +74,12 @@ struct HeatSolverStats {
   long nonlinear_iterations = 0, linear_iterations = 0;
   long error_test_failures = 0, nonlinear_convergence_failures = 0, linear_convergence_failures = 0;
   long reinitialisations = 0;
-  long symbolic_analyses = 0;          ///< KLU/CHOLMOD symbolic factorisations (first setup + pattern changes)
-  long factorisations = 0;             ///< CHOLMOD numeric factorisations / AMG hierarchy builds
-  double factorisation_seconds = 0.0;  ///< their wall time (CHOLMOD: analysis included)
-  double last_step = 0.0;              ///< s
+  long symbolic_analyses = 0;           ///< KLU/CHOLMOD symbolic factorisations (first setup + pattern changes)
+  long factorisations = 0;              ///< CHOLMOD numeric factorisations / AMG hierarchy builds
+  double factorisation_seconds = 0.0;   ///< their wall time (CHOLMOD: analysis included)
+  long preconditioner_solves = 0;       ///< AMG V-cycles applied
+  double preconditioner_seconds = 0.0;  ///< their wall time
+  double last_step = 0.0;               ///< s
 
   /// Add the counters of a later integrator run (CVodeReInit zeroes CVODE's own);
   /// the counts that describe the current integrator (re-initialisations, symbolic
@@ -94,6 +96,8 @@ struct HeatSolverStats {
     linear_convergence_failures += later.linear_convergence_failures;
     factorisations += later.factorisations;
     factorisation_seconds += later.factorisation_seconds;
+    preconditioner_solves += later.preconditioner_solves;
+    preconditioner_seconds += later.preconditioner_seconds;
     reinitialisations = later.reinitialisations;
     symbolic_analyses = later.symbolic_analyses;
     last_step = later.last_step;

@@ -2,15 +2,21 @@
 
 #include <HYPRE.h>
 #include <HYPRE_parcsr_ls.h>
+#include <_hypre_parcsr_ls.h>
 #include <_hypre_parcsr_mv.h>
 #include <mpi.h>
+#include <omp.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
 #include <stdexcept>
 #include <string>
+
+#include "thermal/solver/amg_cycle.hpp"
 
 namespace thermosph {
 
@@ -61,16 +67,38 @@ class HypreRuntime {
   }
 };
 
-struct MatrixDeleter {
-  void operator()(hypre_IJMatrix_struct* m) const { HYPRE_IJMatrixDestroy(m); }
+// The fine operator as a hypre matrix that borrows our arrays: column indices and
+// values stay ours (data owner 0), the row starts and the empty off-process block are
+// hypre's (it frees them). No IJ assembly: that copied and sorted 21M entries per
+// build at 1M unknowns.
+struct ParCsrDeleter {
+  void operator()(hypre_ParCSRMatrix* m) const { hypre_ParCSRMatrixDestroy(m); }
 };
+using ParCsrPtr = std::unique_ptr<hypre_ParCSRMatrix, ParCsrDeleter>;
+
+ParCsrPtr borrow_as_parcsr(CsrMatrix& a) {
+  HYPRE_BigInt starts[2] = {0, a.rows};
+  ParCsrPtr m(hypre_ParCSRMatrixCreate(MPI_COMM_SELF, a.rows, a.cols, starts, starts, 0,
+                                       static_cast<HYPRE_Int>(a.value.size()), 0));
+  if (!m) throw std::runtime_error("hypre_ParCSRMatrixCreate failed");
+  hypre_CSRMatrix* diag = hypre_ParCSRMatrixDiag(m.get());
+  hypre_CSRMatrixI(diag) = hypre_CTAlloc(HYPRE_Int, a.rows + 1, HYPRE_MEMORY_HOST);
+  if (!hypre_CSRMatrixI(diag)) throw std::runtime_error("hypre_CTAlloc of the row starts failed");
+  std::copy(a.start.begin(), a.start.end(), hypre_CSRMatrixI(diag));
+  hypre_CSRMatrixJ(diag) = a.column.data();
+  hypre_CSRMatrixData(diag) = a.value.data();
+  check(hypre_CSRMatrixSetDataOwner(diag, 0), "hypre_CSRMatrixSetDataOwner");
+  check(hypre_CSRMatrixInitialize(hypre_ParCSRMatrixOffd(m.get())), "hypre_CSRMatrixInitialize (off-process block)");
+  check(hypre_ParCSRMatrixSetNumNonzeros(m.get()), "hypre_ParCSRMatrixSetNumNonzeros");
+  return m;
+}
+
 struct VectorDeleter {
   void operator()(hypre_IJVector_struct* v) const { HYPRE_IJVectorDestroy(v); }
 };
 struct SolverDeleter {
   void operator()(hypre_Solver_struct* s) const { HYPRE_BoomerAMGDestroy(s); }
 };
-using MatrixPtr = std::unique_ptr<hypre_IJMatrix_struct, MatrixDeleter>;
 using VectorPtr = std::unique_ptr<hypre_IJVector_struct, VectorDeleter>;
 using SolverPtr = std::unique_ptr<hypre_Solver_struct, SolverDeleter>;
 
@@ -90,7 +118,24 @@ HYPRE_ParVector par_vector(const VectorPtr& v) {
   return static_cast<HYPRE_ParVector>(object);
 }
 
-double* local_data(HYPRE_ParVector v) { return hypre_VectorData(hypre_ParVectorLocalVector(v)); }
+// One process owns every row: a ParCSR matrix is its "diag" block, the "offd"
+// block (couplings to other processes) is empty.
+CsrMatrix copy_local(hypre_ParCSRMatrix* m, const char* what) {
+  if (hypre_CSRMatrixNumCols(hypre_ParCSRMatrixOffd(m)) != 0)
+    throw std::logic_error(std::string("AMG: ") + what + " couples to other processes");
+  hypre_CSRMatrix* d = hypre_ParCSRMatrixDiag(m);
+  CsrMatrix c;
+  c.rows = hypre_CSRMatrixNumRows(d);
+  c.cols = hypre_CSRMatrixNumCols(d);
+  const HYPRE_Int* start = hypre_CSRMatrixI(d);
+  const HYPRE_Int* column = hypre_CSRMatrixJ(d);
+  const HYPRE_Real* value = hypre_CSRMatrixData(d);
+  const HYPRE_Int nnz = start[c.rows];
+  c.start.assign(start, start + c.rows + 1);
+  c.column.assign(column, column + nnz);
+  c.value.assign(value, value + nnz);
+  return c;
+}
 
 }  // namespace
 
@@ -98,13 +143,12 @@ struct AmgPreconditioner::Impl {
   int dimension;
   int aggressive_levels = 0;
   HYPRE_BigInt n = 0;
-  MatrixPtr matrix;
-  VectorPtr rhs, solution;
-  SolverPtr amg;
-  // CSR of B (= CSC of J read column by column, B symmetric), reused between setups.
-  std::vector<HYPRE_Int> row_sizes;
-  std::vector<HYPRE_BigInt> rows, cols;
-  std::vector<double> values;
+  VectorPtr rhs, solution;  // hypre's setup asks for them; the cycle has its own
+  // CSR of B (= CSC of J read column by column, B symmetric, diagonal first in each
+  // row as hypre requires); its storage passes from cycle to cycle.
+  CsrMatrix fine;
+  // The hierarchy, copied out of hypre and cycled on our threads (amg_cycle.hpp).
+  std::unique_ptr<AmgCycle> cycle;
 };
 
 AmgPreconditioner::AmgPreconditioner(int dimension, int aggressive_levels) : impl_(std::make_unique<Impl>()) {
@@ -118,6 +162,7 @@ AmgPreconditioner::~AmgPreconditioner() = default;
 void AmgPreconditioner::setup(const SparseMatrixCsc& jacobian, const std::vector<double>& weights, double gamma) {
   const auto start = std::chrono::steady_clock::now();
   Impl& m = *impl_;
+  ready_ = false;  // until the new hierarchy stands
   const auto n = static_cast<HYPRE_BigInt>(jacobian.rows());
   if (jacobian.rows() > std::numeric_limits<HYPRE_Int>::max() ||
       jacobian.nonZeros() > std::numeric_limits<HYPRE_Int>::max())
@@ -126,35 +171,42 @@ void AmgPreconditioner::setup(const SparseMatrixCsc& jacobian, const std::vector
   if (static_cast<HYPRE_BigInt>(weights.size()) != n)
     throw std::logic_error("AMG: " + std::to_string(weights.size()) + " weights for " + std::to_string(n) +
                            " unknowns");
-  // Row j of B = column j of B (symmetric): B_ij = w_i (delta_ij - gamma J_ij).
-  m.row_sizes.assign(n, 0);
-  m.rows.resize(n);
-  m.cols.resize(jacobian.nonZeros());
-  m.values.resize(jacobian.nonZeros());
-  std::size_t e = 0;
-  for (HYPRE_BigInt j = 0; j < n; ++j) {
-    m.rows[j] = j;
-    for (SparseMatrixCsc::InnerIterator it(jacobian, j); it; ++it, ++e) {
-      const auto i = static_cast<HYPRE_BigInt>(it.row());
-      m.cols[e] = i;
-      m.values[e] = weights[i] * ((i == j ? 1.0 : 0.0) - gamma * it.value());
-    }
-    m.row_sizes[j] = static_cast<HYPRE_Int>(jacobian.outerIndexPtr()[j + 1] - jacobian.outerIndexPtr()[j]);
+  // The previous hierarchy goes first (its memory is reused), handing back B's arrays.
+  if (m.cycle) {
+    m.fine = m.cycle->release_finest();
+    m.cycle.reset();
   }
-  HYPRE_IJMatrix a = nullptr;
-  check(HYPRE_IJMatrixCreate(MPI_COMM_SELF, 0, n - 1, 0, n - 1, &a), "HYPRE_IJMatrixCreate");
-  MatrixPtr matrix(a);
-  check(HYPRE_IJMatrixSetObjectType(a, HYPRE_PARCSR), "HYPRE_IJMatrixSetObjectType");
-  check(HYPRE_IJMatrixSetRowSizes(a, m.row_sizes.data()), "HYPRE_IJMatrixSetRowSizes");
-  check(HYPRE_IJMatrixInitialize(a), "HYPRE_IJMatrixInitialize");
-  check(HYPRE_IJMatrixSetValues(a, static_cast<HYPRE_Int>(n), m.row_sizes.data(), m.rows.data(), m.cols.data(),
-                                m.values.data()),
-        "HYPRE_IJMatrixSetValues");
-  check(HYPRE_IJMatrixAssemble(a), "HYPRE_IJMatrixAssemble");
-  void* object = nullptr;
-  check(HYPRE_IJMatrixGetObject(a, &object), "HYPRE_IJMatrixGetObject");
-  auto parcsr = static_cast<HYPRE_ParCSRMatrix>(object);
-
+  // Row j of B = column j of B (symmetric): B_ji = B_ij = w_i (delta_ij - gamma J_ij),
+  // the diagonal entry first.
+  CsrMatrix& b = m.fine;
+  const std::int64_t* outer = jacobian.outerIndexPtr();
+  const std::int64_t* inner = jacobian.innerIndexPtr();
+  const double* jv = jacobian.valuePtr();
+  b.rows = b.cols = static_cast<int>(n);
+  b.start.resize(n + 1);
+  for (HYPRE_BigInt j = 0; j <= n; ++j) b.start[j] = static_cast<int>(outer[j]);
+  b.column.resize(jacobian.nonZeros());
+  b.value.resize(jacobian.nonZeros());
+  std::atomic<long> missing_diagonal{-1};
+#pragma omp parallel for schedule(static) if (n >= 20000)
+  for (HYPRE_BigInt j = 0; j < n; ++j) {
+    int slot = b.start[j] + 1;
+    bool diagonal = false;
+    for (std::int64_t e = outer[j]; e < outer[j + 1]; ++e) {
+      const auto i = static_cast<int>(inner[e]);
+      const double value = weights[i] * ((i == j ? 1.0 : 0.0) - gamma * jv[e]);
+      const int at = (i == j) ? b.start[j] : slot++;
+      if (i == j) diagonal = true;
+      if (at >= b.start[j + 1]) break;  // no diagonal: reported below
+      b.column[at] = i;
+      b.value[at] = value;
+    }
+    if (!diagonal) missing_diagonal = static_cast<long>(j);
+  }
+  if (missing_diagonal >= 0)
+    throw std::logic_error("AMG: row " + std::to_string(missing_diagonal.load()) +
+                           " of the Newton matrix has no diagonal entry");
+  ParCsrPtr matrix = borrow_as_parcsr(b);
   if (m.n != n) {
     m.rhs = make_vector(n);
     m.solution = make_vector(n);
@@ -178,10 +230,22 @@ void AmgPreconditioner::setup(const SparseMatrixCsc& jacobian, const std::vector
   check(HYPRE_BoomerAMGSetCycleRelaxType(solver, 14, 2), "HYPRE_BoomerAMGSetCycleRelaxType");
   check(HYPRE_BoomerAMGSetCycleRelaxType(solver, 9, 3), "HYPRE_BoomerAMGSetCycleRelaxType");
   check(HYPRE_BoomerAMGSetRelaxOrder(solver, 0), "HYPRE_BoomerAMGSetRelaxOrder");
-  check(HYPRE_BoomerAMGSetup(solver, parcsr, par_vector(m.rhs), par_vector(m.solution)), "HYPRE_BoomerAMGSetup");
-  // The old hierarchy goes only once the new one stands (the solver refers to the matrix).
-  m.amg = std::move(amg);
-  m.matrix = std::move(matrix);
+  check(HYPRE_BoomerAMGSetup(solver, reinterpret_cast<HYPRE_ParCSRMatrix>(matrix.get()), par_vector(m.rhs),
+                             par_vector(m.solution)),
+        "HYPRE_BoomerAMGSetup");
+  // hypre's coarsening and interpolation, our threaded cycle: copy the operators
+  // A_l and interpolations P_l out, then let hypre's copies go.
+  auto* data = reinterpret_cast<hypre_ParAMGData*>(solver);
+  const int levels = hypre_ParAMGDataNumLevels(data);
+  std::vector<CsrMatrix> operators, interpolations;
+  for (int l = 0; l < levels; ++l) {
+    if (l > 0) operators.push_back(copy_local(hypre_ParAMGDataAArray(data)[l], "A_l"));
+    if (l + 1 < levels) interpolations.push_back(copy_local(hypre_ParAMGDataPArray(data)[l], "P_l"));
+  }
+  amg.reset();
+  matrix.reset();
+  operators.insert(operators.begin(), std::move(m.fine));
+  m.cycle = std::make_unique<AmgCycle>(std::move(operators), std::move(interpolations), omp_get_max_threads());
   gamma_ = gamma;
   ready_ = true;
   ++stats_.setups;
@@ -191,18 +255,7 @@ void AmgPreconditioner::setup(const SparseMatrixCsc& jacobian, const std::vector
 void AmgPreconditioner::apply(const double* r, double* z, const double* in_scale, const double* out_scale) {
   if (!ready_) throw std::logic_error("AmgPreconditioner::apply before setup");
   const auto start = std::chrono::steady_clock::now();
-  Impl& m = *impl_;
-  HYPRE_ParVector b = par_vector(m.rhs), x = par_vector(m.solution);
-  double* bb = local_data(b);
-  double* xx = local_data(x);
-  for (HYPRE_BigInt j = 0; j < m.n; ++j) {
-    bb[j] = in_scale[j] * r[j];
-    xx[j] = 0.0;
-  }
-  void* object = nullptr;
-  check(HYPRE_IJMatrixGetObject(m.matrix.get(), &object), "HYPRE_IJMatrixGetObject");
-  check(HYPRE_BoomerAMGSolve(m.amg.get(), static_cast<HYPRE_ParCSRMatrix>(object), b, x), "HYPRE_BoomerAMGSolve");
-  for (HYPRE_BigInt j = 0; j < m.n; ++j) z[j] = out_scale ? out_scale[j] * xx[j] : xx[j];
+  impl_->cycle->apply(r, z, in_scale, out_scale);
   ++stats_.applications;
   stats_.apply_seconds += seconds_since(start);
 }

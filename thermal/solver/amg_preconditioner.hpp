@@ -1,6 +1,10 @@
 #pragma once
-// Algebraic multigrid for CVODE's Newton systems of the heat equation: one V-cycle
-// of hypre's BoomerAMG (classical Ruge-Stueben AMG) per preconditioner solve.
+// Algebraic multigrid for CVODE's Newton systems of the heat equation: hypre's
+// BoomerAMG (classical Ruge-Stueben AMG) builds the hierarchy, our threaded V-cycle
+// (amg_cycle.hpp) runs it, one cycle per preconditioner solve (Debian's hypre is
+// built without OpenMP: its own cycle ran on one thread). The fine matrix is handed
+// to hypre as borrowed CSR arrays, no IJ assembly; the coarse levels are copied out
+// after the setup and hypre's objects freed.
 // Included only by solver/*.cpp; the header does not include hypre (pimpl).
 //
 // The Newton matrix is A = I - gamma J, J = W^{-1} K (W = diag(m c), K symmetric,
@@ -9,9 +13,9 @@
 // (Ruge & Stueben 1987; Henson & Yang 2002 for BoomerAMG). Then
 //   state T (SPGMR):                   A^{-1} r   = B^{-1} W r
 //   symmetrised state u = W^{1/2} T:  A_s^{-1} r = W^{1/2} B^{-1} W^{1/2} r
-// with B^{-1} replaced by one V-cycle with a symmetric smoother (l1 Gauss-Seidel
-// forward down, backward up, lexicographic order), so the preconditioner is
-// symmetric positive definite, as PCG requires.
+// with B^{-1} replaced by one V-cycle with a symmetric smoother (hybrid l1
+// Gauss-Seidel, one block per thread, forward down, backward up), so the
+// preconditioner is symmetric positive definite, as PCG requires.
 #include <cstdint>
 #include <memory>
 #include <vector>

@@ -214,7 +214,7 @@ struct CvodeHeatIntegrator::Impl {
   // Preconditioners of the Krylov solvers. Jacobi: P = diag(I - gamma J), setup
   // stores the diagonal of J, solve divides by 1 - gamma J_jj (the diagonal of
   // W^{1/2} J W^{-1/2} is the diagonal of J). Cheap and linear in the particles,
-  // but its iteration count grows with the resolution. AMG: one BoomerAMG V-cycle
+  // but its iteration count grows with the resolution. AMG: one V-cycle (BoomerAMG hierarchy)
   // on W (I - gamma J), rebuilt when the Jacobian is stale or gamma moved by more
   // than options.amg_gamma_tolerance since the build.
   std::vector<double> jacobian_diagonal;
@@ -464,6 +464,8 @@ HeatSolverStats CvodeHeatIntegrator::stats() const {
   if (impl_->amg) {
     s.factorisations = impl_->amg->stats().setups;
     s.factorisation_seconds = impl_->amg->stats().setup_seconds;
+    s.preconditioner_solves = impl_->amg->stats().applications;
+    s.preconditioner_seconds = impl_->amg->stats().apply_seconds;
   }
   return s;
 }

@@ -1,0 +1,247 @@
+#include "thermal/solver/amg_cycle.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace thermosph {
+
+namespace {
+
+// The coarsest operator is solved densely: BoomerAMG coarsens to a handful of rows;
+// this bound only stops a pathological hierarchy from allocating gigabytes.
+constexpr int kLargestDenseCoarse = 4000;
+
+void check_shape(const CsrMatrix& m, const std::string& what) {
+  if (static_cast<int>(m.start.size()) != m.rows + 1 || m.start.front() != 0 ||
+      m.start.back() != static_cast<int>(m.column.size()) || m.column.size() != m.value.size())
+    throw std::invalid_argument("AMG cycle: " + what + " is not a consistent CSR matrix");
+  for (int c : m.column)
+    if (c < 0 || c >= m.cols) throw std::invalid_argument("AMG cycle: " + what + " has a column out of range");
+}
+
+// P^T as CSR (counting sort by column), for the restriction as a row gather.
+CsrMatrix transpose(const CsrMatrix& p) {
+  CsrMatrix t;
+  t.rows = p.cols;
+  t.cols = p.rows;
+  t.start.assign(t.rows + 1, 0);
+  for (int c : p.column) ++t.start[c + 1];
+  for (int i = 0; i < t.rows; ++i) t.start[i + 1] += t.start[i];
+  t.column.resize(p.column.size());
+  t.value.resize(p.value.size());
+  std::vector<int> next(t.start.begin(), t.start.end() - 1);
+  for (int i = 0; i < p.rows; ++i)
+    for (int e = p.start[i]; e < p.start[i + 1]; ++e) {
+      const int slot = next[p.column[e]]++;
+      t.column[slot] = i;
+      t.value[slot] = p.value[e];
+    }
+  return t;
+}
+
+struct Level {
+  CsrMatrix a, p, restriction;  // p, restriction: to and from the next coarser level
+  int blocks = 1;
+  std::vector<int> bounds;  // rows of block k: [bounds[k], bounds[k+1])
+  std::vector<double> inverse_l1_diagonal;
+  std::vector<double> x, b, r, x_old;
+  bool threaded = false;
+};
+
+}  // namespace
+
+struct AmgCycle::Impl {
+  std::vector<Level> levels;
+  Eigen::LLT<Eigen::MatrixXd> coarse;
+
+  // One Gauss-Seidel sweep over block k, forward or backward: for each row
+  //   x_i += (b_i - sum_j a_ij x_j) / (D_l1)_ii,
+  // x_j read in place inside the block and from the sweep's start (x_old) outside.
+  static void sweep_block(Level& lv, int k, bool forward) {
+    const int r0 = lv.bounds[k], r1 = lv.bounds[k + 1];
+    const int* start = lv.a.start.data();
+    const int* column = lv.a.column.data();
+    const double* value = lv.a.value.data();
+    double* x = lv.x.data();
+    const double* x_old = lv.x_old.data();
+    const double* b = lv.b.data();
+    const double* inv = lv.inverse_l1_diagonal.data();
+    const int first = forward ? r0 : r1 - 1, end = forward ? r1 : r0 - 1, step = forward ? 1 : -1;
+    for (int i = first; i != end; i += step) {
+      double s = b[i];
+      for (int e = start[i]; e < start[i + 1]; ++e) {
+        const int j = column[e];
+        s -= value[e] * ((j >= r0 && j < r1) ? x[j] : x_old[j]);
+      }
+      x[i] += s * inv[i];
+    }
+  }
+
+  static void smooth(Level& lv, bool forward) {
+    if (lv.blocks == 1) {
+      sweep_block(lv, 0, forward);
+      return;
+    }
+    const int n = lv.a.rows;
+    double* x_old = lv.x_old.data();
+    const double* x = lv.x.data();
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < n; ++i) x_old[i] = x[i];
+      // One block per iteration, every block run whatever threads the runtime gives.
+#pragma omp parallel for schedule(static, 1) num_threads(lv.blocks)
+    for (int k = 0; k < lv.blocks; ++k) sweep_block(lv, k, forward);
+  }
+
+  // r = b - A x, then b_coarse = P^T r.
+  static void restrict_residual(Level& lv, Level& coarse_level) {
+    const int n = lv.a.rows;
+    const int* start = lv.a.start.data();
+    const int* column = lv.a.column.data();
+    const double* value = lv.a.value.data();
+    const double* x = lv.x.data();
+    const double* b = lv.b.data();
+    double* r = lv.r.data();
+#pragma omp parallel for schedule(static) if (lv.threaded)
+    for (int i = 0; i < n; ++i) {
+      double s = b[i];
+      for (int e = start[i]; e < start[i + 1]; ++e) s -= value[e] * x[column[e]];
+      r[i] = s;
+    }
+    const CsrMatrix& rt = lv.restriction;
+    double* bc = coarse_level.b.data();
+    double* xc = coarse_level.x.data();
+#pragma omp parallel for schedule(static) if (lv.threaded)
+    for (int i = 0; i < rt.rows; ++i) {
+      double s = 0.0;
+      for (int e = rt.start[i]; e < rt.start[i + 1]; ++e) s += rt.value[e] * r[rt.column[e]];
+      bc[i] = s;
+      xc[i] = 0.0;
+    }
+  }
+
+  // x += P x_coarse.
+  static void prolong(Level& lv, const Level& coarse_level) {
+    const CsrMatrix& p = lv.p;
+    const double* xc = coarse_level.x.data();
+    double* x = lv.x.data();
+#pragma omp parallel for schedule(static) if (lv.threaded)
+    for (int i = 0; i < p.rows; ++i) {
+      double s = 0.0;
+      for (int e = p.start[i]; e < p.start[i + 1]; ++e) s += p.value[e] * xc[p.column[e]];
+      x[i] += s;
+    }
+  }
+};
+
+AmgCycle::AmgCycle(std::vector<CsrMatrix> operators, std::vector<CsrMatrix> interpolations, int threads,
+                   int threaded_rows)
+    : impl_(std::make_unique<Impl>()) {
+  if (operators.empty()) throw std::invalid_argument("AMG cycle: no levels");
+  if (interpolations.size() + 1 != operators.size())
+    throw std::invalid_argument("AMG cycle: " + std::to_string(operators.size()) + " levels need " +
+                                std::to_string(operators.size() - 1) + " interpolations, got " +
+                                std::to_string(interpolations.size()));
+  const int levels = static_cast<int>(operators.size());
+  impl_->levels.resize(levels);
+  for (int l = 0; l < levels; ++l) {
+    Level& lv = impl_->levels[l];
+    lv.a = std::move(operators[l]);
+    const std::string name = "A_" + std::to_string(l);
+    check_shape(lv.a, name);
+    if (lv.a.rows != lv.a.cols) throw std::invalid_argument("AMG cycle: " + name + " is not square");
+    if (l + 1 < levels) {
+      lv.p = std::move(interpolations[l]);
+      check_shape(lv.p, "P_" + std::to_string(l));
+      if (lv.p.rows != lv.a.rows || lv.p.cols != operators[l + 1].rows)
+        throw std::invalid_argument("AMG cycle: P_" + std::to_string(l) + " does not map level " +
+                                    std::to_string(l + 1) + " to level " + std::to_string(l));
+      lv.restriction = transpose(lv.p);
+    }
+    const int n = lv.a.rows;
+    lv.threaded = threads > 1 && n >= threaded_rows;
+    lv.blocks = lv.threaded ? threads : 1;
+    lv.bounds.resize(lv.blocks + 1);
+    for (int k = 0; k <= lv.blocks; ++k) lv.bounds[k] = static_cast<int>(static_cast<long long>(n) * k / lv.blocks);
+    lv.inverse_l1_diagonal.assign(n, 0.0);
+    for (int k = 0; k < lv.blocks; ++k)
+      for (int i = lv.bounds[k]; i < lv.bounds[k + 1]; ++i) {
+        double diagonal = 0.0, outside = 0.0;
+        for (int e = lv.a.start[i]; e < lv.a.start[i + 1]; ++e) {
+          const int j = lv.a.column[e];
+          if (j == i)
+            diagonal += lv.a.value[e];
+          else if (j < lv.bounds[k] || j >= lv.bounds[k + 1])
+            outside += std::abs(lv.a.value[e]);
+        }
+        if (!(diagonal > 0.0))
+          throw std::invalid_argument("AMG cycle: " + name + " row " + std::to_string(i) +
+                                      " has a non-positive diagonal (" + std::to_string(diagonal) + ")");
+        lv.inverse_l1_diagonal[i] = 1.0 / (diagonal + outside);
+      }
+    lv.x.assign(n, 0.0);
+    lv.b.assign(n, 0.0);
+    if (l + 1 < levels) lv.r.assign(n, 0.0);
+    if (lv.blocks > 1) lv.x_old.assign(n, 0.0);
+  }
+  const CsrMatrix& ac = impl_->levels.back().a;
+  if (ac.rows > kLargestDenseCoarse)
+    throw std::invalid_argument("AMG cycle: coarsest level has " + std::to_string(ac.rows) +
+                                " rows, more than the dense solve takes (" + std::to_string(kLargestDenseCoarse) + ")");
+  Eigen::MatrixXd dense = Eigen::MatrixXd::Zero(ac.rows, ac.rows);
+  for (int i = 0; i < ac.rows; ++i)
+    for (int e = ac.start[i]; e < ac.start[i + 1]; ++e) dense(i, ac.column[e]) += ac.value[e];
+  impl_->coarse.compute(dense);
+  if (impl_->coarse.info() != Eigen::Success)
+    throw std::invalid_argument("AMG cycle: the coarsest operator (" + std::to_string(ac.rows) +
+                                " rows) is not symmetric positive definite");
+}
+
+AmgCycle::~AmgCycle() = default;
+
+CsrMatrix AmgCycle::release_finest() {
+  CsrMatrix finest = std::move(impl_->levels.front().a);
+  impl_->levels.clear();
+  return finest;
+}
+
+int AmgCycle::levels() const { return static_cast<int>(impl_->levels.size()); }
+int AmgCycle::rows(int level) const { return impl_->levels.at(level).a.rows; }
+
+double AmgCycle::operator_complexity() const {
+  double total = 0.0;
+  for (const Level& lv : impl_->levels) total += static_cast<double>(lv.a.value.size());
+  return total / static_cast<double>(impl_->levels.front().a.value.size());
+}
+
+void AmgCycle::apply(const double* r, double* z, const double* in_scale, const double* out_scale) {
+  std::vector<Level>& lvs = impl_->levels;
+  if (lvs.empty()) throw std::logic_error("AMG cycle: applied after its finest operator was released");
+  const int last = static_cast<int>(lvs.size()) - 1;
+  Level& fine = lvs.front();
+  const int n = fine.a.rows;
+  double* b0 = fine.b.data();
+  double* x0 = fine.x.data();
+#pragma omp parallel for schedule(static) if (fine.threaded)
+  for (int i = 0; i < n; ++i) {
+    b0[i] = in_scale ? in_scale[i] * r[i] : r[i];
+    x0[i] = 0.0;
+  }
+  for (int l = 0; l < last; ++l) {
+    Impl::smooth(lvs[l], true);
+    Impl::restrict_residual(lvs[l], lvs[l + 1]);
+  }
+  Level& coarsest = lvs[last];
+  Eigen::Map<Eigen::VectorXd> xc(coarsest.x.data(), coarsest.a.rows);
+  xc = impl_->coarse.solve(Eigen::Map<const Eigen::VectorXd>(coarsest.b.data(), coarsest.a.rows));
+  for (int l = last - 1; l >= 0; --l) {
+    Impl::prolong(lvs[l], lvs[l + 1]);
+    Impl::smooth(lvs[l], false);
+  }
+#pragma omp parallel for schedule(static) if (fine.threaded)
+  for (int i = 0; i < n; ++i) z[i] = out_scale ? out_scale[i] * x0[i] : x0[i];
+}
+
+}  // namespace thermosph
