@@ -6,3 +6,7 @@ target_compile_definitions(heat_work_precision PRIVATE THERMOSPH_SOURCE_DIR="${P
 add_executable(heat_scaling heat_scaling.cpp)
 target_link_libraries(heat_scaling PRIVATE thermosph_runner nlohmann_json::nlohmann_json)
 target_compile_definitions(heat_scaling PRIVATE THERMOSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(amg_cycle amg_cycle.cpp)
+target_link_libraries(amg_cycle PRIVATE thermosph_thermal)
+target_include_directories(amg_cycle PRIVATE ${PROJECT_SOURCE_DIR})

@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -42,8 +43,32 @@ CsrMatrix transpose(const CsrMatrix& p) {
   return t;
 }
 
+// The cycle reads its matrices in single precision (a preconditioner needs no more;
+// the arithmetic stays double): a memory-bound sweep reads 8 bytes a non-zero
+// instead of 12. Rounding keeps A symmetric and R = P^T exactly, so the cycle stays
+// symmetric. Each row lists its in-block columns first, then the others (`split`),
+// so the smoother has no branch in its inner loop.
+struct CsrFloat {
+  int rows = 0;
+  std::vector<int> start, split, column;
+  std::vector<float> value;
+};
+
+// Takes the pattern (moved, no copy) and rounds the values; the caller keeps or
+// drops the double values.
+CsrFloat to_float(CsrMatrix&& m) {
+  CsrFloat f;
+  f.rows = m.rows;
+  f.value.assign(m.value.begin(), m.value.end());
+  f.start = std::move(m.start);
+  f.column = std::move(m.column);
+  f.split.assign(f.start.begin() + 1, f.start.end());
+  return f;
+}
+
 struct Level {
-  CsrMatrix a, p, restriction;  // p, restriction: to and from the next coarser level
+  CsrFloat af, p, restriction;        // p, restriction: to and from the next coarser level
+  std::vector<double> double_values;  // finest level: A's double storage, for release_finest
   int blocks = 1;
   std::vector<int> bounds;  // rows of block k: [bounds[k], bounds[k+1])
   std::vector<double> inverse_l1_diagonal;
@@ -62,9 +87,10 @@ struct AmgCycle::Impl {
   // x_j read in place inside the block and from the sweep's start (x_old) outside.
   static void sweep_block(Level& lv, int k, bool forward) {
     const int r0 = lv.bounds[k], r1 = lv.bounds[k + 1];
-    const int* start = lv.a.start.data();
-    const int* column = lv.a.column.data();
-    const double* value = lv.a.value.data();
+    const int* start = lv.af.start.data();
+    const int* split = lv.af.split.data();
+    const int* column = lv.af.column.data();
+    const float* value = lv.af.value.data();
     double* x = lv.x.data();
     const double* x_old = lv.x_old.data();
     const double* b = lv.b.data();
@@ -72,10 +98,8 @@ struct AmgCycle::Impl {
     const int first = forward ? r0 : r1 - 1, end = forward ? r1 : r0 - 1, step = forward ? 1 : -1;
     for (int i = first; i != end; i += step) {
       double s = b[i];
-      for (int e = start[i]; e < start[i + 1]; ++e) {
-        const int j = column[e];
-        s -= value[e] * ((j >= r0 && j < r1) ? x[j] : x_old[j]);
-      }
+      for (int e = start[i]; e < split[i]; ++e) s -= value[e] * x[column[e]];
+      for (int e = split[i]; e < start[i + 1]; ++e) s -= value[e] * x_old[column[e]];
       x[i] += s * inv[i];
     }
   }
@@ -85,7 +109,7 @@ struct AmgCycle::Impl {
       sweep_block(lv, 0, forward);
       return;
     }
-    const int n = lv.a.rows;
+    const int n = lv.af.rows;
     double* x_old = lv.x_old.data();
     const double* x = lv.x.data();
 #pragma omp parallel for schedule(static)
@@ -97,10 +121,10 @@ struct AmgCycle::Impl {
 
   // r = b - A x, then b_coarse = P^T r.
   static void restrict_residual(Level& lv, Level& coarse_level) {
-    const int n = lv.a.rows;
-    const int* start = lv.a.start.data();
-    const int* column = lv.a.column.data();
-    const double* value = lv.a.value.data();
+    const int n = lv.af.rows;
+    const int* start = lv.af.start.data();
+    const int* column = lv.af.column.data();
+    const float* value = lv.af.value.data();
     const double* x = lv.x.data();
     const double* b = lv.b.data();
     double* r = lv.r.data();
@@ -110,7 +134,7 @@ struct AmgCycle::Impl {
       for (int e = start[i]; e < start[i + 1]; ++e) s -= value[e] * x[column[e]];
       r[i] = s;
     }
-    const CsrMatrix& rt = lv.restriction;
+    const CsrFloat& rt = lv.restriction;
     double* bc = coarse_level.b.data();
     double* xc = coarse_level.x.data();
 #pragma omp parallel for schedule(static) if (lv.threaded)
@@ -124,7 +148,7 @@ struct AmgCycle::Impl {
 
   // x += P x_coarse.
   static void prolong(Level& lv, const Level& coarse_level) {
-    const CsrMatrix& p = lv.p;
+    const CsrFloat& p = lv.p;
     const double* xc = coarse_level.x.data();
     double* x = lv.x.data();
 #pragma omp parallel for schedule(static) if (lv.threaded)
@@ -145,48 +169,19 @@ AmgCycle::AmgCycle(std::vector<CsrMatrix> operators, std::vector<CsrMatrix> inte
                                 std::to_string(operators.size() - 1) + " interpolations, got " +
                                 std::to_string(interpolations.size()));
   const int levels = static_cast<int>(operators.size());
-  impl_->levels.resize(levels);
   for (int l = 0; l < levels; ++l) {
-    Level& lv = impl_->levels[l];
-    lv.a = std::move(operators[l]);
-    const std::string name = "A_" + std::to_string(l);
-    check_shape(lv.a, name);
-    if (lv.a.rows != lv.a.cols) throw std::invalid_argument("AMG cycle: " + name + " is not square");
+    const CsrMatrix& a = operators[l];
+    check_shape(a, "A_" + std::to_string(l));
+    if (a.rows != a.cols) throw std::invalid_argument("AMG cycle: A_" + std::to_string(l) + " is not square");
     if (l + 1 < levels) {
-      lv.p = std::move(interpolations[l]);
-      check_shape(lv.p, "P_" + std::to_string(l));
-      if (lv.p.rows != lv.a.rows || lv.p.cols != operators[l + 1].rows)
+      const CsrMatrix& p = interpolations[l];
+      check_shape(p, "P_" + std::to_string(l));
+      if (p.rows != a.rows || p.cols != operators[l + 1].rows)
         throw std::invalid_argument("AMG cycle: P_" + std::to_string(l) + " does not map level " +
                                     std::to_string(l + 1) + " to level " + std::to_string(l));
-      lv.restriction = transpose(lv.p);
     }
-    const int n = lv.a.rows;
-    lv.threaded = threads > 1 && n >= threaded_rows;
-    lv.blocks = lv.threaded ? threads : 1;
-    lv.bounds.resize(lv.blocks + 1);
-    for (int k = 0; k <= lv.blocks; ++k) lv.bounds[k] = static_cast<int>(static_cast<long long>(n) * k / lv.blocks);
-    lv.inverse_l1_diagonal.assign(n, 0.0);
-    for (int k = 0; k < lv.blocks; ++k)
-      for (int i = lv.bounds[k]; i < lv.bounds[k + 1]; ++i) {
-        double diagonal = 0.0, outside = 0.0;
-        for (int e = lv.a.start[i]; e < lv.a.start[i + 1]; ++e) {
-          const int j = lv.a.column[e];
-          if (j == i)
-            diagonal += lv.a.value[e];
-          else if (j < lv.bounds[k] || j >= lv.bounds[k + 1])
-            outside += std::abs(lv.a.value[e]);
-        }
-        if (!(diagonal > 0.0))
-          throw std::invalid_argument("AMG cycle: " + name + " row " + std::to_string(i) +
-                                      " has a non-positive diagonal (" + std::to_string(diagonal) + ")");
-        lv.inverse_l1_diagonal[i] = 1.0 / (diagonal + outside);
-      }
-    lv.x.assign(n, 0.0);
-    lv.b.assign(n, 0.0);
-    if (l + 1 < levels) lv.r.assign(n, 0.0);
-    if (lv.blocks > 1) lv.x_old.assign(n, 0.0);
   }
-  const CsrMatrix& ac = impl_->levels.back().a;
+  const CsrMatrix& ac = operators.back();
   if (ac.rows > kLargestDenseCoarse)
     throw std::invalid_argument("AMG cycle: coarsest level has " + std::to_string(ac.rows) +
                                 " rows, more than the dense solve takes (" + std::to_string(kLargestDenseCoarse) + ")");
@@ -197,23 +192,86 @@ AmgCycle::AmgCycle(std::vector<CsrMatrix> operators, std::vector<CsrMatrix> inte
   if (impl_->coarse.info() != Eigen::Success)
     throw std::invalid_argument("AMG cycle: the coarsest operator (" + std::to_string(ac.rows) +
                                 " rows) is not symmetric positive definite");
+
+  impl_->levels.resize(levels);
+  for (int l = 0; l < levels; ++l) {
+    Level& lv = impl_->levels[l];
+    CsrMatrix& a = operators[l];
+    const int n = a.rows;
+    lv.threaded = threads > 1 && n >= threaded_rows;
+    lv.blocks = lv.threaded ? threads : 1;
+    lv.bounds.resize(lv.blocks + 1);
+    for (int k = 0; k <= lv.blocks; ++k) lv.bounds[k] = static_cast<int>(static_cast<long long>(n) * k / lv.blocks);
+    // l1 diagonal from the double values; then each row's in-block columns first.
+    lv.inverse_l1_diagonal.assign(n, 0.0);
+    std::atomic<int> bad_row{-1};
+#pragma omp parallel for schedule(static, 1) num_threads(lv.blocks) if (lv.threaded)
+    for (int k = 0; k < lv.blocks; ++k) {
+      const int r0 = lv.bounds[k], r1 = lv.bounds[k + 1];
+      for (int i = r0; i < r1; ++i) {
+        double diagonal = 0.0, outside = 0.0;
+        int inside = a.start[i];
+        for (int e = a.start[i]; e < a.start[i + 1]; ++e) {
+          const int j = a.column[e];
+          if (j == i) diagonal += a.value[e];
+          if (j >= r0 && j < r1) {
+            std::swap(a.column[e], a.column[inside]);
+            std::swap(a.value[e], a.value[inside]);
+            ++inside;
+          } else {
+            outside += std::abs(a.value[e]);
+          }
+        }
+        if (!(diagonal > 0.0)) bad_row = i;
+        lv.inverse_l1_diagonal[i] = 1.0 / (diagonal + outside);
+      }
+    }
+    if (bad_row >= 0)
+      throw std::invalid_argument("AMG cycle: A_" + std::to_string(l) + " row " + std::to_string(bad_row.load()) +
+                                  " has a non-positive diagonal");
+    if (l + 1 < levels) {
+      CsrMatrix& p = interpolations[l];
+      lv.restriction = to_float(transpose(p));
+      lv.p = to_float(std::move(p));
+    }
+    lv.af = to_float(std::move(a));
+    for (int k = 0; k < lv.blocks; ++k)
+      for (int i = lv.bounds[k]; i < lv.bounds[k + 1]; ++i) {
+        int inside = lv.af.start[i];
+        while (inside < lv.af.start[i + 1] && lv.af.column[inside] >= lv.bounds[k] &&
+               lv.af.column[inside] < lv.bounds[k + 1])
+          ++inside;
+        lv.af.split[i] = inside;
+      }
+    if (l == 0) lv.double_values = std::move(a.value);
+    a = CsrMatrix{};
+    lv.x.assign(n, 0.0);
+    lv.b.assign(n, 0.0);
+    if (l + 1 < levels) lv.r.assign(n, 0.0);
+    if (lv.blocks > 1) lv.x_old.assign(n, 0.0);
+  }
 }
 
 AmgCycle::~AmgCycle() = default;
 
 CsrMatrix AmgCycle::release_finest() {
-  CsrMatrix finest = std::move(impl_->levels.front().a);
+  Level& fine = impl_->levels.front();
+  CsrMatrix finest;
+  finest.rows = finest.cols = fine.af.rows;
+  finest.start = std::move(fine.af.start);
+  finest.column = std::move(fine.af.column);
+  finest.value = std::move(fine.double_values);  // storage only: the next build refills all three
   impl_->levels.clear();
   return finest;
 }
 
 int AmgCycle::levels() const { return static_cast<int>(impl_->levels.size()); }
-int AmgCycle::rows(int level) const { return impl_->levels.at(level).a.rows; }
+int AmgCycle::rows(int level) const { return impl_->levels.at(level).af.rows; }
 
 double AmgCycle::operator_complexity() const {
   double total = 0.0;
-  for (const Level& lv : impl_->levels) total += static_cast<double>(lv.a.value.size());
-  return total / static_cast<double>(impl_->levels.front().a.value.size());
+  for (const Level& lv : impl_->levels) total += static_cast<double>(lv.af.value.size());
+  return total / static_cast<double>(impl_->levels.front().af.value.size());
 }
 
 void AmgCycle::apply(const double* r, double* z, const double* in_scale, const double* out_scale) {
@@ -221,7 +279,7 @@ void AmgCycle::apply(const double* r, double* z, const double* in_scale, const d
   if (lvs.empty()) throw std::logic_error("AMG cycle: applied after its finest operator was released");
   const int last = static_cast<int>(lvs.size()) - 1;
   Level& fine = lvs.front();
-  const int n = fine.a.rows;
+  const int n = fine.af.rows;
   double* b0 = fine.b.data();
   double* x0 = fine.x.data();
 #pragma omp parallel for schedule(static) if (fine.threaded)
@@ -234,8 +292,8 @@ void AmgCycle::apply(const double* r, double* z, const double* in_scale, const d
     Impl::restrict_residual(lvs[l], lvs[l + 1]);
   }
   Level& coarsest = lvs[last];
-  Eigen::Map<Eigen::VectorXd> xc(coarsest.x.data(), coarsest.a.rows);
-  xc = impl_->coarse.solve(Eigen::Map<const Eigen::VectorXd>(coarsest.b.data(), coarsest.a.rows));
+  Eigen::Map<Eigen::VectorXd> xc(coarsest.x.data(), coarsest.af.rows);
+  xc = impl_->coarse.solve(Eigen::Map<const Eigen::VectorXd>(coarsest.b.data(), coarsest.af.rows));
   for (int l = last - 1; l >= 0; --l) {
     Impl::prolong(lvs[l], lvs[l + 1]);
     Impl::smooth(lvs[l], false);

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <exception>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -127,6 +128,7 @@ struct CvodeHeatIntegrator::Impl {
     if (options.kind != HeatSolverKind::CvodePcg) return;
     scale.resize(w.size());
     for (std::size_t j = 0; j < w.size(); ++j) scale[j] = std::sqrt(w[j]);
+    jtimes_values_version = symmetrised_version = 0;  // the symmetrised matrix used the old scale
     double* a = N_VGetArrayPointer(absolute_tolerance.get());
     for (std::size_t j = 0; j < w.size(); ++j) a[j] = options.absolute_tolerance * scale[j];
     check(CVodeSVtolerances(cv, options.relative_tolerance, absolute_tolerance.get()), "CVodeSVtolerances");
@@ -194,14 +196,33 @@ struct CvodeHeatIntegrator::Impl {
       // columns split over threads without write conflicts.
       const double* vin = N_VGetArrayPointer(v);
       const double* s = self->scale.data();
+      double* o = out.data();
+      // The same Jacobian values as the last product: multiply by the symmetrised
+      // matrix itself, kept with 32-bit indices (12 bytes a non-zero read instead of
+      // 16, and one gather instead of two). A Jacobian that changes at every call
+      // (temperature-dependent conduction) keeps the direct gather.
+      const std::uint64_t values = self->system.values_version();
+      if (values != 0 && values == self->jtimes_values_version) {
+        if (self->symmetrised_version != values) self->build_symmetrised(l);
+        const int* start = self->symmetrised_start.data();
+        const int* column = self->symmetrised_column.data();
+        const double* value = self->symmetrised_value.data();
+#pragma omp parallel for schedule(static) if (n >= kThreadedVectorSize)
+        for (Eigen::Index i = 0; i < n; ++i) {
+          double acc = 0.0;
+          for (int k = start[i]; k < start[i + 1]; ++k) acc += value[k] * vin[column[k]];
+          o[i] = acc;
+        }
+        return 0;
+      }
+      self->jtimes_values_version = values;
       const std::int64_t* start = l.outerIndexPtr();
       const std::int64_t* rows = l.innerIndexPtr();
-      const double* values = l.valuePtr();
-      double* o = out.data();
+      const double* v_l = l.valuePtr();
 #pragma omp parallel for schedule(static) if (n >= kThreadedVectorSize)
       for (Eigen::Index i = 0; i < n; ++i) {
         double acc = 0.0;
-        for (std::int64_t k = start[i]; k < start[i + 1]; ++k) acc += values[k] * s[rows[k]] * vin[rows[k]];
+        for (std::int64_t k = start[i]; k < start[i + 1]; ++k) acc += v_l[k] * s[rows[k]] * vin[rows[k]];
         o[i] = acc / s[i];
       }
       return 0;
@@ -209,6 +230,32 @@ struct CvodeHeatIntegrator::Impl {
       self->callback_error = std::current_exception();
       return -1;
     }
+  }
+
+  // S J S^{-1} in CSR with 32-bit indices, row i = column i of J scaled by s_j / s_i
+  // (see jtimes), for the values version symmetrised_version.
+  std::uint64_t jtimes_values_version = 0, symmetrised_version = 0;
+  std::vector<int> symmetrised_start, symmetrised_column;
+  std::vector<double> symmetrised_value;
+  void build_symmetrised(const SparseMatrixCsc& l) {
+    const auto n = static_cast<Eigen::Index>(l.rows());
+    if (l.nonZeros() > std::numeric_limits<int>::max())
+      throw std::runtime_error("Jacobian with " + std::to_string(l.nonZeros()) + " non-zeros exceeds 32-bit indices");
+    const std::int64_t* start = l.outerIndexPtr();
+    const std::int64_t* rows = l.innerIndexPtr();
+    const double* values = l.valuePtr();
+    const double* s = scale.data();
+    symmetrised_start.resize(n + 1);
+    symmetrised_column.resize(l.nonZeros());
+    symmetrised_value.resize(l.nonZeros());
+    for (Eigen::Index i = 0; i <= n; ++i) symmetrised_start[i] = static_cast<int>(start[i]);
+#pragma omp parallel for schedule(static) if (n >= kThreadedVectorSize)
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (std::int64_t k = start[i]; k < start[i + 1]; ++k) {
+        symmetrised_column[k] = static_cast<int>(rows[k]);
+        symmetrised_value[k] = values[k] * s[rows[k]] / s[i];
+      }
+    symmetrised_version = system.values_version();
   }
 
   // Preconditioners of the Krylov solvers. Jacobi: P = diag(I - gamma J), setup
