@@ -107,7 +107,10 @@ class ConductionOperator {
   /// Counts assemblies (1 after the first): the values changed since a version was seen.
   std::uint64_t values_version() const { return values_version_; }
 
-  /// f = L T + b.
+  /// f = L T + b. From 20 000 rows, the second product on the same values onwards
+  /// runs on all threads as a row gather over a CSR copy of L (built once per values
+  /// version); a first product, or values that change at every product
+  /// (temperature-dependent coefficients), use the serial CSC product.
   void apply(const double* temperature, double* rate) const;
 
   /// Upper bound of the spectral radius of L (Gershgorin), 1/s: the explicit
@@ -126,6 +129,10 @@ class ConductionOperator {
   std::uint64_t version_ = ~std::uint64_t(0);
   std::uint64_t values_version_ = 0;
   bool pattern_changed_ = false;
+  // CSR copy of L for the threaded product (apply), for values version csr_version_.
+  mutable std::uint64_t csr_version_ = 0, last_apply_version_ = 0;
+  mutable std::vector<int> csr_start_, csr_column_;
+  mutable std::vector<double> csr_value_;
 };
 
 /// Particles of a regular block whose kernel neighbourhood is cut by a free

@@ -198,15 +198,20 @@ struct CvodeHeatIntegrator::Impl {
       const double* s = self->scale.data();
       double* o = out.data();
       // The same Jacobian values as the last product: multiply by the symmetrised
-      // matrix itself, kept with 32-bit indices (12 bytes a non-zero read instead of
-      // 16, and one gather instead of two). A Jacobian that changes at every call
-      // (temperature-dependent conduction) keeps the direct gather.
+      // matrix itself, kept with 32-bit indices and single-precision values (8 bytes
+      // a non-zero read instead of 16, one gather instead of two; the sums stay
+      // double). J only steers Newton's iteration: its 6e-8 relative rounding is of the
+      // order of the error of CVODE's own difference-quotient J v (sqrt of the unit
+      // roundoff, 1.5e-8, relative, and more with the differencing's truncation), and
+      // the residual Newton drives to zero is the exact double rhs. A Jacobian
+      // that changes at every call (temperature-dependent conduction) keeps the
+      // direct gather.
       const std::uint64_t values = self->system.values_version();
       if (values != 0 && values == self->jtimes_values_version) {
         if (self->symmetrised_version != values) self->build_symmetrised(l);
         const int* start = self->symmetrised_start.data();
         const int* column = self->symmetrised_column.data();
-        const double* value = self->symmetrised_value.data();
+        const float* value = self->symmetrised_value.data();
 #pragma omp parallel for schedule(static) if (n >= kThreadedVectorSize)
         for (Eigen::Index i = 0; i < n; ++i) {
           double acc = 0.0;
@@ -236,7 +241,7 @@ struct CvodeHeatIntegrator::Impl {
   // (see jtimes), for the values version symmetrised_version.
   std::uint64_t jtimes_values_version = 0, symmetrised_version = 0;
   std::vector<int> symmetrised_start, symmetrised_column;
-  std::vector<double> symmetrised_value;
+  std::vector<float> symmetrised_value;
   void build_symmetrised(const SparseMatrixCsc& l) {
     const auto n = static_cast<Eigen::Index>(l.rows());
     if (l.nonZeros() > std::numeric_limits<int>::max())
@@ -253,7 +258,7 @@ struct CvodeHeatIntegrator::Impl {
     for (Eigen::Index i = 0; i < n; ++i)
       for (std::int64_t k = start[i]; k < start[i + 1]; ++k) {
         symmetrised_column[k] = static_cast<int>(rows[k]);
-        symmetrised_value[k] = values[k] * s[rows[k]] / s[i];
+        symmetrised_value[k] = static_cast<float>(values[k] * s[rows[k]] / s[i]);
       }
     symmetrised_version = system.values_version();
   }
