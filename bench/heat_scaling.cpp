@@ -178,6 +178,10 @@ int run(int argc, char** argv) {
   out["steps"] = st.steps;
   out["linear_setups"] = st.linear_setups;
   out["linear_iterations"] = st.linear_iterations;
+  out["nonlinear_iterations"] = st.nonlinear_iterations;
+  out["rhs_evaluations"] = st.rhs_evaluations;
+  out["error_test_failures"] = st.error_test_failures;
+  out["nonlinear_convergence_failures"] = st.nonlinear_convergence_failures;
   out["factorisations"] = st.factorisations;
   out["factorisation_s"] = st.factorisation_seconds;
   out["preconditioner_solves"] = st.preconditioner_solves;

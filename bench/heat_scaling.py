@@ -81,6 +81,14 @@ def main():
                 r = run(a.exe, scene + args + extra, log)
                 r.update(case="heat_plate", label=label)
                 rows.append(r)
+            # AMG-PCG at the tolerance that matches forward Euler's error (measured 3.3e-5 K
+            # at 100k; at 1M extrapolated to 3.3e-6 K, error proportional to dt ~ dx^2).
+            tight = {"100k": ["--rtol", "4e-8", "--atol", "4e-6"], "1m": ["--rtol", "1e-8", "--atol", "1e-6"]}
+            if size in tight and "amg_pcg" not in skip:
+                r = run(a.exe, scene + ["--solver", "cvode_pcg", "--preconditioner", "amg"] + tight[size] +
+                        ["--compare", ref], log)
+                r.update(case="heat_plate", label="amg_pcg_equal_error")
+                rows.append(r)
         for cells in [c for c in a.cube.split(",") if c]:
             for label, args in solvers:
                 if label in skip or label == "klu":
@@ -94,7 +102,8 @@ def main():
                 r.update(case="cube_3d", label=label)
                 rows.append(r)
     keys = ["case", "label", "particles", "dimension", "nonzeros", "solver", "relative_tolerance", "steps",
-            "linear_setups", "linear_iterations", "factorisations", "factorisation_s", "build_s", "run_s",
+            "linear_setups", "linear_iterations", "nonlinear_iterations", "rhs_evaluations", "factorisations",
+            "factorisation_s", "preconditioner_solves", "preconditioner_s", "build_s", "run_s",
             "run_full_s", "fraction", "max_error_vs_reference_K", "max_error_vs_exact", "peak_rss_mb", "reason"]
     with open(os.path.join(a.out, "heat_solvers_driver.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
