@@ -181,9 +181,9 @@ void ConductionOperator<D>::apply(const double* temperature, double* rate) const
     const double* b = b_.data();
 #pragma omp parallel for schedule(static)
     for (int i = 0; i < n; ++i) {
-      double acc = b[i];
+      double acc = 0.0;
       for (int e = start[i]; e < start[i + 1]; ++e) acc += value[e] * temperature[column[e]];
-      rate[i] = acc;
+      rate[i] = acc + b[i];  // as the CSC path: product, then b
     }
     return;
   }

@@ -106,11 +106,15 @@ class ConductionOperator {
   std::uint64_t pattern_version() const { return version_; }
   /// Counts assemblies (1 after the first): the values changed since a version was seen.
   std::uint64_t values_version() const { return values_version_; }
+  /// A replacement operator (new particles) continues its predecessor's count, so a
+  /// values version is never reused by different values (callers cache by it).
+  void continue_values_versions(const ConductionOperator& previous) { values_version_ = previous.values_version_; }
 
   /// f = L T + b. From 20 000 rows, the second product on the same values onwards
   /// runs on all threads as a row gather over a CSR copy of L (built once per values
   /// version); a first product, or values that change at every product
-  /// (temperature-dependent coefficients), use the serial CSC product.
+  /// (temperature-dependent coefficients), use the serial CSC product. Not safe to
+  /// call from two threads at once (it keeps that copy).
   void apply(const double* temperature, double* rate) const;
 
   /// Upper bound of the spectral radius of L (Gershgorin), 1/s: the explicit

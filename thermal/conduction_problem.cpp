@@ -17,7 +17,9 @@ void ConductionProblem<D>::setup(const std::vector<double>& temperature) {
     throw std::invalid_argument("ConductionProblem::setup: particle arrays differ in size");
   if (source.empty()) source.assign(n, 0.0);
   if (boundary.fixed.empty()) boundary.resize(n);
-  operator_ = ConductionOperator<D>(mean, eta_factor, normalise);
+  ConductionOperator<D> fresh(mean, eta_factor, normalise);
+  fresh.continue_values_versions(operator_);
+  operator_ = std::move(fresh);
   const double support = kernel_support(kernel);
   const double h_max = *std::max_element(smoothing_length.begin(), smoothing_length.end());
   const double radius = support * h_max;

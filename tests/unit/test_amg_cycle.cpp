@@ -149,60 +149,95 @@ TEST(AmgCycle, RefusesAnInconsistentHierarchy) {
   EXPECT_THROW(AmgCycle({to_csr(grid.a), to_csr(indefinite)}, {to_csr(grid.p)}, 1), std::invalid_argument);
 }
 
+namespace {
+// L = W^{-1} K: K the 5-point graph Laplacian of a side x side lattice (Neumann), W a
+// random diagonal (several materials' m c): J is not symmetric, W J is.
+struct WeightedLattice {
+  int n;
+  std::vector<double> weights;
+  SparseMatrixCsc l, a;  // a = I - gamma L, the Newton matrix in T
+  WeightedLattice(int side, double gamma, unsigned seed) : n(side * side), weights(n) {
+    std::mt19937 gen(seed);
+    std::uniform_real_distribution<double> w(0.5, 2.0);
+    for (double& x : weights) x = w(gen);
+    std::vector<Eigen::Triplet<double>> t;
+    for (int y = 0; y < side; ++y)
+      for (int x = 0; x < side; ++x) {
+        const int i = y * side + x;
+        int degree = 0;
+        auto link = [&](int xx, int yy) {
+          if (xx < 0 || yy < 0 || xx >= side || yy >= side) return;
+          t.emplace_back(i, yy * side + xx, 1.0 / weights[i]);
+          ++degree;
+        };
+        link(x - 1, y);
+        link(x + 1, y);
+        link(x, y - 1);
+        link(x, y + 1);
+        t.emplace_back(i, i, -static_cast<double>(degree) / weights[i]);
+      }
+    l.resize(n, n);
+    l.setFromTriplets(t.begin(), t.end());
+    l.makeCompressed();
+    SparseMatrixCsc identity(n, n);
+    identity.setIdentity();
+    a = identity - gamma * l;
+  }
+};
+
+Eigen::VectorXd apply(AmgPreconditioner& amg, const Eigen::VectorXd& r, const double* in, const double* out) {
+  Eigen::VectorXd z(r.size());
+  amg.apply(r.data(), z.data(), in, out);
+  return z;
+}
+}  // namespace
+
 TEST(AmgPreconditioner, BoomerAmgHierarchyOnOurThreadsIsSymmetricAndContracts) {
-  // B = I - gamma L, L the 5-point graph Laplacian of a 150 x 150 lattice (Neumann):
-  // 22 500 rows, above the threaded-cycle size, so the finest level's smoother runs
-  // in one block per thread. gamma max|L_jj| = 4e4: the stiff regime AMG is built for.
-  const int side = 150, n = side * side;
-  std::vector<Eigen::Triplet<double>> t;
-  for (int y = 0; y < side; ++y)
-    for (int x = 0; x < side; ++x) {
-      const int i = y * side + x;
-      int degree = 0;
-      auto link = [&](int xx, int yy) {
-        if (xx < 0 || yy < 0 || xx >= side || yy >= side) return;
-        t.emplace_back(i, yy * side + xx, 1.0);
-        ++degree;
-      };
-      link(x - 1, y);
-      link(x + 1, y);
-      link(x, y - 1);
-      link(x, y + 1);
-      t.emplace_back(i, i, -static_cast<double>(degree));
-    }
-  SparseMatrixCsc l(n, n);
-  l.setFromTriplets(t.begin(), t.end());
-  l.makeCompressed();
+  // 150 x 150 = 22 500 unknowns, above the threaded-cycle size, so the finest level's
+  // smoother runs in one block per thread; gamma max|L_jj| up to 8e4: the stiff regime
+  // AMG is built for. Random weights W: a w_i / w_j mix-up in building B = W (I - gamma
+  // L) from the CSC of L would show as lost contraction.
   const double gamma = 1e4;
-  const std::vector<double> weights(n, 1.0);
+  const WeightedLattice lattice(150, gamma, 5);
+  const int n = lattice.n;
   AmgPreconditioner amg(2);
-  amg.setup(l, weights, gamma);
-  SparseMatrixCsc identity(n, n);
-  identity.setIdentity();
-  const SparseMatrixCsc b = identity - gamma * l;
+  amg.setup(lattice.l, lattice.weights, gamma);
 
   std::mt19937 gen(5);
   std::normal_distribution<double> g;
-  Eigen::VectorXd r1(n), r2(n), z1(n), z2(n);
+  Eigen::VectorXd r1(n), r2(n);
   for (auto& v : r1) v = g(gen);
   for (auto& v : r2) v = g(gen);
-  amg.apply(r1.data(), z1.data(), weights.data(), nullptr);
-  amg.apply(r2.data(), z2.data(), weights.data(), nullptr);
+  // The cycle V ~ B^{-1} itself (no scales) is symmetric positive definite.
+  const Eigen::VectorXd z1 = apply(amg, r1, nullptr, nullptr), z2 = apply(amg, r2, nullptr, nullptr);
   EXPECT_NEAR(z1.dot(r2), r1.dot(z2), 1e-12 * z1.norm() * r2.norm()) << omp_get_max_threads() << " threads";
   EXPECT_GT(z1.dot(r1), 0.0);
 
-  // Stationary iteration e <- e - V B e: BoomerAMG V(1,1) on a 2D Laplacian-like
-  // M-matrix contracts by a factor of order 0.1-0.3 per cycle.
+  // Stationary iteration on the Newton matrix in T, e <- e - V W A e (A^{-1} = B^{-1} W):
+  // BoomerAMG V(1,1) on a 2D Laplacian-like M-matrix contracts by 0.1-0.3 per cycle.
   Eigen::VectorXd e = r1;
   double worst = 0.0;
   for (int k = 0; k < 6; ++k) {
     const double before = e.norm();
-    Eigen::VectorXd r = -(b * e), z(n);
-    amg.apply(r.data(), z.data(), weights.data(), nullptr);
-    e += z;
+    e += apply(amg, -(lattice.a * e), lattice.weights.data(), nullptr);
     worst = std::max(worst, e.norm() / before);
   }
-  EXPECT_LT(worst, 0.3);  // measured 0.18 on 1 and 2 threads
+  EXPECT_LT(worst, 0.3);  // measured 0.18 on 1 and 2 threads with W = I
   EXPECT_EQ(amg.stats().setups, 1);
   EXPECT_EQ(amg.stats().applications, 8);
+}
+
+TEST(AmgPreconditioner, ARebuildOnRecycledStorageEqualsAFreshBuild) {
+  // Each build refills the previous hierarchy's fine-matrix arrays (reordered by the
+  // smoother's block split): the result must not depend on that history.
+  const WeightedLattice lattice(150, 1.0, 9);
+  AmgPreconditioner recycled(2), fresh(2);
+  recycled.setup(lattice.l, lattice.weights, 1e4);
+  recycled.setup(lattice.l, lattice.weights, 3e4);
+  recycled.setup(lattice.l, lattice.weights, 1e4);
+  fresh.setup(lattice.l, lattice.weights, 1e4);
+  Eigen::VectorXd r = Eigen::VectorXd::LinSpaced(lattice.n, -1.0, 1.0);
+  const Eigen::VectorXd a = apply(recycled, r, lattice.weights.data(), nullptr);
+  const Eigen::VectorXd b = apply(fresh, r, lattice.weights.data(), nullptr);
+  EXPECT_EQ((a - b).cwiseAbs().maxCoeff(), 0.0);
 }

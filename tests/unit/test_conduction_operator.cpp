@@ -3,6 +3,7 @@
 // normalisation is off, and values-only refresh when the pattern is unchanged.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "thermal/conduction_operator.hpp"
@@ -16,12 +17,12 @@ struct Set {
   NeighbourList list;
   PairKernel<2> kernel;
   typename ConductionOperator<2>::Inputs in;
-  explicit Set(unsigned seed) {
+  explicit Set(unsigned seed, int nx = 15, int ny = 12) {
     std::mt19937 gen(seed);
     std::uniform_real_distribution<double> u(-0.15, 0.15), kk(1.0, 50.0);
     const double dx = 0.01;
-    for (int iy = 0; iy < 12; ++iy)
-      for (int ix = 0; ix < 15; ++ix) {
+    for (int iy = 0; iy < ny; ++iy)
+      for (int ix = 0; ix < nx; ++ix) {
         x.emplace_back((ix + 0.5 + u(gen)) * dx, (iy + 0.5 + u(gen)) * dx);
         m.push_back(7.8 * dx * dx * 1000);
         rho.push_back(7800.0);
@@ -99,5 +100,31 @@ TEST(ConductionOperator, RawFormIsTheSeedsEquation19) {
     const double f = r.dot(s.kernel.grad_w[e]) / (r.squaredNorm() + eta * eta);
     const double expected = -(1.0 / s.c[j]) * s.m[k] / (s.rho[j] * s.rho[k]) * (s.k[j] + s.k[k]) * f;
     EXPECT_NEAR(op.matrix().coeff(j, k), expected, 1e-12 * std::abs(expected));
+  }
+}
+
+TEST(ConductionOperator, ThreadedProductEqualsTheCscProductAndFollowsNewValues) {
+  // From 20 000 rows the second product on the same values runs over a CSR copy of L
+  // on all threads: it must give the CSC product, and a re-assembly must not leave it
+  // on the old values.
+  Set s(4, 160, 130);  // 20 800 particles
+  ConductionOperator<2> op(ConductivityMean::Harmonic, 0.1);
+  op.assemble(s.list, s.kernel, s.in);
+  const int n = static_cast<int>(s.x.size());
+  ASSERT_GE(n, 20000);
+  std::vector<double> t(n), rate(n);
+  for (int j = 0; j < n; ++j) t[j] = 300.0 + 50.0 * std::sin(40.0 * s.x[j].x()) * std::cos(30.0 * s.x[j].y());
+  const Eigen::Map<const Eigen::VectorXd> tt(t.data(), n);
+  for (int refresh = 0; refresh < 2; ++refresh) {
+    const Eigen::VectorXd expected = op.matrix() * tt + Eigen::Map<const Eigen::VectorXd>(op.constant().data(), n);
+    const double scale = (op.matrix().cwiseAbs() * tt.cwiseAbs()).maxCoeff();
+    for (int call = 0; call < 3; ++call) {  // serial, then the copy is built, then reused
+      op.apply(t.data(), rate.data());
+      double worst = 0.0;
+      for (int j = 0; j < n; ++j) worst = std::max(worst, std::abs(rate[j] - expected[j]));
+      EXPECT_LE(worst, 1e-14 * scale) << "refresh " << refresh << ", call " << call;
+    }
+    for (auto& k : s.k) k *= 1.7;
+    op.assemble(s.list, s.kernel, s.in);
   }
 }

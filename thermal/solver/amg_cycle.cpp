@@ -2,7 +2,6 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -48,18 +47,37 @@ CsrMatrix transpose(const CsrMatrix& p) {
 // instead of 12. Rounding keeps A symmetric and R = P^T exactly, so the cycle stays
 // symmetric. Each row lists its in-block columns first, then the others (`split`),
 // so the smoother has no branch in its inner loop.
+// The diagonal is kept apart, in double, and compensated for the rounding of its
+// row's off-diagonal entries: d_i = sum_j a_ij - sum_{j != i} fl(a_ij), so A_f 1 = A 1
+// exactly (to double rounding). For the SPD M-matrices here (B = W - gamma K, K a
+// weighted graph Laplacian) A_f is then the same form with each coupling weight moved
+// by at most 6e-8 of itself: still symmetric positive definite however stiff
+// (gamma |K|) the system; without it, rounding would shift the smooth modes by
+// 6e-8 gamma |K_ii|, of order w_i at gamma |J_ii| ~ 1e7.
 struct CsrFloat {
   int rows = 0;
   std::vector<int> start, split, column;
-  std::vector<float> value;
+  std::vector<float> value;      // the diagonal's slot holds 0 in an operator
+  std::vector<double> diagonal;  // operators only: the compensated diagonal
 };
 
 // Takes the pattern (moved, no copy) and rounds the values; the caller keeps or
-// drops the double values.
-CsrFloat to_float(CsrMatrix&& m) {
+// drops the double values. `is_operator`: split off the compensated diagonal.
+CsrFloat to_float(CsrMatrix&& m, bool is_operator) {
   CsrFloat f;
   f.rows = m.rows;
   f.value.assign(m.value.begin(), m.value.end());
+  if (is_operator) {
+    f.diagonal.assign(m.rows, 0.0);
+    for (int i = 0; i < m.rows; ++i)
+      for (int e = m.start[i]; e < m.start[i + 1]; ++e) {
+        f.diagonal[i] += m.value[e];
+        if (m.column[e] == i)
+          f.value[e] = 0.0f;
+        else
+          f.diagonal[i] -= static_cast<double>(f.value[e]);
+      }
+  }
   f.start = std::move(m.start);
   f.column = std::move(m.column);
   f.split.assign(f.start.begin() + 1, f.start.end());
@@ -95,9 +113,10 @@ struct AmgCycle::Impl {
     const double* x_old = lv.x_old.data();
     const double* b = lv.b.data();
     const double* inv = lv.inverse_l1_diagonal.data();
+    const double* d = lv.af.diagonal.data();
     const int first = forward ? r0 : r1 - 1, end = forward ? r1 : r0 - 1, step = forward ? 1 : -1;
     for (int i = first; i != end; i += step) {
-      double s = b[i];
+      double s = b[i] - d[i] * x[i];
       for (int e = start[i]; e < split[i]; ++e) s -= value[e] * x[column[e]];
       for (int e = split[i]; e < start[i + 1]; ++e) s -= value[e] * x_old[column[e]];
       x[i] += s * inv[i];
@@ -127,10 +146,11 @@ struct AmgCycle::Impl {
     const float* value = lv.af.value.data();
     const double* x = lv.x.data();
     const double* b = lv.b.data();
+    const double* d = lv.af.diagonal.data();
     double* r = lv.r.data();
 #pragma omp parallel for schedule(static) if (lv.threaded)
     for (int i = 0; i < n; ++i) {
-      double s = b[i];
+      double s = b[i] - d[i] * x[i];
       for (int e = start[i]; e < start[i + 1]; ++e) s -= value[e] * x[column[e]];
       r[i] = s;
     }
@@ -202,39 +222,29 @@ AmgCycle::AmgCycle(std::vector<CsrMatrix> operators, std::vector<CsrMatrix> inte
     lv.blocks = lv.threaded ? threads : 1;
     lv.bounds.resize(lv.blocks + 1);
     for (int k = 0; k <= lv.blocks; ++k) lv.bounds[k] = static_cast<int>(static_cast<long long>(n) * k / lv.blocks);
-    // l1 diagonal from the double values; then each row's in-block columns first.
-    lv.inverse_l1_diagonal.assign(n, 0.0);
-    std::atomic<int> bad_row{-1};
+      // Each row's in-block columns first (in place, on the double values).
 #pragma omp parallel for schedule(static, 1) num_threads(lv.blocks) if (lv.threaded)
     for (int k = 0; k < lv.blocks; ++k) {
       const int r0 = lv.bounds[k], r1 = lv.bounds[k + 1];
       for (int i = r0; i < r1; ++i) {
-        double diagonal = 0.0, outside = 0.0;
         int inside = a.start[i];
-        for (int e = a.start[i]; e < a.start[i + 1]; ++e) {
-          const int j = a.column[e];
-          if (j == i) diagonal += a.value[e];
-          if (j >= r0 && j < r1) {
+        for (int e = a.start[i]; e < a.start[i + 1]; ++e)
+          if (a.column[e] >= r0 && a.column[e] < r1) {
             std::swap(a.column[e], a.column[inside]);
             std::swap(a.value[e], a.value[inside]);
             ++inside;
-          } else {
-            outside += std::abs(a.value[e]);
           }
-        }
-        if (!(diagonal > 0.0)) bad_row = i;
-        lv.inverse_l1_diagonal[i] = 1.0 / (diagonal + outside);
       }
     }
-    if (bad_row >= 0)
-      throw std::invalid_argument("AMG cycle: A_" + std::to_string(l) + " row " + std::to_string(bad_row.load()) +
-                                  " has a non-positive diagonal");
     if (l + 1 < levels) {
       CsrMatrix& p = interpolations[l];
-      lv.restriction = to_float(transpose(p));
-      lv.p = to_float(std::move(p));
+      lv.restriction = to_float(transpose(p), false);
+      lv.p = to_float(std::move(p), false);
     }
-    lv.af = to_float(std::move(a));
+    lv.af = to_float(std::move(a), true);
+    // The l1 diagonal of the rounded operator: (D_l1)_ii = d_i + sum_{j outside} |fl(a_ij)|.
+    lv.inverse_l1_diagonal.assign(n, 0.0);
+    int bad_row = -1;
     for (int k = 0; k < lv.blocks; ++k)
       for (int i = lv.bounds[k]; i < lv.bounds[k + 1]; ++i) {
         int inside = lv.af.start[i];
@@ -242,7 +252,14 @@ AmgCycle::AmgCycle(std::vector<CsrMatrix> operators, std::vector<CsrMatrix> inte
                lv.af.column[inside] < lv.bounds[k + 1])
           ++inside;
         lv.af.split[i] = inside;
+        double outside = 0.0;
+        for (int e = inside; e < lv.af.start[i + 1]; ++e) outside += std::abs(static_cast<double>(lv.af.value[e]));
+        if (!(lv.af.diagonal[i] > 0.0) && bad_row < 0) bad_row = i;
+        lv.inverse_l1_diagonal[i] = 1.0 / (lv.af.diagonal[i] + outside);
       }
+    if (bad_row >= 0)
+      throw std::invalid_argument("AMG cycle: A_" + std::to_string(l) + " row " + std::to_string(bad_row) +
+                                  " has a non-positive diagonal (after compensating the rounding of its couplings)");
     if (l == 0) lv.double_values = std::move(a.value);
     a = CsrMatrix{};
     lv.x.assign(n, 0.0);
@@ -255,6 +272,7 @@ AmgCycle::AmgCycle(std::vector<CsrMatrix> operators, std::vector<CsrMatrix> inte
 AmgCycle::~AmgCycle() = default;
 
 CsrMatrix AmgCycle::release_finest() {
+  if (impl_->levels.empty()) throw std::logic_error("AMG cycle: finest operator already released");
   Level& fine = impl_->levels.front();
   CsrMatrix finest;
   finest.rows = finest.cols = fine.af.rows;
@@ -269,6 +287,7 @@ int AmgCycle::levels() const { return static_cast<int>(impl_->levels.size()); }
 int AmgCycle::rows(int level) const { return impl_->levels.at(level).af.rows; }
 
 double AmgCycle::operator_complexity() const {
+  if (impl_->levels.empty()) throw std::logic_error("AMG cycle: finest operator already released");
   double total = 0.0;
   for (const Level& lv : impl_->levels) total += static_cast<double>(lv.af.value.size());
   return total / static_cast<double>(impl_->levels.front().af.value.size());

@@ -198,23 +198,24 @@ struct CvodeHeatIntegrator::Impl {
       const double* s = self->scale.data();
       double* o = out.data();
       // The same Jacobian values as the last product: multiply by the symmetrised
-      // matrix itself, kept with 32-bit indices and single-precision values (8 bytes
-      // a non-zero read instead of 16, one gather instead of two; the sums stay
-      // double). J only steers Newton's iteration: its 6e-8 relative rounding is of the
-      // order of the error of CVODE's own difference-quotient J v (sqrt of the unit
-      // roundoff, 1.5e-8, relative, and more with the differencing's truncation), and
-      // the residual Newton drives to zero is the exact double rhs. A Jacobian
-      // that changes at every call (temperature-dependent conduction) keeps the
-      // direct gather.
+      // matrix itself, kept with 32-bit indices and single-precision couplings (8
+      // bytes a non-zero read instead of 16, one gather instead of two; the sums stay
+      // double) and a double diagonal compensated for the couplings' rounding, so
+      // that S_f s = S s for s = W^{1/2} 1, the direction conservation makes (nearly)
+      // null: the rounding moves each coupling by at most 6e-8 of itself and leaves
+      // the smooth modes alone, however stiff gamma |J|. A Jacobian that changes at
+      // every call (temperature-dependent conduction), or one beyond 32-bit indices,
+      // keeps the direct gather.
       const std::uint64_t values = self->system.values_version();
-      if (values != 0 && values == self->jtimes_values_version) {
+      if (values != 0 && values == self->jtimes_values_version && l.nonZeros() <= std::numeric_limits<int>::max()) {
         if (self->symmetrised_version != values) self->build_symmetrised(l);
         const int* start = self->symmetrised_start.data();
         const int* column = self->symmetrised_column.data();
         const float* value = self->symmetrised_value.data();
+        const double* diagonal = self->symmetrised_diagonal.data();
 #pragma omp parallel for schedule(static) if (n >= kThreadedVectorSize)
         for (Eigen::Index i = 0; i < n; ++i) {
-          double acc = 0.0;
+          double acc = diagonal[i] * vin[i];
           for (int k = start[i]; k < start[i + 1]; ++k) acc += value[k] * vin[column[k]];
           o[i] = acc;
         }
@@ -238,14 +239,15 @@ struct CvodeHeatIntegrator::Impl {
   }
 
   // S J S^{-1} in CSR with 32-bit indices, row i = column i of J scaled by s_j / s_i
-  // (see jtimes), for the values version symmetrised_version.
+  // (see jtimes), for the values version symmetrised_version: couplings in float
+  // (the diagonal's slot 0), the diagonal in double with
+  //   d_i = S_ii + sum_{k != i} (S_ik - fl(S_ik)) s_k / s_i.
   std::uint64_t jtimes_values_version = 0, symmetrised_version = 0;
   std::vector<int> symmetrised_start, symmetrised_column;
   std::vector<float> symmetrised_value;
+  std::vector<double> symmetrised_diagonal;
   void build_symmetrised(const SparseMatrixCsc& l) {
     const auto n = static_cast<Eigen::Index>(l.rows());
-    if (l.nonZeros() > std::numeric_limits<int>::max())
-      throw std::runtime_error("Jacobian with " + std::to_string(l.nonZeros()) + " non-zeros exceeds 32-bit indices");
     const std::int64_t* start = l.outerIndexPtr();
     const std::int64_t* rows = l.innerIndexPtr();
     const double* values = l.valuePtr();
@@ -253,13 +255,25 @@ struct CvodeHeatIntegrator::Impl {
     symmetrised_start.resize(n + 1);
     symmetrised_column.resize(l.nonZeros());
     symmetrised_value.resize(l.nonZeros());
+    symmetrised_diagonal.assign(n, 0.0);
     for (Eigen::Index i = 0; i <= n; ++i) symmetrised_start[i] = static_cast<int>(start[i]);
 #pragma omp parallel for schedule(static) if (n >= kThreadedVectorSize)
-    for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index i = 0; i < n; ++i) {
+      double diagonal = 0.0;
       for (std::int64_t k = start[i]; k < start[i + 1]; ++k) {
-        symmetrised_column[k] = static_cast<int>(rows[k]);
-        symmetrised_value[k] = static_cast<float>(values[k] * s[rows[k]] / s[i]);
+        const auto j = static_cast<Eigen::Index>(rows[k]);
+        const double exact = values[k] * s[j] / s[i];
+        symmetrised_column[k] = static_cast<int>(j);
+        if (j == i) {
+          symmetrised_value[k] = 0.0f;
+          diagonal += exact;
+        } else {
+          symmetrised_value[k] = static_cast<float>(exact);
+          diagonal += (exact - static_cast<double>(symmetrised_value[k])) * s[j] / s[i];
+        }
       }
+      symmetrised_diagonal[i] = diagonal;
+    }
     symmetrised_version = system.values_version();
   }
 
