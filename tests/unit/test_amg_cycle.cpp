@@ -133,6 +133,35 @@ TEST(AmgCycle, ScalesTheInputAndTheOutputElementwise) {
   EXPECT_LT((z - expected).norm(), 1e-14 * expected.norm());
 }
 
+TEST(AmgCycle, ALargeCoarsestLevelIsSweptSymmetrically) {
+  // Coarsening stalls on a strongly diagonally dominant matrix (small gamma): the
+  // coarsest level is then too large for a dense factor and symmetric sweeps stand in
+  // for its solve. Here a single level of 5000 rows, A = tridiag(-1, 3, -1): the cycle
+  // must stay symmetric positive definite and contract (Jacobi-like rate 2/3 per
+  // sweep, eight sweeps: measured 0.004 in one block, 0.026 in two).
+  const int n = 5000;
+  std::vector<Eigen::Triplet<double>> t;
+  for (int i = 0; i < n; ++i) {
+    t.emplace_back(i, i, 3.0);
+    if (i > 0) t.emplace_back(i, i - 1, -1.0);
+    if (i + 1 < n) t.emplace_back(i, i + 1, -1.0);
+  }
+  RowMatrix a(n, n);
+  a.setFromTriplets(t.begin(), t.end());
+  for (int threads : {1, 2}) {
+    AmgCycle cycle({to_csr(a)}, {}, threads, 1);
+    std::mt19937 gen(8);
+    std::normal_distribution<double> g;
+    Eigen::VectorXd r1(n), r2(n);
+    for (auto& v : r1) v = g(gen);
+    for (auto& v : r2) v = g(gen);
+    const Eigen::VectorXd z1 = apply(cycle, r1), z2 = apply(cycle, r2);
+    EXPECT_NEAR(z1.dot(r2), r1.dot(z2), 1e-12 * z1.norm() * r2.norm()) << threads << " blocks";
+    EXPECT_GT(z1.dot(r1), 0.0);
+    EXPECT_LT(contraction(cycle, a, 4, 3), 0.05) << threads << " blocks";
+  }
+}
+
 TEST(AmgCycle, RefusesAnInconsistentHierarchy) {
   const TwoGrid grid(10);
   // A zero diagonal cannot be smoothed.

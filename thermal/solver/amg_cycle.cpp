@@ -10,9 +10,14 @@ namespace thermosph {
 
 namespace {
 
-// The coarsest operator is solved densely: BoomerAMG coarsens to a handful of rows;
-// this bound only stops a pathological hierarchy from allocating gigabytes.
+// The coarsest operator is solved densely when it is small (BoomerAMG coarsens to a
+// handful of rows). When coarsening stalls (a strongly diagonally dominant B: small
+// gamma, or few strong couplings) the coarsest level can be large; it is then the
+// kind of matrix Gauss-Seidel solves fast, and kCoarseSweeps symmetric pairs of
+// sweeps from zero stand in for the solve: a fixed polynomial in the symmetric
+// (SSOR-type) smoother, so the cycle stays symmetric positive definite.
 constexpr int kLargestDenseCoarse = 4000;
+constexpr int kCoarseSweeps = 4;
 
 void check_shape(const CsrMatrix& m, const std::string& what) {
   if (static_cast<int>(m.start.size()) != m.rows + 1 || m.start.front() != 0 ||
@@ -99,6 +104,7 @@ struct Level {
 struct AmgCycle::Impl {
   std::vector<Level> levels;
   Eigen::LLT<Eigen::MatrixXd> coarse;
+  bool dense_coarse = true;
 
   // One Gauss-Seidel sweep over block k, forward or backward: for each row
   //   x_i += (b_i - sum_j a_ij x_j) / (D_l1)_ii,
@@ -202,16 +208,16 @@ AmgCycle::AmgCycle(std::vector<CsrMatrix> operators, std::vector<CsrMatrix> inte
     }
   }
   const CsrMatrix& ac = operators.back();
-  if (ac.rows > kLargestDenseCoarse)
-    throw std::invalid_argument("AMG cycle: coarsest level has " + std::to_string(ac.rows) +
-                                " rows, more than the dense solve takes (" + std::to_string(kLargestDenseCoarse) + ")");
-  Eigen::MatrixXd dense = Eigen::MatrixXd::Zero(ac.rows, ac.rows);
-  for (int i = 0; i < ac.rows; ++i)
-    for (int e = ac.start[i]; e < ac.start[i + 1]; ++e) dense(i, ac.column[e]) += ac.value[e];
-  impl_->coarse.compute(dense);
-  if (impl_->coarse.info() != Eigen::Success)
-    throw std::invalid_argument("AMG cycle: the coarsest operator (" + std::to_string(ac.rows) +
-                                " rows) is not symmetric positive definite");
+  impl_->dense_coarse = ac.rows <= kLargestDenseCoarse;
+  if (impl_->dense_coarse) {
+    Eigen::MatrixXd dense = Eigen::MatrixXd::Zero(ac.rows, ac.rows);
+    for (int i = 0; i < ac.rows; ++i)
+      for (int e = ac.start[i]; e < ac.start[i + 1]; ++e) dense(i, ac.column[e]) += ac.value[e];
+    impl_->coarse.compute(dense);
+    if (impl_->coarse.info() != Eigen::Success)
+      throw std::invalid_argument("AMG cycle: the coarsest operator (" + std::to_string(ac.rows) +
+                                  " rows) is not symmetric positive definite");
+  }
 
   impl_->levels.resize(levels);
   for (int l = 0; l < levels; ++l) {
@@ -311,8 +317,16 @@ void AmgCycle::apply(const double* r, double* z, const double* in_scale, const d
     Impl::restrict_residual(lvs[l], lvs[l + 1]);
   }
   Level& coarsest = lvs[last];
-  Eigen::Map<Eigen::VectorXd> xc(coarsest.x.data(), coarsest.af.rows);
-  xc = impl_->coarse.solve(Eigen::Map<const Eigen::VectorXd>(coarsest.b.data(), coarsest.af.rows));
+  if (impl_->dense_coarse) {
+    Eigen::Map<Eigen::VectorXd> xc(coarsest.x.data(), coarsest.af.rows);
+    xc = impl_->coarse.solve(Eigen::Map<const Eigen::VectorXd>(coarsest.b.data(), coarsest.af.rows));
+  } else {
+    std::fill(coarsest.x.begin(), coarsest.x.end(), 0.0);
+    for (int sweep = 0; sweep < kCoarseSweeps; ++sweep) {
+      Impl::smooth(coarsest, true);
+      Impl::smooth(coarsest, false);
+    }
+  }
   for (int l = last - 1; l >= 0; --l) {
     Impl::prolong(lvs[l], lvs[l + 1]);
     Impl::smooth(lvs[l], false);

@@ -9,7 +9,9 @@
 // Trottenberg et al. 2001, sec. 2.4):
 //   pre-smooth  x_l <- x_l + M_l^{-1} (b_l - A_l x_l)        (forward sweep)
 //   restrict    b_{l+1} = P_l^T (b_l - A_l x_l)
-//   recurse, and on the coarsest level solve A_{L-1} x = b exactly (dense Cholesky)
+//   recurse, and on the coarsest level solve A_{L-1} x = b exactly (dense Cholesky),
+//   or, when coarsening stalled and left it large (> 4000 rows), by four symmetric
+//   pairs of smoother sweeps from zero
 //   prolong     x_l <- x_l + P_l x_{l+1}
 //   post-smooth x_l <- x_l + M_l^{-T} (b_l - A_l x_l)         (backward sweep)
 // The smoother is hybrid l1 Gauss-Seidel (Baker, Falgout, Kolev & Yang, SIAM J. Sci.
@@ -39,7 +41,7 @@ class AmgCycle {
   /// operators[l] is A_l, interpolations[l] is P_l (operators.size() - 1 of them).
   /// `threads` is the largest number of smoother blocks (levels with fewer than
   /// `threaded_rows` rows use one). Throws on inconsistent shapes, a non-positive
-  /// diagonal or a coarsest operator that is not positive definite.
+  /// diagonal or a small coarsest operator that is not positive definite.
   AmgCycle(std::vector<CsrMatrix> operators, std::vector<CsrMatrix> interpolations, int threads,
            int threaded_rows = 20000);
   ~AmgCycle();
