@@ -251,7 +251,7 @@ TEST(AmgPreconditioner, BoomerAmgHierarchyOnOurThreadsIsSymmetricAndContracts) {
     e += apply(amg, -(lattice.a * e), lattice.weights.data(), nullptr);
     worst = std::max(worst, e.norm() / before);
   }
-  EXPECT_LT(worst, 0.3);  // measured 0.18 on 1 and 2 threads with W = I
+  EXPECT_LT(worst, 0.3);  // measured 0.181 on 1 and 2 threads (random W)
   EXPECT_EQ(amg.stats().setups, 1);
   EXPECT_EQ(amg.stats().applications, 8);
 }
