@@ -154,30 +154,15 @@ void ConductionOperator<D>::assemble(const NeighbourList& list, const PairKernel
 template <int D>
 void ConductionOperator<D>::apply(const double* temperature, double* rate) const {
   const int n = static_cast<int>(matrix_.rows());
-  constexpr int kThreadedRows = 20'000;
-  if (n >= kThreadedRows && values_version_ != 0 && values_version_ == last_apply_version_ &&
+  if (n >= kThreadedHeatRows && values_version_ != 0 && values_version_ == last_apply_version_ &&
       matrix_.nonZeros() <= std::numeric_limits<int>::max()) {
-    if (csr_version_ != values_version_) {  // transpose by counting sort
-      const std::int64_t* start = matrix_.outerIndexPtr();
-      const std::int64_t* rows = matrix_.innerIndexPtr();
-      const double* values = matrix_.valuePtr();
-      csr_start_.assign(n + 1, 0);
-      for (std::int64_t e = 0; e < matrix_.nonZeros(); ++e) ++csr_start_[rows[e] + 1];
-      for (int i = 0; i < n; ++i) csr_start_[i + 1] += csr_start_[i];
-      csr_column_.resize(matrix_.nonZeros());
-      csr_value_.resize(matrix_.nonZeros());
-      std::vector<int> next(csr_start_.begin(), csr_start_.end() - 1);
-      for (int j = 0; j < n; ++j)
-        for (std::int64_t e = start[j]; e < start[j + 1]; ++e) {
-          const int slot = next[rows[e]]++;
-          csr_column_[slot] = j;
-          csr_value_[slot] = values[e];
-        }
+    if (csr_version_ != values_version_) {
+      csr_ = matrix_;  // Eigen's storage-order conversion: the CSR copy
       csr_version_ = values_version_;
     }
-    const int* start = csr_start_.data();
-    const int* column = csr_column_.data();
-    const double* value = csr_value_.data();
+    const int* start = csr_.outerIndexPtr();
+    const int* column = csr_.innerIndexPtr();
+    const double* value = csr_.valuePtr();
     const double* b = b_.data();
 #pragma omp parallel for schedule(static)
     for (int i = 0; i < n; ++i) {

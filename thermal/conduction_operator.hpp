@@ -61,6 +61,11 @@ struct ThermalBoundary {
 };
 
 using SparseMatrixCsc = Eigen::SparseMatrix<double, Eigen::ColMajor, std::int64_t>;
+using SparseMatrixCsr32 = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
+
+/// From this many unknowns the heat path's row loops (L T + b, J v, the AMG cycle,
+/// CVODE's vectors) run on OpenMP threads: below it a fork/join costs more than the loop.
+constexpr int kThreadedHeatRows = 20'000;
 
 template <int D>
 class ConductionOperator {
@@ -135,8 +140,7 @@ class ConductionOperator {
   bool pattern_changed_ = false;
   // CSR copy of L for the threaded product (apply), for values version csr_version_.
   mutable std::uint64_t csr_version_ = 0, last_apply_version_ = 0;
-  mutable std::vector<int> csr_start_, csr_column_;
-  mutable std::vector<double> csr_value_;
+  mutable SparseMatrixCsr32 csr_;
 };
 
 /// Particles of a regular block whose kernel neighbourhood is cut by a free

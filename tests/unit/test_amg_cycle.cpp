@@ -167,15 +167,15 @@ TEST(AmgCycle, RefusesAnInconsistentHierarchy) {
   // A zero diagonal cannot be smoothed.
   RowMatrix singular = grid.a;
   singular.coeffRef(4, 4) = 0.0;
-  EXPECT_THROW(AmgCycle({to_csr(singular), to_csr(grid.ac)}, {to_csr(grid.p)}, 1), std::invalid_argument);
+  EXPECT_THROW(AmgCycle({to_csr(singular), to_csr(grid.ac)}, {to_csr(grid.p)}, 1, 1), std::invalid_argument);
   // P must map the coarse level onto the fine one.
   RowMatrix short_p = grid.p.topRows(grid.p.rows() - 1);
-  EXPECT_THROW(AmgCycle({to_csr(grid.a), to_csr(grid.ac)}, {to_csr(short_p)}, 1), std::invalid_argument);
+  EXPECT_THROW(AmgCycle({to_csr(grid.a), to_csr(grid.ac)}, {to_csr(short_p)}, 1, 1), std::invalid_argument);
   // One interpolation per pair of levels.
-  EXPECT_THROW(AmgCycle({to_csr(grid.a), to_csr(grid.ac)}, {}, 1), std::invalid_argument);
+  EXPECT_THROW(AmgCycle({to_csr(grid.a), to_csr(grid.ac)}, {}, 1, 1), std::invalid_argument);
   // An indefinite coarsest operator has no Cholesky factor.
   RowMatrix indefinite = -grid.ac;
-  EXPECT_THROW(AmgCycle({to_csr(grid.a), to_csr(indefinite)}, {to_csr(grid.p)}, 1), std::invalid_argument);
+  EXPECT_THROW(AmgCycle({to_csr(grid.a), to_csr(indefinite)}, {to_csr(grid.p)}, 1, 1), std::invalid_argument);
 }
 
 namespace {

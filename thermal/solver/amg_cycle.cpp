@@ -289,16 +289,6 @@ CsrMatrix AmgCycle::release_finest() {
   return finest;
 }
 
-int AmgCycle::levels() const { return static_cast<int>(impl_->levels.size()); }
-int AmgCycle::rows(int level) const { return impl_->levels.at(level).af.rows; }
-
-double AmgCycle::operator_complexity() const {
-  if (impl_->levels.empty()) throw std::logic_error("AMG cycle: finest operator already released");
-  double total = 0.0;
-  for (const Level& lv : impl_->levels) total += static_cast<double>(lv.af.value.size());
-  return total / static_cast<double>(impl_->levels.front().af.value.size());
-}
-
 void AmgCycle::apply(const double* r, double* z, const double* in_scale, const double* out_scale) {
   std::vector<Level>& lvs = impl_->levels;
   if (lvs.empty()) throw std::logic_error("AMG cycle: applied after its finest operator was released");

@@ -42,8 +42,7 @@ class AmgCycle {
   /// `threads` is the largest number of smoother blocks (levels with fewer than
   /// `threaded_rows` rows use one). Throws on inconsistent shapes, a non-positive
   /// diagonal or a small coarsest operator that is not positive definite.
-  AmgCycle(std::vector<CsrMatrix> operators, std::vector<CsrMatrix> interpolations, int threads,
-           int threaded_rows = 20000);
+  AmgCycle(std::vector<CsrMatrix> operators, std::vector<CsrMatrix> interpolations, int threads, int threaded_rows);
   ~AmgCycle();
   AmgCycle(const AmgCycle&) = delete;
   AmgCycle& operator=(const AmgCycle&) = delete;
@@ -53,10 +52,6 @@ class AmgCycle {
   /// Hand the finest operator's storage back (for the next build, which refills it);
   /// the cycle is unusable afterwards.
   CsrMatrix release_finest();
-  int levels() const;
-  int rows(int level) const;
-  /// Sum of the operators' non-zeros over the finest one's.
-  double operator_complexity() const;
 
  private:
   struct Impl;

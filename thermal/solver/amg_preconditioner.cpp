@@ -188,7 +188,7 @@ void AmgPreconditioner::setup(const SparseMatrixCsc& jacobian, const std::vector
   b.column.resize(jacobian.nonZeros());
   b.value.resize(jacobian.nonZeros());
   std::atomic<long> missing_diagonal{-1};
-#pragma omp parallel for schedule(static) if (n >= 20000)
+#pragma omp parallel for schedule(static) if (n >= kThreadedHeatRows)
   for (HYPRE_BigInt j = 0; j < n; ++j) {
     int slot = b.start[j] + 1;
     bool diagonal = false;
@@ -245,7 +245,8 @@ void AmgPreconditioner::setup(const SparseMatrixCsc& jacobian, const std::vector
   amg.reset();
   matrix.reset();
   operators.insert(operators.begin(), std::move(m.fine));
-  m.cycle = std::make_unique<AmgCycle>(std::move(operators), std::move(interpolations), omp_get_max_threads());
+  m.cycle = std::make_unique<AmgCycle>(std::move(operators), std::move(interpolations), omp_get_max_threads(),
+                                       kThreadedHeatRows);
   gamma_ = gamma;
   ready_ = true;
   ++stats_.setups;

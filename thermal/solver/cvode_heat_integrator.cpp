@@ -29,7 +29,7 @@ namespace {
 static_assert(sizeof(sunindextype) == sizeof(std::int64_t), "SUNDIALS must use 64-bit indices like SparseMatrixCsc");
 
 // Unknowns from which CVODE's vectors and the Krylov products run on OpenMP threads.
-constexpr sunindextype kThreadedVectorSize = 20'000;
+constexpr sunindextype kThreadedVectorSize = kThreadedHeatRows;
 
 // One checker for every SUNDIALS call: throws with the call's name and the flag name.
 void check(int flag, const char* call) {
