@@ -26,6 +26,7 @@
 #include "io/scene.hpp"
 #include "io/scene_builder.hpp"
 #include "io/vtk_output.hpp"
+#include "mechanics/body_shape.hpp"
 #include "mechanics/plan.hpp"
 #include "sph/errors.hpp"
 #include "thermosph_version.hpp"
@@ -35,40 +36,6 @@ namespace thermosph {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-/// Impact-face measures of one body: length along the impact axis and width of
-/// the face, both as the extent of particle centres plus one initial spacing.
-struct BodyShape {
-  double length = 0.0, face_width = 0.0, max_plastic_strain = 0.0;
-};
-
-BodyShape measure_body(const MechanicsState<2>& s, int b) {
-  const auto& x = s.particles.get<Field::Position>();
-  const auto& body = s.particles.get<Field::BodyId>();
-  const auto& eps = s.particles.get<Field::EffectivePlasticStrain>();
-  const Body<2>& info = s.bodies[b];
-  const int axis = std::abs(info.initial_velocity[1]) > std::abs(info.initial_velocity[0]) ? 1 : 0;
-  const int other = 1 - axis;
-  const bool forward = info.initial_velocity[axis] >= 0.0;
-  double lo = 1e300, hi = -1e300;
-  BodyShape shape;
-  for (int j = 0; j < s.particles.real_count(); ++j)
-    if (body[j] == b) {
-      lo = std::min(lo, x[j][axis]);
-      hi = std::max(hi, x[j][axis]);
-      shape.max_plastic_strain = std::max(shape.max_plastic_strain, eps[j]);
-    }
-  shape.length = hi - lo + info.spacing[axis];
-  const double face = forward ? hi : lo;
-  double wlo = 1e300, whi = -1e300;
-  for (int j = 0; j < s.particles.real_count(); ++j)
-    if (body[j] == b && std::abs(x[j][axis] - face) < info.spacing[axis]) {
-      wlo = std::min(wlo, x[j][other]);
-      whi = std::max(whi, x[j][other]);
-    }
-  shape.face_width = whi - wlo + info.spacing[other];
-  return shape;
-}
 
 class Progress {
  public:
@@ -218,7 +185,8 @@ int run_scene(const RunOptions& opt) {
     }
     if (coupled) history << ",max_temperature";
     history << '\n';
-    energy << "time,step,kinetic,internal,plastic_dissipation,viscous_dissipation,wall_work,total,relative_drift";
+    energy << "time,step,kinetic,internal,plastic_dissipation,viscous_dissipation,wall_work,total,relative_drift,"
+              "viscous_fraction";
     if (coupled) energy << ",thermal,cold_work,surface_heat,surface_power";
     energy << '\n';
   }
@@ -262,6 +230,29 @@ int run_scene(const RunOptions& opt) {
     }
   };
   double max_drift = 0.0;
+  // Wall contact, read from the wall force F = dP/dt, P the bodies' total momentum along
+  // the first rigid wall's normal (what a load cell in the anvil measures): contact starts
+  // at the first step with a force and ends at the last step whose |F| exceeds 1% of the
+  // peak (-1: never; an end at the run's last step means still in contact).
+  const Wall<2>* anvil = nullptr;
+  for (const auto& w : state.walls)
+    if (!w.symmetry && !anvil) anvil = &w;
+  double contact_start = -1.0, contact_end = -1.0, peak_wall_force = 0.0, momentum_prev = 0.0, time_prev = -1.0;
+  auto track_wall_contact = [&] {
+    if (!anvil) return;
+    const auto& v = state.particles.get<Field::Velocity>();
+    const auto& m = state.particles.get<Field::Mass>();
+    double momentum = 0.0;
+    for (int j = 0; j < state.particles.real_count(); ++j) momentum += m[j] * v[j].dot(anvil->normal);
+    if (time_prev >= 0.0 && state.time > time_prev) {
+      const double force = std::abs(momentum - momentum_prev) / (state.time - time_prev);
+      peak_wall_force = std::max(peak_wall_force, force);
+      if (force > 0.0 && contact_start < 0.0) contact_start = time_prev;
+      if (force > 0.01 * peak_wall_force) contact_end = state.time;
+    }
+    momentum_prev = momentum;
+    time_prev = state.time;
+  };
   double last_record_time = -1.0;
   auto record = [&] {
     if (state.time == last_record_time) return;  // one row per time
@@ -287,13 +278,31 @@ int run_scene(const RunOptions& opt) {
     max_drift = std::max(max_drift, std::abs(r.drift));
     energy << csv_number(state.time) << ',' << state.step << ',' << csv_number(r.kinetic) << ','
            << csv_number(r.internal) << ',' << csv_number(r.plastic) << ',' << csv_number(r.viscous) << ','
-           << csv_number(r.wall_work) << ',' << csv_number(r.total) << ',' << csv_number(r.drift);
+           << csv_number(r.wall_work) << ',' << csv_number(r.total) << ',' << csv_number(r.drift) << ','
+           << csv_number(state.energy.initial_total != 0.0 ? r.viscous / state.energy.initial_total : 0.0);
     if (coupled) {
       const HeatLedger l = coupling->ledger();
       energy << ',' << csv_number(l.thermal) << ',' << csv_number(l.cold_work) << ',' << csv_number(l.surface_heat)
              << ',' << csv_number(coupling->boundary_power());
     }
     energy << '\n';
+    // An energy balance that drifts past the limit is an instability the per-particle
+    // health check cannot see (every value finite, no density collapse): stop, naming
+    // the fastest particle, with this row written so energy.csv shows the drift.
+    if (std::abs(r.drift) > state.options.max_energy_drift) {
+      const auto& v = state.particles.get<Field::Velocity>();
+      const auto& id = state.particles.get<Field::ParticleId>();
+      int fastest = 0;
+      for (int j = 1; j < state.particles.real_count(); ++j)
+        if (v[j].squaredNorm() > v[fastest].squaredNorm()) fastest = j;
+      std::ostringstream msg;
+      msg << "unstable at step " << state.step << ", t = " << state.time << " s: the energy balance drifted by "
+          << 100.0 * r.drift
+          << "% of the initial energy (limit mechanics.max_energy_drift = " << state.options.max_energy_drift
+          << "); fastest particle id " << id[fastest] << " at x = " << x[fastest].transpose()
+          << " m, |v| = " << v[fastest].norm() << " m/s";
+      throw InstabilityError(msg.str(), state.step, state.time, id[fastest]);
+    }
   };
   auto flush_tables = [&] {
     write_file_atomic(opt.out_dir + "/history.csv", history.str());
@@ -331,6 +340,7 @@ int run_scene(const RunOptions& opt) {
     nlohmann::json extra = {
         {"hottest", {hottest.temperature, hottest.time, hottest.id, hottest.position[0], hottest.position[1]}},
         {"max_drift", max_drift},
+        {"contact", {contact_start, contact_end, peak_wall_force, momentum_prev, time_prev}},
         {"melted_max", melted_max},
         {"melt_reported", melt_reported},
         {"phase_log", phase_log},
@@ -347,6 +357,7 @@ int run_scene(const RunOptions& opt) {
   try {
     if (!opt.restart) {
       initialise_mechanics(state);
+      track_wall_contact();
       if (coupling) coupling->start();
       kinetic0 = kinetic_energy(state);
       record();
@@ -357,6 +368,11 @@ int run_scene(const RunOptions& opt) {
       hottest = {h[0].get<double>(), h[1].get<double>(), h[2].get<int>(),
                  Vec<2>(h[3].get<double>(), h[4].get<double>())};
       max_drift = extra["max_drift"].get<double>();
+      contact_start = extra["contact"][0].get<double>();
+      contact_end = extra["contact"][1].get<double>();
+      peak_wall_force = extra["contact"][2].get<double>();
+      momentum_prev = extra["contact"][3].get<double>();
+      time_prev = extra["contact"][4].get<double>();
       melted_max = extra["melted_max"].get<int>();
       melt_reported = extra["melt_reported"].get<bool>();
       phase_log = extra["phase_log"];
@@ -404,6 +420,7 @@ int run_scene(const RunOptions& opt) {
             plan[i].run(state);
             step_seconds[i] += std::chrono::duration<double>(Clock::now() - t0).count();
           }
+          track_wall_contact();
           const bool record_now =
               scene.output.history_interval > 0.0 ? state.time >= next_record * (1.0 - 1e-12) : state.step % 10 == 0;
           if (record_now) {
@@ -551,9 +568,21 @@ int run_scene(const RunOptions& opt) {
     bodies.push_back({{"name", state.bodies[b].name},
                       {"final_length_m", shape.length},
                       {"impact_face_width_m", shape.face_width},
+                      {"outline_length_m", shape.outline_length},
+                      {"outline_face_width_m", shape.outline_face_width},
                       {"max_effective_plastic_strain", shape.max_plastic_strain}});
   }
   summary["bodies"] = bodies;
+  if (anvil) {
+    const bool ended = contact_end >= 0.0 && contact_end < state.time;
+    summary["wall_contact"] = {
+        {"wall", anvil->name},
+        {"start_s", contact_start >= 0.0 ? nlohmann::json(contact_start) : nlohmann::json()},
+        {"end_s", ended ? nlohmann::json(contact_end) : nlohmann::json()},
+        {"duration_s", ended && contact_start >= 0.0 ? nlohmann::json(contact_end - contact_start) : nlohmann::json()},
+        {"peak_force_N_per_m", peak_wall_force},
+        {"definition", "wall force dP/dt above 1% of its peak"}};
+  }
   nlohmann::json timing = nlohmann::json::array();
   for (std::size_t i = 0; i < plan.size(); ++i)
     timing.push_back({{"step", plan[i].name}, {"seconds", step_seconds[i]}});
@@ -561,16 +590,18 @@ int run_scene(const RunOptions& opt) {
   summary["max_effective_plastic_strain"] = max_eps;
   summary["max_abs_energy_drift"] = max_drift;
   const EnergyReport r = energy_report(state);
-  summary["energy_J_per_m"] = {{"kinetic", r.kinetic},
-                               {"internal", r.internal},
-                               {"plastic_dissipation", r.plastic},
-                               {"viscous_dissipation", r.viscous},
-                               {"wall_work", r.wall_work},
-                               {"heat_exchanged", r.heat_exchanged},
-                               {"frozen_kinetic", r.frozen_kinetic},
-                               {"total", r.total},
-                               {"initial_total", state.energy.initial_total},
-                               {"relative_drift", r.drift}};
+  summary["energy_J_per_m"] = {
+      {"kinetic", r.kinetic},
+      {"internal", r.internal},
+      {"plastic_dissipation", r.plastic},
+      {"viscous_dissipation", r.viscous},
+      {"viscous_fraction_of_initial", state.energy.initial_total != 0.0 ? r.viscous / state.energy.initial_total : 0.0},
+      {"wall_work", r.wall_work},
+      {"heat_exchanged", r.heat_exchanged},
+      {"frozen_kinetic", r.frozen_kinetic},
+      {"total", r.total},
+      {"initial_total", state.energy.initial_total},
+      {"relative_drift", r.drift}};
   if (coupled) {
     const HeatLedger l = coupling->ledger();
     const HeatSolverStats st = coupling->solver_stats();

@@ -490,11 +490,27 @@ Scene read_scene(const toml::table& doc, Source& src) {
   mo.cfl_acceleration = mech.in_range("cfl_acceleration", 0.25, 1e-3, 1.0, "dimensionless");
   mo.dt_floor = mech.positive("dt_floor", 1e-14, "s");
   mo.max_density_ratio = mech.in_range("max_density_ratio", 3.0, 1.001, 100.0, "dimensionless");
+  mo.max_energy_drift = mech.in_range("max_energy_drift", 0.05, 1e-9, 1e6, "fraction of the initial energy");
   {
     Reader av = mech.table("artificial_viscosity");
     mo.viscosity.alpha = av.in_range("alpha", 1.0, 0.0, 10.0, "dimensionless");
     mo.viscosity.beta = av.in_range("beta", 1.0, 0.0, 20.0, "dimensionless");
     mo.viscosity.eta = av.in_range("eta", 0.1, 1e-4, 1.0, "fraction of h");
+    mo.viscosity.switch_kind = av.choice<ViscositySwitch>(
+        "switch", ViscositySwitch::Constant,
+        {{"morris_monaghan", ViscositySwitch::MorrisMonaghan}, {"constant", ViscositySwitch::Constant}});
+    mo.viscosity.alpha_min = av.in_range("alpha_min", 0.0, 0.0, 10.0, "dimensionless, floor of the switch");
+    mo.viscosity.decay = av.in_range("decay", 0.2, 1e-3, 10.0, "decay rate in units of c/h");
+    mo.viscosity.balsara = av.boolean("balsara", false);
+    if (mo.viscosity.switched()) {
+      if (!(mo.viscosity.alpha > 0.0))
+        av.fail("alpha", Reader::num(mo.viscosity.alpha),
+                "expected alpha > 0 with switch = \"morris_monaghan\" (alpha is the switch's ceiling; "
+                "switch = \"constant\" for no viscosity)");
+      if (mo.viscosity.alpha_min > mo.viscosity.alpha)
+        av.fail("alpha_min", Reader::num(mo.viscosity.alpha_min),
+                "expected alpha_min <= alpha = " + Reader::num(mo.viscosity.alpha));
+    }
     av.finish();
     Reader as = mech.table("artificial_stress");
     mo.artificial_stress.epsilon = as.in_range("epsilon", 0.3, 0.0, 1.0, "dimensionless");

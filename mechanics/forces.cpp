@@ -2,6 +2,7 @@
 // artificial heat flux.
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "mechanics/artificial_stress.hpp"
@@ -51,6 +52,21 @@ void compute_forces(MechanicsState<D>& s) {
   const int n_as_int = n_as == std::floor(n_as) ? static_cast<int>(n_as) : 0;
   Array<Mat<D>>* R = use_as ? &p.template get<Field::ArtificialStress>() : nullptr;
 
+  // Viscosity coefficients per row: the pair takes the means a_jk = (a_j + a_k)/2,
+  // b_jk = (b_j + b_k)/2. Constant: a = alpha, b = beta (the means are exact).
+  // Switch: a_j = alpha_j, b_j = (beta/alpha) alpha_j; Balsara multiplies both by f_j.
+  // Ghost rows carry their parent's alpha and velocity gradient (refresh_ghosts copies the
+  // row; |div v| and |curl v| are unchanged by the mirror).
+  const ArtificialViscosity& av = s.options.viscosity;
+  const bool switched = av.switched(), balsara = av.balsara;
+  const std::vector<double>* alpha_j = switched ? &p.template get<Field::ViscosityAlpha>() : nullptr;
+  const auto& grad = p.template get<Field::VelocityGradient>();
+  const double beta_per_alpha = switched ? av.beta / av.alpha : 0.0;  // the parser keeps alpha > 0 here
+  std::vector<double>& visc_a = s.scratch_viscosity_a;
+  std::vector<double>& visc_b = s.scratch_viscosity_b;
+  visc_a.resize(all);
+  visc_b.resize(all);
+
   // Per-particle pre-pass (real and ghost rows): A = sigma/rho^2 in the D x D plane.
   std::vector<unsigned char>& tensile = s.scratch_flags;
   tensile.assign(all, 0);
@@ -62,10 +78,13 @@ void compute_forces(MechanicsState<D>& s) {
       (*R)[j] = artificial_stress_of<D>(sigma, rho[j], eps_as);
       tensile[j] = !(*R)[j].isZero(0.0);
     }
+    const double f = balsara ? balsara_factor<D>(grad[j], c[j], h[j]) : 1.0;
+    const double a = switched ? (*alpha_j)[j] : av.alpha;
+    visc_a[j] = f * a;
+    visc_b[j] = f * (switched ? beta_per_alpha * a : av.beta);
   }
 
-  const double alpha = s.options.viscosity.alpha, beta = s.options.viscosity.beta;
-  const double eta2 = s.options.viscosity.eta * s.options.viscosity.eta;
+  const double eta2 = av.eta * av.eta;
   const double w_unit = s.kernel_at_spacing_unit;
   const double dt = s.dt;
 
@@ -106,7 +125,8 @@ void compute_forces(MechanicsState<D>& s) {
         double pi = 0.0;
         if (vr < 0.0) {
           const double mu = hbar * vr / (r2 + eta2 * hbar * hbar);
-          pi = (-alpha * 0.5 * (c_j + c[k]) * mu + beta * mu * mu) / (0.5 * (rho_j + rho[k]));
+          const double a_jk = 0.5 * (visc_a[j] + visc_a[k]), b_jk = 0.5 * (visc_b[j] + visc_b[k]);
+          pi = (-a_jk * 0.5 * (c_j + c[k]) * mu + b_jk * mu * mu) / (0.5 * (rho_j + rho[k]));
         }
         // X = sigma_j/rho_j^2 + sigma_k/rho_k^2 (+ f^n (R_j + R_k)), applied to grad W.
         double tg[D];

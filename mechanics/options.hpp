@@ -15,12 +15,32 @@ enum class ContactMode {
   Unilateral  ///< inter-body pairs only push (compress), never pull: bodies can separate
 };
 
+/// How the viscosity coefficients are chosen per pair.
+enum class ViscositySwitch {
+  Constant,       ///< alpha and beta everywhere, at all times (the classic form)
+  MorrisMonaghan  ///< per-particle alpha_j(t) with a source in compression (Morris & Monaghan 1997)
+};
+
 /// Monaghan & Gingold (1983) artificial viscosity, for approaching pairs (v_jk . r_jk < 0):
-///   mu_jk = hbar v_jk.r_jk / (r_jk^2 + eta^2 hbar^2),  Pi_jk = (-alpha cbar mu_jk + beta mu_jk^2) / rhobar.
+///   mu_jk = hbar v_jk.r_jk / (r_jk^2 + eta^2 hbar^2),  Pi_jk = (-a_jk cbar mu_jk + b_jk mu_jk^2) / rhobar.
+/// Constant: a_jk = alpha, b_jk = beta. MorrisMonaghan: a_jk = (alpha_j + alpha_k)/2 (times the
+/// Balsara factors if enabled), b_jk = (beta / alpha) a_jk, with alpha_j from
+///   d alpha_j/dt = -(alpha_j - alpha_min) / tau_j + max(-div v_j, 0) (alpha - alpha_j),
+///   tau_j = h_j / (decay c_j)
+/// (Morris & Monaghan 1997, J. Comput. Phys. 136, 41, with the bounded source of Rosswog,
+/// Davies, Thielemann & Piran 2000): the viscosity rises in a compression front over a
+/// time of order h/|v_jk| and decays behind it within a few h/c; alpha is its ceiling.
 struct ArtificialViscosity {
-  double alpha = 1.0;  ///< linear (bulk) coefficient, -
-  double beta = 1.0;   ///< quadratic (von Neumann-Richtmyer) coefficient, -
+  double alpha = 1.0;  ///< linear (bulk) coefficient; the ceiling alpha_max with the switch, -
+  double beta = 1.0;   ///< quadratic (von Neumann-Richtmyer) coefficient (at alpha_j = alpha), -
   double eta = 0.1;    ///< singularity guard as a fraction of h, -
+  ViscositySwitch switch_kind = ViscositySwitch::Constant;
+  double alpha_min = 0.0;  ///< floor the switch decays to, -
+  double decay = 0.2;      ///< decay rate in units of c/h (Morris & Monaghan: 0.1-0.2), -
+  /// Balsara (1995) shear limiter: a_jk times (f_j + f_k)/2,
+  /// f = |div v| / (|div v| + |curl v| + 1e-4 c/h): the viscosity fades where shear dominates.
+  bool balsara = false;
+  bool switched() const { return switch_kind == ViscositySwitch::MorrisMonaghan; }
 };
 
 /// Monaghan (2000) / Gray, Monaghan & Swift (2001) artificial stress against the
@@ -55,6 +75,7 @@ struct MechanicsOptions {
   double cfl_acceleration = 0.25;  ///< dt <= cfl_acceleration * min sqrt(h/|a|)
   double dt_floor = 1e-14;         ///< a step below this is instability, s
   double max_density_ratio = 3.0;  ///< rho/rho0 outside [1/ratio, ratio] is a density collapse
+  double max_energy_drift = 0.05;  ///< |energy balance drift| / initial energy above this is an instability
 };
 
 enum class WallKind {

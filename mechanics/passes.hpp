@@ -51,6 +51,16 @@ void evaluate_kernels(MechanicsState<D>& s);
 template <int D>
 void velocity_gradient(MechanicsState<D>& s);
 
+/// Morris & Monaghan (1997) viscosity switch: advance each real particle's alpha_j
+/// over dt from the compression (-div v = -tr L) of this step's velocity gradient
+/// (equations in ArtificialViscosity). Ghost rows take their parent's alpha.
+template <int D>
+void update_viscosity_switch(MechanicsState<D>& s);
+
+/// Balsara (1995) shear limiter f = |div v| / (|div v| + |curl v| + 1e-4 c/h), in [0, 1).
+template <int D>
+double balsara_factor(const Mat<D>& velocity_gradient, double sound_speed, double smoothing_length);
+
 /// rho += dt drho/dt (continuity) or rho_j = m_j W_jj + sum_k m_k W_jk (summation).
 template <int D>
 void integrate_density(MechanicsState<D>& s);

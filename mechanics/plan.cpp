@@ -1,5 +1,6 @@
 #include "mechanics/plan.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace thermosph {
@@ -11,7 +12,7 @@ std::set<Field> mechanics_initial_fields() {
           Field::Position,         Field::ReferencePosition,      Field::Velocity,     Field::Mass,
           Field::Density,          Field::SmoothingLength,        Field::BodyId,       Field::ParticleId,
           Field::DeviatoricStress, Field::InternalEnergy,         Field::Acceleration, Field::SoundSpeed,
-          Field::Pressure};
+          Field::Pressure,         Field::ViscosityAlpha};
 }
 
 template <int D>
@@ -42,6 +43,7 @@ void allocate_mechanics_fields(MechanicsState<D>& s) {
   if (s.options.artificial_stress.epsilon > 0.0) s.particles.allocate(Field::ArtificialStress);
   if (s.options.kernel_correction) s.particles.allocate(Field::KernelCorrection);
   if (s.options.xsph_epsilon > 0.0) s.particles.allocate(Field::XsphVelocity);
+  if (s.options.viscosity.switched()) s.particles.allocate(Field::ViscosityAlpha);
 }
 
 template <int D>
@@ -77,6 +79,11 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
                   grad_reads,
                   {F::VelocityGradient, F::DensityRate},
                   velocity_gradient<D>});
+  if (o.viscosity.switched())
+    plan.push_back({"viscosity switch (Morris-Monaghan 1997)",
+                    {F::VelocityGradient, F::SoundSpeed, F::SmoothingLength, F::ViscosityAlpha},
+                    {F::ViscosityAlpha},
+                    update_viscosity_switch<D>});
   if (o.density == DensityMode::Continuity)
     plan.push_back({"density (continuity)", {F::Density, F::DensityRate}, {F::Density}, integrate_density<D>});
   else
@@ -100,12 +107,13 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
   std::vector<F> force_writes{F::Acceleration, F::StressOverRho2, F::ViscousHeatingRate,
                               F::ViscousWork,  F::InternalEnergy, F::WallPower};
   if (o.artificial_stress.epsilon > 0.0) force_writes.push_back(F::ArtificialStress);
+  std::vector<F> force_reads{F::Position,   F::Velocity, F::Mass,   F::Density,          F::SmoothingLength,
+                             F::SoundSpeed, F::Pressure, F::BodyId, F::DeviatoricStress, F::VelocityGradient};
+  if (o.viscosity.switched()) force_reads.push_back(F::ViscosityAlpha);
   plan.push_back({std::string("momentum (eq 14) + artificial viscosity") +
+                      (o.viscosity.switched() ? " (switched)" : "") + (o.viscosity.balsara ? " (Balsara)" : "") +
                       (o.artificial_stress.epsilon > 0.0 ? " + artificial stress" : ""),
-                  {F::Position, F::Velocity, F::Mass, F::Density, F::SmoothingLength, F::SoundSpeed, F::Pressure,
-                   F::DeviatoricStress, F::BodyId},
-                  force_writes,
-                  compute_forces<D>});
+                  force_reads, force_writes, compute_forces<D>});
   if (o.artificial_heat.g1 > 0.0 || o.artificial_heat.g2 > 0.0)
     plan.push_back({"artificial heat flux",
                     {F::InternalEnergy, F::VelocityGradient, F::SoundSpeed},
@@ -159,6 +167,10 @@ void initialise_mechanics(MechanicsState<D>& s) {
       pr[j] = eos_pressure(mat, rho[j], e[j], temperature ? (*temperature)[j] : mat.reference_temperature);
       c[j] = mat.longitudinal_speed(rho[j]);
     }
+  }
+  if (s.options.viscosity.switched()) {  // a body at rest in smooth flow: the switch's floor
+    auto& alpha = p.template get<Field::ViscosityAlpha>();
+    std::fill(alpha.begin(), alpha.begin() + n, s.options.viscosity.alpha_min);
   }
   s.force_rebuild = true;
   s.dt = 0.0;

@@ -39,6 +39,7 @@ enum class Field : int {
   ConvectionArea,          ///< surface carried by the particle for convection, m^(D-1) (per depth in 2D)
   BodyId,                  ///< index of the body (and its material)
   ParticleId,              ///< stable id through reorderings
+  ViscosityAlpha,  ///< per-particle viscosity coefficient alpha_j of the switch, - (last: checkpoints index fields)
   Count
 };
 
@@ -81,6 +82,7 @@ inline constexpr std::array<FieldInfo, static_cast<int>(Field::Count)> field_tab
     {"convection_area", FieldKind::Scalar, "m"},
     {"body_id", FieldKind::Integer, "-"},
     {"particle_id", FieldKind::Integer, "-"},
+    {"viscosity_alpha", FieldKind::Scalar, "-"},
 }};
 
 inline constexpr const FieldInfo& field_info(Field f) { return field_table[static_cast<int>(f)]; }

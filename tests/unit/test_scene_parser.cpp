@@ -105,6 +105,27 @@ TEST(SceneParser, UnknownKernelListsTheChoices) {
   expect_error(good + "\n[sph]\nkernel = \"cubic\"\n", 22, "sph.kernel", "wendland_c2");
 }
 
+TEST(SceneParser, ViscositySwitchKeysAreReadAndChecked) {
+  const Scene c = parse_scene(good, "case.toml");
+  EXPECT_EQ(c.mechanics.viscosity.switch_kind, ViscositySwitch::Constant);  // default: the classic form
+  const Scene m = parse_scene(good +
+                                  "\n[mechanics.artificial_viscosity]\nswitch = \"morris_monaghan\"\n"
+                                  "alpha_min = 0.1\ndecay = 0.1\nbalsara = true\n",
+                              "case.toml");
+  EXPECT_EQ(m.mechanics.viscosity.switch_kind, ViscositySwitch::MorrisMonaghan);
+  EXPECT_DOUBLE_EQ(m.mechanics.viscosity.alpha_min, 0.1);
+  EXPECT_DOUBLE_EQ(m.mechanics.viscosity.decay, 0.1);
+  EXPECT_TRUE(m.mechanics.viscosity.balsara);
+  const std::string table = good + "\n[mechanics.artificial_viscosity]\n";
+  expect_error(table + "switch = \"cullen\"\n", 22, "mechanics.artificial_viscosity.switch", "morris_monaghan");
+  expect_error(table + "switch = \"morris_monaghan\"\nalpha = 0.0\n", 23, "mechanics.artificial_viscosity.alpha",
+               "ceiling");
+  expect_error(table + "switch = \"morris_monaghan\"\nalpha = 0.5\nalpha_min = 0.6\n", 24,
+               "mechanics.artificial_viscosity.alpha_min", "alpha_min <= alpha");
+  expect_error(good, -1, "mechanics.max_energy_drift", "fraction of the initial energy",
+               {"mechanics.max_energy_drift=0"});
+}
+
 TEST(SceneParser, OverridesReplaceAndAreChecked) {
   const Scene s =
       parse_scene(good, "case.toml", {"scene.end_time=2e-6", "sph.kernel=wendland_c4", "body.0.cells=[40, 8]"});

@@ -1,0 +1,75 @@
+// Outline shape measures (mechanics/body_shape.hpp): exact on the undeformed lattice,
+// affine stretches read back, and one stray particle moves the extreme-particle
+// measure by its displacement but leaves the outline measure alone.
+#include <gtest/gtest.h>
+
+#include "mechanics/body_shape.hpp"
+#include "test_support.hpp"
+
+namespace thermosph {
+namespace {
+
+using testing::Simulation;
+
+// A 10 mm x 2 mm bar (spacing 0.2 mm at resolution 1) moving in -x: the impact face is x = 0.
+Simulation bar(double resolution) {
+  return Simulation(testing::elastic_bar_on_wall(-50.0, "[sph]\nresolution = " + std::to_string(resolution) + "\n",
+                                                 /*wall=*/false));
+}
+
+TEST(BodyShape, UndeformedLatticeIsMeasuredAtItsSize) {
+  for (double resolution : {0.5, 1.0, 2.0}) {
+    Simulation sim = bar(resolution);
+    const BodyShape s = measure_body(sim.state, 0);
+    EXPECT_NEAR(s.length, 0.010, 1e-12);
+    EXPECT_NEAR(s.face_width, 0.002, 1e-12);
+    // Length: phi = 1/2 half a spacing outside the end rows (measured: 1.6e-4 / 0.8e-4 /
+    // 0.4e-4 relative at 0.5 / 1 / 2 for bar_wall's 25 mm bar, first order in h).
+    EXPECT_NEAR(s.outline_length, 0.010, 1e-4 * 0.010 / resolution) << resolution;
+    // Face width (measured: 7e-4 relative at 0.5, where the bar is 5 particles wide and the
+    // two sides' kernels overlap on the face row; 6e-9 at 1 and 2).
+    EXPECT_NEAR(s.outline_face_width, 0.002, (resolution < 1.0 ? 1e-3 : 1e-6) * 0.002) << resolution;
+  }
+}
+
+TEST(BodyShape, AffineStretchIsReadBack) {
+  // x -> (1.1 x, 0.9 y) about the bar's centre, densities scaled to keep the mass: the
+  // outline follows the material, within a fraction of the (stretched) spacing.
+  Simulation sim = bar(1.0);
+  auto& x = sim.state.particles.get<Field::Position>();
+  auto& rho = sim.state.particles.get<Field::Density>();
+  const Vec<2> centre(0.005, 0.0);
+  for (int j = 0; j < sim.state.particles.real_count(); ++j) {
+    const Vec<2> d = x[j] - centre;
+    x[j] = centre + Vec<2>(1.1 * d[0], 0.9 * d[1]);
+    rho[j] /= 1.1 * 0.9;
+  }
+  const BodyShape s = measure_body(sim.state, 0);
+  const double dp = 0.0002;
+  EXPECT_NEAR(s.outline_length, 0.011, 0.05 * dp);
+  EXPECT_NEAR(s.outline_face_width, 0.0018, 0.05 * dp);
+}
+
+TEST(BodyShape, OneStrayParticleMovesOnlyTheExtremeMeasure) {
+  Simulation sim = bar(1.0);
+  const double dp = 0.0002;
+  const BodyShape before = measure_body(sim.state, 0);
+  // Fling the face-corner particle 3 spacings off the face and 3 off the side.
+  auto& x = sim.state.particles.get<Field::Position>();
+  int corner = 0;
+  for (int j = 0; j < sim.state.particles.real_count(); ++j)
+    if (x[j][0] - x[j][1] < x[corner][0] - x[corner][1]) corner = j;  // smallest x, largest y
+  x[corner] += Vec<2>(-3.0 * dp, 3.0 * dp);
+  const BodyShape after = measure_body(sim.state, 0);
+  // The extreme measure follows the stray particle: the length grows by its 3 spacings,
+  // and the "face" becomes that particle alone (width one spacing instead of ten).
+  EXPECT_GT(after.length - before.length, 2.9 * dp);
+  EXPECT_GT(before.face_width - after.face_width, 8.9 * dp);
+  // The outline loses at most the corner particle's own extent (its material is gone
+  // from the corner; measured 0.7 dp on the face row, 0 on the axis), never follows it.
+  EXPECT_LT(std::abs(after.outline_length - before.outline_length), 0.05 * dp);
+  EXPECT_LT(std::abs(after.outline_face_width - before.outline_face_width), 1.0 * dp);
+}
+
+}  // namespace
+}  // namespace thermosph
