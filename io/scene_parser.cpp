@@ -486,7 +486,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
                                         {{"unilateral", ContactMode::Unilateral}, {"fused", ContactMode::Fused}});
   mo.kernel_correction = mech.boolean("kernel_correction", false);
   mo.xsph_epsilon = mech.in_range("xsph", 0.0, 0.0, 1.0, "XSPH epsilon, dimensionless");
-  mo.cfl = mech.in_range("cfl", 0.3, 1e-3, 1.0, "dimensionless");
+  mo.cfl = mech.in_range("cfl", 0.3, 1e-3, 2.0, "dimensionless; above about 1 the leapfrog is unstable");
   mo.cfl_acceleration = mech.in_range("cfl_acceleration", 0.25, 1e-3, 1.0, "dimensionless");
   mo.dt_floor = mech.positive("dt_floor", 1e-14, "s");
   mo.max_density_ratio = mech.in_range("max_density_ratio", 3.0, 1.001, 100.0, "dimensionless");

@@ -74,9 +74,31 @@ tangent_modulus = 0.0
 )";
 }
 
+/// The seed's bar_wall aluminium (Table 2): elastic-plastic, nearly perfectly plastic.
+inline std::string seed_aluminium_material() {
+  return R"(
+[[material]]
+name = "al"
+density = 2700.0
+youngs_modulus = 68.9e9
+poisson_ratio = 0.33
+yield_stress = 0.117e9
+tangent_modulus = 0.0068e9
+)";
+}
+
+/// The 10 x 2 mm bar (50 x 10 particles) of `material` ("al") moving at `speed` (m/s,
+/// negative towards the ghost wall at x = 0), with `extra` scene text appended.
+inline std::string bar_on_wall(double speed, const std::string& material, const std::string& extra = "",
+                               bool wall = true);
+
 /// The elastic 10 x 2 mm bar (50 x 10 particles) moving at `speed` (m/s, negative
 /// towards the ghost wall at x = 0), with `extra` scene text appended.
 inline std::string elastic_bar_on_wall(double speed, const std::string& extra = "", bool wall = true) {
+  return bar_on_wall(speed, elastic_material(), extra, wall);
+}
+
+inline std::string bar_on_wall(double speed, const std::string& material, const std::string& extra, bool wall) {
   std::string scene = R"([scene]
 end_time = 1e-5
 [[body]]
@@ -89,7 +111,7 @@ velocity = [)" + std::to_string(speed) +
                       R"(, 0.0]
 )";
   if (wall) scene += "[[wall]]\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n";
-  return scene + elastic_material() + extra;
+  return scene + material + extra;
 }
 
 }  // namespace thermosph::testing

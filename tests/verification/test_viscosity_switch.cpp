@@ -83,3 +83,20 @@ TEST(ViscositySwitch, ElasticImpactLosesUnderOnePercentToViscosityWhereTheConsta
   EXPECT_LT(switched.worst_drift, 1e-2);
   EXPECT_LT(constant.worst_drift, 1e-2);
 }
+
+TEST(ViscositySwitch, BalsaraFactorSeparatesCompressionFromShearAndRotation) {
+  const double c = 5000.0, h = 1e-4, rate = 1e4;  // 1e-4 c/h = 5e3 /s: the guard is half the rate
+  Mat<2> compression = -rate * Mat<2>::Identity();
+  Mat<2> shear = Mat<2>::Zero(), rotation = Mat<2>::Zero();
+  shear(0, 1) = rate;  // simple shear v_x = rate y: div 0, |curl| = rate
+  rotation(0, 1) = -rate;
+  rotation(1, 0) = rate;  // rigid rotation: div 0, |curl| = 2 rate
+  // f = |div| / (|div| + |curl| + 1e-4 c/h)
+  EXPECT_NEAR(balsara_factor<2>(compression, c, h), 2e4 / (2e4 + 5e3), 1e-14);
+  EXPECT_EQ(balsara_factor<2>(shear, c, h), 0.0);
+  EXPECT_EQ(balsara_factor<2>(rotation, c, h), 0.0);
+  Mat<3> shear3 = Mat<3>::Zero();
+  shear3(0, 1) = rate;
+  shear3(2, 2) = -rate;  // compression along z plus shear in x-y: |div| = rate, |curl| = rate
+  EXPECT_NEAR(balsara_factor<3>(shear3, c, h), 1e4 / (1e4 + 1e4 + 5e3), 1e-14);
+}

@@ -1,0 +1,194 @@
+#!/usr/bin/python3
+"""Mechanics work-precision (issue 8): the impact cases at 4 resolutions per scheme
+variant, each measured against its own Richardson extrapolation, and error against
+wall time.
+
+  /usr/bin/python3 bench/mechanics_convergence.py [--cases bar_wall,two_bars,bar_wall_elastic]
+        [--variants seed,switch01,...] [--resolutions 0.5,1,2,4] [--threads 2]
+
+Writes bench/results/NAME.{jsonl,md,png} (--name, default mechanics_convergence). One run per (case, variant,
+resolution): `thermosph run CASE --set sph.resolution=R <variant's --set>` with output
+off. Quantities: the outline length and impact-face width of the first body (summary
+`outline_*`, robust to stray particles), its peak effective plastic strain, the
+viscous loss as a fraction of the initial energy, and for the elastic case the wall
+contact time (against 2L/c = 9.344 us).
+
+Reference: Richardson extrapolation from the three finest levels (refinement ratio 2):
+p = log2((q2 - q1)/(q3 - q2)), q_inf = q3 + (q3 - q2)/(2^p - 1), reported only where the
+two differences have the same sign and 0.3 < p < 4 (else "not asymptotic"). Errors in
+the table and plot are against the mean of the variants' extrapolations (the one
+converged answer they should share); each variant's own extrapolation is listed too.
+Resolution 4 of bar_wall (76 800 particles) takes about 10 minutes on 2 threads.
+"""
+import argparse
+import json
+import math
+import os
+import subprocess
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+EXE = os.path.join(ROOT, "build", "app", "thermosph")
+OUT = os.path.join(ROOT, "bench", "results")
+
+VISCOSITY = "mechanics.artificial_viscosity."
+VARIANTS = {
+    # the shipped seed settings: constant alpha = beta = 1, artificial stress 0.3, cubic spline
+    "seed": [VISCOSITY + "switch=constant"],
+    "switch01": [VISCOSITY + "switch=morris_monaghan", VISCOSITY + "alpha_min=0.1"],
+    "switch03": [VISCOSITY + "switch=morris_monaghan", VISCOSITY + "alpha_min=0.3"],
+    "constant05": [VISCOSITY + "switch=constant", VISCOSITY + "alpha=0.5", VISCOSITY + "beta=0.5"],
+    "seed_corrected": [VISCOSITY + "switch=constant", "mechanics.kernel_correction=true"],
+    "seed_wc2": [VISCOSITY + "switch=constant", "sph.kernel=wendland_c2"],
+    # the elastic case's own settings (switch, no artificial stress), and with the constant form
+    "elastic_case": [],
+    "elastic_constant": [VISCOSITY + "switch=constant"],
+}
+QUANTITIES = ["outline_length_m", "outline_face_width_m", "max_effective_plastic_strain", "viscous_fraction",
+              "contact_s"]
+
+
+def run(case, variant, resolution, threads):
+    with tempfile.TemporaryDirectory() as d:
+        args = [EXE, "run", os.path.join(ROOT, "cases", case + ".toml"), "--out", d, "-q", "--threads",
+                str(threads), "--set", "sph.resolution=%g" % resolution, "--set", "output.vtk=false"]
+        for s in VARIANTS[variant]:
+            args += ["--set", s]
+        t0 = time.time()
+        r = subprocess.run(args, capture_output=True, text=True)
+        wall = time.time() - t0
+        s = json.load(open(os.path.join(d, "summary.json")))
+    b = s["bodies"][0]
+    row = {"case": case, "variant": variant, "resolution": resolution, "particles": s["particles"],
+           "steps": s["steps"], "wall_s": wall, "status": s["status"], "exit": r.returncode,
+           "particle_steps_per_s": s["particle_steps_per_second"],
+           "outline_length_m": b["outline_length_m"], "outline_face_width_m": b["outline_face_width_m"],
+           "final_length_m": b["final_length_m"], "impact_face_width_m": b["impact_face_width_m"],
+           "max_effective_plastic_strain": b["max_effective_plastic_strain"],
+           "viscous_fraction": s["energy_J_per_m"]["viscous_fraction_of_initial"],
+           "max_abs_energy_drift": s["max_abs_energy_drift"],
+           "contact_s": (s.get("wall_contact") or {}).get("duration_s")}
+    return row
+
+
+def richardson(values):
+    """values at resolutions r, 2r, 4r (finest last) -> (q_inf, p) or (None, p)."""
+    q1, q2, q3 = values
+    if None in values:
+        return None, None
+    d1, d2 = q2 - q1, q3 - q2
+    if d1 == 0 or d2 == 0 or (d1 > 0) != (d2 > 0):
+        return None, None
+    p = math.log2(d1 / d2)
+    if not 0.3 < p < 4.0:
+        return None, p
+    return q3 + d2 / (2.0 ** p - 1.0), p
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--cases", default="bar_wall,two_bars,bar_wall_elastic")
+    ap.add_argument("--variants", default="seed,switch01,switch03")
+    ap.add_argument("--resolutions", default="0.5,1,2,4")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--rows", help="re-report from existing jsonl files (comma-separated) instead of running")
+    ap.add_argument("--name", default="mechanics_convergence", help="output file stem in bench/results")
+    a = ap.parse_args()
+    os.makedirs(OUT, exist_ok=True)
+    resolutions = [float(x) for x in a.resolutions.split(",")]
+    rows = []
+    if a.rows:
+        rows = [json.loads(l) for f in a.rows.split(",") for l in open(f)]
+    else:
+        with open(os.path.join(OUT, a.name + ".jsonl"), "w") as log:
+            for case in a.cases.split(","):
+                variants = ["elastic_case", "elastic_constant"] if case == "bar_wall_elastic" else a.variants.split(",")
+                for variant in variants:
+                    for res in resolutions:
+                        row = run(case, variant, res, a.threads)
+                        print(json.dumps(row), flush=True)
+                        log.write(json.dumps(row) + "\n")
+                        log.flush()
+                        rows.append(row)
+    report(rows, a.name)
+
+
+def report(rows, name):
+    lines = ["# Mechanics work-precision", "",
+             "Generated by `bench/mechanics_convergence.py`. Error: relative to the mean of the variants'",
+             "Richardson extrapolations (three finest levels); p: observed order of each variant.", ""]
+    plot = {}
+    for case in dict.fromkeys(r["case"] for r in rows):
+        crow = [r for r in rows if r["case"] == case and r["exit"] == 0]
+        variants = list(dict.fromkeys(r["variant"] for r in crow))
+        qs = [q for q in QUANTITIES if any(r.get(q) for r in crow)]  # skip all-zero / absent ones
+        if case != "bar_wall_elastic":
+            qs = [q for q in qs if q != "contact_s"]
+        extrap = {}
+        for v in variants:
+            vr = sorted([r for r in crow if r["variant"] == v], key=lambda r: r["resolution"])
+            for q in qs:
+                extrap[(v, q)] = richardson([r[q] for r in vr[-3:]]) if len(vr) >= 3 else (None, None)
+        ref = {}
+        for q in qs:
+            vals = [extrap[(v, q)][0] for v in variants if extrap[(v, q)][0] is not None]
+            ref[q] = sum(vals) / len(vals) if vals else None
+        if case == "bar_wall_elastic":
+            ref["contact_s"] = 2 * 25e-3 / 5351.0  # 1D theory, 2L/c
+        lines += ["## " + case, "", "| quantity | " + " | ".join(
+            "%s: q_inf (p)" % v for v in variants) + " | reference |", "|---|" + "---|" * (len(variants) + 1)]
+        for q in qs:
+            cells = []
+            for v in variants:
+                qi, p = extrap[(v, q)]
+                cells.append("%.5g (%.2f)" % (qi, p) if qi is not None else
+                             ("not asymptotic (p %.2f)" % p if p is not None else "n/a"))
+            lines.append("| %s | %s | %s |" % (q, " | ".join(cells), "%.5g" % ref[q] if ref[q] is not None else "n/a"))
+        lines += ["", "| variant | particles | wall s | p-steps/s | " + " | ".join(("%s" if q == "viscous_fraction" else "%s err") % q for q in qs) +
+                  " | energy drift |", "|---|---|---|---|" + "---|" * (len(qs) + 1)]
+        for r in sorted(crow, key=lambda r: (variants.index(r["variant"]), r["resolution"])):
+            errs = []
+            for q in qs:
+                if q == "viscous_fraction":  # shown as the value itself: the target is 0
+                    errs.append("%.4f" % r[q])
+                elif ref.get(q) is None or r.get(q) is None:
+                    errs.append("")
+                else:
+                    errs.append("%.2f%%" % (100 * abs(r[q] - ref[q]) / abs(ref[q])))
+            lines.append("| %s | %d | %.1f | %.3g | %s | %.1e |" % (r["variant"], r["particles"], r["wall_s"],
+                                                                   r["particle_steps_per_s"], " | ".join(errs),
+                                                                   r["max_abs_energy_drift"]))
+            if ref.get("outline_face_width_m"):
+                plot.setdefault(case, {}).setdefault(r["variant"], []).append(
+                    (r["wall_s"], abs(r["outline_face_width_m"] - ref["outline_face_width_m"]) /
+                     abs(ref["outline_face_width_m"])))
+        failed = [r for r in rows if r["case"] == case and r["exit"] != 0]
+        for r in failed:
+            lines.append("")
+            lines.append("- %s at resolution %g: exit %d (%s)" % (r["variant"], r["resolution"], r["exit"], r["status"]))
+        lines.append("")
+    open(os.path.join(OUT, name + ".md"), "w").write("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return
+    fig, axes = plt.subplots(1, max(1, len(plot)), figsize=(5 * max(1, len(plot)), 4), squeeze=False)
+    for ax, (case, series) in zip(axes[0], plot.items()):
+        for v, pts in series.items():
+            pts.sort()
+            ax.loglog([p[0] for p in pts], [max(p[1], 1e-6) for p in pts], "o-", label=v)
+        ax.set_title(case + ": impact-face width")
+        ax.set_xlabel("wall time, s (2 threads)")
+        ax.set_ylabel("relative error vs extrapolation")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, name + ".png"), dpi=120)
+
+
+if __name__ == "__main__":
+    main()

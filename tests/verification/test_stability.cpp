@@ -1,0 +1,267 @@
+// Stability stress tests (issue 8): each run is bounded in time and must either survive
+// with bounded error or stop cleanly with InstabilityError (the program's exit 3) -- never
+// hang, never carry a non-finite value on.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "mechanics/passes.hpp"
+#include "sph/errors.hpp"
+#include "test_support.hpp"
+
+using namespace thermosph;
+using thermosph::testing::Simulation;
+
+namespace {
+
+constexpr double kSpacing = 2e-4;         // the test bar: 10 mm x 2 mm, 50 x 10 particles
+constexpr double kBarSpeed = 5351.0;      // sqrt(E / (rho (1 - nu^2))), plane strain, m/s
+constexpr double kMaxEnergyDrift = 0.05;  // the program's default mechanics.max_energy_drift
+
+struct Outcome {
+  bool stable = true;       ///< reached the end time with a closed energy balance
+  bool clean_stop = false;  ///< InstabilityError thrown (the program exits 3)
+  double worst_drift = 0.0;
+  double min_pair = 1e300;           ///< smallest distance between two real particles seen, m
+  double min_wall_distance = 1e300;  ///< smallest x of a real particle (wall at x = 0), m
+  double alpha_peak = 0.0;           ///< largest switch alpha seen (0 without the switch)
+  double time = 0.0;
+};
+
+double min_pair_distance(const MechanicsState<2>& s) {
+  const auto& x = s.particles.get<Field::Position>();
+  double best = 1e300;
+  for (int j = 0; j < s.particles.real_count(); ++j)
+    for (int e = s.neighbours.begin(j); e < s.neighbours.end(j); ++e) {
+      const int k = s.neighbours.neighbours[e];
+      if (k < s.particles.real_count()) best = std::min(best, (x[j] - x[k]).norm());
+    }
+  return best;
+}
+
+/// Step to `until`; the energy-drift limit of the runner is applied here too.
+Outcome run(Simulation& sim, double until, int sample_every = 10) {
+  Outcome o;
+  try {
+    while (sim.state.time < until) {
+      sim.step();
+      if (sim.state.step % sample_every) continue;
+      const EnergyReport e = energy_report(sim.state);
+      o.worst_drift = std::max(o.worst_drift, std::abs(e.drift));
+      if (!(o.worst_drift <= kMaxEnergyDrift)) {
+        o.stable = false;
+        o.clean_stop = true;  // the runner throws InstabilityError here
+        break;
+      }
+      o.min_pair = std::min(o.min_pair, min_pair_distance(sim.state));
+      const auto& x = sim.state.particles.get<Field::Position>();
+      for (int j = 0; j < sim.state.particles.real_count(); ++j)
+        o.min_wall_distance = std::min(o.min_wall_distance, x[j][0]);
+      if (sim.state.particles.has(Field::ViscosityAlpha)) {
+        const auto& a = sim.state.particles.get<Field::ViscosityAlpha>();
+        o.alpha_peak =
+            std::max(o.alpha_peak, *std::max_element(a.begin(), a.begin() + sim.state.particles.real_count()));
+      }
+    }
+  } catch (const InstabilityError&) {
+    o.stable = false;
+    o.clean_stop = true;
+  }
+  o.time = sim.state.time;
+  return o;
+}
+
+bool all_finite(const MechanicsState<2>& s) {
+  const auto& x = s.particles.get<Field::Position>();
+  const auto& v = s.particles.get<Field::Velocity>();
+  const auto& S = s.particles.get<Field::DeviatoricStress>();
+  for (int j = 0; j < s.particles.real_count(); ++j)
+    if (!x[j].allFinite() || !v[j].allFinite() || !S[j].allFinite()) return false;
+  return true;
+}
+
+}  // namespace
+
+TEST(Stability, CflSweepFindsTheLimitAndTheDefaultSitsBelowIt) {
+  // The elastic bar through its wall contact (2L/c = 3.7 us) at CFL 0.1 ... 1.5.
+  double largest_stable = 0.0;
+  for (double cfl : {0.1, 0.3, 0.6, 0.9, 1.2, 1.5}) {
+    Simulation sim(thermosph::testing::elastic_bar_on_wall(-50.0, "[mechanics]\ncfl = " + std::to_string(cfl) + "\n"));
+    const Outcome o = run(sim, 4.5e-6);
+    EXPECT_TRUE(o.stable || o.clean_stop) << cfl;
+    if (o.stable) {
+      EXPECT_TRUE(all_finite(sim.state)) << cfl;
+      EXPECT_LT(o.worst_drift, 0.01) << cfl;  // stable means accurate too: the balance closes
+      largest_stable = std::max(largest_stable, cfl);
+    }
+    std::printf("cfl %.2f: %s at t = %.3g s, worst drift %.3g\n", cfl, o.stable ? "stable" : "stopped", o.time,
+                o.worst_drift);
+  }
+  EXPECT_GE(largest_stable, 0.6);  // the default 0.3 has at least a factor 2 of margin
+  EXPECT_GT(largest_stable, MechanicsOptions{}.cfl);
+}
+
+TEST(Stability, ImpactSpeedSweepKeepsTheWallAndCapturesTheShock) {
+  // The seed's elastic-plastic aluminium (bar_wall) on the ghost wall at 50 ... 1000 m/s,
+  // with the switch: no particle crosses the wall plane, nothing non-finite, and the
+  // switch's alpha grows with the shock strength.
+  std::vector<double> peaks;
+  for (double speed : {50.0, 200.0, 500.0, 1000.0}) {
+    const std::string scene = thermosph::testing::bar_on_wall(
+        -speed, thermosph::testing::seed_aluminium_material(),
+        "[mechanics.artificial_viscosity]\nswitch = \"morris_monaghan\"\nalpha_min = 0.1\n");
+    Simulation sim(scene);
+    const Outcome o = run(sim, 3e-6, 5);
+    EXPECT_TRUE(o.stable) << speed << " m/s stopped at t = " << o.time;
+    EXPECT_TRUE(all_finite(sim.state)) << speed;
+    EXPECT_GT(o.min_wall_distance, 0.0) << speed << " m/s: a particle crossed the wall";
+    peaks.push_back(o.alpha_peak);
+    std::printf("%.0f m/s: alpha peak %.3f, closest to the wall %.3g dp, min pair %.3g dp, drift %.3g\n", speed,
+                o.alpha_peak, o.min_wall_distance / kSpacing, o.min_pair / kSpacing, o.worst_drift);
+  }
+  // Measured alpha peaks 0.109 / 0.135 / 0.184 / 0.259 (floor 0.1): the steady state of the
+  // switch, alpha = S / (S + decay c/h) with S ~ dv / 2h across the smeared front, grows
+  // with the jump; the closest approach to the wall 0.44 / 0.32 / 0.16 / 0.12 dp.
+  for (std::size_t i = 1; i < peaks.size(); ++i) EXPECT_GT(peaks[i], peaks[i - 1]);
+  EXPECT_GT(peaks.back() - 0.1, 10.0 * (peaks.front() - 0.1));  // the source above the floor, 1000 vs 50 m/s
+}
+
+TEST(Stability, JitteredLatticeSurvivesTheImpact) {
+  // 10% / 20% / 30% of the spacing of uniform random jitter on the elastic bar's lattice:
+  // the impact still closes its energy balance and the bar rebounds.
+  for (double jitter : {0.1, 0.2, 0.3}) {
+    Simulation sim(thermosph::testing::elastic_bar_on_wall(-50.0));
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-jitter * kSpacing, jitter * kSpacing);
+    auto& x = sim.state.particles.get<Field::Position>();
+    for (int j = 0; j < sim.state.particles.real_count(); ++j) {
+      x[j][0] = std::max(x[j][0] + u(rng), 0.05 * kSpacing);  // stay on the material side of the wall
+      x[j][1] += u(rng);
+    }
+    initialise_mechanics(sim.state);
+    const Outcome o = run(sim, 4.5e-6);
+    EXPECT_TRUE(o.stable) << jitter;
+    // Measured worst drifts 0.40% / 0.57% / 3.4%: within 1% up to 20% jitter; at 30% the
+    // closest pairs start at 0.4 dp and the balance stays inside the program's 5% limit.
+    EXPECT_LT(o.worst_drift, jitter < 0.25 ? 0.01 : kMaxEnergyDrift) << jitter;
+    const auto& v = sim.state.particles.get<Field::Velocity>();
+    double vx = 0.0;
+    for (int j = 0; j < sim.state.particles.real_count(); ++j) vx += v[j][0];
+    EXPECT_GT(vx / sim.state.particles.real_count(), 20.0) << jitter;  // rebounding (50 m/s in, elastic)
+    std::printf("jitter %.1f: drift %.3g, min pair %.3g dp, mean rebound %.1f m/s\n", jitter, o.worst_drift,
+                o.min_pair / kSpacing, vx / sim.state.particles.real_count());
+  }
+}
+
+namespace {
+
+struct Ringing {
+  bool survived = true;
+  double period = 0.0, worst_drift = 0.0, kinetic_kept = 0.0, time = 0.0;
+};
+
+// Free-free bar, first axial mode v_x = V cos(pi x / L) (V = 5 m/s, strain 1e-3):
+// period 2L/c_bar. Returns the period from the zero crossings of the left end's
+// velocity, the worst energy drift, and the kinetic energy peak of the last period
+// over the initial energy.
+Ringing ring(const std::string& extra, double periods) {
+  Simulation sim(thermosph::testing::elastic_bar_on_wall(0.0, extra, /*wall=*/false));
+  const double length = 0.010, amplitude = 5.0, period = 2.0 * length / kBarSpeed;
+  auto& v = sim.state.particles.get<Field::Velocity>();
+  const auto& x = sim.state.particles.get<Field::Position>();
+  for (int j = 0; j < sim.state.particles.real_count(); ++j) v[j][0] = amplitude * std::cos(M_PI * x[j][0] / length);
+  initialise_mechanics(sim.state);
+  const double e0 = sim.state.energy.initial_total;
+  int left = 0;
+  for (int j = 0; j < sim.state.particles.real_count(); ++j)
+    if (x[j][0] < x[left][0] || (x[j][0] == x[left][0] && std::abs(x[j][1]) < std::abs(x[left][1]))) left = j;
+  const int left_id = sim.state.particles.get<Field::ParticleId>()[left];
+  std::vector<double> crossings;
+  double last = amplitude;
+  Ringing r;
+  try {
+    while (sim.state.time < periods * period) {
+      sim.step();
+      const double now = sim.state.particles.get<Field::Velocity>()[sim.row_of(left_id)][0];
+      if ((now > 0.0) != (last > 0.0)) crossings.push_back(sim.state.time);
+      last = now;
+      if (sim.state.step % 20 == 0) {
+        const EnergyReport e = energy_report(sim.state);
+        r.worst_drift = std::max(r.worst_drift, std::abs(e.drift));
+        if (sim.state.time > (periods - 1.0) * period) r.kinetic_kept = std::max(r.kinetic_kept, e.kinetic / e0);
+      }
+    }
+  } catch (const InstabilityError&) {
+    r.survived = false;
+  }
+  r.time = sim.state.time;
+  if (crossings.size() >= 3) r.period = 2.0 * (crossings.back() - crossings.front()) / (crossings.size() - 1);
+  return r;
+}
+
+}  // namespace
+
+TEST(Stability, FreeBarRingsFiftyPeriods) {
+  const double period = 2.0 * 0.010 / kBarSpeed;  // 3.74 us
+  // The shipped default (constant alpha = beta = 1): survives 50 periods with the energy
+  // balance inside the 5% limit (measured 3.6%). It is the wrong tool for a vibration:
+  // the viscosity takes the mode almost entirely (measured 0.4% of the kinetic energy
+  // left after 49 periods), which is what the switch is for.
+  const Ringing constant = ring("[mechanics.artificial_viscosity]\nswitch = \"constant\"\n", 50.0);
+  EXPECT_TRUE(constant.survived);
+  EXPECT_LT(constant.worst_drift, kMaxEnergyDrift);
+  EXPECT_LT(constant.kinetic_kept, 0.05);
+  // The period is long: plain SPH under-reads the strain rate in the free-surface rows and
+  // ends (10 particles across; the pulse test measures 3.5% slow for the surfaces alone).
+  // Measured 7.8% long here at 10 particles across and 5.2% at 20: converging, asserted
+  // below; a bound on the 50-period value records where it stands.
+  EXPECT_NEAR(constant.period / period, 1.0, 0.10);
+  // The switch with the default artificial stress (0.3) and no floor: over many periods
+  // the undamped artificial stress pumps energy into the free bar until a particle is
+  // thrown off (measured: density collapse at 33 periods). The run must stop cleanly --
+  // or, if a future change cures it, survive with a closed balance.
+  const Ringing switched = ring("[mechanics.artificial_viscosity]\nswitch = \"morris_monaghan\"\n", 50.0);
+  if (switched.survived) EXPECT_LT(switched.worst_drift, kMaxEnergyDrift);
+  std::printf("50 periods: constant period %.4f T, drift %.3g, kinetic kept %.4f; switch %s at %.1f T\n",
+              constant.period / period, constant.worst_drift, constant.kinetic_kept,
+              switched.survived ? "survived" : "stopped cleanly", switched.time / period);
+}
+
+TEST(Stability, FreeBarPeriodErrorFallsWithResolution) {
+  // 5 periods at 10 and at 20 particles across: the plain-SPH surface error shrinks.
+  const double period = 2.0 * 0.010 / kBarSpeed;
+  const std::string constant = "[mechanics.artificial_viscosity]\nswitch = \"constant\"\n";
+  const Ringing coarse = ring(constant, 5.0), fine = ring(constant + "[sph]\nresolution = 2\n", 5.0);
+  const double e_coarse = std::abs(coarse.period / period - 1.0), e_fine = std::abs(fine.period / period - 1.0);
+  std::printf("period error: %.4f at 10 across, %.4f at 20 across\n", e_coarse, e_fine);
+  EXPECT_LT(e_fine, 0.8 * e_coarse);
+  EXPECT_LT(e_fine, 0.07);
+}
+
+TEST(Stability, PlateInTensionKeepsItsParticlesApartWithTheArtificialStress) {
+  // A free 10 mm x 2 mm plate given v_x = V (2x/L - 1), V = 300 m/s: it stretches (strain
+  // rate 6e4 /s, peak strain about 6%, elastic: a tension of GPa) and rings, 10 us. The
+  // tensile instability pulls plain-SPH particles together; the artificial stress
+  // (Monaghan 2000, eps 0.3) holds them nearer their spacing. Measured minimum pair
+  // distance 0.954 dp with it, 0.876 dp without -- and the price: worst energy drift 1.0%
+  // with it against 0.09% without (at 30 m/s / 4 us no clumping either way: 0.995 dp).
+  auto stretched = [](double epsilon) {
+    constexpr double kPull = 300.0, kPullTime = 10e-6;
+    Simulation sim(thermosph::testing::elastic_bar_on_wall(
+        0.0, "[mechanics.artificial_stress]\nepsilon = " + std::to_string(epsilon) + "\n", /*wall=*/false));
+    auto& v = sim.state.particles.get<Field::Velocity>();
+    const auto& x = sim.state.particles.get<Field::Position>();
+    for (int j = 0; j < sim.state.particles.real_count(); ++j) v[j][0] = kPull * (2.0 * x[j][0] / 0.010 - 1.0);
+    initialise_mechanics(sim.state);
+    return run(sim, kPullTime, 5);
+  };
+  const Outcome with = stretched(0.3), without = stretched(0.0);
+  std::printf("plate in tension: min pair %.3f dp with artificial stress, %.3f dp without; drifts %.3g / %.3g\n",
+              with.min_pair / kSpacing, without.min_pair / kSpacing, with.worst_drift, without.worst_drift);
+  EXPECT_TRUE(with.stable);
+  EXPECT_TRUE(without.stable);
+  EXPECT_GT(with.min_pair, 0.9 * kSpacing);
+  EXPECT_GT(with.min_pair, without.min_pair + 0.04 * kSpacing);
+}
