@@ -38,6 +38,11 @@ VARIANTS = {
     "seed": [VISCOSITY + "switch=constant"],
     "switch01": [VISCOSITY + "switch=morris_monaghan", VISCOSITY + "alpha_min=0.1"],
     "switch03": [VISCOSITY + "switch=morris_monaghan", VISCOSITY + "alpha_min=0.3"],
+    # the switch without the artificial stress (which softens tension and pumps energy when undamped)
+    "switch_noas": [VISCOSITY + "switch=morris_monaghan", "mechanics.artificial_stress.epsilon=0"],
+    "switch01_noas": [VISCOSITY + "switch=morris_monaghan", VISCOSITY + "alpha_min=0.1",
+                      "mechanics.artificial_stress.epsilon=0"],
+    "seed_noas": [VISCOSITY + "switch=constant", "mechanics.artificial_stress.epsilon=0"],
     "constant05": [VISCOSITY + "switch=constant", VISCOSITY + "alpha=0.5", VISCOSITY + "beta=0.5"],
     "seed_corrected": [VISCOSITY + "switch=constant", "mechanics.kernel_correction=true"],
     "seed_wc2": [VISCOSITY + "switch=constant", "sph.kernel=wendland_c2"],

@@ -158,8 +158,9 @@ TEST(Stability, JitteredLatticeSurvivesTheImpact) {
 namespace {
 
 struct Ringing {
-  bool survived = true;
+  bool survived = true;  ///< no InstabilityError and the balance inside the program's 5% limit
   double period = 0.0, worst_drift = 0.0, kinetic_kept = 0.0, time = 0.0;
+  double closed_until = -1.0;  ///< last time the balance was still within 1% (-1: throughout)
 };
 
 // Free-free bar, first axial mode v_x = V cos(pi x / L) (V = 5 m/s, strain 1e-3):
@@ -190,6 +191,11 @@ Ringing ring(const std::string& extra, double periods) {
       if (sim.state.step % 20 == 0) {
         const EnergyReport e = energy_report(sim.state);
         r.worst_drift = std::max(r.worst_drift, std::abs(e.drift));
+        if (r.worst_drift > 0.01 && r.closed_until < 0.0) r.closed_until = sim.state.time;
+        if (r.worst_drift > kMaxEnergyDrift) {  // the runner stops here (exit 3)
+          r.survived = false;
+          break;
+        }
         if (sim.state.time > (periods - 1.0) * period) r.kinetic_kept = std::max(r.kinetic_kept, e.kinetic / e0);
       }
     }
@@ -201,43 +207,60 @@ Ringing ring(const std::string& extra, double periods) {
   return r;
 }
 
+double period_error(const Ringing& r, double period) { return std::abs(r.period / period - 1.0); }
+
 }  // namespace
 
 TEST(Stability, FreeBarRingsFiftyPeriods) {
   const double period = 2.0 * 0.010 / kBarSpeed;  // 3.74 us
-  // The shipped default (constant alpha = beta = 1): survives 50 periods with the energy
-  // balance inside the 5% limit (measured 3.6%). It is the wrong tool for a vibration:
-  // the viscosity takes the mode almost entirely (measured 0.4% of the kinetic energy
-  // left after 49 periods), which is what the switch is for.
+  const std::string no_stress = "[mechanics.artificial_stress]\nepsilon = 0.0\n";
+  // The switch without the artificial stress: the mode rings on almost undamped, but the
+  // energy balance slowly opens (measured: within 1% for 17 periods, past the program's 5%
+  // limit at 47).
+  // Asserted: 15 periods closed to 1%, at the period of the resolution test below.
+  const Ringing switched = ring("[mechanics.artificial_viscosity]\nswitch = \"morris_monaghan\"\n" + no_stress, 50.0);
+  EXPECT_GT(switched.closed_until, 15.0 * period);
+  EXPECT_NEAR(switched.period / period, 1.0, 0.06);
+  // The shipped default (constant alpha = beta = 1, artificial stress 0.3): survives with the
+  // balance inside the program's 5% limit, but the viscosity takes almost all of the mode.
   const Ringing constant = ring("[mechanics.artificial_viscosity]\nswitch = \"constant\"\n", 50.0);
   EXPECT_TRUE(constant.survived);
   EXPECT_LT(constant.worst_drift, kMaxEnergyDrift);
   EXPECT_LT(constant.kinetic_kept, 0.05);
-  // The period is long: plain SPH under-reads the strain rate in the free-surface rows and
-  // ends (10 particles across; the pulse test measures 3.5% slow for the surfaces alone).
-  // Measured 7.8% long here at 10 particles across and 5.2% at 20: converging, asserted
-  // below; a bound on the 50-period value records where it stands.
-  EXPECT_NEAR(constant.period / period, 1.0, 0.10);
-  // The switch with the default artificial stress (0.3) and no floor: over many periods
-  // the undamped artificial stress pumps energy into the free bar until a particle is
-  // thrown off (measured: density collapse at 33 periods). The run must stop cleanly --
-  // or, if a future change cures it, survive with a closed balance.
-  const Ringing switched = ring("[mechanics.artificial_viscosity]\nswitch = \"morris_monaghan\"\n", 50.0);
-  if (switched.survived) EXPECT_LT(switched.worst_drift, kMaxEnergyDrift);
-  std::printf("50 periods: constant period %.4f T, drift %.3g, kinetic kept %.4f; switch %s at %.1f T\n",
-              constant.period / period, constant.worst_drift, constant.kinetic_kept,
-              switched.survived ? "survived" : "stopped cleanly", switched.time / period);
+  // The switch with the artificial stress and no floor: the undamped artificial stress
+  // pumps energy into the free bar (left alone: a particle thrown off at 33 periods; the
+  // program's 5% balance limit stops it at 7). It must stop cleanly -- or, once cured,
+  // survive with the balance closed.
+  const Ringing pumped = ring("[mechanics.artificial_viscosity]\nswitch = \"morris_monaghan\"\n", 50.0);
+  if (pumped.survived) EXPECT_LT(pumped.worst_drift, kMaxEnergyDrift);
+  std::printf("switch without artificial stress: period %.4f T, balance within 1%% for %.1f T, %s at %.1f T\n",
+              switched.period / period, switched.closed_until / period, switched.survived ? "survived" : "stopped",
+              switched.time / period);
+  std::printf(
+      "constant: period %.4f T, worst drift %.3g, kinetic kept %.4f; switch + artificial stress: %s at %.1f T\n",
+      constant.period / period, constant.worst_drift, constant.kinetic_kept,
+      pumped.survived ? "survived" : "stopped cleanly", pumped.time / period);
 }
 
-TEST(Stability, FreeBarPeriodErrorFallsWithResolution) {
-  // 5 periods at 10 and at 20 particles across: the plain-SPH surface error shrinks.
+TEST(Stability, FreeBarPeriodErrorFallsWithResolutionAndTheArtificialStressAddsToIt) {
+  // 5 periods, constant viscosity. Without the artificial stress the period error is the
+  // plain-SPH free-surface deficiency (10 particles across; the pulse test reads 3.5% slow
+  // for the lateral surfaces alone): measured 4.1% at 10 across, 1.65% at 20. The
+  // artificial stress (eps 0.3) weakens the pair forces in tension and lengthens the
+  // period further (measured 7.9% at 10 across), with a 1.5% energy drift against 0.03%.
   const double period = 2.0 * 0.010 / kBarSpeed;
   const std::string constant = "[mechanics.artificial_viscosity]\nswitch = \"constant\"\n";
-  const Ringing coarse = ring(constant, 5.0), fine = ring(constant + "[sph]\nresolution = 2\n", 5.0);
-  const double e_coarse = std::abs(coarse.period / period - 1.0), e_fine = std::abs(fine.period / period - 1.0);
-  std::printf("period error: %.4f at 10 across, %.4f at 20 across\n", e_coarse, e_fine);
-  EXPECT_LT(e_fine, 0.8 * e_coarse);
-  EXPECT_LT(e_fine, 0.07);
+  const std::string no_stress = "[mechanics.artificial_stress]\nepsilon = 0.0\n";
+  const Ringing coarse = ring(constant + no_stress, 5.0),
+                fine = ring(constant + no_stress + "[sph]\nresolution = 2\n", 5.0);
+  const Ringing stressed = ring(constant, 5.0);
+  const double e_coarse = period_error(coarse, period), e_fine = period_error(fine, period);
+  std::printf("period error: %.4f at 10 across, %.4f at 20 across; %.4f with the artificial stress\n", e_coarse, e_fine,
+              period_error(stressed, period));
+  EXPECT_LT(e_fine, 0.6 * e_coarse);
+  EXPECT_LT(e_fine, 0.025);
+  EXPECT_GT(period_error(stressed, period), e_coarse + 0.02);
+  EXPECT_GT(stressed.worst_drift, 10.0 * coarse.worst_drift);
 }
 
 TEST(Stability, PlateInTensionKeepsItsParticlesApartWithTheArtificialStress) {
