@@ -23,6 +23,19 @@ struct BodySpec {
   std::array<double, 2> velocity{};  ///< initial velocity, m/s
   double temperature = 293.15;       ///< initial temperature, K
   int line = 0;                      ///< where [[body]] starts
+  /// Annulus [r_in, r_out] about the box centre (m): only the lattice points with
+  /// r_in <= |x - centre| <= r_out are particles. {0, 0}: the whole box.
+  std::array<double, 2> annulus{};
+  bool is_annulus() const { return annulus[1] > 0.0; }
+  /// The lattice point (ix, iy) at cell centres, and whether the body keeps it.
+  std::array<double, 2> lattice_point(int ix, int iy) const {
+    return {min[0] + (ix + 0.5) * size[0] / cells[0], min[1] + (iy + 0.5) * size[1] / cells[1]};
+  }
+  bool keeps(const std::array<double, 2>& x) const {
+    if (!is_annulus()) return true;
+    const double r = std::hypot(x[0] - (min[0] + 0.5 * size[0]), x[1] - (min[1] + 0.5 * size[1]));
+    return r >= annulus[0] && r <= annulus[1];
+  }
 };
 
 /// Which physics a scene runs (only its steps are assembled).

@@ -34,7 +34,9 @@ void build_mechanics_state(const Scene& scene, MechanicsState<2>& s) {
     s.particles.allocate(Field::FlowStress);
   }
   std::int64_t count = 0;  // the parser refused more than 2e9
-  for (const auto& b : scene.bodies) count += static_cast<std::int64_t>(b.cells[0]) * b.cells[1];
+  for (const auto& b : scene.bodies)
+    for (int iy = 0; iy < b.cells[1]; ++iy)
+      for (int ix = 0; ix < b.cells[0]; ++ix) count += b.keeps(b.lattice_point(ix, iy));
   const int total = static_cast<int>(count);
   s.particles.resize(total, 0);
   auto& p = s.particles;
@@ -56,11 +58,14 @@ void build_mechanics_state(const Scene& scene, MechanicsState<2>& s) {
     body_info.material = spec.material;
     body_info.initial_velocity = Vec<2>(spec.velocity[0], spec.velocity[1]);
     body_info.spacing = Vec<2>(dx, dy);
-    body_info.particle_count = spec.cells[0] * spec.cells[1];
+    body_info.particle_count = 0;
     s.bodies.push_back(body_info);
     for (int iy = 0; iy < spec.cells[1]; ++iy)
-      for (int ix = 0; ix < spec.cells[0]; ++ix, ++j) {
-        x[j] = Vec<2>(spec.min[0] + (ix + 0.5) * dx, spec.min[1] + (iy + 0.5) * dy);
+      for (int ix = 0; ix < spec.cells[0]; ++ix) {
+        const auto point = spec.lattice_point(ix, iy);
+        if (!spec.keeps(point)) continue;
+        ++s.bodies.back().particle_count;
+        x[j] = Vec<2>(point[0], point[1]);
         x0[j] = x[j];
         v[j] = body_info.initial_velocity;
         m[j] = mat.density * dx * dy;  // per unit depth (plane strain)
@@ -68,6 +73,7 @@ void build_mechanics_state(const Scene& scene, MechanicsState<2>& s) {
         h[j] = scene.mechanics.h_factor * std::sqrt(dx * dy);
         body[j] = b;
         id[j] = j;
+        ++j;
       }
   }
   if (p.has(Field::Temperature)) {

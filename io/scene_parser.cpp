@@ -574,6 +574,18 @@ Scene read_scene(const toml::table& doc, Source& src) {
                  "gives a particle spacing of " + Reader::num(spec.size[d] / spec.cells[d]) +
                      " m; expected >= 1e-9 m (a continuum, not atoms)");
     }
+    if (b.has("annulus")) {
+      if (thermal_only) b.fail("annulus", "", "annulus bodies are for mechanics scenes (a thermal body is a box)");
+      spec.annulus = b.pair("annulus", std::nullopt, "m: inner and outer radius about the box centre");
+      const double fit = 0.5 * std::min(spec.size[0], spec.size[1]) * (1.0 + 1e-12);
+      if (!(spec.annulus[0] >= 0.0 && spec.annulus[0] < spec.annulus[1] && spec.annulus[1] <= fit))
+        b.fail("annulus", "[" + Reader::num(spec.annulus[0]) + ", " + Reader::num(spec.annulus[1]) + "]",
+               "expected 0 <= r_in < r_out <= half the box's smaller side (" + Reader::num(fit) + " m)");
+      std::int64_t kept = 0;
+      for (int iy = 0; iy < spec.cells[1]; ++iy)
+        for (int ix = 0; ix < spec.cells[0]; ++ix) kept += spec.keeps(spec.lattice_point(ix, iy));
+      if (kept == 0) b.fail("annulus", "", "keeps no lattice point: zero particles is not a body");
+    }
     if (thermal_only && b.has("velocity")) b.fail("velocity", "", "not used by a thermal scene (particles are fixed)");
     spec.velocity = b.pair("velocity", std::array<double, 2>{0.0, 0.0}, "m/s");
     if (!(std::hypot(spec.velocity[0], spec.velocity[1]) <= 1e5)) b.fail("velocity", "", "expected a speed <= 1e5 m/s");

@@ -47,6 +47,7 @@ class VolumeFraction {
 /// interpolated linearly between samples `step` apart; {0, 0} if the line misses the body.
 std::pair<double, double> inside_run(const VolumeFraction& phi, const Vec<2>& origin, const Vec<2>& e, double step,
                                      double search, double level) {
+  if (!(level > 0.0)) return {0.0, 0.0};  // no body material on this line to measure
   auto at = [&](double t) { return phi(origin + t * e) - level; };
   double t0 = 0.0;
   if (at(0.0) < 0.0) {
@@ -61,7 +62,7 @@ std::pair<double, double> inside_run(const VolumeFraction& phi, const Vec<2>& or
   }
   auto edge = [&](double dir) {
     double t = t0, f = at(t);
-    for (;;) {
+    for (;;) {  // ends: phi vanishes beyond the body's particles, and level > 0
       const double tn = t + dir * step, fn = at(tn);
       if (fn < 0.0) return t + dir * step * f / (f - fn);  // f >= 0 > fn: linear crossing
       t = tn;

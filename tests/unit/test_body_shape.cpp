@@ -73,3 +73,38 @@ TEST(BodyShape, OneStrayParticleMovesOnlyTheExtremeMeasure) {
 
 }  // namespace
 }  // namespace thermosph
+
+namespace thermosph {
+namespace {
+
+TEST(BodyShape, AnnulusBodyHasItsParticlesAndAHoleTheOutlineReportsAsEmpty) {
+  // A ring (r 3-4 mm) cut from a 8 x 8 mm lattice of 0.25 mm: the lattice points kept are
+  // those within the annulus, their count near the annulus area / dp^2; the centroid sits
+  // in the hole, so the outline measures read 0 (they are for solid bodies) -- and return.
+  Simulation sim(R"([scene]
+end_time = 1e-6
+[[body]]
+name = "ring"
+material = "al"
+min = [-0.004, -0.004]
+size = [0.008, 0.008]
+cells = [32, 32]
+annulus = [0.003, 0.004]
+velocity = [10.0, 0.0]
+)" + testing::elastic_material());
+  const int n = sim.state.particles.real_count();
+  const double area = M_PI * (0.004 * 0.004 - 0.003 * 0.003) / (0.00025 * 0.00025);
+  EXPECT_NEAR(n, area, 0.05 * area);  // measured 364 vs 351.9: the lattice error of two rims (Gauss circle)
+  EXPECT_EQ(sim.state.bodies[0].particle_count, n);
+  const auto& x = sim.state.particles.get<Field::Position>();
+  for (int j = 0; j < n; ++j) {
+    EXPECT_GE(x[j].norm(), 0.003 - 1e-12);
+    EXPECT_LE(x[j].norm(), 0.004 + 1e-12);
+  }
+  const BodyShape s = measure_body(sim.state, 0);
+  EXPECT_EQ(s.outline_length, 0.0);
+  EXPECT_EQ(s.outline_face_width, 0.0);
+}
+
+}  // namespace
+}  // namespace thermosph

@@ -126,6 +126,15 @@ TEST(SceneParser, ViscositySwitchKeysAreReadAndChecked) {
                {"mechanics.max_energy_drift=0"});
 }
 
+TEST(SceneParser, AnnulusBodiesAreChecked) {
+  const std::string ring = replace(good, "cells = [20, 4]", "cells = [20, 4]\nannulus = [0.0005, 0.001]");
+  EXPECT_DOUBLE_EQ(parse_scene(ring, "case.toml").bodies[0].annulus[1], 0.001);
+  expect_error(replace(good, "cells = [20, 4]", "cells = [20, 4]\nannulus = [0.001, 0.0005]"), 19, "body.0.annulus",
+               "r_in < r_out");
+  expect_error(replace(good, "cells = [20, 4]", "cells = [20, 4]\nannulus = [0.0005, 0.002]"), 19, "body.0.annulus",
+               "half the box's smaller side");
+}
+
 TEST(SceneParser, OverridesReplaceAndAreChecked) {
   const Scene s =
       parse_scene(good, "case.toml", {"scene.end_time=2e-6", "sph.kernel=wendland_c4", "body.0.cells=[40, 8]"});

@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <random>
+#include <sstream>
 
 #include "mechanics/passes.hpp"
 #include "sph/errors.hpp"
@@ -287,4 +289,76 @@ TEST(Stability, PlateInTensionKeepsItsParticlesApartWithTheArtificialStress) {
   EXPECT_TRUE(without.stable);
   EXPECT_GT(with.min_pair, 0.9 * kSpacing);
   EXPECT_GT(with.min_pair, without.min_pair + 0.04 * kSpacing);
+}
+
+namespace {
+
+/// Connected pieces of the particle set: particles closer than 1.5 spacings are joined.
+int pieces(const MechanicsState<2>& s, double spacing) {
+  const int n = s.particles.real_count();
+  const auto& x = s.particles.get<Field::Position>();
+  std::vector<int> parent(n);
+  for (int j = 0; j < n; ++j) parent[j] = j;
+  auto root = [&](int j) {
+    while (parent[j] != j) j = parent[j] = parent[parent[j]];
+    return j;
+  };
+  for (int j = 0; j < n; ++j)
+    for (int e = s.neighbours.begin(j); e < s.neighbours.end(j); ++e) {
+      const int k = s.neighbours.neighbours[e];
+      if (k < n && (x[j] - x[k]).norm() < 1.5 * spacing) parent[root(j)] = root(k);
+    }
+  int count = 0;
+  for (int j = 0; j < n; ++j) count += root(j) == j;
+  return count;
+}
+
+std::string read_case(const std::string& name) {
+  std::ifstream in(std::string(THERMOSPH_CASES_DIR) + "/" + name);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+}  // namespace
+
+TEST(Stability, RubberRingsBounceWholeWithTheArtificialStressAndTearWithout) {
+  // cases/rubber_rings.toml (Gray, Monaghan & Swift 2001) at 3/4 resolution (7.5
+  // particles across a ring), to 14 ms (contact ends near 12 ms); without the artificial
+  // stress to 6 ms. Measured at full
+  // resolution: with the artificial stress 2 pieces, rebound 5.56 m/s of 7.88, closest
+  // pair 0.56 dp; without it 16 pieces and pairs at 0.02 dp (the tensile instability
+  // tears the stretched far sides); the switch (floor 0.1) without it: 27 pieces.
+  const std::string scene = read_case("rubber_rings.toml");
+  ASSERT_FALSE(scene.empty());
+  const double spacing = 0.001 / 0.75;
+  auto run_rings = [&](const std::string& epsilon, double until) {
+    Simulation sim(scene, {"sph.resolution=0.75", "mechanics.artificial_stress.epsilon=" + epsilon});
+    const Outcome o = run(sim, until, 20);
+    const auto& v = sim.state.particles.get<Field::Velocity>();
+    const auto& body = sim.state.particles.get<Field::BodyId>();
+    double vx[2] = {0.0, 0.0};
+    int count[2] = {0, 0};
+    for (int j = 0; j < sim.state.particles.real_count(); ++j) {
+      vx[body[j]] += v[j][0];
+      ++count[body[j]];
+    }
+    struct {
+      Outcome o;
+      int pieces;
+      double left, right;
+    } r{o, pieces(sim.state, spacing), vx[0] / count[0], vx[1] / count[1]};
+    std::printf("rings, artificial stress %s: %d pieces, rebound %.2f / %.2f m/s, closest pair %.3f dp, drift %.3g\n",
+                epsilon.c_str(), r.pieces, r.left, r.right, o.min_pair / spacing, o.worst_drift);
+    return r;
+  };
+  const auto with = run_rings("0.3", 14e-3);
+  EXPECT_TRUE(with.o.stable);
+  EXPECT_EQ(with.pieces, 2);
+  EXPECT_LT(with.left, -3.0);  // moving apart
+  EXPECT_GT(with.right, 3.0);
+  EXPECT_GT(with.o.min_pair, 0.4 * spacing);
+  const auto without = run_rings("0.0", 6e-3);  // torn by then (10 pieces at 4 ms at full resolution)
+  EXPECT_GT(without.pieces, 2);
+  EXPECT_LT(without.o.min_pair, 0.2 * spacing);
 }
