@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(thermosph VERSION 0.1.0 LANGUAGES C CXX)
+project(thermosph VERSION 0.2.0 LANGUAGES C CXX)  # 0.2: checkpoints carry the viscosity switch and wall contact
 
 # Options -------------------------------------------------------------------
 option(THERMOSPH_NATIVE "Compile for the build machine's CPU (-march=native)" ON)

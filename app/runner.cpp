@@ -231,9 +231,11 @@ int run_scene(const RunOptions& opt) {
   };
   double max_drift = 0.0;
   // Wall contact, read from the wall force F = dP/dt, P the bodies' total momentum along
-  // the first rigid wall's normal (what a load cell in the anvil measures): contact starts
-  // at the first step with a force and ends at the last step whose |F| exceeds 1% of the
-  // peak (-1: never; an end at the run's last step means still in contact).
+  // the first rigid wall's normal (forces between bodies cancel in P: what is left is the
+  // net push of the rigid walls, what a load cell in the anvil measures). Contact starts
+  // at the first step whose impulse exceeds 1e-9 of sum m |v| (above the sum's round-off)
+  // and ends at the last step whose |F| exceeds 1% of the peak (-1: never; an end at the
+  // run's last step means still in contact).
   const Wall<2>* anvil = nullptr;
   for (const auto& w : state.walls)
     if (!w.symmetry && !anvil) anvil = &w;
@@ -242,12 +244,16 @@ int run_scene(const RunOptions& opt) {
     if (!anvil) return;
     const auto& v = state.particles.get<Field::Velocity>();
     const auto& m = state.particles.get<Field::Mass>();
-    double momentum = 0.0;
-    for (int j = 0; j < state.particles.real_count(); ++j) momentum += m[j] * v[j].dot(anvil->normal);
+    double momentum = 0.0, scale = 0.0;
+    for (int j = 0; j < state.particles.real_count(); ++j) {
+      momentum += m[j] * v[j].dot(anvil->normal);
+      scale += m[j] * v[j].norm();
+    }
     if (time_prev >= 0.0 && state.time > time_prev) {
-      const double force = std::abs(momentum - momentum_prev) / (state.time - time_prev);
+      const double impulse = std::abs(momentum - momentum_prev);
+      const double force = impulse / (state.time - time_prev);
       peak_wall_force = std::max(peak_wall_force, force);
-      if (force > 0.0 && contact_start < 0.0) contact_start = time_prev;
+      if (impulse > 1e-9 * scale && contact_start < 0.0) contact_start = time_prev;
       if (force > 0.01 * peak_wall_force) contact_end = state.time;
     }
     momentum_prev = momentum;
@@ -368,6 +374,9 @@ int run_scene(const RunOptions& opt) {
       hottest = {h[0].get<double>(), h[1].get<double>(), h[2].get<int>(),
                  Vec<2>(h[3].get<double>(), h[4].get<double>())};
       max_drift = extra["max_drift"].get<double>();
+      if (!extra.contains("contact") || extra["contact"].size() != 5)
+        throw std::runtime_error("checkpoint " + checkpoint_path +
+                                 " has no wall-contact record (written by another version)");
       contact_start = extra["contact"][0].get<double>();
       contact_end = extra["contact"][1].get<double>();
       peak_wall_force = extra["contact"][2].get<double>();
@@ -565,12 +574,14 @@ int run_scene(const RunOptions& opt) {
   for (int b = 0; b < static_cast<int>(state.bodies.size()); ++b) {
     const BodyShape shape = measure_body(state, b);
     max_eps = std::max(max_eps, shape.max_plastic_strain);
-    bodies.push_back({{"name", state.bodies[b].name},
-                      {"final_length_m", shape.length},
-                      {"impact_face_width_m", shape.face_width},
-                      {"outline_length_m", shape.outline_length},
-                      {"outline_face_width_m", shape.outline_face_width},
-                      {"max_effective_plastic_strain", shape.max_plastic_strain}});
+    bodies.push_back(
+        {{"name", state.bodies[b].name},
+         {"final_length_m", shape.length},
+         {"impact_face_width_m", shape.face_width},
+         {"outline_length_m", shape.outline_length > 0.0 ? nlohmann::json(shape.outline_length) : nlohmann::json()},
+         {"outline_face_width_m",
+          shape.outline_face_width > 0.0 ? nlohmann::json(shape.outline_face_width) : nlohmann::json()},
+         {"max_effective_plastic_strain", shape.max_plastic_strain}});
   }
   summary["bodies"] = bodies;
   if (anvil) {

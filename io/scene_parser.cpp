@@ -486,7 +486,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
                                         {{"unilateral", ContactMode::Unilateral}, {"fused", ContactMode::Fused}});
   mo.kernel_correction = mech.boolean("kernel_correction", false);
   mo.xsph_epsilon = mech.in_range("xsph", 0.0, 0.0, 1.0, "XSPH epsilon, dimensionless");
-  mo.cfl = mech.in_range("cfl", 0.3, 1e-3, 2.0, "dimensionless; above about 1 the leapfrog is unstable");
+  mo.cfl = mech.in_range("cfl", 0.3, 1e-3, 1.0, "dimensionless");
   mo.cfl_acceleration = mech.in_range("cfl_acceleration", 0.25, 1e-3, 1.0, "dimensionless");
   mo.dt_floor = mech.positive("dt_floor", 1e-14, "s");
   mo.max_density_ratio = mech.in_range("max_density_ratio", 3.0, 1.001, 100.0, "dimensionless");
@@ -499,6 +499,9 @@ Scene read_scene(const toml::table& doc, Source& src) {
     mo.viscosity.switch_kind = av.choice<ViscositySwitch>(
         "switch", ViscositySwitch::Constant,
         {{"morris_monaghan", ViscositySwitch::MorrisMonaghan}, {"constant", ViscositySwitch::Constant}});
+    if (!mo.viscosity.switched())
+      for (const char* key : {"alpha_min", "decay"})
+        if (av.has(key)) av.fail(key, "", "not used with switch = \"constant\" (set switch = \"morris_monaghan\")");
     mo.viscosity.alpha_min = av.in_range("alpha_min", 0.0, 0.0, 10.0, "dimensionless, floor of the switch");
     mo.viscosity.decay = av.in_range("decay", 0.2, 1e-3, 10.0, "decay rate in units of c/h");
     mo.viscosity.balsara = av.boolean("balsara", false);
@@ -512,10 +515,18 @@ Scene read_scene(const toml::table& doc, Source& src) {
                 "expected alpha_min <= alpha = " + Reader::num(mo.viscosity.alpha));
     }
     av.finish();
+
     Reader as = mech.table("artificial_stress");
     mo.artificial_stress.epsilon = as.in_range("epsilon", 0.3, 0.0, 1.0, "dimensionless");
     mo.artificial_stress.exponent = as.in_range("exponent", 4.0, 1.0, 12.0, "dimensionless");
     as.finish();
+    // Measured: the switch without a floor next to the artificial stress blows up bar_wall
+    // (energy drift 760%): the undamped artificial stress pumps energy into the particles.
+    if (mo.viscosity.switched() && mo.viscosity.alpha_min == 0.0 && mo.artificial_stress.epsilon > 0.0)
+      av.fail("alpha_min", "0",
+              "expected alpha_min > 0 with the switch and mechanics.artificial_stress.epsilon > 0 (without a floor the "
+              "undamped artificial stress pumps energy in; bar_wall ran with 0.1-0.3), or set "
+              "mechanics.artificial_stress.epsilon = 0");
     Reader ah = mech.table("artificial_heat");
     mo.artificial_heat.g1 = ah.in_range("g1", 0.0, 0.0, 10.0, "dimensionless");
     mo.artificial_heat.g2 = ah.in_range("g2", 0.0, 0.0, 10.0, "dimensionless");
@@ -581,9 +592,12 @@ Scene read_scene(const toml::table& doc, Source& src) {
       if (!(spec.annulus[0] >= 0.0 && spec.annulus[0] < spec.annulus[1] && spec.annulus[1] <= fit))
         b.fail("annulus", "[" + Reader::num(spec.annulus[0]) + ", " + Reader::num(spec.annulus[1]) + "]",
                "expected 0 <= r_in < r_out <= half the box's smaller side (" + Reader::num(fit) + " m)");
-      std::int64_t kept = 0;
-      for (int iy = 0; iy < spec.cells[1]; ++iy)
-        for (int ix = 0; ix < spec.cells[0]; ++ix) kept += spec.keeps(spec.lattice_point(ix, iy));
+      std::int64_t kept = 1;  // counted only where the particle-count guard below can pass
+      if (static_cast<std::int64_t>(spec.cells[0]) * spec.cells[1] <= 2'000'000'000LL) {
+        kept = 0;
+        for (int iy = 0; iy < spec.cells[1]; ++iy)
+          for (int ix = 0; ix < spec.cells[0]; ++ix) kept += spec.keeps(spec.lattice_point(ix, iy));
+      }
       if (kept == 0) b.fail("annulus", "", "keeps no lattice point: zero particles is not a body");
     }
     if (thermal_only && b.has("velocity")) b.fail("velocity", "", "not used by a thermal scene (particles are fixed)");

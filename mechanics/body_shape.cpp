@@ -46,7 +46,7 @@ class VolumeFraction {
 /// the nearest sample with phi >= level within `search`): returns [t_lo, t_hi], the crossings
 /// interpolated linearly between samples `step` apart; {0, 0} if the line misses the body.
 std::pair<double, double> inside_run(const VolumeFraction& phi, const Vec<2>& origin, const Vec<2>& e, double step,
-                                     double search, double level) {
+                                     double search, double level, double reach) {
   if (!(level > 0.0)) return {0.0, 0.0};  // no body material on this line to measure
   auto at = [&](double t) { return phi(origin + t * e) - level; };
   double t0 = 0.0;
@@ -62,9 +62,10 @@ std::pair<double, double> inside_run(const VolumeFraction& phi, const Vec<2>& or
   }
   auto edge = [&](double dir) {
     double t = t0, f = at(t);
-    for (;;) {  // ends: phi vanishes beyond the body's particles, and level > 0
+    for (;;) {  // ends: phi vanishes beyond the body's particles (within `reach`), and level > 0
       const double tn = t + dir * step, fn = at(tn);
-      if (fn < 0.0) return t + dir * step * f / (f - fn);  // f >= 0 > fn: linear crossing
+      if (!(fn >= 0.0)) return t + dir * step * (std::isfinite(fn) ? f / (f - fn) : 0.0);  // crossing
+      if (std::abs(tn) > reach) return tn;  // cannot happen for a finite body: a guard, not a measure
       t = tn;
       f = fn;
     }
@@ -101,6 +102,9 @@ BodyShape measure_body(const MechanicsState<2>& s, int b) {
       centroid += x[j];
     }
   if (xb.empty()) return shape;
+  // After an instability a body may hold non-finite positions or densities: no outline then.
+  for (std::size_t i = 0; i < xb.size(); ++i)
+    if (!xb[i].allFinite() || !(vb[i] > 0.0 && std::isfinite(vb[i]))) return shape;
   centroid /= static_cast<double>(xb.size());
   shape.length = hi - lo + info.spacing[axis];
   const double face = forward ? hi : lo;
@@ -114,12 +118,18 @@ BodyShape measure_body(const MechanicsState<2>& s, int b) {
 
   // Outline measures.
   const double dp = info.spacing.minCoeff();
+  Vec<2> lo_x = xb.front(), hi_x = xb.front();
+  for (const Vec<2>& p : xb) {
+    lo_x = lo_x.cwiseMin(p);
+    hi_x = hi_x.cwiseMax(p);
+  }
   const VolumeFraction phi(std::move(xb), std::move(vb), 1.3 * dp);
   const double step = dp / 20.0;
   Vec<2> e_axis = Vec<2>::Zero(), e_other = Vec<2>::Zero();
   e_axis[axis] = 1.0;
   e_other[other] = 1.0;
-  const auto [a_lo, a_hi] = inside_run(phi, centroid, e_axis, step, 2.0 * dp, 0.5);
+  const double reach = (hi_x - lo_x).norm() + 4.0 * dp;  // the body's extent and its kernel support
+  const auto [a_lo, a_hi] = inside_run(phi, centroid, e_axis, step, 2.0 * dp, 0.5, reach);
   shape.outline_length = a_hi - a_lo;
   // The face row: half a spacing inside the impact-face outline, on the centroid's line.
   Vec<2> row = centroid;
@@ -127,7 +137,7 @@ BodyShape measure_body(const MechanicsState<2>& s, int b) {
   // On the face row phi is already below 1 (the face is half a spacing away), and at a
   // square corner phi is close to the product of the two half-plane fractions: the
   // lateral edge of the face row is where phi falls to half its value on the axis.
-  const auto [w_lo, w_hi] = inside_run(phi, row, e_other, step, 2.0 * dp, 0.5 * phi(row));
+  const auto [w_lo, w_hi] = inside_run(phi, row, e_other, step, 2.0 * dp, 0.5 * phi(row), reach);
   shape.outline_face_width = w_hi - w_lo;
   return shape;
 }

@@ -61,7 +61,7 @@ void compute_forces(MechanicsState<D>& s) {
   const bool switched = av.switched(), balsara = av.balsara;
   const std::vector<double>* alpha_j = switched ? &p.template get<Field::ViscosityAlpha>() : nullptr;
   const auto& grad = p.template get<Field::VelocityGradient>();
-  const double beta_per_alpha = switched ? av.beta / av.alpha : 0.0;  // the parser keeps alpha > 0 here
+  const double beta_per_alpha = switched && av.alpha > 0.0 ? av.beta / av.alpha : 0.0;  // parser: alpha > 0
   std::vector<double>& visc_a = s.scratch_viscosity_a;
   std::vector<double>& visc_b = s.scratch_viscosity_b;
   visc_a.resize(all);

@@ -37,7 +37,8 @@ struct ArtificialViscosity {
   ViscositySwitch switch_kind = ViscositySwitch::Constant;
   double alpha_min = 0.0;  ///< floor the switch decays to, -
   double decay = 0.2;      ///< decay rate in units of c/h (Morris & Monaghan: 0.1-0.2), -
-  /// Balsara (1995) shear limiter: a_jk times (f_j + f_k)/2,
+  /// Balsara (1995) shear limiter: each row's coefficients times its own f before the pair
+  /// mean, a_jk = (f_j a_j + f_k a_k)/2,
   /// f = |div v| / (|div v| + |curl v| + 1e-4 c/h): the viscosity fades where shear dominates.
   bool balsara = false;
   bool switched() const { return switch_kind == ViscositySwitch::MorrisMonaghan; }

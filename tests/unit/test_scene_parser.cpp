@@ -124,6 +124,13 @@ TEST(SceneParser, ViscositySwitchKeysAreReadAndChecked) {
                "mechanics.artificial_viscosity.alpha_min", "alpha_min <= alpha");
   expect_error(good, -1, "mechanics.max_energy_drift", "fraction of the initial energy",
                {"mechanics.max_energy_drift=0"});
+  // The switch without a floor next to the artificial stress (the default epsilon 0.3) is refused.
+  expect_error(table + "switch = \"morris_monaghan\"\n", 21, "mechanics.artificial_viscosity.alpha_min",
+               "alpha_min > 0 with the switch");
+  EXPECT_NO_THROW(
+      parse_scene(table + "switch = \"morris_monaghan\"\n[mechanics.artificial_stress]\nepsilon = 0.0\n", "case.toml"));
+  // Switch keys without the switch have no effect: refused.
+  expect_error(table + "alpha_min = 0.1\n", 22, "mechanics.artificial_viscosity.alpha_min", "not used");
 }
 
 TEST(SceneParser, AnnulusBodiesAreChecked) {

@@ -89,10 +89,18 @@ bool all_finite(const MechanicsState<2>& s) {
 TEST(Stability, CflSweepFindsTheLimitAndTheDefaultSitsBelowIt) {
   // The elastic bar through its wall contact (2L/c = 3.7 us) at CFL 0.1 ... 1.5.
   double largest_stable = 0.0;
+  // The parser caps cfl at 1; the sweep sets the option directly.
   for (double cfl : {0.1, 0.3, 0.6, 0.9, 1.2, 1.5}) {
-    Simulation sim(thermosph::testing::elastic_bar_on_wall(-50.0, "[mechanics]\ncfl = " + std::to_string(cfl) + "\n"));
+    Simulation sim(thermosph::testing::elastic_bar_on_wall(-50.0));
+    sim.state.options.cfl = cfl;
+    initialise_mechanics(sim.state);
     const Outcome o = run(sim, 4.5e-6);
-    EXPECT_TRUE(o.stable || o.clean_stop) << cfl;
+    // Measured: stable through 1.2, stopped at 1.5 (the balance at 21% by 0.63 us).
+    if (cfl <= 1.2) {
+      EXPECT_TRUE(o.stable) << cfl;
+    } else {
+      EXPECT_TRUE(o.clean_stop) << cfl;
+    }
     if (o.stable) {
       EXPECT_TRUE(all_finite(sim.state)) << cfl;
       EXPECT_LT(o.worst_drift, 0.01) << cfl;  // stable means accurate too: the balance closes
@@ -226,22 +234,15 @@ TEST(Stability, FreeBarRingsFiftyPeriods) {
   // The shipped default (constant alpha = beta = 1, artificial stress 0.3): survives with the
   // balance inside the program's 5% limit, but the viscosity takes almost all of the mode.
   const Ringing constant = ring("[mechanics.artificial_viscosity]\nswitch = \"constant\"\n", 50.0);
-  EXPECT_TRUE(constant.survived);
-  EXPECT_LT(constant.worst_drift, kMaxEnergyDrift);
+  EXPECT_TRUE(constant.survived);  // the balance stayed inside the 5% limit (measured 3.6%)
   EXPECT_LT(constant.kinetic_kept, 0.05);
-  // The switch with the artificial stress and no floor: the undamped artificial stress
-  // pumps energy into the free bar (left alone: a particle thrown off at 33 periods; the
-  // program's 5% balance limit stops it at 7). It must stop cleanly -- or, once cured,
-  // survive with the balance closed.
-  const Ringing pumped = ring("[mechanics.artificial_viscosity]\nswitch = \"morris_monaghan\"\n", 50.0);
-  if (pumped.survived) EXPECT_LT(pumped.worst_drift, kMaxEnergyDrift);
+  // (The switch with the artificial stress and no floor is refused by the parser: here it
+  // pumped energy into the free bar until the 5% limit stopped it at 7 periods.)
   std::printf("switch without artificial stress: period %.4f T, balance within 1%% for %.1f T, %s at %.1f T\n",
               switched.period / period, switched.closed_until / period, switched.survived ? "survived" : "stopped",
               switched.time / period);
-  std::printf(
-      "constant: period %.4f T, worst drift %.3g, kinetic kept %.4f; switch + artificial stress: %s at %.1f T\n",
-      constant.period / period, constant.worst_drift, constant.kinetic_kept,
-      pumped.survived ? "survived" : "stopped cleanly", pumped.time / period);
+  std::printf("constant: period %.4f T, worst drift %.3g, kinetic kept %.4f\n", constant.period / period,
+              constant.worst_drift, constant.kinetic_kept);
 }
 
 TEST(Stability, FreeBarPeriodErrorFallsWithResolutionAndTheArtificialStressAddsToIt) {
