@@ -46,6 +46,7 @@ VARIANTS = {
     "constant05": [VISCOSITY + "switch=constant", VISCOSITY + "alpha=0.5", VISCOSITY + "beta=0.5"],
     "seed_corrected": [VISCOSITY + "switch=constant", "mechanics.kernel_correction=true"],
     "seed_wc2": [VISCOSITY + "switch=constant", "sph.kernel=wendland_c2"],
+    "switch03_wc2": [VISCOSITY + "switch=morris_monaghan", VISCOSITY + "alpha_min=0.3", "sph.kernel=wendland_c2"],
     # the elastic case's own settings (switch, no artificial stress), and with the constant form
     "elastic_case": [],
     "elastic_constant": [VISCOSITY + "switch=constant"],
