@@ -285,7 +285,7 @@ int run_scene(const RunOptions& opt) {
     energy << csv_number(state.time) << ',' << state.step << ',' << csv_number(r.kinetic) << ','
            << csv_number(r.internal) << ',' << csv_number(r.plastic) << ',' << csv_number(r.viscous) << ','
            << csv_number(r.wall_work) << ',' << csv_number(r.total) << ',' << csv_number(r.drift) << ','
-           << csv_number(state.energy.initial_total != 0.0 ? r.viscous / state.energy.initial_total : 0.0);
+           << csv_number(r.viscous_fraction);
     if (coupled) {
       const HeatLedger l = coupling->ledger();
       energy << ',' << csv_number(l.thermal) << ',' << csv_number(l.cold_work) << ',' << csv_number(l.surface_heat)
@@ -601,18 +601,17 @@ int run_scene(const RunOptions& opt) {
   summary["max_effective_plastic_strain"] = max_eps;
   summary["max_abs_energy_drift"] = max_drift;
   const EnergyReport r = energy_report(state);
-  summary["energy_J_per_m"] = {
-      {"kinetic", r.kinetic},
-      {"internal", r.internal},
-      {"plastic_dissipation", r.plastic},
-      {"viscous_dissipation", r.viscous},
-      {"viscous_fraction_of_initial", state.energy.initial_total != 0.0 ? r.viscous / state.energy.initial_total : 0.0},
-      {"wall_work", r.wall_work},
-      {"heat_exchanged", r.heat_exchanged},
-      {"frozen_kinetic", r.frozen_kinetic},
-      {"total", r.total},
-      {"initial_total", state.energy.initial_total},
-      {"relative_drift", r.drift}};
+  summary["energy_J_per_m"] = {{"kinetic", r.kinetic},
+                               {"internal", r.internal},
+                               {"plastic_dissipation", r.plastic},
+                               {"viscous_dissipation", r.viscous},
+                               {"viscous_fraction_of_initial", r.viscous_fraction},
+                               {"wall_work", r.wall_work},
+                               {"heat_exchanged", r.heat_exchanged},
+                               {"frozen_kinetic", r.frozen_kinetic},
+                               {"total", r.total},
+                               {"initial_total", state.energy.initial_total},
+                               {"relative_drift", r.drift}};
   if (coupled) {
     const HeatLedger l = coupling->ledger();
     const HeatSolverStats st = coupling->solver_stats();

@@ -2,6 +2,8 @@
 // A parsed scene: plain data, validated, with the source line of every block so
 // later checks (overlapping bodies, probes) can still point at the file.
 #include <array>
+#include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -35,6 +37,14 @@ struct BodySpec {
     if (!is_annulus()) return true;
     const double r = std::hypot(x[0] - (min[0] + 0.5 * size[0]), x[1] - (min[1] + 0.5 * size[1]));
     return r >= annulus[0] && r <= annulus[1];
+  }
+  /// Particles the body makes: the lattice points it keeps (a box keeps them all).
+  std::int64_t particle_count() const {
+    if (!is_annulus()) return static_cast<std::int64_t>(cells[0]) * cells[1];
+    std::int64_t kept = 0;
+    for (int iy = 0; iy < cells[1]; ++iy)
+      for (int ix = 0; ix < cells[0]; ++ix) kept += keeps(lattice_point(ix, iy));
+    return kept;
   }
 };
 

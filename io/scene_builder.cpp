@@ -34,9 +34,7 @@ void build_mechanics_state(const Scene& scene, MechanicsState<2>& s) {
     s.particles.allocate(Field::FlowStress);
   }
   std::int64_t count = 0;  // the parser refused more than 2e9
-  for (const auto& b : scene.bodies)
-    for (int iy = 0; iy < b.cells[1]; ++iy)
-      for (int ix = 0; ix < b.cells[0]; ++ix) count += b.keeps(b.lattice_point(ix, iy));
+  for (const auto& b : scene.bodies) count += b.particle_count();
   const int total = static_cast<int>(count);
   s.particles.resize(total, 0);
   auto& p = s.particles;

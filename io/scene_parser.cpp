@@ -592,12 +592,9 @@ Scene read_scene(const toml::table& doc, Source& src) {
       if (!(spec.annulus[0] >= 0.0 && spec.annulus[0] < spec.annulus[1] && spec.annulus[1] <= fit))
         b.fail("annulus", "[" + Reader::num(spec.annulus[0]) + ", " + Reader::num(spec.annulus[1]) + "]",
                "expected 0 <= r_in < r_out <= half the box's smaller side (" + Reader::num(fit) + " m)");
-      std::int64_t kept = 1;  // counted only where the particle-count guard below can pass
-      if (static_cast<std::int64_t>(spec.cells[0]) * spec.cells[1] <= 2'000'000'000LL) {
-        kept = 0;
-        for (int iy = 0; iy < spec.cells[1]; ++iy)
-          for (int ix = 0; ix < spec.cells[0]; ++ix) kept += spec.keeps(spec.lattice_point(ix, iy));
-      }
+      // Counted only where the particle-count guard below can pass (a mistyped `cells` must not spin).
+      const bool countable = static_cast<std::int64_t>(spec.cells[0]) * spec.cells[1] <= 2'000'000'000LL;
+      const std::int64_t kept = countable ? spec.particle_count() : 1;
       if (kept == 0) b.fail("annulus", "", "keeps no lattice point: zero particles is not a body");
     }
     if (thermal_only && b.has("velocity")) b.fail("velocity", "", "not used by a thermal scene (particles are fixed)");

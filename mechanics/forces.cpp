@@ -53,7 +53,7 @@ void compute_forces(MechanicsState<D>& s) {
   Array<Mat<D>>* R = use_as ? &p.template get<Field::ArtificialStress>() : nullptr;
 
   // Viscosity coefficients per row: the pair takes the means a_jk = (a_j + a_k)/2,
-  // b_jk = (b_j + b_k)/2. Constant: a = alpha, b = beta (the means are exact).
+  // b_jk = (b_j + b_k)/2. Constant: a = alpha, b = beta.
   // Switch: a_j = alpha_j, b_j = (beta/alpha) alpha_j; Balsara multiplies both by f_j.
   // Ghost rows carry their parent's alpha and velocity gradient (refresh_ghosts copies the
   // row; |div v| and |curl v| are unchanged by the mirror).
@@ -62,10 +62,12 @@ void compute_forces(MechanicsState<D>& s) {
   const std::vector<double>* alpha_j = switched ? &p.template get<Field::ViscosityAlpha>() : nullptr;
   const auto& grad = p.template get<Field::VelocityGradient>();
   const double beta_per_alpha = switched && av.alpha > 0.0 ? av.beta / av.alpha : 0.0;  // parser: alpha > 0
+  // Per-row coefficients only where they vary; the constant form keeps two scalars in the pair loop.
+  const bool per_row = switched || balsara;
   std::vector<double>& visc_a = s.scratch_viscosity_a;
   std::vector<double>& visc_b = s.scratch_viscosity_b;
-  visc_a.resize(all);
-  visc_b.resize(all);
+  visc_a.resize(per_row ? all : 0);
+  visc_b.resize(per_row ? all : 0);
 
   // Per-particle pre-pass (real and ghost rows): A = sigma/rho^2 in the D x D plane.
   std::vector<unsigned char>& tensile = s.scratch_flags;
@@ -78,10 +80,12 @@ void compute_forces(MechanicsState<D>& s) {
       (*R)[j] = artificial_stress_of<D>(sigma, rho[j], eps_as);
       tensile[j] = !(*R)[j].isZero(0.0);
     }
-    const double f = balsara ? balsara_factor<D>(grad[j], c[j], h[j]) : 1.0;
-    const double a = switched ? (*alpha_j)[j] : av.alpha;
-    visc_a[j] = f * a;
-    visc_b[j] = f * (switched ? beta_per_alpha * a : av.beta);
+    if (per_row) {
+      const double f = balsara ? balsara_factor<D>(grad[j], c[j], h[j]) : 1.0;
+      const double a = switched ? (*alpha_j)[j] : av.alpha;
+      visc_a[j] = f * a;
+      visc_b[j] = f * (switched ? beta_per_alpha * a : av.beta);
+    }
   }
 
   const double eta2 = av.eta * av.eta;
@@ -125,7 +129,8 @@ void compute_forces(MechanicsState<D>& s) {
         double pi = 0.0;
         if (vr < 0.0) {
           const double mu = hbar * vr / (r2 + eta2 * hbar * hbar);
-          const double a_jk = 0.5 * (visc_a[j] + visc_a[k]), b_jk = 0.5 * (visc_b[j] + visc_b[k]);
+          const double a_jk = per_row ? 0.5 * (visc_a[j] + visc_a[k]) : av.alpha;
+          const double b_jk = per_row ? 0.5 * (visc_b[j] + visc_b[k]) : av.beta;
           pi = (-a_jk * 0.5 * (c_j + c[k]) * mu + b_jk * mu * mu) / (0.5 * (rho_j + rho[k]));
         }
         // X = sigma_j/rho_j^2 + sigma_k/rho_k^2 (+ f^n (R_j + R_k)), applied to grad W.

@@ -207,6 +207,7 @@ EnergyReport energy_report(const MechanicsState<D>& s) {
   r.total = r.kinetic + r.internal - r.wall_work - r.heat_exchanged + r.frozen_kinetic;
   const double scale = std::abs(s.energy.initial_total) > 0.0 ? std::abs(s.energy.initial_total) : 1.0;
   r.drift = (r.total - s.energy.initial_total) / scale;
+  r.viscous_fraction = s.energy.initial_total != 0.0 ? r.viscous / s.energy.initial_total : 0.0;
   return r;
 }
 

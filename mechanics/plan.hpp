@@ -36,6 +36,7 @@ void initialise_mechanics(MechanicsState<D>& s);
 struct EnergyReport {
   double kinetic = 0, internal = 0, plastic = 0, viscous = 0, wall_work = 0, heat_exchanged = 0, frozen_kinetic = 0,
          total = 0, drift = 0;
+  double viscous_fraction = 0;  ///< viscous dissipation / initial energy (0 without initial energy)
 };
 template <int D>
 EnergyReport energy_report(const MechanicsState<D>& s);

@@ -61,31 +61,19 @@ struct CoupledSimulation {
   }
 };
 
-/// An elastic aluminium-like material block (yield far above any stress reached).
-inline std::string elastic_material() {
-  return R"(
-[[material]]
-name = "al"
-density = 2700.0
-youngs_modulus = 68.9e9
-poisson_ratio = 0.33
-yield_stress = 1.0e12
-tangent_modulus = 0.0
-)";
+/// An aluminium `[[material]]` named "al" (rho 2700, E 68.9 GPa, nu 0.33) with the given
+/// yield stress and tangent modulus (Pa).
+inline std::string aluminium(const std::string& yield_stress, const std::string& tangent_modulus) {
+  return "\n[[material]]\nname = \"al\"\ndensity = 2700.0\nyoungs_modulus = 68.9e9\npoisson_ratio = 0.33\n"
+         "yield_stress = " +
+         yield_stress + "\ntangent_modulus = " + tangent_modulus + "\n";
 }
 
+/// An elastic aluminium-like material block (yield far above any stress reached).
+inline std::string elastic_material() { return aluminium("1.0e12", "0.0"); }
+
 /// The seed's bar_wall aluminium (Table 2): elastic-plastic, nearly perfectly plastic.
-inline std::string seed_aluminium_material() {
-  return R"(
-[[material]]
-name = "al"
-density = 2700.0
-youngs_modulus = 68.9e9
-poisson_ratio = 0.33
-yield_stress = 0.117e9
-tangent_modulus = 0.0068e9
-)";
-}
+inline std::string seed_aluminium_material() { return aluminium("0.117e9", "0.0068e9"); }
 
 /// The 10 x 2 mm bar (50 x 10 particles) of `material` ("al") moving at `speed` (m/s,
 /// negative towards the ghost wall at x = 0), with `extra` scene text appended.

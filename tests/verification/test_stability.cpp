@@ -152,10 +152,11 @@ TEST(Stability, JitteredLatticeSurvivesTheImpact) {
     }
     initialise_mechanics(sim.state);
     const Outcome o = run(sim, 4.5e-6);
-    EXPECT_TRUE(o.stable) << jitter;
     // Measured worst drifts 0.40% / 0.57% / 3.4%: within 1% up to 20% jitter; at 30% the
-    // closest pairs start at 0.4 dp and the balance stays inside the program's 5% limit.
-    EXPECT_LT(o.worst_drift, jitter < 0.25 ? 0.01 : kMaxEnergyDrift) << jitter;
+    // closest pairs start at 0.4 dp, and surviving (the balance inside the program's 5%
+    // limit, which `stable` already means) is what is asserted.
+    EXPECT_TRUE(o.stable) << jitter;
+    if (jitter < 0.25) EXPECT_LT(o.worst_drift, 0.01) << jitter;
     const auto& v = sim.state.particles.get<Field::Velocity>();
     double vx = 0.0;
     for (int j = 0; j < sim.state.particles.real_count(); ++j) vx += v[j][0];
