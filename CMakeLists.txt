@@ -15,6 +15,9 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# sqrt, exp, ... need not set errno (nothing here reads it): without this GCC may not
+# vectorise a loop that calls them (the pair loops' kernel evaluation).
+add_compile_options(-fno-math-errno)
 if(THERMOSPH_NATIVE)
   add_compile_options(-march=native)
 endif()

@@ -43,6 +43,7 @@ void ParticleHeatSystem<D>::refresh(const double* temperature) {
   auto& area = p.template get<Field::ConvectionArea>();
   const auto& list = state_.neighbours;
   boundary_.resize(n);
+  complete_lower_entries(list, state_.kernel);
   // A_j = V_j |sum_k V_k grad_j W_jk|; a ghost's volume is its parent's.
 #pragma omp parallel for schedule(static)
   for (int j = 0; j < n; ++j) {
@@ -101,6 +102,7 @@ void ParticleHeatSystem<D>::assemble() {
   in.ghost_offset = &ghost_offset_;
   in.boundary = &boundary_;
   if (state_.contact_active.size() == state_.neighbours.entries()) in.pair_active = &state_.contact_active;
+  complete_lower_entries(state_.neighbours, state_.kernel);
   operator_.assemble(state_.neighbours, state_.kernel, in);
 }
 

@@ -1,4 +1,6 @@
 // Kernel evaluation, velocity gradient, density and constitutive update.
+#include <omp.h>
+
 #include <cmath>
 #include <sstream>
 
@@ -25,55 +27,145 @@ void evaluate_kernels(MechanicsState<D>& s) {
   }
 }
 
-template <int D>
-void velocity_gradient(MechanicsState<D>& s) {
+namespace {
+
+// Half-list velocity gradient (eq 13). Each pair (j, k > j) is visited once; with
+// r_jk = r_j - r_k, v_jk = v_j - v_k and grad_k W_kj = -grad_j W_jk, both rows receive
+// the same terms weighted by the partner's mass:
+//   row j: -m_k v_jk (x) grad_j W_jk,  m_k v_jk . grad_j W_jk
+//   row k: -m_j v_jk (x) grad_j W_jk,  m_j v_jk . grad_j W_jk
+// Row j accumulates in registers, row k in the thread's buffer (as compute_forces).
+// InlineKernel: W and grad_j W_jk are computed here from r and written to the upper
+// entries only (the force pass reads those; complete_lower_entries fills the rest for
+// the consumers of the full list). Otherwise they come from evaluate_kernels.
+template <int D, bool InlineKernel, typename K>
+void velocity_gradient_pairs(MechanicsState<D>& s) {
   auto& p = s.particles;
   const auto& x = p.template get<Field::Position>();
   const auto& v = p.template get<Field::Velocity>();
   const auto& m = p.template get<Field::Mass>();
-  const auto& rho = p.template get<Field::Density>();
+  const auto& h = p.template get<Field::SmoothingLength>();
   const auto& body = p.template get<Field::BodyId>();
   const auto& pressure = p.template get<Field::Pressure>();
   const auto& S = p.template get<Field::DeviatoricStress>();
-  auto& grad = p.template get<Field::VelocityGradient>();
-  auto& drho = p.template get<Field::DensityRate>();
   const auto& list = s.neighbours;
   const int n = p.real_count();
   const bool unilateral = s.options.contact == ContactMode::Unilateral && s.bodies.size() > 1;
   s.contact_active.assign(list.entries(), 1);
+  auto& kernel = s.kernel;
+  if constexpr (InlineKernel) {
+    kernel.w.resize(list.entries());
+    kernel.grad_w.resize(list.entries());
+    kernel.w_self.resize(list.rows());
+    kernel.support = K::support;
+    kernel.lower_current = false;
+  }
+  constexpr int stride = D * D + 1;
+  const int threads = omp_get_max_threads();
+  std::vector<double>& buffer = s.scratch_buffer;
+  buffer.assign(static_cast<std::size_t>(threads) * n * stride, 0.0);
+#pragma omp parallel
+  {
+    double* mine = buffer.data() + static_cast<std::size_t>(omp_get_thread_num()) * n * stride;
+#pragma omp for schedule(static)
+    for (int j = 0; j < n; ++j) {
+      // Plain scalar accumulators: an Eigen 2x2 accumulator here compiled (GCC 12,
+      // AVX-512) to a store-forwarding stall that made this pass 3x slower.
+      double acc[stride] = {};
+      // Row j's values in locals: the stores below (kernel cache, row k's buffer) are
+      // doubles too, so the compiler would otherwise reload x_j, v_j every pair.
+      const double m_j = m[j], h_j = h[j];
+      double x_j[D], v_j[D];
+      for (int a = 0; a < D; ++a) {
+        x_j[a] = x[j][a];
+        v_j[a] = v[j][a];
+      }
+      const int row_begin = list.upper[j], row_end = list.end(j);
+      if constexpr (InlineKernel) {
+        kernel.w_self[j] = K::w(0.0, h_j);
+        // The row's kernel values first, in a loop of its own (sph/pair_kernel.cpp,
+        // vectorised), then the pair terms from the just-written, cache-hot values.
+        evaluate_row_kernel<D, K>(x_j, h_j, list.neighbours.data(), x.data()->data(), h.data(), row_begin, row_end,
+                                  kernel.w.data(), kernel.grad_w.data()->data());
+      }
+      for (int e = row_begin; e < row_end; ++e) {
+        const int k = list.neighbours[e];
+        double vjk[D], gw[D];
+        for (int a = 0; a < D; ++a) {
+          vjk[a] = v_j[a] - v[k][a];
+          gw[a] = kernel.grad_w[e][a];
+        }
+        const bool contact_pair = k < n ? unilateral && body[k] != body[j] : !s.walls[s.ghost_wall[k - n]].symmetry;
+        if (contact_pair) {
+          // Unilateral contact (between bodies, and with a rigid wall's ghosts): the
+          // pair is in contact while it closes or while the normal stress across it
+          // (mean of the two, at the start of the step) is compressive; otherwise the
+          // faces are free and can separate. The same flag gates the momentum pair
+          // term, so work and energy stay consistent. Symmetry planes hold tension.
+          // Both tests are symmetric in j and k, so the flag holds for both entries.
+          const Vec<D> rv = x[j] - x[k];
+          const Mat3 sigma_mean = 0.5 * (S[j] + S[k]) - 0.5 * (pressure[j] + pressure[k]) * Mat3::Identity();
+          const double normal_stress = rv.dot(sigma_mean.template topLeftCorner<D, D>() * rv);
+          double closing = 0.0;
+          for (int a = 0; a < D; ++a) closing += vjk[a] * rv[a];
+          const bool active = closing < 0.0 || normal_stress < 0.0;
+          s.contact_active[e] = active;
+          if (list.mirror[e] >= 0) s.contact_active[list.mirror[e]] = active;
+          if (!active) continue;
+        }
+        double vg = 0.0;
+        for (int a = 0; a < D; ++a) vg += vjk[a] * gw[a];
+        const double m_k = m[k];
+        for (int a = 0; a < D; ++a)
+          for (int b = 0; b < D; ++b) acc[a * D + b] -= m_k * vjk[a] * gw[b];
+        acc[D * D] += m_k * vg;
+        if (k < n) {
+          double* out_k = mine + static_cast<std::size_t>(k) * stride;
+          for (int a = 0; a < D; ++a)
+            for (int b = 0; b < D; ++b) out_k[a * D + b] -= m_j * vjk[a] * gw[b];
+          out_k[D * D] += m_j * vg;
+        }
+      }
+      double* row = mine + static_cast<std::size_t>(j) * stride;
+      for (int i = 0; i < stride; ++i) row[i] += acc[i];
+    }
+  }
+}
+
+}  // namespace
+
+template <int D>
+void velocity_gradient(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  const auto& rho = p.template get<Field::Density>();
+  auto& grad = p.template get<Field::VelocityGradient>();
+  auto& drho = p.template get<Field::DensityRate>();
+  const int n = p.real_count();
   const bool corrected = s.options.kernel_correction;
   const Array<Mat<D>>* corr = corrected ? &p.template get<Field::KernelCorrection>() : nullptr;
+  // The corrected gradient needs the whole kernel cache first (evaluate_kernels); the
+  // plain one evaluates the kernel inside the pair loop.
+  with_kernel<D>(s.options.kernel, [&](auto k) {
+    using K = decltype(k);
+    if (corrected)
+      velocity_gradient_pairs<D, false, K>(s);
+    else
+      velocity_gradient_pairs<D, true, K>(s);
+  });
+  constexpr int stride = D * D + 1;
+  const int threads = omp_get_max_threads();
+  const std::vector<double>& buffer = s.scratch_buffer;
+  // Ordered reduction over the thread buffers (depends on the thread count only).
 #pragma omp parallel for schedule(static)
   for (int j = 0; j < n; ++j) {
-    // Plain scalar accumulators: an Eigen 2x2 accumulator here compiles (GCC 12,
-    // AVX-512) to a store-forwarding stall that made this pass 3x slower.
-    double l_acc[D][D] = {};
-    double rate = 0.0;
-    for (int e = list.begin(j); e < list.end(j); ++e) {
-      const int k = list.neighbours[e];
-      const Vec<D> vjk = v[j] - v[k];
-      const bool contact_pair = k < n ? unilateral && body[k] != body[j] : !s.walls[s.ghost_wall[k - n]].symmetry;
-      if (contact_pair) {
-        // Unilateral contact (between bodies, and with a rigid wall's ghosts): the
-        // pair is in contact while it closes or while the normal stress across it
-        // (mean of the two, at the start of the step) is compressive; otherwise the
-        // faces are free and can separate. The same flag gates the momentum pair
-        // term, so work and energy stay consistent. Symmetry planes hold tension.
-        const Vec<D> r = x[j] - x[k];
-        const Mat3 sigma_mean = 0.5 * (S[j] + S[k]) - 0.5 * (pressure[j] + pressure[k]) * Mat3::Identity();
-        const double normal_stress = r.dot(sigma_mean.template topLeftCorner<D, D>() * r);
-        const bool active = vjk.dot(r) < 0.0 || normal_stress < 0.0;
-        s.contact_active[e] = active;
-        if (!active) continue;
-      }
-      const Vec<D>& gw = s.kernel.grad_w[e];
-      for (int a = 0; a < D; ++a)
-        for (int b = 0; b < D; ++b) l_acc[a][b] -= m[k] * vjk[a] * gw[b];
-      rate += m[k] * vjk.dot(gw);
+    double acc[stride] = {};
+    for (int t = 0; t < threads; ++t) {
+      const double* b = buffer.data() + (static_cast<std::size_t>(t) * n + j) * stride;
+      for (int i = 0; i < stride; ++i) acc[i] += b[i];
     }
     Mat<D> l;
     for (int a = 0; a < D; ++a)
-      for (int b = 0; b < D; ++b) l(a, b) = l_acc[a][b];
+      for (int b = 0; b < D; ++b) l(a, b) = acc[a * D + b];
     // L_j = (1/rho_j) sum_k m_k (v_k - v_j) (x) grad_j W_jk: the weighting of eq 15,
     // so that the stress power sigma:L/rho matches the momentum equation's work
     // pair by pair, and tr L = -(drho/dt)/rho matches eq 13.
@@ -82,7 +174,7 @@ void velocity_gradient(MechanicsState<D>& s) {
     // Continuity (eq 13): with the corrected gradient, drho/dt = -rho tr L_corr, so
     // the density follows the particles' true volume change (exact for a linear
     // velocity field) instead of the lattice moment's reading of it.
-    drho[j] = corrected ? -rho[j] * grad[j].trace() : rate;
+    drho[j] = corrected ? -rho[j] * grad[j].trace() : acc[D * D];
   }
 }
 
@@ -103,6 +195,7 @@ void density_summation(MechanicsState<D>& s) {
   const auto& m = p.template get<Field::Mass>();
   const auto& list = s.neighbours;
   const int n = p.real_count();
+  complete_lower_entries(list, s.kernel);
 #pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
   for (int j = 0; j < n; ++j) {
     double sum = m[j] * s.kernel.w_self[j];
@@ -110,6 +203,73 @@ void density_summation(MechanicsState<D>& s) {
     rho[j] = sum;
   }
 }
+
+namespace {
+
+struct PlaneStrainConstants {
+  double shear_modulus = 0.0, hardening_modulus = 0.0, yield_stress = 0.0, longitudinal_modulus = 0.0;
+};
+
+PlaneStrainConstants plane_strain_constants(const Material& m) {
+  const double k = m.eos == EosKind::MieGruneisen ? m.density * m.mg_sound_speed * m.mg_sound_speed : m.bulk_modulus();
+  return {m.shear_modulus(), m.hardening_modulus(), m.yield_stress, k + 4.0 / 3.0 * m.shear_modulus()};
+}
+
+/// State of one particle in plane strain (S_xz = S_yz = 0, L_zz = 0), updated in place.
+struct PlaneStrainPoint {
+  double sxx, syy, szz, sxy, pressure, plastic_strain, energy;
+};
+struct PlaneStrainResult {
+  double plastic_work_density, flow_stress, sound_speed;
+};
+
+/// The general update (jaumann_trial_stress, j2_radial_return, eos_pressure, the
+/// energy of eq 15) written out for the four plane-strain components: no 3x3
+/// products on zeros. With D = sym L, w = (L_xy - L_yx)/2 (Omega = [[0, w], [-w, 0]]):
+///   (Omega S - S Omega)_xx = 2 w S_xy,  _yy = -2 w S_xy,  _xy = w (S_yy - S_xx),  _zz = 0;
+///   S* = S + dt (2 G (D - tr D/3 I) + Omega S - S Omega);
+///   q* = sqrt(3/2 S*:S*); above sigma_y = sigma_s + H eps_p the closed-form return
+///   deps = (q* - sigma_y)/(3G + H), S = S* (sigma_y + H deps)/q*;
+///   e += dt (sigma_old + sigma_new)/2 : D / rho;  c = sqrt((K + 4G/3)/rho).
+inline PlaneStrainResult plane_strain_update(PlaneStrainPoint& q, double lxx, double lxy, double lyx, double lyy,
+                                             double rho, double dt, const Material& mat,
+                                             const PlaneStrainConstants& k) {
+  const double dxy = 0.5 * (lxy + lyx), w = 0.5 * (lxy - lyx), third_tr = (lxx + lyy) / 3.0;
+  const double g2 = 2.0 * k.shear_modulus;
+  const double old_xx = q.sxx - q.pressure, old_yy = q.syy - q.pressure, old_xy = q.sxy;
+  double txx = q.sxx + dt * (g2 * (lxx - third_tr) + 2.0 * w * q.sxy);
+  double tyy = q.syy + dt * (g2 * (lyy - third_tr) - 2.0 * w * q.sxy);
+  double tzz = q.szz + dt * (g2 * (-third_tr));
+  double txy = q.sxy + dt * (g2 * dxy + w * (q.syy - q.sxx));
+  const double qv = std::sqrt(1.5 * (txx * txx + tyy * tyy + tzz * tzz + 2.0 * txy * txy));
+  const double sigma_y = k.yield_stress + k.hardening_modulus * q.plastic_strain;
+  PlaneStrainResult out{0.0, sigma_y, 0.0};
+  if (qv > sigma_y) {
+    const double deps = (qv - sigma_y) / (3.0 * k.shear_modulus + k.hardening_modulus);
+    const double sigma_y_new = sigma_y + k.hardening_modulus * deps;
+    const double scale = sigma_y_new / qv;
+    txx *= scale;
+    tyy *= scale;
+    tzz *= scale;
+    txy *= scale;
+    q.plastic_strain += deps;
+    out.plastic_work_density = sigma_y_new * deps;
+    out.flow_stress = sigma_y_new;
+  }
+  q.sxx = txx;
+  q.syy = tyy;
+  q.szz = tzz;
+  q.sxy = txy;
+  // The EOS sees the energy at the start of the step (explicit).
+  q.pressure = eos_pressure(mat, rho, q.energy);
+  const double power = (old_xx + txx - q.pressure) * lxx + (old_yy + tyy - q.pressure) * lyy +
+                       2.0 * (old_xy + txy) * dxy;  // (sigma_old + sigma_new) : D, D_zz = 0
+  q.energy += dt * 0.5 * power / rho;
+  out.sound_speed = std::sqrt(k.longitudinal_modulus / rho);
+  return out;
+}
+
+}  // namespace
 
 template <int D>
 void update_stress(MechanicsState<D>& s) {
@@ -142,10 +302,33 @@ void update_stress(MechanicsState<D>& s) {
     thermal_strength[i] = m.temperature_dependent_strength();
     thermal_eos[i] = m.expansion_coefficient != 0.0;
   }
+  // Isothermal bilinear materials in plane strain take a component-wise path (below);
+  // its constants per material: G, H, sigma_s, and the longitudinal modulus for c.
+  std::vector<PlaneStrainConstants> plane(s.materials.size());
+  for (std::size_t i = 0; i < s.materials.size(); ++i) plane[i] = plane_strain_constants(s.materials[i]);
 #pragma omp parallel for schedule(static) reduction(min : failed_row)
   for (int j = 0; j < n; ++j) {
     const int material = s.bodies[body[j]].material;
     const Material& mat = s.materials[material];
+    if constexpr (D == 2) {
+      if (!thermal_strength[material] && !thermal_eos[material]) {
+        PlaneStrainPoint q{S[j](0, 0), S[j](1, 1), S[j](2, 2), S[j](0, 1), pressure[j], eps_p[j], e[j]};
+        const PlaneStrainResult r = plane_strain_update(q, grad[j](0, 0), grad[j](0, 1), grad[j](1, 0), grad[j](1, 1),
+                                                        rho[j], dt, mat, plane[material]);
+        S[j](0, 0) = q.sxx;
+        S[j](1, 1) = q.syy;
+        S[j](2, 2) = q.szz;
+        S[j](0, 1) = S[j](1, 0) = q.sxy;
+        pressure[j] = q.pressure;
+        eps_p[j] = q.plastic_strain;
+        e[j] = q.energy;
+        wp[j] += r.plastic_work_density / rho[j];
+        wp_rate[j] = r.plastic_work_density / (rho[j] * dt);
+        if (flow) (*flow)[j] = r.flow_stress;
+        c[j] = r.sound_speed;
+        continue;
+      }
+    }
     const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
     const Mat3 l = embed3<D>(grad[j]);  // plane strain: L_zz = 0, s_zz still evolves
     const Mat3 d = 0.5 * (l + l.transpose());

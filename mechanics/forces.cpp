@@ -13,15 +13,178 @@ namespace thermosph {
 
 namespace {
 
-// f^n for the artificial-stress weight; integer exponents (the usual n = 4)
-// by repeated multiplication instead of pow.
-inline double weight_power(double f, double exponent, int integer_exponent) {
-  if (integer_exponent > 0) {
-    double r = f;
-    for (int i = 1; i < integer_exponent; ++i) r *= f;
-    return r;
+/// Inputs of the force pair loop, as raw arrays (rows: real then ghost).
+template <int D>
+struct ForceInputs {
+  const double *x, *v, *m, *rho, *h, *c, *A, *R, *visc_a, *visc_b, *w, *grad_w;
+  const unsigned char* contact;
+  const int* neighbours;
+  double alpha, beta, eta2, as_scale, dt;  // as_scale = 1/W(dp, h = 1)
+  double as_exponent;                      // n of f^n
+};
+
+// The half-list force loop. Each row j is done in two loops: the first computes the
+// pair terms of every entry (j, k) with no branch and no store but to the row's
+// scratch (it vectorises: gathers of the k rows); the second applies them to the k
+// rows (the thread's buffer) and takes the ghost pairs' wall power. The artificial
+// stress (AS: 0 off, 1 the usual exponent n = 4, 2 any other, by pow) and PerRow are
+// compile-time so the constant-viscosity, no-art-stress loop carries neither.
+template <int D, int AS, bool PerRow>
+void force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, std::vector<double>& buffer, int threads) {
+  const int n = s.particles.real_count();
+  const auto& list = s.neighbours;
+  auto& power = s.particles.template get<Field::WallPower>();
+  constexpr int stride = D + 2;  // acceleration (D), viscous heating, artificial-stress heating
+  constexpr int DD = D * D;
+  int longest = 0;
+  for (int j = 0; j < n; ++j) longest = std::max(longest, list.end(j) - list.upper[j]);
+  const std::size_t slab = static_cast<std::size_t>(longest) * (D + 2);
+  std::vector<double>& pair_scratch = s.scratch_pairs;
+  pair_scratch.resize(static_cast<std::size_t>(threads) * slab);
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num();
+    double* mine = buffer.data() + static_cast<std::size_t>(t) * n * stride;
+    double* q_row = pair_scratch.data() + static_cast<std::size_t>(t) * slab;  // [D][longest], visc, art
+#pragma omp for schedule(static)
+    for (int j = 0; j < n; ++j) {
+      const int begin = list.upper[j], end = list.end(j), len = end - begin;
+      double x_j[D], v_j[D], A_j[DD], R_j[DD];
+      for (int a = 0; a < D; ++a) {
+        x_j[a] = in.x[j * D + a];
+        v_j[a] = in.v[j * D + a];
+      }
+      for (int i = 0; i < DD; ++i) {
+        A_j[i] = in.A[j * DD + i];
+        R_j[i] = AS ? in.R[j * DD + i] : 0.0;
+      }
+      const double rho_j = in.rho[j], c_j = in.c[j], h_j = in.h[j];
+      const double a_j = PerRow ? in.visc_a[j] : in.alpha, b_j = PerRow ? in.visc_b[j] : in.beta;
+      double acc_0 = 0.0, acc_1 = 0.0, acc_2 = 0.0, acc_visc = 0.0, acc_art = 0.0;  // scalars: simd reductions
+      double* q_out[D];
+      for (int a = 0; a < D; ++a) q_out[a] = q_row + static_cast<std::size_t>(a) * longest;
+      double* visc_out = q_row + static_cast<std::size_t>(D) * longest;
+      double* art_out = visc_out + longest;
+      // Locals for the loop: through `in` the compiler would reload every pointer
+      // after each store to the row's scratch.
+      const double* __restrict x_ = in.x;
+      const double* __restrict v_ = in.v;
+      const double* __restrict m_ = in.m;
+      const double* __restrict rho_ = in.rho;
+      const double* __restrict h_ = in.h;
+      const double* __restrict c_ = in.c;
+      const double* __restrict A_ = in.A;
+      const double* __restrict R_ = in.R;
+      const double* __restrict visc_a_ = in.visc_a;
+      const double* __restrict visc_b_ = in.visc_b;
+      const double* __restrict w_ = in.w;
+      const double* __restrict grad_w_ = in.grad_w;
+      const unsigned char* __restrict contact_ = in.contact;
+      const int* __restrict neighbours_ = in.neighbours;
+      const double eta2 = in.eta2, as_scale = in.as_scale, as_exponent = in.as_exponent;
+      // Scalar on purpose: vectorised, its 16 gathers per pair made it slower (measured).
+      for (int i = 0; i < len; ++i) {
+        const int e = begin + i;
+        const int k = neighbours_[e];
+        double r[D], vjk[D], gw[D], r2 = 0.0, vr = 0.0, vg = 0.0;
+        for (int a = 0; a < D; ++a) {
+          r[a] = x_j[a] - x_[k * D + a];
+          vjk[a] = v_j[a] - v_[k * D + a];
+          gw[a] = grad_w_[e * D + a];
+          r2 += r[a] * r[a];
+          vr += vjk[a] * r[a];
+          vg += vjk[a] * gw[a];
+        }
+        const double hbar = 0.5 * (h_j + h_[k]);
+        // Monaghan-Gingold viscosity, only while the pair closes (mu = 0 otherwise):
+        //   mu = hbar min(v_jk.r_jk, 0) / (r^2 + eta^2 hbar^2),
+        //   Pi = (-a_jk cbar mu + b_jk mu^2) / rhobar,  a_jk, b_jk the pair means.
+        const double mu = hbar * std::min(vr, 0.0) / (r2 + eta2 * hbar * hbar);
+        const double a_jk = PerRow ? 0.5 * (a_j + visc_a_[k]) : a_j;
+        const double b_jk = PerRow ? 0.5 * (b_j + visc_b_[k]) : b_j;
+        const double pi = (-a_jk * 0.5 * (c_j + c_[k]) * mu + b_jk * mu * mu) / (0.5 * (rho_j + rho_[k]));
+        // X = sigma_j/rho_j^2 + sigma_k/rho_k^2 (+ f^n (R_j + R_k)), applied to grad W.
+        double tg[D], as_power = 0.0;
+        for (int a = 0; a < D; ++a) {
+          double sum = 0.0;
+          for (int b = 0; b < D; ++b) sum += (A_j[a + b * D] + A_[k * DD + a + b * D]) * gw[b];
+          tg[a] = sum;
+        }
+        if constexpr (AS > 0) {
+          // f = W(r)/W(dp) (Monaghan 2000, usually n = 4); R = 0 without tension.
+          double hd = hbar;
+          for (int d = 1; d < D; ++d) hd *= hbar;
+          const double f = w_[e] * hd * as_scale;
+          double fn;
+          if constexpr (AS == 1) {
+            const double f2 = f * f;  // n = 4, the usual choice: no pow
+            fn = f2 * f2;
+          } else {
+            fn = std::pow(f, as_exponent);
+          }
+          for (int a = 0; a < D; ++a) {
+            double sum = 0.0;
+            for (int b = 0; b < D; ++b) sum += (R_j[a + b * D] + R_[k * DD + a + b * D]) * gw[b];
+            tg[a] += fn * sum;
+            as_power += vjk[a] * fn * sum;  // v_jk . f^n (R_j + R_k) grad W
+          }
+        }
+        // Unilateral contact: an inter-body or wall pair that is not in contact (flag
+        // set by the velocity-gradient pass) exchanges no stress, only viscosity while closing.
+        const double stress_scale = contact_[e] ? 1.0 : 0.0;
+        // Pair terms per unit m_j m_k: force on j is m_k q, on k it is -m_j q.
+        // Heating of each side: 1/2 m_other (Pi v_jk.gw) and -1/2 m_other (v_jk . f^n R gw):
+        // the artificial stress does work, and this counterpart keeps the balance exact.
+        const double m_k = m_[k];
+        double q[D];
+        for (int a = 0; a < D; ++a) {
+          q[a] = stress_scale * tg[a] - pi * gw[a];
+          q_out[a][i] = q[a];
+        }
+        acc_0 += m_k * q[0];
+        if constexpr (D > 1) acc_1 += m_k * q[1];
+        if constexpr (D > 2) acc_2 += m_k * q[2];
+        const double visc = 0.5 * pi * vg, art = -0.5 * stress_scale * as_power;
+        visc_out[i] = visc;
+        art_out[i] = art;
+        acc_visc += m_k * visc;
+        acc_art += m_k * art;
+      }
+      const double m_j = in.m[j];
+      double wall_power = 0.0;
+      for (int i = 0; i < len; ++i) {
+        const int e = begin + i;
+        const int k = in.neighbours[e];
+        if (k < n) {
+          double* out_k = mine + static_cast<std::size_t>(k) * stride;
+          for (int a = 0; a < D; ++a) out_k[a] -= m_j * q_out[a][i];
+          out_k[D] += m_j * visc_out[i];
+          out_k[D + 1] += m_j * art_out[i];
+        } else {
+          // Ghost pair: energy the wall exchanges with j, i.e. what is left of the
+          // pairwise-antisymmetric momentum + energy sums when k is not integrated:
+          // m_j [v_j . m_k q + sigma_j : (m_k/rho_j^2)(v_k - v_j) (x) gw + heats],
+          // with sigma_j / rho_j^2 = A_j (the velocity gradient skipped this pair when
+          // it was out of contact: so does the internal-energy term).
+          const double stress_scale = in.contact[e] ? 1.0 : 0.0;
+          double vp = 0.0, ie = 0.0;
+          for (int a = 0; a < D; ++a) {
+            vp += v_j[a] * q_out[a][i];
+            double sg = 0.0;
+            for (int b = 0; b < D; ++b) sg += A_j[a + b * D] * in.grad_w[e * D + b];
+            ie -= (v_j[a] - in.v[k * D + a]) * sg;
+          }
+          wall_power += m_j * in.m[k] * (vp + stress_scale * ie + visc_out[i] + art_out[i]);
+        }
+      }
+      double* row = mine + static_cast<std::size_t>(j) * stride;
+      const double acc[3] = {acc_0, acc_1, acc_2};
+      for (int a = 0; a < D; ++a) row[a] += acc[a];
+      row[D] += acc_visc;
+      row[D + 1] += acc_art;
+      power[j] = wall_power;
+    }
   }
-  return std::pow(f, exponent);
 }
 
 }  // namespace
@@ -30,9 +193,6 @@ template <int D>
 void compute_forces(MechanicsState<D>& s) {
   auto& p = s.particles;
   const int n = p.real_count(), all = p.size();
-  const auto& x = p.template get<Field::Position>();
-  const auto& v = p.template get<Field::Velocity>();
-  const auto& m = p.template get<Field::Mass>();
   const auto& rho = p.template get<Field::Density>();
   const auto& h = p.template get<Field::SmoothingLength>();
   const auto& c = p.template get<Field::SoundSpeed>();
@@ -43,13 +203,9 @@ void compute_forces(MechanicsState<D>& s) {
   auto& heat = p.template get<Field::ViscousHeatingRate>();
   auto& wv = p.template get<Field::ViscousWork>();
   auto& e = p.template get<Field::InternalEnergy>();
-  auto& power = p.template get<Field::WallPower>();
-  const auto& list = s.neighbours;
 
   const double eps_as = s.options.artificial_stress.epsilon;
   const bool use_as = eps_as > 0.0;
-  const double n_as = s.options.artificial_stress.exponent;
-  const int n_as_int = n_as == std::floor(n_as) ? static_cast<int>(n_as) : 0;
   Array<Mat<D>>* R = use_as ? &p.template get<Field::ArtificialStress>() : nullptr;
 
   // Viscosity coefficients per row: the pair takes the means a_jk = (a_j + a_k)/2,
@@ -70,132 +226,61 @@ void compute_forces(MechanicsState<D>& s) {
   visc_b.resize(per_row ? all : 0);
 
   // Per-particle pre-pass (real and ghost rows): A = sigma/rho^2 in the D x D plane.
-  std::vector<unsigned char>& tensile = s.scratch_flags;
-  tensile.assign(all, 0);
 #pragma omp parallel for schedule(static)
   for (int j = 0; j < all; ++j) {
     const Mat<D> sigma = S[j].template topLeftCorner<D, D>() - pressure[j] * Mat<D>::Identity();
     A[j] = sigma / (rho[j] * rho[j]);
-    if (use_as) {
-      (*R)[j] = artificial_stress_of<D>(sigma, rho[j], eps_as);
-      tensile[j] = !(*R)[j].isZero(0.0);
-    }
+    if (use_as) (*R)[j] = artificial_stress_of<D>(sigma, rho[j], eps_as);
     if (per_row) {
       const double f = balsara ? balsara_factor<D>(grad[j], c[j], h[j]) : 1.0;
-      const double a = switched ? (*alpha_j)[j] : av.alpha;
-      visc_a[j] = f * a;
-      visc_b[j] = f * (switched ? beta_per_alpha * a : av.beta);
+      const double a_ = switched ? (*alpha_j)[j] : av.alpha;
+      visc_a[j] = f * a_;
+      visc_b[j] = f * (switched ? beta_per_alpha * a_ : av.beta);
     }
   }
 
-  const double eta2 = av.eta * av.eta;
-  const double w_unit = s.kernel_at_spacing_unit;
-  const double dt = s.dt;
+  ForceInputs<D> in;
+  in.x = p.template get<Field::Position>().data()->data();
+  in.v = p.template get<Field::Velocity>().data()->data();
+  in.m = p.template get<Field::Mass>().data();
+  in.rho = rho.data();
+  in.h = h.data();
+  in.c = c.data();
+  in.A = A.data()->data();
+  in.R = use_as ? R->data()->data() : nullptr;
+  in.visc_a = per_row ? visc_a.data() : nullptr;
+  in.visc_b = per_row ? visc_b.data() : nullptr;
+  in.w = s.kernel.w.data();
+  in.grad_w = s.kernel.grad_w.data()->data();
+  in.contact = s.contact_active.data();
+  in.neighbours = s.neighbours.neighbours.data();
+  in.alpha = av.alpha;
+  in.beta = av.beta;
+  in.eta2 = av.eta * av.eta;
+  in.as_scale = 1.0 / s.kernel_at_spacing_unit;
+  in.dt = s.dt;
+  const double n_as = s.options.artificial_stress.exponent;
+  in.as_exponent = n_as;
+  const int as_mode = !use_as ? 0 : n_as == 4.0 ? 1 : 2;
 
   // Half list with per-thread accumulation buffers: each pair (j, k > j) is
   // computed once and its equal-and-opposite force applied to both particles, so
   // momentum balance holds pair by pair. Thread t owns a private buffer; the
   // buffers are summed in thread order, so the result depends only on the thread
   // count, never on scheduling.
-  constexpr int stride = D + 2;  // acceleration (D), viscous heating, artificial-stress heating
+  constexpr int stride = D + 2;
   const int threads = omp_get_max_threads();
   std::vector<double>& buffer = s.scratch_buffer;
   buffer.assign(static_cast<std::size_t>(threads) * n * stride, 0.0);
-  std::fill(power.begin(), power.begin() + n, 0.0);
-
-#pragma omp parallel
-  {
-    double* mine = buffer.data() + static_cast<std::size_t>(omp_get_thread_num()) * n * stride;
-#pragma omp for schedule(static)
-    for (int j = 0; j < n; ++j) {
-      const double rho_j = rho[j], c_j = c[j], h_j = h[j], m_j = m[j];
-      const Mat<D>& A_j = A[j];
-      double out_j[stride] = {};  // row j in registers; k rows go to the thread buffer
-      double wall_power = 0.0;
-      for (int e_ = list.upper[j]; e_ < list.end(j); ++e_) {
-        const int k = list.neighbours[e_];
-        const Vec<D>& gw = s.kernel.grad_w[e_];
-        // Scalar components and explicit loops (unrolled for D = 2, 3): Eigen
-        // fixed-size temporaries here compiled to store-forwarding stalls.
-        double r[D], vjk[D], r2 = 0.0, vr = 0.0, vg = 0.0;
-        for (int a = 0; a < D; ++a) {
-          r[a] = x[j][a] - x[k][a];
-          vjk[a] = v[j][a] - v[k][a];
-          r2 += r[a] * r[a];
-          vr += vjk[a] * r[a];
-          vg += vjk[a] * gw[a];
-        }
-        const double hbar = 0.5 * (h_j + h[k]);
-        double pi = 0.0;
-        if (vr < 0.0) {
-          const double mu = hbar * vr / (r2 + eta2 * hbar * hbar);
-          const double a_jk = per_row ? 0.5 * (visc_a[j] + visc_a[k]) : av.alpha;
-          const double b_jk = per_row ? 0.5 * (visc_b[j] + visc_b[k]) : av.beta;
-          pi = (-a_jk * 0.5 * (c_j + c[k]) * mu + b_jk * mu * mu) / (0.5 * (rho_j + rho[k]));
-        }
-        // X = sigma_j/rho_j^2 + sigma_k/rho_k^2 (+ f^n (R_j + R_k)), applied to grad W.
-        double tg[D];
-        const Mat<D>& A_k = A[k];
-        for (int a = 0; a < D; ++a) {
-          double sum = 0.0;
-          for (int b = 0; b < D; ++b) sum += (A_j(a, b) + A_k(a, b)) * gw[b];
-          tg[a] = sum;
-        }
-        double as_power = 0.0;                       // v_jk . f^n (R_j + R_k) grad W
-        if (use_as && (tensile[j] || tensile[k])) {  // R = 0 for particles without tension
-          double hd = hbar;
-          for (int d = 1; d < D; ++d) hd *= hbar;
-          const double f = s.kernel.w[e_] * hd / w_unit;  // W(r)/W(dp)
-          const double fn = weight_power(f, n_as, n_as_int);
-          const Mat<D>& R_j = (*R)[j];
-          const Mat<D>& R_k = (*R)[k];
-          for (int a = 0; a < D; ++a) {
-            double sum = 0.0;
-            for (int b = 0; b < D; ++b) sum += (R_j(a, b) + R_k(a, b)) * gw[b];
-            tg[a] += fn * sum;
-            as_power += vjk[a] * fn * sum;
-          }
-        }
-        // Unilateral contact: an inter-body or wall pair that is not in contact (flag
-        // set by the velocity-gradient pass) exchanges no stress, only viscosity while closing.
-        const double stress_scale = s.contact_active[e_] ? 1.0 : 0.0;
-        // Pair terms per unit m_j m_k: force on j is m_k q, on k it is -m_j q.
-        // Heating of each side: 1/2 m_other (Pi v_jk.gw) and -1/2 m_other (v_jk . f^n R gw):
-        // the artificial stress does work, and this counterpart keeps the balance exact.
-        double q[D];
-        for (int a = 0; a < D; ++a) q[a] = stress_scale * tg[a] - pi * gw[a];
-        const double visc = 0.5 * pi * vg, art = -0.5 * stress_scale * as_power;
-        for (int a = 0; a < D; ++a) out_j[a] += m[k] * q[a];
-        out_j[D] += m[k] * visc;
-        out_j[D + 1] += m[k] * art;
-        if (k < n) {
-          double* out_k = mine + static_cast<std::size_t>(k) * stride;
-          for (int a = 0; a < D; ++a) out_k[a] -= m_j * q[a];
-          out_k[D] += m_j * visc;
-          out_k[D + 1] += m_j * art;
-        } else {
-          // Ghost pair: energy the wall exchanges with j, i.e. what is left of the
-          // pairwise-antisymmetric momentum + energy sums when k is not integrated:
-          // m_j [v_j . m_k q + sigma_j : (m_k/rho_j^2)(v_k - v_j) (x) gw + heats],
-          // with sigma_j / rho_j^2 = A_j (the velocity gradient skipped this pair when
-          // it was out of contact: so does the internal-energy term).
-          double vp = 0.0, ie = 0.0;
-          for (int a = 0; a < D; ++a) {
-            vp += v[j][a] * q[a];
-            double sg = 0.0;
-            for (int b = 0; b < D; ++b) sg += A_j(a, b) * gw[b];
-            ie -= vjk[a] * sg;
-          }
-          wall_power += m_j * m[k] * (vp + stress_scale * ie + visc + art);
-        }
-      }
-      double* row = mine + static_cast<std::size_t>(j) * stride;
-      for (int i = 0; i < stride; ++i) row[i] += out_j[i];
-      power[j] = wall_power;
-    }
-  }
+  if (as_mode == 1)
+    per_row ? force_pairs<D, 1, true>(s, in, buffer, threads) : force_pairs<D, 1, false>(s, in, buffer, threads);
+  else if (as_mode == 2)
+    per_row ? force_pairs<D, 2, true>(s, in, buffer, threads) : force_pairs<D, 2, false>(s, in, buffer, threads);
+  else
+    per_row ? force_pairs<D, 0, true>(s, in, buffer, threads) : force_pairs<D, 0, false>(s, in, buffer, threads);
 
   // Ordered reduction over the thread buffers.
+  const double dt = s.dt;
 #pragma omp parallel for schedule(static)
   for (int j = 0; j < n; ++j) {
     double acc[D] = {}, visc = 0.0, art = 0.0;
@@ -226,6 +311,7 @@ void artificial_heat_flux(MechanicsState<D>& s) {
   const auto& list = s.neighbours;
   const double g1 = s.options.artificial_heat.g1, g2 = s.options.artificial_heat.g2;
   const double eta2 = s.options.viscosity.eta * s.options.viscosity.eta;
+  complete_lower_entries(list, s.kernel);
   std::vector<double> zeta(p.size()), rate(n);
   // Ghost rows carry their parent's velocity gradient (copied by refresh_ghosts).
   for (int j = 0; j < p.size(); ++j) zeta[j] = g1 * h[j] * c[j] + g2 * h[j] * h[j] * std::abs(grad[j].trace());

@@ -28,6 +28,7 @@ void xsph_velocity(MechanicsState<D>& s) {
   const auto& list = s.neighbours;
   const double eps = s.options.xsph_epsilon;
   const int n = p.real_count();
+  complete_lower_entries(list, s.kernel);
 #pragma omp parallel for schedule(static)
   for (int j = 0; j < n; ++j) {
     Vec<D> corr = Vec<D>::Zero();

@@ -1,8 +1,9 @@
 #pragma once
 // The per-step passes of the explicit solver. Each is a loop over particles (and
-// their neighbours) with OpenMP; per-particle gathers, so no data races, and every
-// global sum is taken serially in particle order, so a run is reproducible for a
-// fixed thread count (in fact for any thread count).
+// their neighbours) with OpenMP. The pair passes walk the half list (each pair once)
+// and accumulate the k side into per-thread buffers reduced in thread order; every
+// global sum is taken serially in particle order. A run is reproducible for a fixed
+// thread count.
 #include "mechanics/state.hpp"
 
 namespace thermosph {
@@ -43,7 +44,9 @@ void refresh_ghosts(MechanicsState<D>& s);
 template <int D>
 void evaluate_kernels(MechanicsState<D>& s);
 
-/// Velocity gradient and continuity rate (eq 13):
+/// Velocity gradient and continuity rate (eq 13), over the half list; without the
+/// kernel correction it evaluates W and grad W itself (upper entries only, see
+/// PairKernel::lower_current):
 ///   L_j = (1/rho_j) sum_k m_k (v_k - v_j) (x) G_jk,   G = grad_j W_jk (or with L_j^corr),
 ///   drho_j/dt = sum_k m_k (v_j - v_k) . grad_j W_jk.
 /// Under unilateral contact a pair of different bodies counts only while in contact

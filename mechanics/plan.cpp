@@ -67,15 +67,18 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
                   {},
                   update_neighbours<D>,
                   true});
-  std::vector<F> kernel_writes;
-  if (o.kernel_correction) kernel_writes.push_back(F::KernelCorrection);
-  plan.push_back({o.kernel_correction ? "kernel values + gradient correction" : "kernel values",
-                  {F::Position, F::SmoothingLength},
-                  kernel_writes,
-                  evaluate_kernels<D>});
-  std::vector<F> grad_reads{F::Position, F::Velocity, F::Mass, F::Density, F::BodyId, F::Pressure, F::DeviatoricStress};
+  // The corrected gradient needs every kernel value before the velocity gradient; the
+  // plain one evaluates the kernel inside its half-list pair loop.
+  if (o.kernel_correction)
+    plan.push_back({"kernel values + gradient correction",
+                    {F::Position, F::SmoothingLength, F::Mass, F::Density},
+                    {F::KernelCorrection},
+                    evaluate_kernels<D>});
+  std::vector<F> grad_reads{F::Position, F::Velocity,         F::Mass,           F::Density, F::BodyId,
+                            F::Pressure, F::DeviatoricStress, F::SmoothingLength};
   if (o.kernel_correction) grad_reads.push_back(F::KernelCorrection);
-  plan.push_back({"velocity gradient + continuity rate (eq 13)",
+  plan.push_back({o.kernel_correction ? "velocity gradient + continuity rate (eq 13), half list"
+                                      : "kernel values + velocity gradient + continuity rate (eq 13), half list",
                   grad_reads,
                   {F::VelocityGradient, F::DensityRate},
                   velocity_gradient<D>});

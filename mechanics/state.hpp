@@ -65,8 +65,10 @@ struct MechanicsState {
   std::vector<unsigned char> scratch_flags;
   /// Per-row viscosity coefficients a_j, b_j of the force pass (real and ghost rows).
   std::vector<double> scratch_viscosity_a, scratch_viscosity_b;
-  /// Per-thread accumulation buffers of the force pass.
+  /// Per-thread accumulation buffers of the pair passes.
   std::vector<double> scratch_buffer;
+  /// Per-thread pair terms of one row of the force pass.
+  std::vector<double> scratch_pairs;
 
   EnergyAccounts energy;
   std::vector<int> index_of_id;  ///< particle id -> current row (rebuilt after reorders)

@@ -4,6 +4,7 @@
 // type templated on the dimension D; `dw_dr` is dW/dr (<= 0 on the support).
 // The gradient with respect to r_j of W(|r_j - r_k|, h) is
 //   grad_j W_jk = (r_j - r_k) / |r_j - r_k| * dw_dr  =  r_jk F_jk,  F_jk <= 0.
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -56,20 +57,17 @@ struct CubicSpline {
     }
     return 0.0;
   }
-  /// W and dW/dr together (one division, shared powers): the hot path.
+  /// W and dW/dr together, the hot path: one division and no branch. With
+  /// a = max(0, 2 - q), b = max(0, 1 - q):
+  ///   W = s (a^3/4 - b^3),  dW/dr = (s/h) (3 b^2 - 3/4 a^2)
+  /// (for q < 1 this expands to 1 - 3/2 q^2 + 3/4 q^3 and -3q + 9/4 q^2), so the
+  /// branch on q, unpredictable over a neighbour row, compiles to max instructions.
   static void w_and_dw_dr(double r, double h, double& w, double& dw) {
     const double inv_h = 1.0 / h, q = r * inv_h;
     const double s = sigma * kernel_detail::h_power<D>(inv_h);
-    if (q < 1.0) {
-      w = s * (1.0 - 1.5 * q * q + 0.75 * q * q * q);
-      dw = s * inv_h * (-3.0 * q + 2.25 * q * q);
-    } else if (q < 2.0) {
-      const double t = 2.0 - q;
-      w = s * 0.25 * t * t * t;
-      dw = -s * inv_h * 0.75 * t * t;
-    } else {
-      w = dw = 0.0;
-    }
+    const double a = std::max(0.0, 2.0 - q), b = std::max(0.0, 1.0 - q);
+    w = s * (0.25 * a * a * a - b * b * b);
+    dw = s * inv_h * (3.0 * b * b - 0.75 * a * a);
   }
 };
 
@@ -192,6 +190,19 @@ struct WendlandC2 {
       return s * (-3.0 * q) * t * t;
     else
       return s * (-5.0 * q) * t * t * t;
+  }
+  /// W and dW/dr together without a branch: t = max(0, 1 - q/2) is 0 outside the support.
+  static void w_and_dw_dr(double r, double h, double& w, double& dw) {
+    const double inv_h = 1.0 / h, q = r * inv_h;
+    const double s = sigma * kernel_detail::h_power<D>(inv_h);
+    const double t = std::max(0.0, 1.0 - 0.5 * q), t3 = t * t * t;
+    if constexpr (D == 1) {
+      w = s * t3 * (1.0 + 1.5 * q);
+      dw = s * inv_h * (-3.0 * q) * t * t;
+    } else {
+      w = s * t3 * t * (1.0 + 2.0 * q);
+      dw = s * inv_h * (-5.0 * q) * t3;
+    }
   }
 };
 

@@ -4,6 +4,27 @@
 
 namespace thermosph {
 
+template <int D, typename K>
+void evaluate_row_kernel(const double* x_j, double h_j, const int* neighbours, const double* x, const double* h,
+                         int begin, int end, double* w, double* grad_w) {
+  // Vectorises (gathers of x_k, h_k; sqrt and division in vector units).
+#pragma omp simd
+  for (int e = begin; e < end; ++e) {
+    const int k = neighbours[e];
+    double r[D], r2 = 0.0;
+    for (int a = 0; a < D; ++a) {
+      r[a] = x_j[a] - x[static_cast<std::size_t>(k) * D + a];
+      r2 += r[a] * r[a];
+    }
+    const double dist = std::sqrt(r2);
+    double wv, dw;
+    kernel_w_and_dw_dr<K>(dist, 0.5 * (h_j + h[k]), wv, dw);
+    const double f = r2 > 0.0 ? dw / dist : 0.0;
+    w[e] = wv;
+    for (int a = 0; a < D; ++a) grad_w[static_cast<std::size_t>(e) * D + a] = r[a] * f;
+  }
+}
+
 template <int D>
 void evaluate_pair_kernel(KernelKind kind, const Array<Vec<D>>& x, const std::vector<double>& h,
                           const NeighbourList& list, PairKernel<D>& out) {
@@ -14,38 +35,32 @@ void evaluate_pair_kernel(KernelKind kind, const Array<Vec<D>>& x, const std::ve
   with_kernel<D>(kind, [&](auto kernel) {
     using K = decltype(kernel);
     out.support = K::support;
-    // Half list: each pair (j, k > j) is evaluated once and written to both its
-    // entries (W symmetric, grad W antisymmetric, exactly). Every lower entry has
-    // exactly one upper partner, so the scattered writes never collide.
+    // Half list: each pair (j, k > j) is evaluated once, then written to its mirror
+    // entry (W symmetric, grad W antisymmetric, exactly).
 #pragma omp parallel for schedule(static)
     for (int j = 0; j < rows; ++j) {
       out.w_self[j] = K::w(0.0, h[j]);
-      for (int e = list.upper[j]; e < list.end(j); ++e) {
-        const int k = list.neighbours[e];
-        // Scalar components: Eigen temporaries here compiled to stack round trips.
-        double r[D], r2 = 0.0;
-        for (int a = 0; a < D; ++a) {
-          r[a] = x[j][a] - x[k][a];
-          r2 += r[a] * r[a];
-        }
-        const double hbar = 0.5 * (h[j] + h[k]);
-        const double reach = K::support * hbar;
-        double w = 0.0, dw = 0.0, dist = 0.0;
-        if (r2 < reach * reach) {  // else listed through the Verlet skin only
-          dist = std::sqrt(r2);
-          kernel_w_and_dw_dr<K>(dist, hbar, w, dw);
-        }
-        const double f = dist > 0.0 ? dw / dist : 0.0;
-        out.w[e] = w;
-        for (int a = 0; a < D; ++a) out.grad_w[e][a] = r[a] * f;
-        const int m = list.mirror[e];
-        if (m >= 0) {
-          out.w[m] = w;
-          for (int a = 0; a < D; ++a) out.grad_w[m][a] = -r[a] * f;
-        }
-      }
+      evaluate_row_kernel<D, K>(x[j].data(), h[j], list.neighbours.data(), x.data()->data(), h.data(), list.upper[j],
+                                list.end(j), out.w.data(), out.grad_w.data()->data());
     }
   });
+  out.lower_current = false;
+  complete_lower_entries(list, out);
+}
+
+template <int D>
+void complete_lower_entries(const NeighbourList& list, PairKernel<D>& kernel) {
+  if (kernel.lower_current) return;
+  const int rows = list.rows();
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < rows; ++j)
+    for (int e = list.upper[j]; e < list.end(j); ++e) {
+      const int m = list.mirror[e];
+      if (m < 0) continue;
+      kernel.w[m] = kernel.w[e];
+      kernel.grad_w[m] = -kernel.grad_w[e];
+    }
+  kernel.lower_current = true;
 }
 
 template <int D>
@@ -67,12 +82,30 @@ void kernel_gradient_correction(const Array<Vec<D>>& x, const std::vector<double
   }
 }
 
+#define THERMOSPH_ROW_KERNEL(D, K)                                                                                 \
+  template void evaluate_row_kernel<D, K<D>>(const double*, double, const int*, const double*, const double*, int, \
+                                             int, double*, double*);
+#define THERMOSPH_ROW_KERNELS(D)           \
+  THERMOSPH_ROW_KERNEL(D, CubicSpline)     \
+  THERMOSPH_ROW_KERNEL(D, QuadraticSpline) \
+  THERMOSPH_ROW_KERNEL(D, Gaussian)        \
+  THERMOSPH_ROW_KERNEL(D, SuperGaussian)   \
+  THERMOSPH_ROW_KERNEL(D, WendlandC2)      \
+  THERMOSPH_ROW_KERNEL(D, WendlandC4)
+THERMOSPH_ROW_KERNELS(1)
+THERMOSPH_ROW_KERNELS(2)
+THERMOSPH_ROW_KERNELS(3)
+#undef THERMOSPH_ROW_KERNELS
+#undef THERMOSPH_ROW_KERNEL
 template void evaluate_pair_kernel<1>(KernelKind, const Array<Vec<1>>&, const std::vector<double>&,
                                       const NeighbourList&, PairKernel<1>&);
 template void evaluate_pair_kernel<2>(KernelKind, const Array<Vec<2>>&, const std::vector<double>&,
                                       const NeighbourList&, PairKernel<2>&);
 template void evaluate_pair_kernel<3>(KernelKind, const Array<Vec<3>>&, const std::vector<double>&,
                                       const NeighbourList&, PairKernel<3>&);
+template void complete_lower_entries<1>(const NeighbourList&, PairKernel<1>&);
+template void complete_lower_entries<2>(const NeighbourList&, PairKernel<2>&);
+template void complete_lower_entries<3>(const NeighbourList&, PairKernel<3>&);
 template void kernel_gradient_correction<1>(const Array<Vec<1>>&, const std::vector<double>&, const NeighbourList&,
                                             const PairKernel<1>&, Array<Mat<1>>&);
 template void kernel_gradient_correction<2>(const Array<Vec<2>>&, const std::vector<double>&, const NeighbourList&,

@@ -15,12 +15,29 @@ struct PairKernel {
   Array<Vec<D>> grad_w;        ///< per entry, 1/m^(D+1)
   std::vector<double> w_self;  ///< W(0, h_j) per row, 1/m^D
   double support = 2.0;        ///< kernel support in units of h
+  /// False while only the upper (half-list) entries are current: a pass that evaluates
+  /// the kernel inside its half-list loop writes those only. complete_lower_entries()
+  /// fills the rest before any pass that walks the full list reads them.
+  bool lower_current = true;
 };
 
 /// Evaluate W and grad W for all entries of `list` (rows are real particles).
 template <int D>
 void evaluate_pair_kernel(KernelKind kind, const Array<Vec<D>>& x, const std::vector<double>& h,
                           const NeighbourList& list, PairKernel<D>& out);
+
+/// W_jk and grad_j W_jk for the entries [begin, end) of row j, with hbar = (h_j + h_k)/2,
+/// into w[e] and grad_w[e D + a]. The one loop every kernel evaluation goes through
+/// (the full cache, the fused velocity-gradient pass, a restart), so that all of them
+/// give the same bits. Every kernel is exactly 0 beyond its support: no branch.
+template <int D, typename K>
+void evaluate_row_kernel(const double* x_j, double h_j, const int* neighbours, const double* x, const double* h,
+                         int begin, int end, double* w, double* grad_w);
+
+/// Fill each lower entry (k, j) from its upper partner (j, k): W symmetric, grad W
+/// antisymmetric. No-op when they are current.
+template <int D>
+void complete_lower_entries(const NeighbourList& list, PairKernel<D>& kernel);
 
 /// First-order kernel-gradient correction (Randles & Libersky 1996; Bonet & Lok 1999):
 ///   M_j = sum_k V_k grad_j W_jk (r_k - r_j)^T,  L_j = M_j^{-1},

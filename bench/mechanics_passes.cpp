@@ -1,0 +1,79 @@
+// Per-pass cost of the explicit mechanics plan, without output: the scene is built
+// as the program builds it, run to --warm seconds (so the state is deformed, plastic
+// and in contact), then stepped in blocks; each plan step's cost is the minimum over
+// blocks of its time per particle-step, which filters out a shared machine's
+// interruptions. Threads: OMP_NUM_THREADS (thermosph's passive wait policy is not
+// applied here: set OMP_WAIT_POLICY yourself to compare policies).
+//
+//   ./build/bench/mechanics_passes cases/bar_wall.toml [--set k=v ...] [--warm 10e-6]
+//       [--blocks 10] [--steps 200]
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "io/scene.hpp"
+#include "io/scene_builder.hpp"
+#include "mechanics/plan.hpp"
+
+int main(int argc, char** argv) {
+  using namespace thermosph;
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: %s SCENE [--set k=v] [--warm T] [--blocks B] [--steps S]\n", argv[0]);
+    return 2;
+  }
+  std::vector<std::string> overrides;
+  double warm = 10e-6;
+  int blocks = 10, steps = 200;
+  for (int i = 2; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--set")
+      overrides.emplace_back(argv[i + 1]);
+    else if (a == "--warm")
+      warm = std::stod(argv[i + 1]);
+    else if (a == "--blocks")
+      blocks = std::stoi(argv[i + 1]);
+    else if (a == "--steps")
+      steps = std::stoi(argv[i + 1]);
+    else {
+      std::fprintf(stderr, "unknown option %s\n", a.c_str());
+      return 2;
+    }
+  }
+  Scene scene = load_scene(argv[1], overrides);
+  MechanicsState<2> state;
+  build_mechanics_state(scene, state);
+  auto plan = build_mechanics_plan(state);
+  initialise_mechanics(state);
+  while (state.time < warm)
+    for (auto& s : plan) s.run(state);
+  using clock = std::chrono::steady_clock;
+  std::vector<double> best(plan.size(), 1e300);
+  double best_total = 1e300;
+  for (int b = 0; b < blocks; ++b) {
+    std::vector<double> t(plan.size(), 0.0);
+    const auto start = clock::now();
+    for (int k = 0; k < steps; ++k)
+      for (std::size_t i = 0; i < plan.size(); ++i) {
+        const auto t0 = clock::now();
+        plan[i].run(state);
+        t[i] += std::chrono::duration<double>(clock::now() - t0).count();
+      }
+    best_total = std::min(best_total, std::chrono::duration<double>(clock::now() - start).count());
+    for (std::size_t i = 0; i < plan.size(); ++i) best[i] = std::min(best[i], t[i]);
+  }
+  const double per = 1e9 / (static_cast<double>(steps) * state.particles.real_count());
+  std::printf("%d particles, %d threads, %d blocks x %d steps from t = %.3g s\n", state.particles.real_count(),
+              omp_get_max_threads(), blocks, steps, warm);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < plan.size(); ++i) {
+    std::printf("%9.1f ns  %s\n", best[i] * per, plan[i].name.c_str());
+    sum += best[i] * per;
+  }
+  std::printf("%9.1f ns  sum of the minima\n%9.1f ns  best block (%.3g particle-steps/s)\n", sum, best_total * per,
+              1e9 / (best_total * per));
+  return 0;
+}
