@@ -59,10 +59,8 @@ struct StableStep {
   const MechanicsOptions& o;
   template <int D>
   double operator()(double h, double c, const Vec<D>& v, const Vec<D>& a) const {
-    double local = o.cfl * h / (c + v.norm());
-    const double an = a.norm();
-    if (an > 0.0) local = std::min(local, o.cfl_acceleration * std::sqrt(h / an));
-    return local;
+    // |a| = 0 gives h/0 = inf and no limit: no branch, so the loop over particles vectorises.
+    return std::min(o.cfl * h / (c + v.norm()), o.cfl_acceleration * std::sqrt(h / a.norm()));
   }
 };
 }  // namespace
@@ -77,7 +75,7 @@ void compute_time_step(MechanicsState<D>& s) {
   const int n = p.real_count();
   const StableStep step{s.options};
   double dt = std::numeric_limits<double>::infinity();
-#pragma omp parallel for schedule(static) reduction(min : dt) if (n > streaming_parallel_min)
+#pragma omp parallel for simd schedule(static) reduction(min : dt) if (n > streaming_parallel_min)
   for (int j = 0; j < n; ++j) dt = std::min(dt, step(h[j], c[j], v[j], a[j]));
   s.dt = dt;  // min is order-independent: reproducible
 }
@@ -93,6 +91,26 @@ void check_health(MechanicsState<D>& s) {
   const auto& body = p.template get<Field::BodyId>();
   const auto& id = p.template get<Field::ParticleId>();
   const int n = p.real_count();
+  // The common case first, without a branch per particle: 0 * value is 0 for every
+  // finite value and NaN for inf or NaN, so the sum below is 0 only if all are finite;
+  // with each density inside its bounds, nothing is wrong and the search is skipped.
+  {
+    double poison = 0.0;
+    int outside = 0;
+    const double ratio = s.options.max_density_ratio;
+    std::vector<double>& rho0 = s.scratch_reference_density;
+    rho0.resize(n);
+    for (int j = 0; j < n; ++j) rho0[j] = s.materials[s.bodies[body[j]].material].density;
+#pragma omp simd reduction(+ : poison, outside)
+    for (int j = 0; j < n; ++j) {
+      double sum = rho[j] + pr[j];
+      for (int a = 0; a < D; ++a) sum += x[j][a] + v[j][a];
+      for (int i = 0; i < 9; ++i) sum += S[j].data()[i];
+      poison += 0.0 * sum;
+      outside += (rho[j] > ratio * rho0[j]) | (rho[j] * ratio < rho0[j]);
+    }
+    if (poison == 0.0 && outside == 0 && s.dt >= s.options.dt_floor) return;
+  }
   int bad = -1;
   std::string reason;
   for (int j = 0; j < n && bad < 0; ++j) {

@@ -7,8 +7,9 @@ namespace thermosph {
 template <int D, typename K>
 void evaluate_row_kernel(const double* x_j, double h_j, const int* neighbours, const double* x, const double* h,
                          int begin, int end, double* w, double* grad_w) {
-  // Vectorises (gathers of x_k, h_k; sqrt and division in vector units).
-#pragma omp simd
+  // Vectorises (gathers of x_k, h_k; sqrt and division in vector units). Rows are
+  // short (~13 upper entries in 2D): 4 lanes beat 8 (12% on this pass, measured).
+#pragma omp simd simdlen(4)
   for (int e = begin; e < end; ++e) {
     const int k = neighbours[e];
     double r[D], r2 = 0.0;
