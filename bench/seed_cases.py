@@ -100,6 +100,8 @@ if "--pysph" in sys.argv or "--pysph-only" in sys.argv:
             r = subprocess.run(["/usr/bin/python3", peer, "--model", "j2", "--tf", tf, "--disable-output", "-d", d],
                                capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
             elapsed = time.time() - t0
+            if r.returncode != 0:  # a failed peer run must not become a speed figure
+                sys.exit("PySPH run failed (exit %d; is python3-pysph installed?):\n%s" % (r.returncode, r.stderr[-2000:]))
             took = [l for l in r.stdout.splitlines() if "Run took" in l]
             if attempt > 0:
                 times.append(float(took[-1].split()[2]) if took else elapsed)
