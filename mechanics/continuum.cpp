@@ -155,8 +155,9 @@ void velocity_gradient(MechanicsState<D>& s) {
   constexpr int stride = D * D + 1;
   const int threads = omp_get_max_threads();
   const std::vector<double>& buffer = s.scratch_buffer;
-  // Ordered reduction over the thread buffers (depends on the thread count only).
-#pragma omp parallel for schedule(static)
+  // Ordered reduction over the thread buffers (depends on the thread count only);
+  // a streaming loop: threaded only where it outweighs a fork (sph/parallel.hpp).
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
   for (int j = 0; j < n; ++j) {
     double acc[stride] = {};
     for (int t = 0; t < threads; ++t) {
@@ -184,7 +185,7 @@ void integrate_density(MechanicsState<D>& s) {
   const auto& drho = s.particles.template get<Field::DensityRate>();
   const int n = s.particles.real_count();
   const double dt = s.dt;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
   for (int j = 0; j < n; ++j) rho[j] += dt * drho[j];
 }
 

@@ -98,11 +98,13 @@ void force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, std::vector<dou
         const double hbar = 0.5 * (h_j + h_[k]);
         // Monaghan-Gingold viscosity, only while the pair closes (mu = 0 otherwise):
         //   mu = hbar min(v_jk.r_jk, 0) / (r^2 + eta^2 hbar^2),
-        //   Pi = (-a_jk cbar mu + b_jk mu^2) / rhobar,  a_jk, b_jk the pair means.
-        const double mu = hbar * std::min(vr, 0.0) / (r2 + eta2 * hbar * hbar);
+        //   Pi = (-a_jk cbar mu + b_jk mu^2) / rhobar,  a_jk, b_jk the pair means,
+        // with one division: mu = u/d, u = hbar min(v.r, 0), d = r^2 + eta^2 hbar^2,
+        //   Pi = u (b_jk u - a_jk cbar d) / (d^2 rhobar).
+        const double u = hbar * std::min(vr, 0.0), d = r2 + eta2 * hbar * hbar;
         const double a_jk = PerRow ? 0.5 * (a_j + visc_a_[k]) : a_j;
         const double b_jk = PerRow ? 0.5 * (b_j + visc_b_[k]) : b_j;
-        const double pi = (-a_jk * 0.5 * (c_j + c_[k]) * mu + b_jk * mu * mu) / (0.5 * (rho_j + rho_[k]));
+        const double pi = u * (b_jk * u - a_jk * 0.5 * (c_j + c_[k]) * d) / (d * d * 0.5 * (rho_j + rho_[k]));
         // X = sigma_j/rho_j^2 + sigma_k/rho_k^2 (+ f^n (R_j + R_k)), applied to grad W.
         double tg[D], as_power = 0.0;
         for (int a = 0; a < D; ++a) {
@@ -279,9 +281,9 @@ void compute_forces(MechanicsState<D>& s) {
   else
     per_row ? force_pairs<D, 0, true>(s, in, buffer, threads) : force_pairs<D, 0, false>(s, in, buffer, threads);
 
-  // Ordered reduction over the thread buffers.
+  // Ordered reduction over the thread buffers (a streaming loop, see sph/parallel.hpp).
   const double dt = s.dt;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
   for (int j = 0; j < n; ++j) {
     double acc[D] = {}, visc = 0.0, art = 0.0;
     for (int t = 0; t < threads; ++t) {
