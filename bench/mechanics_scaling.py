@@ -1,0 +1,63 @@
+#!/usr/bin/python3
+"""Cost per particle-step and memory per particle of the explicit mechanics against size.
+
+    /usr/bin/python3 bench/mechanics_scaling.py [--resolutions 1,2,4,8,14.43] [--threads 1,2]
+
+Runs build/bench/mechanics_passes on cases/bar_wall.toml at each resolution (4800 particles
+at 1; 14.43 gives about 1e6), one process per run (its peak RSS is its own, read by
+/usr/bin/time), a few steps after the start of the impact, best block of 3, and writes
+bench/results/mechanics_scaling.{csv,md}. The ratio to the smallest size is the number the
+issue asks for: flat means the cost per particle-step does not grow with size.
+"""
+import csv
+import os
+import re
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BIN = os.path.join(ROOT, "build", "bench", "mechanics_passes")
+OUT = os.path.join(ROOT, "bench", "results")
+
+
+def arg(name, default):
+    return sys.argv[sys.argv.index(name) + 1] if name in sys.argv else default
+
+
+resolutions = [float(r) for r in arg("--resolutions", "1,2,4,8,14.43").split(",")]
+threads = [int(t) for t in arg("--threads", "1,2").split(",")]
+rows = []
+for t in threads:
+    for r in resolutions:
+        particles_guess = 4800 * r * r
+        steps = max(3, int(2e6 / particles_guess))  # ~2e6 particle-steps per block
+        cmd = ["/usr/bin/time", "-f", "RSS %M", BIN, os.path.join(ROOT, "cases", "bar_wall.toml"),
+               "--set", "sph.resolution=%g" % r, "--warm", "2e-7", "--blocks", "3", "--steps", str(steps)]
+        env = dict(os.environ, OMP_NUM_THREADS=str(t), OMP_WAIT_POLICY=os.environ.get("OMP_WAIT_POLICY", "passive"))
+        p = subprocess.run(cmd, capture_output=True, text=True, env=env)
+        if p.returncode != 0:
+            sys.exit("mechanics_passes failed at resolution %g:\n%s" % (r, p.stderr[-2000:]))
+        n = int(re.search(r"^(\d+) particles", p.stdout, re.M).group(1))
+        best = float(re.search(r"([\d.]+) ns  best block", p.stdout).group(1))
+        rss_kb = int(re.search(r"RSS (\d+)", p.stderr).group(1))
+        row = dict(threads=t, resolution=r, particles=n, steps_per_block=steps, ns_per_particle_step=best,
+                   particle_steps_per_s=round(1e9 / best), peak_rss_mb=round(rss_kb / 1024, 1),
+                   bytes_per_particle=round(rss_kb * 1024 / n))
+        rows.append(row)
+        print(row, flush=True)
+os.makedirs(OUT, exist_ok=True)
+with open(os.path.join(OUT, "mechanics_scaling.csv"), "w", newline="") as f:
+    w = csv.DictWriter(f, fieldnames=rows[0].keys())
+    w.writeheader()
+    w.writerows(rows)
+with open(os.path.join(OUT, "mechanics_scaling.md"), "w") as f:
+    f.write("bar_wall, best block of 3, no output, OMP_WAIT_POLICY=%s\n\n" % os.environ.get("OMP_WAIT_POLICY", "passive"))
+    f.write("| threads | particles | ns per particle-step | vs smallest | particle-steps/s | peak RSS (MB) | bytes per particle |\n")
+    f.write("|---|---|---|---|---|---|---|\n")
+    for t in threads:
+        mine = [r for r in rows if r["threads"] == t]
+        for r in mine:
+            f.write("| %d | %d | %.1f | %.2f | %.3g | %.1f | %d |\n" % (
+                t, r["particles"], r["ns_per_particle_step"], r["ns_per_particle_step"] / mine[0]["ns_per_particle_step"],
+                r["particle_steps_per_s"], r["peak_rss_mb"], r["bytes_per_particle"]))
+print(open(os.path.join(OUT, "mechanics_scaling.md")).read())
