@@ -232,9 +232,12 @@ struct PlaneStrainResult {
 ///   q* = sqrt(3/2 S*:S*); above sigma_y = sigma_s + H eps_p the closed-form return
 ///   deps = (q* - sigma_y)/(3G + H), S = S* (sigma_y + H deps)/q*;
 ///   e += dt (sigma_old + sigma_new)/2 : D / rho;  c = sqrt((K + 4G/3)/rho).
+/// Thermal materials (temperature-dependent strength or EOS, at T) take the general
+/// return mapping, radial_return, on the trial deviator built from these components;
+/// it may throw (a Johnson-Cook return that does not converge).
 inline PlaneStrainResult plane_strain_update(PlaneStrainPoint& q, double lxx, double lxy, double lyx, double lyy,
-                                             double rho, double dt, const Material& mat,
-                                             const PlaneStrainConstants& k) {
+                                             double rho, double dt, const Material& mat, const PlaneStrainConstants& k,
+                                             bool thermal_strength, bool thermal_eos, double temperature) {
   const double dxy = 0.5 * (lxy + lyx), w = 0.5 * (lxy - lyx), third_tr = (lxx + lyy) / 3.0;
   const double g2 = 2.0 * k.shear_modulus;
   const double old_xx = q.sxx - q.pressure, old_yy = q.syy - q.pressure, old_xy = q.sxy;
@@ -242,10 +245,26 @@ inline PlaneStrainResult plane_strain_update(PlaneStrainPoint& q, double lxx, do
   double tyy = q.syy + dt * (g2 * (lyy - third_tr) - 2.0 * w * q.sxy);
   double tzz = q.szz + dt * (g2 * (-third_tr));
   double txy = q.sxy + dt * (g2 * dxy + w * (q.syy - q.sxx));
-  const double qv = std::sqrt(1.5 * (txx * txx + tyy * tyy + tzz * tzz + 2.0 * txy * txy));
+  PlaneStrainResult out{0.0, 0.0, 0.0};
+  if (thermal_strength) {
+    Mat3 trial = Mat3::Zero();
+    trial(0, 0) = txx;
+    trial(1, 1) = tyy;
+    trial(2, 2) = tzz;
+    trial(0, 1) = trial(1, 0) = txy;
+    const ReturnMapping r = radial_return(trial, q.plastic_strain, temperature, dt, mat);
+    txx = r.deviatoric_stress(0, 0);
+    tyy = r.deviatoric_stress(1, 1);
+    tzz = r.deviatoric_stress(2, 2);
+    txy = r.deviatoric_stress(0, 1);
+    q.plastic_strain += r.plastic_strain_increment;
+    out.plastic_work_density = r.plastic_work_density;
+    out.flow_stress = r.flow_stress;
+  }
+  const double qv = thermal_strength ? 0.0 : std::sqrt(1.5 * (txx * txx + tyy * tyy + tzz * tzz + 2.0 * txy * txy));
   const double sigma_y = k.yield_stress + k.hardening_modulus * q.plastic_strain;
-  PlaneStrainResult out{0.0, sigma_y, 0.0};
-  if (qv > sigma_y) {
+  if (!thermal_strength) out.flow_stress = sigma_y;
+  if (!thermal_strength && qv > sigma_y) {
     const double deps = (qv - sigma_y) / (3.0 * k.shear_modulus + k.hardening_modulus);
     const double sigma_y_new = sigma_y + k.hardening_modulus * deps;
     const double scale = sigma_y_new / qv;
@@ -261,8 +280,8 @@ inline PlaneStrainResult plane_strain_update(PlaneStrainPoint& q, double lxx, do
   q.syy = tyy;
   q.szz = tzz;
   q.sxy = txy;
-  // The EOS sees the energy at the start of the step (explicit).
-  q.pressure = eos_pressure(mat, rho, q.energy);
+  // The EOS sees the energy (and temperature) at the start of the step (explicit).
+  q.pressure = thermal_eos ? eos_pressure(mat, rho, q.energy, temperature) : eos_pressure(mat, rho, q.energy);
   const double power = (old_xx + txx - q.pressure) * lxx + (old_yy + tyy - q.pressure) * lyy +
                        2.0 * (old_xy + txy) * dxy;  // (sigma_old + sigma_new) : D, D_zz = 0
   q.energy += dt * 0.5 * power / rho;
@@ -303,8 +322,9 @@ void update_stress(MechanicsState<D>& s) {
     thermal_strength[i] = m.temperature_dependent_strength();
     thermal_eos[i] = m.expansion_coefficient != 0.0;
   }
-  // Isothermal bilinear materials in plane strain take a component-wise path (below);
-  // its constants per material: G, H, sigma_s, and the longitudinal modulus for c.
+  // Plane strain takes a component-wise path (below), thermal materials included (their
+  // return mapping is radial_return); its constants per material: G, H, sigma_s, and the
+  // longitudinal modulus for c.
   std::vector<PlaneStrainConstants> plane(s.materials.size());
   for (std::size_t i = 0; i < s.materials.size(); ++i) plane[i] = plane_strain_constants(s.materials[i]);
 #pragma omp parallel for schedule(static) reduction(min : failed_row)
@@ -312,23 +332,28 @@ void update_stress(MechanicsState<D>& s) {
     const int material = s.bodies[body[j]].material;
     const Material& mat = s.materials[material];
     if constexpr (D == 2) {
-      if (!thermal_strength[material] && !thermal_eos[material]) {
-        PlaneStrainPoint q{S[j](0, 0), S[j](1, 1), S[j](2, 2), S[j](0, 1), pressure[j], eps_p[j], e[j]};
-        const PlaneStrainResult r = plane_strain_update(q, grad[j](0, 0), grad[j](0, 1), grad[j](1, 0), grad[j](1, 1),
-                                                        rho[j], dt, mat, plane[material]);
-        S[j](0, 0) = q.sxx;
-        S[j](1, 1) = q.syy;
-        S[j](2, 2) = q.szz;
-        S[j](0, 1) = S[j](1, 0) = q.sxy;
-        pressure[j] = q.pressure;
-        eps_p[j] = q.plastic_strain;
-        e[j] = q.energy;
-        wp[j] += r.plastic_work_density / rho[j];
-        wp_rate[j] = r.plastic_work_density / (rho[j] * dt);
-        if (flow) (*flow)[j] = r.flow_stress;
-        c[j] = r.sound_speed;
+      PlaneStrainPoint q{S[j](0, 0), S[j](1, 1), S[j](2, 2), S[j](0, 1), pressure[j], eps_p[j], e[j]};
+      PlaneStrainResult r;
+      const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
+      try {
+        r = plane_strain_update(q, grad[j](0, 0), grad[j](0, 1), grad[j](1, 0), grad[j](1, 1), rho[j], dt, mat,
+                                plane[material], thermal_strength[material], thermal_eos[material], t_j);
+      } catch (...) {
+        failed_row = std::min(failed_row, j);
         continue;
       }
+      S[j](0, 0) = q.sxx;
+      S[j](1, 1) = q.syy;
+      S[j](2, 2) = q.szz;
+      S[j](0, 1) = S[j](1, 0) = q.sxy;
+      pressure[j] = q.pressure;
+      eps_p[j] = q.plastic_strain;
+      e[j] = q.energy;
+      wp[j] += r.plastic_work_density / rho[j];
+      wp_rate[j] = r.plastic_work_density / (rho[j] * dt);
+      if (flow) (*flow)[j] = r.flow_stress;
+      c[j] = r.sound_speed;
+      continue;
     }
     const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
     const Mat3 l = embed3<D>(grad[j]);  // plane strain: L_zz = 0, s_zz still evolves
