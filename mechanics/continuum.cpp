@@ -327,7 +327,7 @@ void update_stress(MechanicsState<D>& s) {
   // longitudinal modulus for c.
   std::vector<PlaneStrainConstants> plane(s.materials.size());
   for (std::size_t i = 0; i < s.materials.size(); ++i) plane[i] = plane_strain_constants(s.materials[i]);
-#pragma omp parallel for schedule(static) reduction(min : failed_row)
+#pragma omp parallel for schedule(static) reduction(min : failed_row) if (n > local_update_parallel_min)
   for (int j = 0; j < n; ++j) {
     const int material = s.bodies[body[j]].material;
     const Material& mat = s.materials[material];

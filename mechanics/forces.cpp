@@ -228,7 +228,7 @@ void compute_forces(MechanicsState<D>& s) {
   visc_b.resize(per_row ? all : 0);
 
   // Per-particle pre-pass (real and ghost rows): A = sigma/rho^2 in the D x D plane.
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (all > local_update_parallel_min)
   for (int j = 0; j < all; ++j) {
     const Mat<D> sigma = S[j].template topLeftCorner<D, D>() - pressure[j] * Mat<D>::Identity();
     A[j] = sigma / (rho[j] * rho[j]);

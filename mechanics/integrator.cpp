@@ -73,10 +73,21 @@ void compute_time_step(MechanicsState<D>& s) {
   const auto& c = p.template get<Field::SoundSpeed>();
   const auto& h = p.template get<Field::SmoothingLength>();
   const int n = p.real_count();
-  const StableStep step{s.options};
+  // StableStep's formula on raw arrays, so that the loop vectorises (through Eigen's
+  // norm() it did not: 10 ns per particle, now the streaming cost).
+  const double cfl = s.options.cfl, cfl_a = s.options.cfl_acceleration;
+  const double* vd = v.data()->data();
+  const double* ad = a.data()->data();
   double dt = std::numeric_limits<double>::infinity();
 #pragma omp parallel for simd schedule(static) reduction(min : dt) if (n > streaming_parallel_min)
-  for (int j = 0; j < n; ++j) dt = std::min(dt, step(h[j], c[j], v[j], a[j]));
+  for (int j = 0; j < n; ++j) {
+    double v2 = 0.0, a2 = 0.0;
+    for (int d = 0; d < D; ++d) {
+      v2 += vd[j * D + d] * vd[j * D + d];
+      a2 += ad[j * D + d] * ad[j * D + d];
+    }
+    dt = std::min(dt, std::min(cfl * h[j] / (c[j] + std::sqrt(v2)), cfl_a * std::sqrt(h[j] / std::sqrt(a2))));
+  }
   s.dt = dt;  // min is order-independent: reproducible
 }
 

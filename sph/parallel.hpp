@@ -5,4 +5,9 @@
 // tens of thousands of particles. Such loops run in parallel only above this size.
 namespace thermosph {
 inline constexpr int streaming_parallel_min = 50000;
-}
+// A local per-particle update of a few tens of ns (the stress update, the force pass's
+// per-row stress terms) still loses to the fork below ~10^4 particles: at 4800
+// particles on 2 threads the stress update took 21 ns per particle against 17 on one
+// (bench/mechanics_passes, OMP_WAIT_POLICY=active).
+inline constexpr int local_update_parallel_min = 20000;
+}  // namespace thermosph
