@@ -19,14 +19,14 @@ struct ForceInputs {
   const double *x, *v, *m, *rho, *h, *c, *A, *R, *visc_a, *visc_b, *w, *grad_w;
   const unsigned char* contact;
   const int* neighbours;
-  double alpha, beta, eta2, as_scale, dt;  // as_scale = 1/W(dp, h = 1)
-  double as_exponent;                      // n of f^n
+  double alpha, beta, eta2, as_scale;  // as_scale = 1/W(dp, h = 1)
+  double as_exponent;                  // n of f^n
 };
 
 // The half-list force loop. Each row j is done in two loops: the first computes the
 // pair terms of every entry (j, k) with no branch and no store but to the row's
-// scratch (it vectorises: gathers of the k rows); the second applies them to the k
-// rows (the thread's buffer) and takes the ghost pairs' wall power. The artificial
+// scratch; the second applies them to the k rows (the thread's buffer) and takes the
+// ghost pairs' wall power. The artificial
 // stress (AS: 0 off, 1 the usual exponent n = 4, 2 any other, by pow) and PerRow are
 // compile-time so the constant-viscosity, no-art-stress loop carries neither.
 template <int D, int AS, bool PerRow>
@@ -60,7 +60,7 @@ void force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, std::vector<dou
       }
       const double rho_j = in.rho[j], c_j = in.c[j], h_j = in.h[j];
       const double a_j = PerRow ? in.visc_a[j] : in.alpha, b_j = PerRow ? in.visc_b[j] : in.beta;
-      double acc_0 = 0.0, acc_1 = 0.0, acc_2 = 0.0, acc_visc = 0.0, acc_art = 0.0;  // scalars: simd reductions
+      double acc_0 = 0.0, acc_1 = 0.0, acc_2 = 0.0, acc_visc = 0.0, acc_art = 0.0;  // row j's sums, in registers
       double* q_out[D];
       for (int a = 0; a < D; ++a) q_out[a] = q_row + static_cast<std::size_t>(a) * longest;
       double* visc_out = q_row + static_cast<std::size_t>(D) * longest;
@@ -260,7 +260,6 @@ void compute_forces(MechanicsState<D>& s) {
   in.beta = av.beta;
   in.eta2 = av.eta * av.eta;
   in.as_scale = 1.0 / s.kernel_at_spacing_unit;
-  in.dt = s.dt;
   const double n_as = s.options.artificial_stress.exponent;
   in.as_exponent = n_as;
   const int as_mode = !use_as ? 0 : n_as == 4.0 ? 1 : 2;

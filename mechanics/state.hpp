@@ -61,8 +61,6 @@ struct MechanicsState {
 
   /// Unilateral contact: per neighbour entry, 1 if the inter-body pair is in contact.
   std::vector<unsigned char> contact_active;
-  /// Per-row work flags of the force pass (particles with a tensile principal stress).
-  std::vector<unsigned char> scratch_flags;
   /// Per-row viscosity coefficients a_j, b_j of the force pass (real and ghost rows).
   std::vector<double> scratch_viscosity_a, scratch_viscosity_b;
   /// Per-thread accumulation buffers of the pair passes.
