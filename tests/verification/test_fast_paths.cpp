@@ -1,0 +1,116 @@
+// The speed paths against the general forms they replace (issue 9): the plane-strain
+// stress update in components against jaumann_trial_stress + j2_radial_return + the
+// EOS and eq 15's energy in 3x3 form, and the kernel values written by the fused
+// half-list velocity-gradient pass against the full cache.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "mechanics/passes.hpp"
+#include "test_support.hpp"
+
+namespace thermosph {
+namespace {
+
+using testing::Simulation;
+
+double relative(double a, double b) { return std::abs(a - b) / std::max(1.0, std::max(std::abs(a), std::abs(b))); }
+
+// Random velocity gradients, in-plane deviatoric stresses near the yield surface, plastic
+// strains and pressures on every particle; one update_stress; each particle compared with
+// the general 3x3 update. Some particles yield (q* above sigma_y), some stay elastic.
+TEST(FastPaths, PlaneStrainStressUpdateEqualsTheGeneralForm) {
+  Simulation sim(testing::bar_on_wall(-50.0, testing::seed_aluminium_material()));
+  auto& s = sim.state;
+  auto& p = s.particles;
+  const int n = p.real_count();
+  const Material& mat = s.materials[0];
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto& grad = p.get<Field::VelocityGradient>();
+  auto& S = p.get<Field::DeviatoricStress>();
+  auto& pr = p.get<Field::Pressure>();
+  auto& rho = p.get<Field::Density>();
+  auto& eps = p.get<Field::EffectivePlasticStrain>();
+  auto& e = p.get<Field::InternalEnergy>();
+  for (int j = 0; j < n; ++j) {
+    for (int a = 0; a < 2; ++a)
+      for (int b = 0; b < 2; ++b) grad[j](a, b) = 2e5 * u(rng);  // 1/s
+    const double sxx = 80e6 * u(rng), syy = 80e6 * u(rng), sxy = 50e6 * u(rng);
+    S[j] = Mat3::Zero();
+    S[j](0, 0) = sxx;
+    S[j](1, 1) = syy;
+    S[j](2, 2) = -(sxx + syy);
+    S[j](0, 1) = S[j](1, 0) = sxy;
+    pr[j] = 300e6 * u(rng);
+    rho[j] = mat.density * (1.0 + 0.01 * u(rng));
+    eps[j] = 0.1 * (1.0 + u(rng));
+    e[j] = 1e4 * (1.0 + u(rng));
+  }
+  s.dt = 1e-8;
+  const auto S0 = S;
+  const auto pr0 = pr;
+  const auto eps0 = eps;
+  const auto e0 = e;
+  const auto wp0 = p.get<Field::PlasticWork>();
+  update_stress(s);
+  int yielded = 0;
+  for (int j = 0; j < n; ++j) {
+    const Mat3 l = embed3<2>(grad[j]);
+    const Mat3 d = 0.5 * (l + l.transpose());
+    const Mat3 trial = jaumann_trial_stress(S0[j], l, mat.shear_modulus(), s.dt);
+    const ReturnMapping r = j2_radial_return(trial, eps0[j], mat);
+    yielded += r.plastic_strain_increment > 0.0;
+    const double p_new = eos_pressure(mat, rho[j], e0[j]);
+    const Mat3 sigma_old = S0[j] - pr0[j] * Mat3::Identity(),
+               sigma_new = r.deviatoric_stress - p_new * Mat3::Identity();
+    const double e_new = e0[j] + s.dt * (0.5 * (sigma_old + sigma_new)).cwiseProduct(d).sum() / rho[j];
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) ASSERT_LT(std::abs(S[j](a, b) - r.deviatoric_stress(a, b)), 1e-12 * 200e6) << j;
+    EXPECT_LT(relative(eps[j], eps0[j] + r.plastic_strain_increment), 1e-13) << j;
+    EXPECT_LT(relative(pr[j], p_new), 1e-13) << j;
+    EXPECT_LT(relative(e[j], e_new), 1e-12) << j;
+    EXPECT_LT(relative(p.get<Field::PlasticWork>()[j], wp0[j] + r.plastic_work_density / rho[j]), 1e-12) << j;
+    EXPECT_LT(relative(p.get<Field::SoundSpeed>()[j], mat.longitudinal_speed(rho[j])), 1e-14) << j;
+  }
+  // Both branches of the return were exercised.
+  EXPECT_GT(yielded, n / 10);
+  EXPECT_LT(yielded, n - n / 10);
+}
+
+// After a few steps of bar_wall's impact (ghost wall, artificial stress), the fused pass
+// has written the upper entries; completing the lower ones must give exactly the full
+// cache that evaluate_pair_kernel computes from the same positions.
+TEST(FastPaths, FusedKernelValuesEqualTheFullCache) {
+  Simulation sim(testing::bar_on_wall(-50.0, testing::seed_aluminium_material()));
+  for (int i = 0; i < 20; ++i) sim.step();
+  auto& s = sim.state;
+  ASSERT_FALSE(s.kernel.lower_current);  // only the upper half was written by the step
+  PairKernel<2> fused = s.kernel;
+  complete_lower_entries(s.neighbours, fused);
+  EXPECT_TRUE(fused.lower_current);
+  PairKernel<2> full;
+  evaluate_pair_kernel<2>(s.options.kernel, s.particles.get<Field::Position>(),
+                          s.particles.get<Field::SmoothingLength>(), s.neighbours, full);
+  ASSERT_EQ(fused.w.size(), full.w.size());
+  int nonzero = 0;
+  for (std::size_t e = 0; e < full.w.size(); ++e) {
+    ASSERT_EQ(fused.w[e], full.w[e]) << e;  // bit for bit: one row loop computes both
+    ASSERT_EQ(fused.grad_w[e][0], full.grad_w[e][0]) << e;
+    ASSERT_EQ(fused.grad_w[e][1], full.grad_w[e][1]) << e;
+    nonzero += full.w[e] > 0.0;
+  }
+  for (int j = 0; j < s.neighbours.rows(); ++j) ASSERT_EQ(fused.w_self[j], full.w_self[j]);
+  EXPECT_GT(nonzero, static_cast<int>(full.w.size()) / 2);
+  // The mirror relation itself: W symmetric, grad W antisymmetric.
+  for (std::size_t e = 0; e < full.w.size(); ++e) {
+    const int m = s.neighbours.mirror[e];
+    if (m < 0) continue;
+    ASSERT_EQ(full.w[m], full.w[e]);
+    ASSERT_EQ(full.grad_w[m][0], -full.grad_w[e][0]);
+  }
+}
+
+}  // namespace
+}  // namespace thermosph
