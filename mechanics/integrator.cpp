@@ -74,19 +74,28 @@ void compute_time_step(MechanicsState<D>& s) {
   const auto& h = p.template get<Field::SmoothingLength>();
   const int n = p.real_count();
   // StableStep's formula on raw arrays, so that the loop vectorises (through Eigen's
-  // norm() it did not: 10 ns per particle, now the streaming cost).
+  // norm() it did not); below the threading threshold a plain simd loop, not the
+  // parallel region's serial fallback.
   const double cfl = s.options.cfl, cfl_a = s.options.cfl_acceleration;
   const double* vd = v.data()->data();
   const double* ad = a.data()->data();
-  double dt = std::numeric_limits<double>::infinity();
-#pragma omp parallel for simd schedule(static) reduction(min : dt) if (n > streaming_parallel_min)
-  for (int j = 0; j < n; ++j) {
+  const double* hd = h.data();
+  const double* cd = c.data();
+  const auto local = [=](int j) {
     double v2 = 0.0, a2 = 0.0;
     for (int d = 0; d < D; ++d) {
       v2 += vd[j * D + d] * vd[j * D + d];
       a2 += ad[j * D + d] * ad[j * D + d];
     }
-    dt = std::min(dt, std::min(cfl * h[j] / (c[j] + std::sqrt(v2)), cfl_a * std::sqrt(h[j] / std::sqrt(a2))));
+    return std::min(cfl * hd[j] / (cd[j] + std::sqrt(v2)), cfl_a * std::sqrt(hd[j] / std::sqrt(a2)));
+  };
+  double dt = std::numeric_limits<double>::infinity();
+  if (n > streaming_parallel_min) {
+#pragma omp parallel for simd schedule(static) reduction(min : dt)
+    for (int j = 0; j < n; ++j) dt = std::min(dt, local(j));
+  } else {
+#pragma omp simd reduction(min : dt)
+    for (int j = 0; j < n; ++j) dt = std::min(dt, local(j));
   }
   s.dt = dt;  // min is order-independent: reproducible
 }
