@@ -246,7 +246,7 @@ inline PlaneStrainResult plane_strain_update(PlaneStrainPoint& q, double lxx, do
   double tzz = q.szz + dt * (g2 * (-third_tr));
   double txy = q.sxy + dt * (g2 * dxy + w * (q.syy - q.sxx));
   PlaneStrainResult out{0.0, 0.0, 0.0};
-  if (thermal_strength) {
+  if (thermal_strength) {  // any strength law at T: the general return
     Mat3 trial = Mat3::Zero();
     trial(0, 0) = txx;
     trial(1, 1) = tyy;
@@ -260,21 +260,22 @@ inline PlaneStrainResult plane_strain_update(PlaneStrainPoint& q, double lxx, do
     q.plastic_strain += r.plastic_strain_increment;
     out.plastic_work_density = r.plastic_work_density;
     out.flow_stress = r.flow_stress;
-  }
-  const double qv = thermal_strength ? 0.0 : std::sqrt(1.5 * (txx * txx + tyy * tyy + tzz * tzz + 2.0 * txy * txy));
-  const double sigma_y = k.yield_stress + k.hardening_modulus * q.plastic_strain;
-  if (!thermal_strength) out.flow_stress = sigma_y;
-  if (!thermal_strength && qv > sigma_y) {
-    const double deps = (qv - sigma_y) / (3.0 * k.shear_modulus + k.hardening_modulus);
-    const double sigma_y_new = sigma_y + k.hardening_modulus * deps;
-    const double scale = sigma_y_new / qv;
-    txx *= scale;
-    tyy *= scale;
-    tzz *= scale;
-    txy *= scale;
-    q.plastic_strain += deps;
-    out.plastic_work_density = sigma_y_new * deps;
-    out.flow_stress = sigma_y_new;
+  } else {  // isothermal bilinear: the closed form of j2_radial_return
+    const double qv = std::sqrt(1.5 * (txx * txx + tyy * tyy + tzz * tzz + 2.0 * txy * txy));
+    const double sigma_y = k.yield_stress + k.hardening_modulus * q.plastic_strain;
+    out.flow_stress = sigma_y;
+    if (qv > sigma_y) {
+      const double deps = (qv - sigma_y) / (3.0 * k.shear_modulus + k.hardening_modulus);
+      const double sigma_y_new = sigma_y + k.hardening_modulus * deps;
+      const double scale = sigma_y_new / qv;
+      txx *= scale;
+      tyy *= scale;
+      tzz *= scale;
+      txy *= scale;
+      q.plastic_strain += deps;
+      out.plastic_work_density = sigma_y_new * deps;
+      out.flow_stress = sigma_y_new;
+    }
   }
   q.sxx = txx;
   q.syy = tyy;

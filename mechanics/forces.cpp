@@ -36,8 +36,7 @@ void force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, std::vector<dou
   auto& power = s.particles.template get<Field::WallPower>();
   constexpr int stride = D + 2;  // acceleration (D), viscous heating, artificial-stress heating
   constexpr int DD = D * D;
-  int longest = 0;
-  for (int j = 0; j < n; ++j) longest = std::max(longest, list.end(j) - list.upper[j]);
+  const int longest = list.longest_upper;
   const std::size_t slab = static_cast<std::size_t>(longest) * (D + 2);
   std::vector<double>& pair_scratch = s.scratch_pairs;
   pair_scratch.resize(static_cast<std::size_t>(threads) * slab);

@@ -55,12 +55,12 @@ void drift(MechanicsState<D>& s) {
 
 namespace {
 // The stable step of one particle: min(cfl h/(c + |v|), cfl_a sqrt(h/|a|)).
+// From |v|^2 and |a|^2 (raw components, so the loop over particles vectorises; through
+// Eigen's norm() it did not). |a| = 0 gives h/0 = inf and no limit: no branch.
 struct StableStep {
-  const MechanicsOptions& o;
-  template <int D>
-  double operator()(double h, double c, const Vec<D>& v, const Vec<D>& a) const {
-    // |a| = 0 gives h/0 = inf and no limit: no branch, so the loop over particles vectorises.
-    return std::min(o.cfl * h / (c + v.norm()), o.cfl_acceleration * std::sqrt(h / a.norm()));
+  double cfl, cfl_acceleration;
+  double operator()(double h, double c, double v2, double a2) const {
+    return std::min(cfl * h / (c + std::sqrt(v2)), cfl_acceleration * std::sqrt(h / std::sqrt(a2)));
   }
 };
 }  // namespace
@@ -73,10 +73,9 @@ void compute_time_step(MechanicsState<D>& s) {
   const auto& c = p.template get<Field::SoundSpeed>();
   const auto& h = p.template get<Field::SmoothingLength>();
   const int n = p.real_count();
-  // StableStep's formula on raw arrays, so that the loop vectorises (through Eigen's
-  // norm() it did not); below the threading threshold a plain simd loop, not the
-  // parallel region's serial fallback.
-  const double cfl = s.options.cfl, cfl_a = s.options.cfl_acceleration;
+  // Below the threading threshold a plain simd loop: the parallel region's serial
+  // fallback did not vectorise.
+  const StableStep step{s.options.cfl, s.options.cfl_acceleration};
   const double* vd = v.data()->data();
   const double* ad = a.data()->data();
   const double* hd = h.data();
@@ -87,7 +86,7 @@ void compute_time_step(MechanicsState<D>& s) {
       v2 += vd[j * D + d] * vd[j * D + d];
       a2 += ad[j * D + d] * ad[j * D + d];
     }
-    return std::min(cfl * hd[j] / (cd[j] + std::sqrt(v2)), cfl_a * std::sqrt(hd[j] / std::sqrt(a2)));
+    return step(hd[j], cd[j], v2, a2);
   };
   double dt = std::numeric_limits<double>::infinity();
   if (n > streaming_parallel_min) {
@@ -118,16 +117,17 @@ void check_health(MechanicsState<D>& s) {
     double poison = 0.0;
     int outside = 0;
     const double ratio = s.options.max_density_ratio;
-    std::vector<double>& rho0 = s.scratch_reference_density;
-    rho0.resize(n);
-    for (int j = 0; j < n; ++j) rho0[j] = s.materials[s.bodies[body[j]].material].density;
+    std::vector<double> rho0_of_body(s.bodies.size());
+    for (std::size_t b = 0; b < s.bodies.size(); ++b) rho0_of_body[b] = s.materials[s.bodies[b].material].density;
+    const double* rho0 = rho0_of_body.data();
 #pragma omp simd reduction(+ : poison, outside)
     for (int j = 0; j < n; ++j) {
       double sum = rho[j] + pr[j];
       for (int a = 0; a < D; ++a) sum += x[j][a] + v[j][a];
       for (int i = 0; i < 9; ++i) sum += S[j].data()[i];
       poison += 0.0 * sum;
-      outside += (rho[j] > ratio * rho0[j]) | (rho[j] * ratio < rho0[j]);
+      const double ref = rho0[body[j]];
+      outside += (rho[j] > ratio * ref) | (rho[j] * ratio < ref);
     }
     if (poison == 0.0 && outside == 0 && s.dt >= s.options.dt_floor) return;
   }
@@ -163,9 +163,9 @@ void check_health(MechanicsState<D>& s) {
     const auto& a = p.template get<Field::Acceleration>();
     int worst = 0;
     double worst_dt = std::numeric_limits<double>::infinity();
-    const StableStep step{s.options};
+    const StableStep step{s.options.cfl, s.options.cfl_acceleration};
     for (int j = 0; j < n; ++j) {
-      const double local = step(h[j], c[j], v[j], a[j]);
+      const double local = step(h[j], c[j], v[j].squaredNorm(), a[j].squaredNorm());
       if (local < worst_dt) {
         worst_dt = local;
         worst = j;

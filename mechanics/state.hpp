@@ -65,8 +65,6 @@ struct MechanicsState {
   std::vector<double> scratch_viscosity_a, scratch_viscosity_b;
   /// Per-thread accumulation buffers of the pair passes.
   std::vector<double> scratch_buffer;
-  /// Per-row reference density of the health check.
-  std::vector<double> scratch_reference_density;
   /// Per-thread pair terms of one row of the force pass.
   std::vector<double> scratch_pairs;
 

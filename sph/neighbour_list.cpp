@@ -100,10 +100,12 @@ void index_half_list(NeighbourList& list) {
   const int rows = list.rows();
   list.upper.resize(rows);
   list.mirror.assign(list.entries(), -1);
-#pragma omp parallel for schedule(static)
+  int longest = 0;
+#pragma omp parallel for schedule(static) reduction(max : longest)
   for (int j = 0; j < rows; ++j) {
     const auto first = list.neighbours.begin() + list.begin(j), last = list.neighbours.begin() + list.end(j);
     list.upper[j] = static_cast<int>(std::upper_bound(first, last, j) - list.neighbours.begin());
+    longest = std::max(longest, list.end(j) - list.upper[j]);
     for (int e = list.begin(j); e < list.end(j); ++e) {
       const int k = list.neighbours[e];
       if (k >= rows) continue;
@@ -112,6 +114,7 @@ void index_half_list(NeighbourList& list) {
       list.mirror[e] = (it != kl && *it == j) ? static_cast<int>(it - list.neighbours.begin()) : -1;
     }
   }
+  list.longest_upper = longest;
 }
 
 template <int D>

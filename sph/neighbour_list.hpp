@@ -16,6 +16,7 @@ struct NeighbourList {
   std::vector<int> neighbours;  ///< column indices, ascending per row (may include ghost rows >= rows)
   std::vector<int> upper;       ///< per row, first entry with column > row (the half list is [upper[j], end(j)))
   std::vector<int> mirror;      ///< per entry (j,k), the entry (k,j); -1 when k is not a row (ghost)
+  int longest_upper = 0;        ///< max over rows of end(j) - upper[j] (sizes per-row scratch)
   std::uint64_t version = 0;    ///< incremented on each rebuild
   double radius = 0.0;          ///< search radius used for the build, m
   int rows() const { return offsets.empty() ? 0 : static_cast<int>(offsets.size()) - 1; }
