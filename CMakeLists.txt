@@ -25,7 +25,7 @@ endif()
 # Dependencies (Debian packages, no vendored copies) -------------------------
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
-find_package(SUNDIALS REQUIRED COMPONENTS cvode sunlinsolklu sunlinsolspgmr sunlinsolpcg sunmatrixsparse nvecserial nvecopenmp)
+find_package(SUNDIALS REQUIRED COMPONENTS cvode sunlinsolklu sunlinsolspgmr sunlinsolpcg sunmatrixsparse nvecserial)
 find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel CommonMisc IOXML)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)

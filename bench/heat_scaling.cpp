@@ -184,6 +184,8 @@ int run(int argc, char** argv) {
   out["nonlinear_convergence_failures"] = st.nonlinear_convergence_failures;
   out["factorisations"] = st.factorisations;
   out["factorisation_s"] = st.factorisation_seconds;
+  out["retargets"] = st.retargets;
+  out["retarget_s"] = st.retarget_seconds;
   out["preconditioner_solves"] = st.preconditioner_solves;
   out["preconditioner_s"] = st.preconditioner_seconds;
   out["peak_rss_mb"] = peak_rss_kb() / 1024.0;

@@ -719,6 +719,8 @@ Scene read_scene(const toml::table& doc, Source& src) {
     so.klu_ordering = static_cast<int>(th.integer("klu_ordering", 0, 0, 1));
     so.amg_gamma_tolerance = th.in_range("amg_gamma_tolerance", so.amg_gamma_tolerance, 0.0, 100.0,
                                          "relative change of gamma before the AMG hierarchy is rebuilt");
+    so.amg_build_factor = th.in_range("amg_build_factor", so.amg_build_factor, 1.0, 1e6,
+                                      "factor on gamma for the Newton matrix the AMG interpolations are built for");
     so.amg_aggressive_levels = static_cast<int>(th.integer("amg_aggressive_levels", 0, 0, 10));
     so.amg_min_stiffness = th.in_range("amg_min_stiffness", so.amg_min_stiffness, 0.0, 1e12,
                                        "gamma max |J_jj| below which AMG hands over to Jacobi");

@@ -57,8 +57,11 @@ struct HeatSolverOptions {
   long setup_frequency = 20;         ///< CVODE: refactor I - gamma J at least every N steps (CVODE default 20)
   double delta_gamma_max = 0.3;      ///< CVODE: refactor when gamma changed by more than this fraction (default 0.3)
   int klu_ordering = 0;              ///< KLU fill-reducing ordering: 0 AMD, 1 COLAMD
-  /// AMG: keep the hierarchy built for gamma_0 while |gamma / gamma_0 - 1| stays below
-  /// this and the Jacobian is current (a preconditioner need not be exact).
+  /// AMG: the interpolations are built for the Newton matrix at amg_build_factor x
+  /// gamma (a stiffer one: its interpolation serves every smaller gamma), ...
+  double amg_build_factor = 100.0;
+  /// ... and kept while |gamma / gamma_build - 1| stays below this and the Jacobian is
+  /// current; the coarse operators follow every gamma exactly (AmgPreconditioner::retarget).
   double amg_gamma_tolerance = 2.0;
   /// AMG: levels of aggressive coarsening (hypre AggNumLevels): cheaper hierarchy
   /// and cycle, more iterations.
@@ -77,6 +80,8 @@ struct HeatSolverStats {
   long symbolic_analyses = 0;           ///< KLU/CHOLMOD symbolic factorisations (first setup + pattern changes)
   long factorisations = 0;              ///< CHOLMOD numeric factorisations / AMG hierarchy builds
   double factorisation_seconds = 0.0;   ///< their wall time (CHOLMOD: analysis included)
+  long retargets = 0;                   ///< AMG: coarse operators recomputed for a new gamma (no rebuild)
+  double retarget_seconds = 0.0;        ///< their wall time
   long preconditioner_solves = 0;       ///< AMG V-cycles applied
   double preconditioner_seconds = 0.0;  ///< their wall time
   double last_step = 0.0;               ///< s
@@ -96,6 +101,8 @@ struct HeatSolverStats {
     linear_convergence_failures += later.linear_convergence_failures;
     factorisations += later.factorisations;
     factorisation_seconds += later.factorisation_seconds;
+    retargets += later.retargets;
+    retarget_seconds += later.retarget_seconds;
     preconditioner_solves += later.preconditioner_solves;
     preconditioner_seconds += later.preconditioner_seconds;
     reinitialisations = later.reinitialisations;

@@ -8,6 +8,7 @@
 
 #include <Eigen/Sparse>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "thermal/solver/amg_cycle.hpp"
@@ -269,4 +270,61 @@ TEST(AmgPreconditioner, ARebuildOnRecycledStorageEqualsAFreshBuild) {
   const Eigen::VectorXd a = apply(recycled, r, lattice.weights.data(), nullptr);
   const Eigen::VectorXd b = apply(fresh, r, lattice.weights.data(), nullptr);
   EXPECT_EQ((a - b).cwiseAbs().maxCoeff(), 0.0);
+}
+
+namespace {
+// Largest error reduction per cycle over 6 stationary steps e <- e - V W A e on the
+// Newton matrix A = I - gamma L (as the test above).
+double stationary_contraction(AmgPreconditioner& amg, const WeightedLattice& lattice, const SparseMatrixCsc& a) {
+  std::mt19937 gen(17);
+  std::normal_distribution<double> g;
+  Eigen::VectorXd e(lattice.n);
+  for (auto& v : e) v = g(gen);
+  double worst = 0.0;
+  for (int k = 0; k < 6; ++k) {
+    const double before = e.norm();
+    e += apply(amg, -(a * e), lattice.weights.data(), nullptr);
+    worst = std::max(worst, e.norm() / before);
+  }
+  return worst;
+}
+}  // namespace
+
+TEST(AmgPreconditioner, RetargetRunsTheExactCoarseOperatorsOfTheNewGamma) {
+  // B(gamma) = W - gamma K is linear in gamma, so with the interpolations kept every
+  // Galerkin operator is W_l - gamma K_l. Retargeting to the build's own gamma gives
+  // the build's cycle back; to another gamma, the cycle of B(gamma) with the build's P.
+  const double gamma = 1e4;
+  const WeightedLattice lattice(150, gamma, 5);
+  Eigen::VectorXd r = Eigen::VectorXd::LinSpaced(lattice.n, -1.0, 1.0);
+  AmgPreconditioner built(2), moved(2);
+  built.setup(lattice.l, lattice.weights, gamma);
+  moved.setup(lattice.l, lattice.weights, gamma);
+  moved.retarget(lattice.l, lattice.weights, 37.0 * gamma);
+  moved.retarget(lattice.l, lattice.weights, gamma);
+  EXPECT_EQ(moved.gamma(), gamma);
+  EXPECT_EQ(moved.built_gamma(), gamma);
+  EXPECT_EQ(moved.stats().retargets, 2);
+  const Eigen::VectorXd a = apply(built, r, lattice.weights.data(), nullptr);
+  const Eigen::VectorXd b = apply(moved, r, lattice.weights.data(), nullptr);
+  EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-10 * a.cwiseAbs().maxCoeff());
+
+  // Interpolations built for a 100x stiffer matrix, the operators retargeted to
+  // gamma: the cycle contracts as well as one built at gamma itself (measured 0.181
+  // built at gamma, 0.180 retargeted from 100 gamma). Kept without retargeting, the
+  // stiffer build's operators over-damp: the cycle for 100 gamma on the matrix at
+  // gamma hardly contracts (measured 0.991).
+  AmgPreconditioner stiff(2), stale(2);
+  stiff.setup(lattice.l, lattice.weights, 100.0 * gamma);
+  stale.setup(lattice.l, lattice.weights, 100.0 * gamma);
+  stiff.retarget(lattice.l, lattice.weights, gamma);
+  const double fresh_rate = stationary_contraction(built, lattice, lattice.a);
+  const double retargeted_rate = stationary_contraction(stiff, lattice, lattice.a);
+  const double stale_rate = stationary_contraction(stale, lattice, lattice.a);
+  std::printf("contraction: built at gamma %.3f, retargeted from 100 gamma %.3f, stale %.3f\n", fresh_rate,
+              retargeted_rate, stale_rate);
+  EXPECT_LT(fresh_rate, 0.3);
+  EXPECT_LT(retargeted_rate, 0.3);
+  EXPECT_GT(stale_rate, 0.5);
+  EXPECT_EQ(stiff.stats().setups, 1);
 }

@@ -7,6 +7,7 @@
 #include <mpi.h>
 #include <omp.h>
 
+#include <Eigen/Sparse>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -137,6 +138,62 @@ CsrMatrix copy_local(hypre_ParCSRMatrix* m, const char* what) {
   return c;
 }
 
+using RowMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
+using ColumnMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
+
+// Eigen form of a CSR matrix, columns sorted in each row (hypre lists the diagonal
+// first; Eigen's sums merge sorted rows): the storage-order round trip sorts.
+RowMatrix to_eigen(const CsrMatrix& a) {
+  const Eigen::Map<const RowMatrix> view(a.rows, a.cols, static_cast<int>(a.value.size()), a.start.data(),
+                                         a.column.data(), a.value.data());
+  const ColumnMatrix by_columns = view;
+  return RowMatrix(by_columns);
+}
+
+CsrMatrix to_csr(const RowMatrix& a) {
+  CsrMatrix c;
+  c.rows = static_cast<int>(a.rows());
+  c.cols = static_cast<int>(a.cols());
+  c.start.assign(a.outerIndexPtr(), a.outerIndexPtr() + a.rows() + 1);
+  c.column.assign(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros());
+  c.value.assign(a.valuePtr(), a.valuePtr() + a.nonZeros());
+  return c;
+}
+
+// Row j of B = column j of B (symmetric): B_ji = B_ij = w_i (delta_ij - gamma J_ij),
+// the diagonal entry first (hypre's requirement). `b` keeps its storage.
+void fill_newton_matrix(const SparseMatrixCsc& jacobian, const std::vector<double>& weights, double gamma,
+                        CsrMatrix& b) {
+  const Eigen::Index n = jacobian.rows();
+  const std::int64_t* outer = jacobian.outerIndexPtr();
+  const std::int64_t* inner = jacobian.innerIndexPtr();
+  const double* jv = jacobian.valuePtr();
+  b.rows = b.cols = static_cast<int>(n);
+  b.start.resize(n + 1);
+  for (Eigen::Index j = 0; j <= n; ++j) b.start[j] = static_cast<int>(outer[j]);
+  b.column.resize(jacobian.nonZeros());
+  b.value.resize(jacobian.nonZeros());
+  std::atomic<long> missing_diagonal{-1};
+#pragma omp parallel for schedule(static) if (n >= kThreadedHeatRows)
+  for (Eigen::Index j = 0; j < n; ++j) {
+    int slot = b.start[j] + 1;
+    bool diagonal = false;
+    for (std::int64_t e = outer[j]; e < outer[j + 1]; ++e) {
+      const auto i = static_cast<int>(inner[e]);
+      const double value = weights[i] * ((i == j ? 1.0 : 0.0) - gamma * jv[e]);
+      const int at = (i == j) ? b.start[j] : slot++;
+      if (i == j) diagonal = true;
+      if (at >= b.start[j + 1]) break;  // no diagonal: reported below
+      b.column[at] = i;
+      b.value[at] = value;
+    }
+    if (!diagonal) missing_diagonal = static_cast<long>(j);
+  }
+  if (missing_diagonal >= 0)
+    throw std::logic_error("AMG: row " + std::to_string(missing_diagonal.load()) +
+                           " of the Newton matrix has no diagonal entry");
+}
+
 }  // namespace
 
 struct AmgPreconditioner::Impl {
@@ -149,6 +206,14 @@ struct AmgPreconditioner::Impl {
   CsrMatrix fine;
   // The hierarchy, copied out of hypre and cycled on our threads (amg_cycle.hpp).
   std::unique_ptr<AmgCycle> cycle;
+  // For another gamma on the same matrix (retarget): B(gamma) = W - gamma K is linear
+  // in gamma, and so is every Galerkin operator built from it with the interpolations
+  // kept: A_l(gamma) = P^T A_{l-1}(gamma) P = W_l - gamma K_l, with
+  //   W_0 = W,  W_{l+1} = P_l^T W_l P_l,  K_l = (W_l - A_l(gamma_b)) / gamma_b,
+  // A_l(gamma_b) hypre's operators at the build's gamma_b. The cycle then runs the
+  // exact coarse operators of the current Newton matrix; only P is the build's.
+  std::vector<CsrMatrix> interpolations;  ///< P_l, as hypre built them
+  std::vector<RowMatrix> mass, coupling;  ///< W_l, K_l for l >= 1
 };
 
 AmgPreconditioner::AmgPreconditioner(int dimension, int aggressive_levels) : impl_(std::make_unique<Impl>()) {
@@ -176,36 +241,8 @@ void AmgPreconditioner::setup(const SparseMatrixCsc& jacobian, const std::vector
     m.fine = m.cycle->release_finest();
     m.cycle.reset();
   }
-  // Row j of B = column j of B (symmetric): B_ji = B_ij = w_i (delta_ij - gamma J_ij),
-  // the diagonal entry first.
   CsrMatrix& b = m.fine;
-  const std::int64_t* outer = jacobian.outerIndexPtr();
-  const std::int64_t* inner = jacobian.innerIndexPtr();
-  const double* jv = jacobian.valuePtr();
-  b.rows = b.cols = static_cast<int>(n);
-  b.start.resize(n + 1);
-  for (HYPRE_BigInt j = 0; j <= n; ++j) b.start[j] = static_cast<int>(outer[j]);
-  b.column.resize(jacobian.nonZeros());
-  b.value.resize(jacobian.nonZeros());
-  std::atomic<long> missing_diagonal{-1};
-#pragma omp parallel for schedule(static) if (n >= kThreadedHeatRows)
-  for (HYPRE_BigInt j = 0; j < n; ++j) {
-    int slot = b.start[j] + 1;
-    bool diagonal = false;
-    for (std::int64_t e = outer[j]; e < outer[j + 1]; ++e) {
-      const auto i = static_cast<int>(inner[e]);
-      const double value = weights[i] * ((i == j ? 1.0 : 0.0) - gamma * jv[e]);
-      const int at = (i == j) ? b.start[j] : slot++;
-      if (i == j) diagonal = true;
-      if (at >= b.start[j + 1]) break;  // no diagonal: reported below
-      b.column[at] = i;
-      b.value[at] = value;
-    }
-    if (!diagonal) missing_diagonal = static_cast<long>(j);
-  }
-  if (missing_diagonal >= 0)
-    throw std::logic_error("AMG: row " + std::to_string(missing_diagonal.load()) +
-                           " of the Newton matrix has no diagonal entry");
+  fill_newton_matrix(jacobian, weights, gamma, b);
   ParCsrPtr matrix = borrow_as_parcsr(b);
   if (m.n != n) {
     m.rhs = make_vector(n);
@@ -244,13 +281,51 @@ void AmgPreconditioner::setup(const SparseMatrixCsc& jacobian, const std::vector
   }
   amg.reset();
   matrix.reset();
+  // W_l and K_l for retarget(): the W chain W_{l+1} = P_l^T W_l P_l from the diagonal
+  // W_0 (a few products a fine row, against ~80 for the K chain through the 20-entry
+  // rows of K_0), then K_l = (W_l - A_l(gamma_b)) / gamma_b. Its rounding,
+  // eps (|W_l| / gamma_b + |K_l|), is small against K_l while AMG is active (gamma |J|
+  // >= amg_min_stiffness, so gamma_b |K| >> |W|).
+  m.mass.clear();
+  m.coupling.clear();
+  m.interpolations = interpolations;
+  RowMatrix w(n, n);
+  w.reserve(Eigen::VectorXi::Constant(n, 1));
+  for (HYPRE_BigInt i = 0; i < n; ++i) w.insert(i, i) = weights[i];
+  for (std::size_t l = 0; l < m.interpolations.size(); ++l) {
+    const RowMatrix p = to_eigen(m.interpolations[l]);
+    const RowMatrix wp = w * p;
+    w = RowMatrix(p.transpose()) * wp;
+    m.coupling.push_back((w - to_eigen(operators[l])) / gamma);
+    m.mass.push_back(w);
+  }
   operators.insert(operators.begin(), std::move(m.fine));
   m.cycle = std::make_unique<AmgCycle>(std::move(operators), std::move(interpolations), omp_get_max_threads(),
                                        kThreadedHeatRows);
-  gamma_ = gamma;
+  gamma_ = built_gamma_ = gamma;
   ready_ = true;
   ++stats_.setups;
   stats_.setup_seconds += seconds_since(start);
+}
+
+void AmgPreconditioner::retarget(const SparseMatrixCsc& jacobian, const std::vector<double>& weights, double gamma) {
+  if (!ready_) throw std::logic_error("AmgPreconditioner::retarget before setup");
+  const auto start = std::chrono::steady_clock::now();
+  Impl& m = *impl_;
+  if (jacobian.rows() != m.n) throw std::logic_error("AmgPreconditioner::retarget: the matrix changed size");
+  ready_ = false;  // until the new cycle stands
+  m.fine = m.cycle->release_finest();
+  m.cycle.reset();
+  fill_newton_matrix(jacobian, weights, gamma, m.fine);
+  std::vector<CsrMatrix> operators;
+  operators.push_back(std::move(m.fine));
+  for (std::size_t l = 0; l < m.mass.size(); ++l) operators.push_back(to_csr(m.mass[l] - gamma * m.coupling[l]));
+  m.cycle =
+      std::make_unique<AmgCycle>(std::move(operators), m.interpolations, omp_get_max_threads(), kThreadedHeatRows);
+  gamma_ = gamma;
+  ready_ = true;
+  ++stats_.retargets;
+  stats_.retarget_seconds += seconds_since(start);
 }
 
 void AmgPreconditioner::apply(const double* r, double* z, const double* in_scale, const double* out_scale) {

@@ -25,8 +25,8 @@
 namespace thermosph {
 
 struct AmgStats {
-  long setups = 0, applications = 0;
-  double setup_seconds = 0.0, apply_seconds = 0.0;
+  long setups = 0, retargets = 0, applications = 0;
+  double setup_seconds = 0.0, retarget_seconds = 0.0, apply_seconds = 0.0;
 };
 
 class AmgPreconditioner {
@@ -37,8 +37,14 @@ class AmgPreconditioner {
   AmgPreconditioner(const AmgPreconditioner&) = delete;
   AmgPreconditioner& operator=(const AmgPreconditioner&) = delete;
 
-  /// Build the hierarchy of B = W (I - gamma J).
+  /// Build the hierarchy of B = W (I - gamma J): hypre's coarsening and
+  /// interpolations P_l, and the Galerkin operators A_l = P^T A_{l-1} P.
   void setup(const SparseMatrixCsc& jacobian, const std::vector<double>& weights, double gamma);
+  /// The same J and W (the Jacobian values unchanged since setup), a new gamma: the
+  /// interpolations kept, every level's operator the exact Galerkin operator of
+  /// B(gamma), from A_l(gamma) = W_l - gamma K_l (no hypre call; a fraction of a
+  /// setup's cost).
+  void retarget(const SparseMatrixCsc& jacobian, const std::vector<double>& weights, double gamma);
   /// z = out_scale * B^{-1} (in_scale * r), elementwise scales, B^{-1} one V-cycle:
   /// state T: in_scale = W, no out_scale (A^{-1} = B^{-1} W); symmetrised state:
   /// in_scale = out_scale = W^{1/2}. The caller owns the scales (no copies here).
@@ -47,14 +53,15 @@ class AmgPreconditioner {
   void invalidate() { ready_ = false; }
   /// Counters restart with the integrator's (CVodeReInit zeroes CVODE's).
   void reset_stats() { stats_ = AmgStats{}; }
-  double gamma() const { return gamma_; }
+  double gamma() const { return gamma_; }              ///< the operators' gamma
+  double built_gamma() const { return built_gamma_; }  ///< the interpolations' gamma (last setup)
   bool ready() const { return ready_; }
   const AmgStats& stats() const { return stats_; }
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
-  double gamma_ = 0.0;
+  double gamma_ = 0.0, built_gamma_ = 0.0;
   bool ready_ = false;
   AmgStats stats_;
 };

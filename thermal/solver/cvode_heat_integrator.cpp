@@ -1,9 +1,7 @@
 #include "thermal/solver/cvode_heat_integrator.hpp"
 
 #include <cvode/cvode.h>
-#include <nvector/nvector_openmp.h>
 #include <nvector/nvector_serial.h>
-#include <omp.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_klu.h>
 #include <sunlinsol/sunlinsol_pcg.h>
@@ -21,6 +19,7 @@
 #include "sph/errors.hpp"
 #include "thermal/solver/amg_preconditioner.hpp"
 #include "thermal/solver/cholmod_newton_solver.hpp"
+#include "thermal/solver/heat_vector.hpp"
 
 namespace thermosph {
 
@@ -28,7 +27,7 @@ namespace {
 
 static_assert(sizeof(sunindextype) == sizeof(std::int64_t), "SUNDIALS must use 64-bit indices like SparseMatrixCsc");
 
-// Unknowns from which CVODE's vectors and the Krylov products run on OpenMP threads.
+// Unknowns from which the Krylov products run on OpenMP threads.
 constexpr sunindextype kThreadedVectorSize = kThreadedHeatRows;
 
 // One checker for every SUNDIALS call: throws with the call's name and the flag name.
@@ -310,16 +309,25 @@ struct CvodeHeatIntegrator::Impl {
       // small steps, when gamma also changes fastest).
       self->amg_active = gamma * self->jacobian_diagonal_max >= self->options.amg_min_stiffness;
       if (!self->amg_active) return 0;
+      // The interpolations are built for a stiffer Newton matrix, B(F gamma) with
+      // F = amg_build_factor, and serve while gamma stays within amg_gamma_tolerance
+      // (relative) of that build's F gamma, which covers every smaller gamma; each new
+      // gamma gets the exact coarse operators (retarget), so the cycle always matches
+      // the current Newton matrix. Measured (heat_plate, 100k, rtol 4e-8): F = 1 rebuilt
+      // 4 times (750 PCG iterations), F = 10 twice (745), F = 100 once (745).
       const bool close =
-          self->amg->ready() && std::abs(gamma / self->amg->gamma() - 1.0) <= self->options.amg_gamma_tolerance;
+          self->amg->ready() && std::abs(gamma / self->amg->built_gamma() - 1.0) <= self->options.amg_gamma_tolerance;
       // CVODE calls the Jacobian stale by age (every 51 steps); for a linear
       // problem it never is: the values version says whether it changed.
       const std::uint64_t values = self->system.values_version();
       const bool current = jok || (values != 0 && values == self->amg_values_version);
       if (!current || !close) {
         const SparseMatrixCsc& l = self->system.jacobian(t, self->temperatures(y));
-        self->amg->setup(l, self->weights, gamma);
+        self->amg->setup(l, self->weights, gamma * self->options.amg_build_factor);
+        if (self->options.amg_build_factor != 1.0) self->amg->retarget(l, self->weights, gamma);
         self->amg_values_version = self->system.values_version();
+      } else if (gamma != self->amg->gamma()) {
+        self->amg->retarget(self->system.jacobian(t, self->temperatures(y)), self->weights, gamma);
       }
       return 0;
     } catch (...) {
@@ -367,16 +375,15 @@ CvodeHeatIntegrator::CvodeHeatIntegrator(HeatSystem& system, const HeatSolverOpt
   SUNContext ctx = nullptr;
   check(SUNContext_Create(nullptr, &ctx), "SUNContext_Create");
   m.context.reset(ctx);
-  // CVODE's vector operations (norms, dot products, linear combinations) are a
-  // sixth of a large Krylov run (perf, 100k particles): threaded above a size where
-  // a fork/join per operation costs less than the loop.
-  const int threads = omp_get_max_threads();
-  if (n >= kThreadedVectorSize && threads > 1) {
-    m.state.reset(check_ptr(N_VNew_OpenMP(n, threads, ctx), "N_VNew_OpenMP"));
-    m.absolute_tolerance.reset(check_ptr(N_VNew_OpenMP(n, threads, ctx), "N_VNew_OpenMP"));
-  } else {
+  // CVODE's vectors: our own N_Vector (heat_vector.hpp: Debian's serial and OpenMP
+  // vector modules are built without optimisation), threaded from kThreadedHeatRows
+  // unknowns. KLU accepts only SUNDIALS' serial-type vectors, so it keeps those.
+  if (options.kind == HeatSolverKind::CvodeKlu) {
     m.state.reset(check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial"));
     m.absolute_tolerance.reset(check_ptr(N_VNew_Serial(n, ctx), "N_VNew_Serial"));
+  } else {
+    m.state.reset(make_heat_vector(n, ctx));
+    m.absolute_tolerance.reset(make_heat_vector(n, ctx));
   }
   m.scratch_t.resize(n);
   m.cvode.reset(check_ptr(CVodeCreate(CV_BDF, ctx), "CVodeCreate"));
@@ -530,6 +537,8 @@ HeatSolverStats CvodeHeatIntegrator::stats() const {
   if (impl_->amg) {
     s.factorisations = impl_->amg->stats().setups;
     s.factorisation_seconds = impl_->amg->stats().setup_seconds;
+    s.retargets = impl_->amg->stats().retargets;
+    s.retarget_seconds = impl_->amg->stats().retarget_seconds;
     s.preconditioner_solves = impl_->amg->stats().applications;
     s.preconditioner_seconds = impl_->amg->stats().apply_seconds;
   }
