@@ -12,7 +12,6 @@
 #include <random>
 #include <vector>
 
-#include "thermal/conduction_operator.hpp"
 #include "thermal/solver/heat_vector.hpp"
 
 using namespace thermosph;
@@ -125,10 +124,10 @@ TEST_P(HeatVectorOps, EveryOperationMatchesSundialsSerial) {
 
 INSTANTIATE_TEST_SUITE_P(SerialAndThreaded, HeatVectorOps,
                          ::testing::Values(sunindextype{1}, sunindextype{1000},
-                                           sunindextype{kThreadedHeatRows + 4097}));
+                                           sunindextype{kThreadedVectorLength + 4097}));
 
 TEST(HeatVector, FusedOperationsMatchTheirDefinitionsWithAliasing) {
-  const sunindextype n = kThreadedHeatRows + 333;
+  const sunindextype n = kThreadedVectorLength + 333;
   ContextHolder ctx;
   for (int count = 1; count <= 9; ++count) {
     std::vector<Vector> owned;
@@ -165,7 +164,7 @@ TEST(HeatVector, FusedOperationsMatchTheirDefinitionsWithAliasing) {
 }
 
 TEST(HeatVector, ReductionsAreTheSameOnOneAndTwoThreads) {
-  const sunindextype n = 3 * kThreadedHeatRows + 11;
+  const sunindextype n = 3 * kThreadedVectorLength + 11;
   ContextHolder ctx;
   Vector x(make_heat_vector(n, ctx.context)), w(make_heat_vector(n, ctx.context));
   const auto xv = random_values(n, 21, -1.0, 1.0), wv = random_values(n, 22, 0.0, 1.0);

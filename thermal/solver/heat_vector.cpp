@@ -9,8 +9,6 @@
 #include <string>
 #include <vector>
 
-#include "thermal/conduction_operator.hpp"  // kThreadedHeatRows
-
 namespace thermosph {
 
 namespace {
@@ -28,7 +26,7 @@ struct Content {
 Content& content(N_Vector v) { return *static_cast<Content*>(v->content); }
 double* data(N_Vector v) { return content(v).data; }
 sunindextype length(N_Vector v) { return content(v).length; }
-bool threaded(sunindextype n) { return n >= kThreadedHeatRows; }
+bool threaded(sunindextype n) { return n >= kThreadedVectorLength; }
 
 double* allocate(sunindextype n) {
   const std::size_t bytes = std::max<std::size_t>(64, (static_cast<std::size_t>(n) * sizeof(double) + 63) / 64 * 64);

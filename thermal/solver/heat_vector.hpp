@@ -6,7 +6,7 @@
 // keeps its index and running sum on the stack, one element per ~10 cycles), and on
 // a 100k-unknown AMG-PCG heat run they were 38% of the CPU samples (perf, session 7).
 // This module is the same operations, compiled with the project's flags, threaded on
-// OpenMP's static schedule from kThreadedHeatRows unknowns, with the fused operations
+// OpenMP's static schedule from kThreadedVectorLength unknowns, with the fused operations
 // CVODE uses for its Nordsieck array (linear combination, scale-add-multi,
 // dot-product-multi).
 //
@@ -19,6 +19,14 @@
 #include <sundials/sundials_nvector.h>
 
 namespace thermosph {
+
+// Length from which the operations run on OpenMP threads. Measured on the 2-core VM
+// (z = a x + b y, 2 threads): at 1e5 entries threaded 24 us against 30 us serial with
+// a spinning runtime, 55 us against 34 us with OMP_WAIT_POLICY=passive (thermosph's
+// default: waking the second thread costs more than the loop); at 1e6 threaded 200-240 us
+// against 510-550 us serial. Streaming loops this short gain from threads only above
+// a few 1e5 entries.
+constexpr sunindextype kThreadedVectorLength = 200'000;
 
 /// A new vector of length n (contents uninitialised), owned by the caller:
 /// free with N_VDestroy. Throws std::runtime_error when out of memory.
