@@ -59,7 +59,7 @@ struct HeatSolverOptions {
   int klu_ordering = 0;              ///< KLU fill-reducing ordering: 0 AMD, 1 COLAMD
   /// AMG: the interpolations are built for the Newton matrix at amg_build_factor x
   /// gamma (a stiffer one: its interpolation serves every smaller gamma), ...
-  double amg_build_factor = 100.0;
+  double amg_build_factor = 10.0;
   /// ... and kept while |gamma / gamma_build - 1| stays below this and the Jacobian is
   /// current; the coarse operators follow every gamma exactly (AmgPreconditioner::retarget).
   double amg_gamma_tolerance = 2.0;

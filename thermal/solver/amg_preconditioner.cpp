@@ -150,16 +150,6 @@ RowMatrix to_eigen(const CsrMatrix& a) {
   return RowMatrix(by_columns);
 }
 
-CsrMatrix to_csr(const RowMatrix& a) {
-  CsrMatrix c;
-  c.rows = static_cast<int>(a.rows());
-  c.cols = static_cast<int>(a.cols());
-  c.start.assign(a.outerIndexPtr(), a.outerIndexPtr() + a.rows() + 1);
-  c.column.assign(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros());
-  c.value.assign(a.valuePtr(), a.valuePtr() + a.nonZeros());
-  return c;
-}
-
 // Row j of B = column j of B (symmetric): B_ji = B_ij = w_i (delta_ij - gamma J_ij),
 // the diagonal entry first (hypre's requirement). `b` keeps its storage.
 void fill_newton_matrix(const SparseMatrixCsc& jacobian, const std::vector<double>& weights, double gamma,
@@ -194,6 +184,42 @@ void fill_newton_matrix(const SparseMatrixCsc& jacobian, const std::vector<doubl
                            " of the Newton matrix has no diagonal entry");
 }
 
+// A coarse level for retarget(): A_l(gamma) = W_l - gamma K_l on A_l's pattern.
+struct CoarseLevel {
+  CsrMatrix pattern;                   ///< A_l's rows and columns as hypre built them (no values)
+  std::vector<double> mass, coupling;  ///< W_l and K_l on that pattern
+};
+
+// W_l (Eigen, sorted rows) scattered onto A_l(gamma_b)'s pattern, and K_l = (W_l - A_l) /
+// gamma_b there. P^T W P has no entry outside the pattern of P^T B P (B has W's
+// diagonal); one outside would mean the hierarchy is not the Galerkin one assumed.
+CoarseLevel split_coarse_operator(const CsrMatrix& a, const RowMatrix& w, double gamma) {
+  CoarseLevel c;
+  c.pattern.rows = a.rows;
+  c.pattern.cols = a.cols;
+  c.pattern.start = a.start;
+  c.pattern.column = a.column;
+  c.mass.assign(a.value.size(), 0.0);
+  c.coupling.resize(a.value.size());
+  if (w.rows() != a.rows) throw std::logic_error("AMG: W_l and A_l differ in size");
+  std::vector<int> slot(a.cols, -1);
+  for (int i = 0; i < a.rows; ++i) {
+    for (int e = a.start[i]; e < a.start[i + 1]; ++e) slot[a.column[e]] = e;
+    for (RowMatrix::InnerIterator it(w, i); it; ++it) {
+      const int e = slot[it.col()];
+      if (e < 0)
+        throw std::logic_error("AMG: P^T W P has entry (" + std::to_string(i) + ", " + std::to_string(it.col()) +
+                               ") outside the coarse operator's pattern");
+      c.mass[e] = it.value();
+    }
+    for (int e = a.start[i]; e < a.start[i + 1]; ++e) {
+      c.coupling[e] = (c.mass[e] - a.value[e]) / gamma;
+      slot[a.column[e]] = -1;
+    }
+  }
+  return c;
+}
+
 }  // namespace
 
 struct AmgPreconditioner::Impl {
@@ -213,7 +239,7 @@ struct AmgPreconditioner::Impl {
   // A_l(gamma_b) hypre's operators at the build's gamma_b. The cycle then runs the
   // exact coarse operators of the current Newton matrix; only P is the build's.
   std::vector<CsrMatrix> interpolations;  ///< P_l, as hypre built them
-  std::vector<RowMatrix> mass, coupling;  ///< W_l, K_l for l >= 1
+  std::vector<CoarseLevel> coarse;        ///< l >= 1
 };
 
 AmgPreconditioner::AmgPreconditioner(int dimension, int aggressive_levels) : impl_(std::make_unique<Impl>()) {
@@ -286,8 +312,7 @@ void AmgPreconditioner::setup(const SparseMatrixCsc& jacobian, const std::vector
   // rows of K_0), then K_l = (W_l - A_l(gamma_b)) / gamma_b. Its rounding,
   // eps (|W_l| / gamma_b + |K_l|), is small against K_l while AMG is active (gamma |J|
   // >= amg_min_stiffness, so gamma_b |K| >> |W|).
-  m.mass.clear();
-  m.coupling.clear();
+  m.coarse.clear();
   m.interpolations = interpolations;
   RowMatrix w(n, n);
   w.reserve(Eigen::VectorXi::Constant(n, 1));
@@ -296,8 +321,7 @@ void AmgPreconditioner::setup(const SparseMatrixCsc& jacobian, const std::vector
     const RowMatrix p = to_eigen(m.interpolations[l]);
     const RowMatrix wp = w * p;
     w = RowMatrix(p.transpose()) * wp;
-    m.coupling.push_back((w - to_eigen(operators[l])) / gamma);
-    m.mass.push_back(w);
+    m.coarse.push_back(split_coarse_operator(operators[l], w, gamma));
   }
   operators.insert(operators.begin(), std::move(m.fine));
   m.cycle = std::make_unique<AmgCycle>(std::move(operators), std::move(interpolations), omp_get_max_threads(),
@@ -319,7 +343,12 @@ void AmgPreconditioner::retarget(const SparseMatrixCsc& jacobian, const std::vec
   fill_newton_matrix(jacobian, weights, gamma, m.fine);
   std::vector<CsrMatrix> operators;
   operators.push_back(std::move(m.fine));
-  for (std::size_t l = 0; l < m.mass.size(); ++l) operators.push_back(to_csr(m.mass[l] - gamma * m.coupling[l]));
+  for (const CoarseLevel& c : m.coarse) {
+    CsrMatrix a = c.pattern;
+    a.value.resize(c.mass.size());
+    for (std::size_t e = 0; e < a.value.size(); ++e) a.value[e] = c.mass[e] - gamma * c.coupling[e];
+    operators.push_back(std::move(a));
+  }
   m.cycle =
       std::make_unique<AmgCycle>(std::move(operators), m.interpolations, omp_get_max_threads(), kThreadedHeatRows);
   gamma_ = gamma;

@@ -313,8 +313,10 @@ struct CvodeHeatIntegrator::Impl {
       // F = amg_build_factor, and serve while gamma stays within amg_gamma_tolerance
       // (relative) of that build's F gamma, which covers every smaller gamma; each new
       // gamma gets the exact coarse operators (retarget), so the cycle always matches
-      // the current Newton matrix. Measured (heat_plate, 100k, rtol 4e-8): F = 1 rebuilt
-      // 4 times (750 PCG iterations), F = 10 twice (745), F = 100 once (745).
+      // the current Newton matrix. Measured on heat_plate: 100k, rtol 4e-8, F = 1 rebuilt
+      // 4 times (750 PCG iterations), F = 10 twice (745), F = 100 once (745); 1M, rtol
+      // 1e-6, F = 1 5 builds, max error 3.7e-5 K; F = 10 2 builds, 4.0e-5 K; F = 100
+      // 2 builds, 6.2e-4 K (the same steps and iterations, a less accurate solution).
       const bool close =
           self->amg->ready() && std::abs(gamma / self->amg->built_gamma() - 1.0) <= self->options.amg_gamma_tolerance;
       // CVODE calls the Jacobian stale by age (every 51 steps); for a linear
