@@ -13,6 +13,10 @@ against the exact Fourier mode. The explicit method at 1M particles runs 1/200 o
 the simulated time and its wall time is scaled by 200 (its cost per simulated
 second is constant); its error there is not measured.
 Peak memory: the process's maximum resident set (one process per run).
+Each run uses the OpenMP wait policy thermosph itself runs with (passive, which the
+program sets for itself) unless OMP_WAIT_POLICY is set: on the 2-core VM the passive
+policy makes the AMG path 10-50% slower than a spinning runtime (short parallel regions
+wait for the second thread to wake), so the figures are what a user of the program sees.
 """
 import argparse
 import csv
@@ -30,7 +34,8 @@ def run(exe, args, log, timeout=None):
     cmd = [exe] + args
     print("$", " ".join(cmd), flush=True)
     try:
-        out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+        env = dict(os.environ, OMP_WAIT_POLICY=os.environ.get("OMP_WAIT_POLICY", "passive"))
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     except subprocess.TimeoutExpired:
         print(f"timed out after {timeout} s", flush=True)
         return None
@@ -103,7 +108,7 @@ def main():
                 rows.append(r)
     keys = ["case", "label", "particles", "dimension", "nonzeros", "solver", "relative_tolerance", "steps",
             "linear_setups", "linear_iterations", "nonlinear_iterations", "rhs_evaluations", "factorisations",
-            "factorisation_s", "preconditioner_solves", "preconditioner_s", "build_s", "run_s",
+            "factorisation_s", "retargets", "retarget_s", "preconditioner_solves", "preconditioner_s", "build_s", "run_s",
             "run_full_s", "fraction", "max_error_vs_reference_K", "max_error_vs_exact", "peak_rss_mb", "reason"]
     with open(os.path.join(a.out, "heat_solvers_driver.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
@@ -111,7 +116,8 @@ def main():
         for r in rows:
             w.writerow(r)
     # Markdown: per case and size, wall time, speed-up over explicit, error, memory.
-    lines = ["| case | particles | solver | wall s | vs explicit | max error | setups (s) | peak MB |",
+    lines = ["OMP_WAIT_POLICY=%s, 2 threads unless OMP_NUM_THREADS says otherwise" % os.environ.get("OMP_WAIT_POLICY", "passive"), "",
+             "| case | particles | solver | wall s | vs explicit | max error | setups (s) | peak MB |",
              "|---|---|---|---|---|---|---|---|"]
     explicit = {(r["case"], r["particles"]): r["run_full_s"] for r in rows if r["label"] == "explicit"}
     for r in rows:
