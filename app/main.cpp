@@ -9,25 +9,11 @@
 
 #include "app/interrupt.hpp"
 #include "app/runner.hpp"
+#include "sph/runtime_defaults.hpp"
 #include "thermosph_version.hpp"
 
-namespace {
-
-// GNU OpenMP reads OMP_WAIT_POLICY when the library loads, before main. Spinning
-// ("active") waits make 2 threads slower than 1 on a busy 2-core machine (bench/),
-// so unless the user chose a policy, restart once with the passive one.
-void prefer_passive_wait_policy(char** argv) {
-  if (std::getenv("OMP_WAIT_POLICY") || std::getenv("GOMP_SPINCOUNT") || std::getenv("THERMOSPH_WAIT_POLICY_SET"))
-    return;
-  setenv("OMP_WAIT_POLICY", "passive", 1);
-  setenv("THERMOSPH_WAIT_POLICY_SET", "1", 1);
-  execv("/proc/self/exe", argv);  // returns only on failure: then run with the default policy
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
-  prefer_passive_wait_policy(argv);
+  thermosph::apply_runtime_defaults(argv);
   CLI::App app{"thermosph: explicit SPH solid mechanics with implicit (CVODE/KLU) heat conduction"};
   app.set_version_flag("--version", std::string("thermosph ") + THERMOSPH_VERSION);
   app.require_subcommand(1);

@@ -28,6 +28,7 @@
 
 #include "app/thermal_run.hpp"
 #include "io/scene.hpp"
+#include "sph/runtime_defaults.hpp"
 #include "thermal/conduction_problem.hpp"
 
 using namespace thermosph;
@@ -76,6 +77,7 @@ ConductionProblem<3> unit_cube(int cells, std::vector<double>& t) {
 int run(int argc, char** argv);
 
 int main(int argc, char** argv) {
+  thermosph::apply_runtime_defaults(argv);  // what thermosph runs with (passive waits, huge pages)
   try {
     return run(argc, argv);
   } catch (const std::exception& e) {
