@@ -7,6 +7,7 @@
 #include <new>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace thermosph {
 
@@ -20,15 +21,12 @@ struct Content {
   sunindextype length = 0;
   double* data = nullptr;   ///< what the operations read and write (N_VSetArrayPointer may replace it)
   double* owned = nullptr;  ///< the buffer this vector allocated, freed with it
-  double* sums = nullptr;   ///< one partial sum per block, for reductions over this vector
 };
 
 Content& content(N_Vector v) { return *static_cast<Content*>(v->content); }
 double* data(N_Vector v) { return content(v).data; }
 sunindextype length(N_Vector v) { return content(v).length; }
 bool threaded(sunindextype n) { return n >= kThreadedVectorLength; }
-
-sunindextype block_count(sunindextype n) { return (n + kBlock - 1) / kBlock; }
 
 double* allocate(sunindextype n) {
   const std::size_t bytes = std::max<std::size_t>(64, (static_cast<std::size_t>(n) * sizeof(double) + 63) / 64 * 64);
@@ -42,11 +40,13 @@ void for_each_entry(sunindextype n, F&& f) {
   for (sunindextype j = 0; j < n; ++j) f(j);
 }
 
-// sum_j term(j), in fixed blocks (see kBlock); `sums` holds block_count(n) partial sums
-// (the first operand's, allocated with it: no allocation inside a SUNDIALS callback).
+// sum_j term(j), in fixed blocks (see kBlock).
 template <class F>
-double block_sum(sunindextype n, double* sums, F&& term) {
-  const sunindextype blocks = block_count(n);
+double block_sum(sunindextype n, F&& term) {
+  const sunindextype blocks = (n + kBlock - 1) / kBlock;
+  thread_local std::vector<double> partial;
+  if (static_cast<sunindextype>(partial.size()) < blocks) partial.resize(blocks);
+  double* sums = partial.data();  // the calling thread's buffer, shared with the team below
 #pragma omp parallel for schedule(static) if (threaded(n))
   for (sunindextype b = 0; b < blocks; ++b) {
     const sunindextype begin = b * kBlock, end = std::min(n, begin + kBlock);
@@ -77,7 +77,6 @@ void destroy(N_Vector v) {
   if (!v) return;
   if (v->content) {
     std::free(content(v).owned);
-    std::free(content(v).sums);
     delete static_cast<Content*>(v->content);
     v->content = nullptr;
   }
@@ -98,12 +97,7 @@ N_Vector clone_empty(N_Vector w) {
     return nullptr;
   }
   c->length = length(w);
-  c->sums = static_cast<double*>(std::malloc(block_count(c->length) * sizeof(double)));
   v->content = c;
-  if (!c->sums) {
-    destroy(v);
-    return nullptr;
-  }
   return v;
 }
 
@@ -171,7 +165,7 @@ void add_constant(N_Vector x, double b, N_Vector z) {
 }
 double dot(N_Vector x, N_Vector y) {
   const double *xx = data(x), *yy = data(y);
-  return block_sum(length(x), content(x).sums, [=](sunindextype j) { return xx[j] * yy[j]; });
+  return block_sum(length(x), [=](sunindextype j) { return xx[j] * yy[j]; });
 }
 double max_norm(N_Vector x) {
   const double* xx = data(x);
@@ -185,7 +179,7 @@ double max_norm(N_Vector x) {
 double wrms_norm(N_Vector x, N_Vector w) {
   const double *xx = data(x), *ww = data(w);
   const sunindextype n = length(x);
-  const double s = block_sum(n, content(x).sums, [=](sunindextype j) {
+  const double s = block_sum(n, [=](sunindextype j) {
     const double p = xx[j] * ww[j];
     return p * p;
   });
@@ -195,7 +189,7 @@ double wrms_norm(N_Vector x, N_Vector w) {
 double wrms_norm_mask(N_Vector x, N_Vector w, N_Vector id) {
   const double *xx = data(x), *ww = data(w), *mask = data(id);
   const sunindextype n = length(x);
-  const double s = block_sum(n, content(x).sums, [=](sunindextype j) {
+  const double s = block_sum(n, [=](sunindextype j) {
     const double p = xx[j] * ww[j];
     return mask[j] > 0.0 ? p * p : 0.0;
   });
@@ -212,14 +206,14 @@ double minimum(N_Vector x) {
 // sqrt(sum_i (x_i w_i)^2)
 double weighted_l2_norm(N_Vector x, N_Vector w) {
   const double *xx = data(x), *ww = data(w);
-  return std::sqrt(block_sum(length(x), content(x).sums, [=](sunindextype j) {
+  return std::sqrt(block_sum(length(x), [=](sunindextype j) {
     const double p = xx[j] * ww[j];
     return p * p;
   }));
 }
 double l1_norm(N_Vector x) {
   const double* xx = data(x);
-  return block_sum(length(x), content(x).sums, [=](sunindextype j) { return std::fabs(xx[j]); });
+  return block_sum(length(x), [=](sunindextype j) { return std::fabs(xx[j]); });
 }
 // z_i = 1 if |x_i| >= c, else 0
 void compare(double c, N_Vector x, N_Vector z) {
@@ -374,16 +368,13 @@ N_Vector make_heat_vector(sunindextype n, SUNContext context) {
   ops->nvdotprodmulti = dot_multi;
   auto* c = new (std::nothrow) Content;
   double* values = c ? allocate(n) : nullptr;
-  double* sums = values ? static_cast<double*>(std::malloc(block_count(n) * sizeof(double))) : nullptr;
-  if (!sums) {
-    std::free(values);
+  if (!values) {
     delete c;
     N_VFreeEmpty(v);
     throw std::runtime_error("make_heat_vector: out of memory for " + std::to_string(n) + " values");
   }
   c->length = n;
   c->data = c->owned = values;
-  c->sums = sums;
   v->content = c;
   return v;
 }
