@@ -13,10 +13,10 @@ against the exact Fourier mode. The explicit method at 1M particles runs 1/200 o
 the simulated time and its wall time is scaled by 200 (its cost per simulated
 second is constant); its error there is not measured.
 Peak memory: the process's maximum resident set (one process per run).
-Each run uses the OpenMP wait policy thermosph itself runs with (passive, which the
-program sets for itself) unless OMP_WAIT_POLICY is set: on the 2-core VM the passive
-policy makes the AMG path 10-50% slower than a spinning runtime (short parallel regions
-wait for the second thread to wake), so the figures are what a user of the program sees.
+Each run uses the runtime settings thermosph itself runs with (heat_scaling calls the
+program's apply_runtime_defaults: passive OpenMP waits, huge pages for malloc) unless
+OMP_WAIT_POLICY / GLIBC_TUNABLES are set: on the 2-core VM the passive policy makes the
+AMG path 10-50% slower than a spinning runtime, so the figures are what a user sees.
 """
 import argparse
 import csv
@@ -34,8 +34,7 @@ def run(exe, args, log, timeout=None):
     cmd = [exe] + args
     print("$", " ".join(cmd), flush=True)
     try:
-        env = dict(os.environ, OMP_WAIT_POLICY=os.environ.get("OMP_WAIT_POLICY", "passive"))
-        out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     except subprocess.TimeoutExpired:
         print(f"timed out after {timeout} s", flush=True)
         return None
