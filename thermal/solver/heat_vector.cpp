@@ -34,26 +34,38 @@ double* allocate(sunindextype n) {
 }
 
 // out_j = f(j) for each j (f writes; elementwise, so z may alias x or y).
+// Each thread runs its own copy of f: a closure reached through a reference is
+// memory the loop's stores might alias, so GCC reloads the captured pointers and,
+// told `simd`, vectorises with gathers and scatters (measured: a 1e6-entry linear
+// sum 1.2 ms instead of 0.35 ms); a private copy is kept in registers.
 template <class F>
-void for_each_entry(sunindextype n, F&& f) {
-#pragma omp parallel for simd schedule(static) if (threaded(n))
-  for (sunindextype j = 0; j < n; ++j) f(j);
+void for_each_entry(sunindextype n, const F& f) {
+#pragma omp parallel if (threaded(n))
+  {
+    const F local = f;
+#pragma omp for simd schedule(static)
+    for (sunindextype j = 0; j < n; ++j) local(j);
+  }
 }
 
 // sum_j term(j), in fixed blocks (see kBlock).
 template <class F>
-double block_sum(sunindextype n, F&& term) {
+double block_sum(sunindextype n, const F& term) {
   const sunindextype blocks = (n + kBlock - 1) / kBlock;
   thread_local std::vector<double> partial;
   if (static_cast<sunindextype>(partial.size()) < blocks) partial.resize(blocks);
   double* sums = partial.data();  // the calling thread's buffer, shared with the team below
-#pragma omp parallel for schedule(static) if (threaded(n))
-  for (sunindextype b = 0; b < blocks; ++b) {
-    const sunindextype begin = b * kBlock, end = std::min(n, begin + kBlock);
-    double s = 0.0;
+#pragma omp parallel if (threaded(n))
+  {
+    const F local = term;  // registers, not a reference (see for_each_entry)
+#pragma omp for schedule(static)
+    for (sunindextype b = 0; b < blocks; ++b) {
+      const sunindextype begin = b * kBlock, end = std::min(n, begin + kBlock);
+      double s = 0.0;
 #pragma omp simd reduction(+ : s)
-    for (sunindextype j = begin; j < end; ++j) s += term(j);
-    sums[b] = s;
+      for (sunindextype j = begin; j < end; ++j) s += local(j);
+      sums[b] = s;
+    }
   }
   double total = 0.0;
   for (sunindextype b = 0; b < blocks; ++b) total += sums[b];
@@ -62,10 +74,14 @@ double block_sum(sunindextype n, F&& term) {
 
 // Number of j with test(j) true (exact in any order).
 template <class F>
-sunindextype count_if(sunindextype n, F&& test) {
+sunindextype count_if(sunindextype n, const F& test) {
   sunindextype count = 0;
-#pragma omp parallel for simd schedule(static) reduction(+ : count) if (threaded(n))
-  for (sunindextype j = 0; j < n; ++j) count += test(j) ? 1 : 0;
+#pragma omp parallel reduction(+ : count) if (threaded(n))
+  {
+    const F local = test;  // registers, not a reference (see for_each_entry)
+#pragma omp for simd schedule(static)
+    for (sunindextype j = 0; j < n; ++j) count += local(j) ? 1 : 0;
+  }
   return count;
 }
 
@@ -172,7 +188,7 @@ double max_norm(N_Vector x) {
   const sunindextype n = length(x);
   double m = 0.0;
 #pragma omp parallel for simd schedule(static) reduction(max : m) if (threaded(n))
-  for (sunindextype j = 0; j < n; ++j) m = std::max(m, std::fabs(xx[j]));
+  for (sunindextype j = 0; j < n; ++j) m = std::fmax(m, std::fabs(xx[j]));  // fmax/fmin: no reference, no gather
   return m;
 }
 // sqrt(sum_i (x_i w_i)^2 / n)
@@ -200,7 +216,7 @@ double minimum(N_Vector x) {
   const sunindextype n = length(x);
   double m = std::numeric_limits<double>::max();
 #pragma omp parallel for simd schedule(static) reduction(min : m) if (threaded(n))
-  for (sunindextype j = 0; j < n; ++j) m = std::min(m, xx[j]);
+  for (sunindextype j = 0; j < n; ++j) m = std::fmin(m, xx[j]);
   return m;
 }
 // sqrt(sum_i (x_i w_i)^2)
@@ -255,7 +271,7 @@ double min_quotient(N_Vector num, N_Vector denom) {
   for (sunindextype j = 0; j < n; ++j) {
     const bool nonzero = dd[j] != 0.0;
     const double q = nn[j] / (nonzero ? dd[j] : 1.0);
-    m = std::min(m, nonzero ? q : std::numeric_limits<double>::max());
+    m = std::fmin(m, nonzero ? q : std::numeric_limits<double>::max());
   }
   return m;
 }
@@ -271,7 +287,7 @@ void combine(sunindextype n, double* z, const double* c, const double* const* x)
     coefficient[i] = c[i];
     vector[i] = x[i];
   }
-  for_each_entry(n, [&](sunindextype j) {
+  for_each_entry(n, [=](sunindextype j) {  // copies of the arrays: see for_each_entry
     double s = Accumulate ? z[j] : 0.0;
     for (int i = 0; i < K; ++i) s += coefficient[i] * vector[i][j];
     z[j] = s;
