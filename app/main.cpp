@@ -1,9 +1,6 @@
 // thermosph: coupled thermo-mechanical SPH. `thermosph run SCENE.toml --out DIR`.
-#include <unistd.h>
-
 #include <CLI/CLI.hpp>
 #include <algorithm>
-#include <cstdlib>
 #include <iostream>
 #include <thread>
 

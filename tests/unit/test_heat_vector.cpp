@@ -156,10 +156,19 @@ TEST(HeatVector, FusedOperationsMatchTheirDefinitionsWithAliasing) {
         for (sunindextype j = 0; j < n; j += 89)
           ASSERT_NEAR(values(owned[i])[j], coefficient[i] * init[count - 1][j] + init[i][j], 1e-15) << i << ", " << j;
     }
-    // d_i = x . Y_i
+    // d_i = x . Y_i, against the sum taken here in long double from the entries.
     std::vector<double> d(count);
     ASSERT_EQ(N_VDotProdMulti(count, xs[count - 1], xs.data(), d.data()), 0);
-    for (int i = 0; i < count; ++i) EXPECT_EQ(d[i], N_VDotProd(xs[count - 1], xs[i]));
+    const double* x = values(owned[count - 1]);
+    for (int i = 0; i < count; ++i) {
+      const double* y = values(owned[i]);
+      long double expected = 0.0L, magnitude = 0.0L;
+      for (sunindextype j = 0; j < n; ++j) {
+        expected += static_cast<long double>(x[j]) * y[j];
+        magnitude += std::fabs(static_cast<long double>(x[j]) * y[j]);
+      }
+      EXPECT_NEAR(d[i], static_cast<double>(expected), 1e-14 * static_cast<double>(magnitude)) << count << ", " << i;
+    }
   }
 }
 
