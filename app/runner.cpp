@@ -27,6 +27,7 @@
 #include "io/scene_builder.hpp"
 #include "io/vtk_output.hpp"
 #include "mechanics/body_shape.hpp"
+#include "mechanics/geometry.hpp"
 #include "mechanics/plan.hpp"
 #include "sph/errors.hpp"
 #include "thermosph_version.hpp"
@@ -75,7 +76,7 @@ class Progress {
 
 double kinetic_energy(const MechanicsState<2>& s) {
   const auto& v = s.particles.get<Field::Velocity>();
-  const auto& m = s.particles.get<Field::Mass>();
+  const auto& m = conserved_mass(s);
   double k = 0.0;
   for (int j = 0; j < s.particles.real_count(); ++j) k += 0.5 * m[j] * v[j].squaredNorm();
   return k;
@@ -243,7 +244,7 @@ int run_scene(const RunOptions& opt) {
   auto track_wall_contact = [&] {
     if (!anvil) return;
     const auto& v = state.particles.get<Field::Velocity>();
-    const auto& m = state.particles.get<Field::Mass>();
+    const auto& m = conserved_mass(state);
     double momentum = 0.0, scale = 0.0;
     for (int j = 0; j < state.particles.real_count(); ++j) {
       momentum += m[j] * v[j].dot(anvil->normal);
@@ -554,8 +555,11 @@ int run_scene(const RunOptions& opt) {
   progress.done();
   const double wall = std::chrono::duration<double>(Clock::now() - wall_start).count();
 
-  nlohmann::json summary =
-      summary_header(scene, opt, status, message, coupled ? "2D plane strain, thermo-mechanical" : "2D plane strain");
+  const bool axisymmetric = state.options.geometry == Geometry::Axisymmetric;
+  const std::string model = axisymmetric ? "2D axisymmetric (r, z); energies and forces of the whole body"
+                                         : (coupled ? "2D plane strain, thermo-mechanical" : "2D plane strain");
+  nlohmann::json summary = summary_header(scene, opt, status, message, model);
+  summary["geometry"] = geometry_name(state.options.geometry);
   if (opt.restart) summary["restarted_from"] = {{"file", checkpoint_path}, {"step", restart_step}};
   if (checkpoint_interval > 0.0 || fs::exists(checkpoint_path)) summary["checkpoint"] = checkpoint_path;
   summary["particles"] = state.particles.real_count();
@@ -582,6 +586,19 @@ int run_scene(const RunOptions& opt) {
          {"outline_face_width_m",
           shape.outline_face_width > 0.0 ? nlohmann::json(shape.outline_face_width) : nlohmann::json()},
          {"max_effective_plastic_strain", shape.max_plastic_strain}});
+    // Axisymmetric: a body that reaches the axis has its face width as a radius.
+    const bool on_axis = axisymmetric && state.bodies[b].spacing[0] > 0.0 && [&] {
+      const auto& x = state.particles.get<Field::Position>();
+      const auto& id_body = state.particles.get<Field::BodyId>();
+      for (int j = 0; j < state.particles.real_count(); ++j)
+        if (id_body[j] == b && x[j][0] < state.bodies[b].spacing[0]) return true;
+      return false;
+    }();
+    if (on_axis) {
+      bodies.back()["impact_face_diameter_m"] = 2.0 * shape.face_width;
+      bodies.back()["outline_face_diameter_m"] =
+          shape.outline_face_width > 0.0 ? nlohmann::json(2.0 * shape.outline_face_width) : nlohmann::json();
+    }
   }
   summary["bodies"] = bodies;
   if (anvil) {
@@ -591,7 +608,7 @@ int run_scene(const RunOptions& opt) {
         {"start_s", contact_start >= 0.0 ? nlohmann::json(contact_start) : nlohmann::json()},
         {"end_s", ended ? nlohmann::json(contact_end) : nlohmann::json()},
         {"duration_s", ended && contact_start >= 0.0 ? nlohmann::json(contact_end - contact_start) : nlohmann::json()},
-        {"peak_force_N_per_m", peak_wall_force},
+        {axisymmetric ? "peak_force_N" : "peak_force_N_per_m", peak_wall_force},
         {"definition", "wall force dP/dt above 1% of its peak"}};
   }
   nlohmann::json timing = nlohmann::json::array();
@@ -601,17 +618,17 @@ int run_scene(const RunOptions& opt) {
   summary["max_effective_plastic_strain"] = max_eps;
   summary["max_abs_energy_drift"] = max_drift;
   const EnergyReport r = energy_report(state);
-  summary["energy_J_per_m"] = {{"kinetic", r.kinetic},
-                               {"internal", r.internal},
-                               {"plastic_dissipation", r.plastic},
-                               {"viscous_dissipation", r.viscous},
-                               {"viscous_fraction_of_initial", r.viscous_fraction},
-                               {"wall_work", r.wall_work},
-                               {"heat_exchanged", r.heat_exchanged},
-                               {"frozen_kinetic", r.frozen_kinetic},
-                               {"total", r.total},
-                               {"initial_total", state.energy.initial_total},
-                               {"relative_drift", r.drift}};
+  summary[axisymmetric ? "energy_J" : "energy_J_per_m"] = {{"kinetic", r.kinetic},
+                                                           {"internal", r.internal},
+                                                           {"plastic_dissipation", r.plastic},
+                                                           {"viscous_dissipation", r.viscous},
+                                                           {"viscous_fraction_of_initial", r.viscous_fraction},
+                                                           {"wall_work", r.wall_work},
+                                                           {"heat_exchanged", r.heat_exchanged},
+                                                           {"frozen_kinetic", r.frozen_kinetic},
+                                                           {"total", r.total},
+                                                           {"initial_total", state.energy.initial_total},
+                                                           {"relative_drift", r.drift}};
   if (coupled) {
     const HeatLedger l = coupling->ledger();
     const HeatSolverStats st = coupling->solver_stats();

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <sstream>
 
 #include "coupling/thermal_coupling.hpp"
@@ -46,6 +47,10 @@ void build_mechanics_state(const Scene& scene, MechanicsState<2>& s) {
   auto& h = p.get<Field::SmoothingLength>();
   auto& body = p.get<Field::BodyId>();
   auto& id = p.get<Field::ParticleId>();
+  // Axisymmetric: the ring of cross-section dr dz at radius r has mass rho0 2 pi r dr dz;
+  // the planar passes see rho0 dr dz (mechanics/geometry.hpp).
+  const bool axisymmetric = scene.mechanics.geometry == Geometry::Axisymmetric;
+  std::vector<double>* ring = axisymmetric ? &p.get<Field::RingMass>() : nullptr;
   int j = 0;
   for (int b = 0; b < static_cast<int>(scene.bodies.size()); ++b) {
     const BodySpec& spec = scene.bodies[b];
@@ -66,7 +71,8 @@ void build_mechanics_state(const Scene& scene, MechanicsState<2>& s) {
         x[j] = Vec<2>(point[0], point[1]);
         x0[j] = x[j];
         v[j] = body_info.initial_velocity;
-        m[j] = mat.density * dx * dy;  // per unit depth (plane strain)
+        m[j] = mat.density * dx * dy;  // per unit depth (plane strain); planar (axisymmetric)
+        if (ring) (*ring)[j] = mat.density * 2.0 * std::numbers::pi * point[0] * dx * dy;
         rho[j] = mat.density;
         h[j] = scene.mechanics.h_factor * std::sqrt(dx * dy);
         body[j] = b;

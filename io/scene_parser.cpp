@@ -442,6 +442,15 @@ Scene read_scene(const toml::table& doc, Source& src) {
   if (sc.dimension != 2)
     scene.fail("dimension", std::to_string(sc.dimension),
                "only dimension = 2 (plane strain) scenes are supported by the scene reader so far");
+  // What the 2D coordinates mean: plane strain (x, y) or axisymmetric (r, z).
+  if (scene.has("geometry")) {
+    const std::string g = scene.string("geometry", "plane_strain");
+    if (g == "3d")
+      scene.fail("geometry", "\"3d\"", "3D scenes are not readable yet (the mechanics is; the scene reader is 2D)");
+    if (g != "plane_strain" && g != "axisymmetric")
+      scene.fail("geometry", '"' + g + '"', "expected one of: plane_strain, axisymmetric");
+    sc.mechanics.geometry = g == "axisymmetric" ? Geometry::Axisymmetric : Geometry::PlaneStrain;
+  }
   sc.physics = scene.choice<Physics>("physics", Physics::Mechanics,
                                      {{"mechanics", Physics::Mechanics},
                                       {"thermal", Physics::Thermal},
@@ -452,6 +461,11 @@ Scene read_scene(const toml::table& doc, Source& src) {
     scene.fail("end_time", "", "not used when [[phase]] blocks are given: the last phase's end_time ends the run");
   sc.end_time = phased ? 0.0 : scene.positive("end_time", std::nullopt, "s");
   sc.max_steps = scene.integer("max_steps", 10'000'000, 1, 2'000'000'000);
+  const bool axisymmetric = sc.mechanics.geometry == Geometry::Axisymmetric;
+  if (axisymmetric && sc.physics != Physics::Mechanics)
+    scene.fail("geometry", "\"axisymmetric\"",
+               "axisymmetric scenes run mechanics only so far (the axisymmetric heat operator is not built): "
+               "set scene.physics = \"mechanics\"");
   scene.finish();
 
   // A thermal scene has no mechanics: its keys are refused, never ignored.
@@ -585,8 +599,12 @@ Scene read_scene(const toml::table& doc, Source& src) {
                  "gives a particle spacing of " + Reader::num(spec.size[d] / spec.cells[d]) +
                      " m; expected >= 1e-9 m (a continuum, not atoms)");
     }
+    if (axisymmetric && spec.min[0] < 0.0)
+      b.fail("min", "[" + Reader::num(spec.min[0]) + ", " + Reader::num(spec.min[1]) + "]",
+             "an axisymmetric body lies at r = x >= 0 (the axis is x = 0)");
     if (b.has("annulus")) {
       if (thermal_only) b.fail("annulus", "", "annulus bodies are for mechanics scenes (a thermal body is a box)");
+      if (axisymmetric) b.fail("annulus", "", "not for axisymmetric scenes (it would be a torus); use a box");
       spec.annulus = b.pair("annulus", std::nullopt, "m: inner and outer radius about the box centre");
       const double fit = 0.5 * std::min(spec.size[0], spec.size[1]) * (1.0 + 1e-12);
       if (!(spec.annulus[0] >= 0.0 && spec.annulus[0] < spec.annulus[1] && spec.annulus[1] <= fit))
@@ -674,8 +692,32 @@ Scene read_scene(const toml::table& doc, Source& src) {
     wall.range = w.non_negative("range", 0.0, "m, 0 = half the particle spacing");
     if (wall.kind != WallKind::Repulsive && (w.has("strength") || w.has("range")))
       w.fail(w.has("strength") ? "strength" : "range", "", "only a repulsive wall takes strength and range");
+    // The axis of an axisymmetric scene is a symmetry plane the builder adds; a wall on
+    // it is that plane or an error.
+    const bool on_axis = axisymmetric && std::abs(wall.point[0]) <= 1e-12 && std::abs(wall.normal[0] - 1.0) <= 1e-12;
+    if (on_axis && !wall.symmetry)
+      w.fail("kind", '"' + kind + '"',
+             "a wall on the axis (x = 0, normal [1, 0]) of an axisymmetric scene must be kind = \"symmetry\" "
+             "(or leave it out: the axis is added as one)");
+    if (axisymmetric && wall.kind == WallKind::Repulsive)
+      w.fail("kind", "\"repulsive\"", "axisymmetric scenes take ghost or symmetry walls");
     w.finish();
     sc.walls.push_back(wall);
+  }
+  if (axisymmetric) {
+    bool has_axis = false;
+    for (const auto& w : sc.walls)
+      has_axis |= w.symmetry && std::abs(w.point[0]) <= 1e-12 && std::abs(w.normal[0] - 1.0) <= 1e-12;
+    if (!has_axis) {
+      Wall<2> axis;
+      axis.name = "axis";
+      axis.point = Vec<2>(0.0, 0.0);
+      axis.normal = Vec<2>(1.0, 0.0);
+      axis.kind = WallKind::Ghost;
+      axis.symmetry = true;
+      axis.slip = true;
+      sc.walls.push_back(axis);
+    }
   }
 
   for (auto& p : root.tables("probe")) {

@@ -216,7 +216,8 @@ PlaneStrainConstants plane_strain_constants(const Material& m) {
   return {m.shear_modulus(), m.hardening_modulus(), m.yield_stress, k + 4.0 / 3.0 * m.shear_modulus()};
 }
 
-/// State of one particle in plane strain (S_xz = S_yz = 0, L_zz = 0), updated in place.
+/// State of one particle in plane strain (S_xz = S_yz = 0, L_zz = 0) or axisymmetric
+/// (z = theta: L_thth = v_r / r), updated in place.
 struct PlaneStrainPoint {
   double sxx, syy, szz, sxy, pressure, plastic_strain, energy;
 };
@@ -236,14 +237,15 @@ struct PlaneStrainResult {
 /// return mapping, radial_return, on the trial deviator built from these components;
 /// it may throw (a Johnson-Cook return that does not converge).
 inline PlaneStrainResult plane_strain_update(PlaneStrainPoint& q, double lxx, double lxy, double lyx, double lyy,
-                                             double rho, double dt, const Material& mat, const PlaneStrainConstants& k,
-                                             bool thermal_strength, bool thermal_eos, double temperature) {
-  const double dxy = 0.5 * (lxy + lyx), w = 0.5 * (lxy - lyx), third_tr = (lxx + lyy) / 3.0;
+                                             double lzz, double rho, double dt, const Material& mat,
+                                             const PlaneStrainConstants& k, bool thermal_strength, bool thermal_eos,
+                                             double temperature) {
+  const double dxy = 0.5 * (lxy + lyx), w = 0.5 * (lxy - lyx), third_tr = (lxx + lyy + lzz) / 3.0;
   const double g2 = 2.0 * k.shear_modulus;
-  const double old_xx = q.sxx - q.pressure, old_yy = q.syy - q.pressure, old_xy = q.sxy;
+  const double old_xx = q.sxx - q.pressure, old_yy = q.syy - q.pressure, old_zz = q.szz - q.pressure, old_xy = q.sxy;
   double txx = q.sxx + dt * (g2 * (lxx - third_tr) + 2.0 * w * q.sxy);
   double tyy = q.syy + dt * (g2 * (lyy - third_tr) - 2.0 * w * q.sxy);
-  double tzz = q.szz + dt * (g2 * (-third_tr));
+  double tzz = q.szz + dt * (g2 * (lzz - third_tr));
   double txy = q.sxy + dt * (g2 * dxy + w * (q.syy - q.sxx));
   PlaneStrainResult out{0.0, 0.0, 0.0};
   if (thermal_strength) {  // any strength law at T: the general return
@@ -284,7 +286,7 @@ inline PlaneStrainResult plane_strain_update(PlaneStrainPoint& q, double lxx, do
   // The EOS sees the energy (and temperature) at the start of the step (explicit).
   q.pressure = thermal_eos ? eos_pressure(mat, rho, q.energy, temperature) : eos_pressure(mat, rho, q.energy);
   const double power = (old_xx + txx - q.pressure) * lxx + (old_yy + tyy - q.pressure) * lyy +
-                       2.0 * (old_xy + txy) * dxy;  // (sigma_old + sigma_new) : D, D_zz = 0
+                       (old_zz + tzz - q.pressure) * lzz + 2.0 * (old_xy + txy) * dxy;  // (sigma_old + sigma_new) : D
   q.energy += dt * 0.5 * power / rho;
   out.sound_speed = std::sqrt(k.longitudinal_modulus / rho);
   return out;
@@ -327,6 +329,8 @@ void update_stress(MechanicsState<D>& s) {
   // return mapping is radial_return); its constants per material: G, H, sigma_s, and the
   // longitudinal modulus for c.
   std::vector<PlaneStrainConstants> plane(s.materials.size());
+  // The out-of-plane strain rate: 0 in plane strain, L_thth = v_r / r axisymmetric.
+  const std::vector<double>* hoop = p.has(Field::HoopStrainRate) ? &p.template get<Field::HoopStrainRate>() : nullptr;
   for (std::size_t i = 0; i < s.materials.size(); ++i) plane[i] = plane_strain_constants(s.materials[i]);
 #pragma omp parallel for schedule(static) reduction(min : failed_row) if (n > local_update_parallel_min)
   for (int j = 0; j < n; ++j) {
@@ -337,8 +341,9 @@ void update_stress(MechanicsState<D>& s) {
       PlaneStrainResult r;
       const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
       try {
-        r = plane_strain_update(q, grad[j](0, 0), grad[j](0, 1), grad[j](1, 0), grad[j](1, 1), rho[j], dt, mat,
-                                plane[material], thermal_strength[material], thermal_eos[material], t_j);
+        r = plane_strain_update(q, grad[j](0, 0), grad[j](0, 1), grad[j](1, 0), grad[j](1, 1), hoop ? (*hoop)[j] : 0.0,
+                                rho[j], dt, mat, plane[material], thermal_strength[material], thermal_eos[material],
+                                t_j);
       } catch (...) {
         failed_row = std::min(failed_row, j);
         continue;

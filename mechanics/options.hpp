@@ -60,7 +60,15 @@ struct ArtificialHeat {
   double g2 = 0.0;  ///< -
 };
 
+/// What the coordinates of a 2D scene mean (mechanics/geometry.hpp). In 3D (D = 3) the
+/// geometry is the space itself and this stays PlaneStrain.
+enum class Geometry {
+  PlaneStrain,  ///< (x, y), per unit depth, eps_zz = 0
+  Axisymmetric  ///< (r, z) about the axis r = 0 (x = r, y = z), hoop strain rate v_r / r
+};
+
 struct MechanicsOptions {
+  Geometry geometry = Geometry::PlaneStrain;
   KernelKind kernel = KernelKind::CubicSpline;
   double h_factor = 1.3;   ///< h = h_factor * initial particle spacing, -
   double skin = 0.1;       ///< Verlet skin as a fraction of the support radius, -

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+
+#include "mechanics/geometry.hpp"
 
 namespace thermosph {
 
@@ -12,7 +15,7 @@ std::set<Field> mechanics_initial_fields() {
           Field::Position,         Field::ReferencePosition,      Field::Velocity,     Field::Mass,
           Field::Density,          Field::SmoothingLength,        Field::BodyId,       Field::ParticleId,
           Field::DeviatoricStress, Field::InternalEnergy,         Field::Acceleration, Field::SoundSpeed,
-          Field::Pressure,         Field::ViscosityAlpha};
+          Field::Pressure,         Field::ViscosityAlpha,         Field::RingMass};
 }
 
 template <int D>
@@ -44,6 +47,11 @@ void allocate_mechanics_fields(MechanicsState<D>& s) {
   if (s.options.kernel_correction) s.particles.allocate(Field::KernelCorrection);
   if (s.options.xsph_epsilon > 0.0) s.particles.allocate(Field::XsphVelocity);
   if (s.options.viscosity.switched()) s.particles.allocate(Field::ViscosityAlpha);
+  if (s.options.geometry == Geometry::Axisymmetric) {
+    if (D != 2) throw std::logic_error("allocate_mechanics_fields: an axisymmetric state is 2D (r, z)");
+    s.particles.allocate(Field::RingMass);
+    s.particles.allocate(Field::HoopStrainRate);
+  }
 }
 
 template <int D>
@@ -62,6 +70,13 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
                   {F::Position, o.xsph_epsilon > 0.0 ? F::XsphVelocity : F::Velocity},
                   {F::Position},
                   drift<D>});
+  [[maybe_unused]] const bool axisymmetric = o.geometry == Geometry::Axisymmetric;
+  if constexpr (D == 2)
+    if (axisymmetric)
+      plan.push_back({"axisymmetric: planar mass m = M / (2 pi r)",
+                      {F::Position, F::RingMass, F::SmoothingLength},
+                      {F::Mass},
+                      axisymmetric_planar_mass});
   plan.push_back({"neighbour list (Verlet skin, cell list)" + std::string(ghost_walls ? " + ghost set" : ""),
                   {F::Position, F::SmoothingLength},
                   {},
@@ -82,6 +97,12 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
                   grad_reads,
                   {F::VelocityGradient, F::DensityRate},
                   velocity_gradient<D>});
+  if constexpr (D == 2)
+    if (axisymmetric)
+      plan.push_back({"axisymmetric: hoop strain rate <v_r / r> (kernel average) + its continuity term",
+                      {F::Position, F::Velocity, F::SmoothingLength, F::Mass, F::Density, F::DensityRate},
+                      {F::HoopStrainRate, F::DensityRate},
+                      axisymmetric_hoop_rate});
   if (o.viscosity.switched())
     plan.push_back({"viscosity switch (Morris-Monaghan 1997)",
                     {F::VelocityGradient, F::SoundSpeed, F::SmoothingLength, F::ViscosityAlpha},
@@ -99,6 +120,7 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
                           F::SoundSpeed};
     const bool thermal = s.particles.has(F::Temperature);
     if (thermal) reads.push_back(F::Temperature);
+    if (axisymmetric) reads.push_back(F::HoopStrainRate);
     if (s.particles.has(F::FlowStress)) writes.push_back(F::FlowStress);
     plan.push_back(
         {std::string("stress: EOS + Jaumann + J2 radial return") + (thermal ? " at T" : "") + ", energy (eq 15)", reads,
@@ -127,6 +149,13 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
                     {F::Position, F::Velocity, F::Mass},
                     {F::Acceleration, F::WallPower},
                     repulsive_walls<D>});
+  if constexpr (D == 2)
+    if (axisymmetric)
+      plan.push_back({"axisymmetric: hoop forces (sigma_rr - sigma_thth, sigma_rz) / (rho r), ring wall power",
+                      {F::Position, F::SmoothingLength, F::Density, F::DeviatoricStress, F::RingMass, F::Mass,
+                       F::Acceleration, F::WallPower},
+                      {F::Acceleration, F::WallPower},
+                      axisymmetric_hoop_forces});
   if (ghost_walls || repulsive) plan.push_back({"wall work", {F::WallPower}, {}, account_wall_work<D>});
   plan.push_back({"half kick (v^{n+1/2} -> v^{n+1})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
   plan.push_back({"time step (CFL + acceleration)",
@@ -177,13 +206,20 @@ void initialise_mechanics(MechanicsState<D>& s) {
   }
   s.force_rebuild = true;
   s.dt = 0.0;
+  [[maybe_unused]] const bool axisymmetric = s.options.geometry == Geometry::Axisymmetric;
+  if constexpr (D == 2)
+    if (axisymmetric) axisymmetric_planar_mass(s);
   update_neighbours(s);
   evaluate_kernels(s);
   velocity_gradient(s);  // sets the contact flags the force pass reads
+  if constexpr (D == 2)
+    if (axisymmetric) axisymmetric_hoop_rate(s);
   compute_forces(s);
   bool repulsive = false;
   for (const auto& w : s.walls) repulsive |= w.kind == WallKind::Repulsive;
   if (repulsive) repulsive_walls(s);
+  if constexpr (D == 2)
+    if (axisymmetric) axisymmetric_hoop_forces(s);
   compute_time_step(s);
   const EnergyReport e0 = energy_report(s);
   s.energy.initial_total = e0.kinetic + e0.internal;
@@ -193,7 +229,7 @@ template <int D>
 EnergyReport energy_report(const MechanicsState<D>& s) {
   const auto& p = s.particles;
   const auto& v = p.template get<Field::Velocity>();
-  const auto& m = p.template get<Field::Mass>();
+  const auto& m = conserved_mass(s);  // the rings' in an axisymmetric state: J, not J/m
   const auto& e = p.template get<Field::InternalEnergy>();
   const auto& wp = p.template get<Field::PlasticWork>();
   const auto& wv = p.template get<Field::ViscousWork>();

@@ -42,9 +42,12 @@ struct MechanicsState {
   MechanicsOptions options;
 
   // Ghost bookkeeping: ghost row g = real_count + i mirrors real row ghost_parent[i]
-  // in wall ghost_wall[i].
+  // in wall ghost_wall[i], and then, for a corner ghost, in wall ghost_corner_wall[i]
+  // (-1: a plain mirror). Corner ghosts fill the quadrant behind two perpendicular
+  // free-slip walls (e.g. an axisymmetric scene's axis and its anvil).
   std::vector<int> ghost_parent;
   std::vector<int> ghost_wall;
+  std::vector<int> ghost_corner_wall;
 
   // Verlet-skin neighbour maintenance.
   Array<Vec<D>> position_at_build;

@@ -19,18 +19,19 @@ void refresh_ghosts(MechanicsState<D>& s) {
 #pragma omp parallel for schedule(static) if (ghosts > streaming_parallel_min)
   for (int i = 0; i < ghosts; ++i) {
     const int g = n + i, j = s.ghost_parent[i];
-    const Wall<D>& w = s.walls[s.ghost_wall[i]];
     p.copy_row(j, g);
-    const double d = (x[j] - w.point).dot(w.normal);
-    x[g] = x[j] - 2.0 * d * w.normal;
-    const Mat<D> reflect = Mat<D>::Identity() - 2.0 * w.normal * w.normal.transpose();
-    v[g] = w.slip ? Vec<D>(reflect * v[j]) : Vec<D>(-v[j]);
-    const Mat3 r3 = [&] {
-      Mat3 r = Mat3::Identity();
-      r.template topLeftCorner<D, D>() = reflect;
-      return r;
-    }();
-    S[g] = r3 * S[j] * r3;
+    // The mirror in one wall, then (corner ghost) the mirror of that in the second.
+    auto mirror = [&](const Wall<D>& w) {
+      const double d = (x[g] - w.point).dot(w.normal);
+      x[g] -= 2.0 * d * w.normal;
+      const Mat<D> reflect = Mat<D>::Identity() - 2.0 * w.normal * w.normal.transpose();
+      v[g] = w.slip ? Vec<D>(reflect * v[g]) : Vec<D>(-v[g]);
+      Mat3 r3 = Mat3::Identity();
+      r3.template topLeftCorner<D, D>() = reflect;
+      S[g] = r3 * S[g] * r3;
+    };
+    mirror(s.walls[s.ghost_wall[i]]);
+    if (s.ghost_corner_wall[i] >= 0) mirror(s.walls[s.ghost_corner_wall[i]]);
     id[g] = -1 - id[j];  // ghosts are marked by negative ids
   }
 }
@@ -83,19 +84,40 @@ void build_ghosts_and_list(MechanicsState<D>& s) {
   // d < support h; with the skin the set stays valid until the next rebuild.
   s.ghost_parent.clear();
   s.ghost_wall.clear();
+  s.ghost_corner_wall.clear();
   {
     const auto& x = p.template get<Field::Position>();
-    for (int w = 0; w < static_cast<int>(s.walls.size()); ++w) {
+    const int walls = static_cast<int>(s.walls.size());
+    auto near = [&](const Wall<D>& wall, int j) {
+      return (x[j] - wall.point).dot(wall.normal) < support * h[j] + s.skin_distance;
+    };
+    for (int w = 0; w < walls; ++w) {
       const Wall<D>& wall = s.walls[w];
       if (wall.kind != WallKind::Ghost) continue;
-      for (int j = 0; j < n; ++j) {
-        const double d = (x[j] - wall.point).dot(wall.normal);
-        if (d < support * h[j] + s.skin_distance) {
+      for (int j = 0; j < n; ++j)
+        if (near(wall, j)) {
           s.ghost_parent.push_back(j);
           s.ghost_wall.push_back(w);
+          s.ghost_corner_wall.push_back(-1);
         }
-      }
     }
+    // Corner ghosts: behind two perpendicular free-slip walls the quadrant holds the
+    // particle mirrored in both (the two reflections commute); without it a particle in
+    // the corner misses part of its kernel support. The rigid wall goes first, so the
+    // pair's contact test treats the corner ghost as that wall's.
+    for (int a = 0; a < walls; ++a)
+      for (int b = a + 1; b < walls; ++b) {
+        const Wall<D>&wa = s.walls[a], &wb = s.walls[b];
+        if (wa.kind != WallKind::Ghost || wb.kind != WallKind::Ghost || !wa.slip || !wb.slip) continue;
+        if (std::abs(wa.normal.dot(wb.normal)) > 1e-12) continue;
+        const int first = wa.symmetry ? b : a, second = wa.symmetry ? a : b;
+        for (int j = 0; j < n; ++j)
+          if (near(wa, j) && near(wb, j)) {
+            s.ghost_parent.push_back(j);
+            s.ghost_wall.push_back(first);
+            s.ghost_corner_wall.push_back(second);
+          }
+      }
   }
   p.resize(n, static_cast<int>(s.ghost_parent.size()));
   refresh_ghosts(s);

@@ -13,7 +13,7 @@ enum class Field : int {
   ReferencePosition,       ///< r at t = 0, m (displacement = r - r0)
   Velocity,                ///< v at the half step n+1/2 of the leapfrog, m/s
   Acceleration,            ///< dv/dt, m/s^2
-  Mass,                    ///< m, kg (per unit depth in 2D: kg/m)
+  Mass,                    ///< m, kg (2D: per unit depth, kg/m; axisymmetric: rho A = RingMass / (2 pi r), kg/m)
   Density,                 ///< rho, kg/m^3
   DensityRate,             ///< d rho/dt, kg/m^3/s
   SmoothingLength,         ///< h, m
@@ -39,7 +39,9 @@ enum class Field : int {
   ConvectionArea,          ///< surface carried by the particle for convection, m^(D-1) (per depth in 2D)
   BodyId,                  ///< index of the body (and its material)
   ParticleId,              ///< stable id through reorderings
-  ViscosityAlpha,  ///< per-particle viscosity coefficient alpha_j of the switch, - (last: checkpoints index fields)
+  ViscosityAlpha,          ///< per-particle viscosity coefficient alpha_j of the switch, -
+  RingMass,        ///< axisymmetric: the mass of the particle's whole ring, kg (Mass holds the planar m / (2 pi r))
+  HoopStrainRate,  ///< axisymmetric: L_thth = v_r / r, 1/s (new fields go last: checkpoints index fields)
   Count
 };
 
@@ -83,6 +85,8 @@ inline constexpr std::array<FieldInfo, static_cast<int>(Field::Count)> field_tab
     {"body_id", FieldKind::Integer, "-"},
     {"particle_id", FieldKind::Integer, "-"},
     {"viscosity_alpha", FieldKind::Scalar, "-"},
+    {"ring_mass", FieldKind::Scalar, "kg"},
+    {"hoop_strain_rate", FieldKind::Scalar, "1/s"},
 }};
 
 inline constexpr const FieldInfo& field_info(Field f) { return field_table[static_cast<int>(f)]; }

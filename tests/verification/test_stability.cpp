@@ -156,7 +156,9 @@ TEST(Stability, JitteredLatticeSurvivesTheImpact) {
     // closest pairs start at 0.4 dp, and surviving (the balance inside the program's 5%
     // limit, which `stable` already means) is what is asserted.
     EXPECT_TRUE(o.stable) << jitter;
-    if (jitter < 0.25) EXPECT_LT(o.worst_drift, 0.01) << jitter;
+    if (jitter < 0.25) {
+      EXPECT_LT(o.worst_drift, 0.01) << jitter;
+    }
     const auto& v = sim.state.particles.get<Field::Velocity>();
     double vx = 0.0;
     for (int j = 0; j < sim.state.particles.real_count(); ++j) vx += v[j][0];

@@ -1,0 +1,111 @@
+#include "mechanics/geometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "sph/pair_kernel.hpp"
+#include "sph/parallel.hpp"
+
+namespace thermosph {
+
+const char* geometry_name(Geometry g) { return g == Geometry::Axisymmetric ? "axisymmetric" : "plane_strain"; }
+
+template <int D>
+const std::vector<double>& conserved_mass(const MechanicsState<D>& s) {
+  if constexpr (D == 2)
+    if (s.options.geometry == Geometry::Axisymmetric) return s.particles.template get<Field::RingMass>();
+  return s.particles.template get<Field::Mass>();
+}
+
+namespace {
+
+// r_j, kept at least kAxisBand h_j from the axis (a particle that reached it).
+inline double radius_floored(double r, double h) { return std::max(r, kAxisBand * h); }
+
+}  // namespace
+
+void axisymmetric_planar_mass(MechanicsState<2>& s) {
+  auto& p = s.particles;
+  const auto& x = p.get<Field::Position>();
+  const auto& h = p.get<Field::SmoothingLength>();
+  const auto& ring = p.get<Field::RingMass>();
+  auto& m = p.get<Field::Mass>();
+  const int n = p.real_count();
+  const double two_pi = 2.0 * std::numbers::pi;
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
+  for (int j = 0; j < n; ++j) m[j] = ring[j] / (two_pi * radius_floored(x[j][0], h[j]));
+}
+
+void axisymmetric_hoop_rate(MechanicsState<2>& s) {
+  auto& p = s.particles;
+  const auto& x = p.get<Field::Position>();
+  const auto& v = p.get<Field::Velocity>();
+  const auto& h = p.get<Field::SmoothingLength>();
+  const auto& m = p.get<Field::Mass>();
+  const auto& rho = p.get<Field::Density>();
+  auto& hoop = p.get<Field::HoopStrainRate>();
+  auto& drho = p.get<Field::DensityRate>();
+  const auto& list = s.neighbours;
+  const int n = p.real_count(), all = p.size();
+  // L_thth = v_r / r, kernel-averaged (Shepard):
+  //   L_thth,j = sum_k V_k (v_r/r)_k W_jk / sum_k V_k W_jk   (k = j included, V = m / rho).
+  // Taken per particle, v_r / r made a particle-scale mode in the plastic zone at the
+  // axis: (S_rr - S_thth)/(rho r) with noise of alternating sign between neighbours,
+  // growing until the particles disordered (Taylor bar at 8 us, measured: energy balance
+  // off by 2.65% / 1.23% at 2 592 / 10 368 particles with the raw ratio, 1.09% / 0.62%
+  // averaged). The average is exact for v_r = a r.
+  // v_r / r is even in r (a mirror ghost has both negated); r is floored at the axis band.
+  complete_lower_entries(list, s.kernel);
+  std::vector<double>& ratio = s.scratch_buffer;  // free between the pair passes
+  ratio.resize(all);
+#pragma omp parallel for schedule(static) if (all > streaming_parallel_min)
+  for (int k = 0; k < all; ++k) {
+    const double r = x[k][0];
+    ratio[k] = (r < 0.0 ? -v[k][0] : v[k][0]) / radius_floored(std::abs(r), h[k]);
+  }
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
+  for (int j = 0; j < n; ++j) {
+    const double self = m[j] / rho[j] * s.kernel.w_self[j];
+    double sum = self * ratio[j], weight = self;
+    for (int e = list.begin(j); e < list.end(j); ++e) {
+      const int k = list.neighbours[e];
+      const double wk = m[k] / rho[k] * s.kernel.w[e];
+      sum += wk * ratio[k];
+      weight += wk;
+    }
+    hoop[j] = sum / weight;
+    drho[j] -= rho[j] * hoop[j];
+  }
+}
+
+void axisymmetric_hoop_forces(MechanicsState<2>& s) {
+  auto& p = s.particles;
+  const auto& x = p.get<Field::Position>();
+  const auto& h = p.get<Field::SmoothingLength>();
+  const auto& rho = p.get<Field::Density>();
+  const auto& S = p.get<Field::DeviatoricStress>();
+  const auto& ring = p.get<Field::RingMass>();
+  const auto& m = p.get<Field::Mass>();
+  auto& a = p.get<Field::Acceleration>();
+  auto& power = p.get<Field::WallPower>();
+  const int n = p.real_count();
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
+  for (int j = 0; j < n; ++j) {
+    // rho a_r = d sigma_rr/dr + d sigma_rz/dz + (sigma_rr - sigma_thth)/r,
+    // rho a_z = d sigma_rz/dr + d sigma_zz/dz + sigma_rz/r: the planar force pass did
+    // the derivatives. The pressure cancels in sigma_rr - sigma_thth = S_rr - S_thth.
+    const double r = x[j][0];
+    if (r > kAxisBand * h[j]) {
+      const double scale = 1.0 / (rho[j] * r);
+      a[j][0] += (S[j](0, 0) - S[j](2, 2)) * scale;
+      a[j][1] += S[j](0, 1) * scale;
+    }
+    power[j] *= ring[j] / m[j];  // planar (per m of ring) -> the whole ring: 2 pi r
+  }
+}
+
+template const std::vector<double>& conserved_mass<2>(const MechanicsState<2>&);
+template const std::vector<double>& conserved_mass<3>(const MechanicsState<3>&);
+
+}  // namespace thermosph

@@ -1,0 +1,153 @@
+// Axisymmetric (r, z) mechanics (mechanics/geometry.hpp): the rings' masses, the hoop
+// strain rate of a uniformly expanding cylinder (v_r = a r exact), a uniform stress
+// state balanced everywhere inside (the hoop force and the pair sums cancel), and the
+// scene reader's axis.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "io/scene.hpp"
+#include "mechanics/geometry.hpp"
+#include "sph/errors.hpp"
+#include "test_support.hpp"
+
+using namespace thermosph;
+using namespace thermosph::testing;
+
+namespace {
+
+// A copper cylinder of radius 2 mm and length 4 mm, 20 x 40 particles, at rest, no anvil.
+std::string cylinder(const std::string& extra = "") {
+  return R"([scene]
+geometry = "axisymmetric"
+end_time = 1e-6
+[mechanics.artificial_stress]
+epsilon = 0.0
+[[material]]
+name = "cu"
+density = 8930.0
+youngs_modulus = 117.0e9
+poisson_ratio = 0.35
+yield_stress = 1.0e12
+eos = "linear"
+[[body]]
+name = "bar"
+material = "cu"
+min = [0.0, 0.0]
+size = [0.002, 0.004]
+cells = [20, 40]
+)" + extra;
+}
+
+// Distance of particle j from the nearest free surface of the cylinder (r = R, z = 0, z = L).
+double depth(const Vec<2>& x) { return std::min({0.002 - x[0], x[1], 0.004 - x[1]}); }
+
+}  // namespace
+
+TEST(Axisymmetric, RingMassesAddUpToTheCylinderAndTheAxisIsASymmetryPlane) {
+  Simulation sim(cylinder());
+  const auto& ring = sim.state.particles.get<Field::RingMass>();
+  double total = 0.0;
+  for (int j = 0; j < sim.state.particles.real_count(); ++j) total += ring[j];
+  const double exact = 8930.0 * std::numbers::pi * 0.002 * 0.002 * 0.004;  // rho pi R^2 L
+  EXPECT_NEAR(total / exact, 1.0, 1e-12);
+  ASSERT_EQ(sim.state.walls.size(), 1u);
+  EXPECT_TRUE(sim.state.walls[0].symmetry);
+  EXPECT_EQ(sim.state.walls[0].normal, Vec<2>(1.0, 0.0));
+}
+
+TEST(Axisymmetric, HoopStrainRateOfAUniformlyExpandingCylinderIsExact) {
+  // v_r = a r, v_z = 0: L_thth = a everywhere (the kernel average of a constant), and
+  // inside the body (full kernel support, the axis mirrored) the corrected planar L_rr is
+  // a too, so d rho/dt = -2 a rho; the plane-strain reading would miss the hoop half.
+  Simulation sim(cylinder("[mechanics]\nkernel_correction = true\n"));
+  const double a = 1.0e3;  // 1/s
+  auto& p = sim.state.particles;
+  auto& v = p.get<Field::Velocity>();
+  const auto& x = p.get<Field::Position>();
+  for (int j = 0; j < p.real_count(); ++j) v[j] = Vec<2>(a * x[j][0], 0.0);
+  update_neighbours(sim.state);
+  evaluate_kernels(sim.state);
+  velocity_gradient(sim.state);
+  axisymmetric_hoop_rate(sim.state);
+  const auto& hoop = p.get<Field::HoopStrainRate>();
+  const auto& drho = p.get<Field::DensityRate>();
+  const auto& rho = p.get<Field::Density>();
+  const auto& grad = p.get<Field::VelocityGradient>();
+  int interior = 0;
+  for (int j = 0; j < p.real_count(); ++j) {
+    EXPECT_NEAR(hoop[j], a, 1e-9 * a) << "particle " << j << " at r = " << x[j][0];
+    if (depth(x[j]) < 3.0 * 1.3e-4) continue;  // two kernel radii from the free surfaces
+    ++interior;
+    EXPECT_NEAR(grad[j](0, 0), a, 1e-9 * a) << "r = " << x[j][0];
+    EXPECT_NEAR(drho[j] / rho[j], -2.0 * a, 1e-9 * a) << "r = " << x[j][0];
+  }
+  EXPECT_GT(interior, 100);
+}
+
+TEST(Axisymmetric, UniformStressIsInEquilibriumInsideTheCylinder) {
+  // sigma_rr = sigma_thth = -p + s, sigma_zz = -p - 2 s, sigma_rz = 0 uniform: div sigma = 0
+  // in cylindrical coordinates, so every particle with its full support (the axis
+  // mirrored; not the free surfaces) must have zero acceleration: the hoop force
+  // (S_rr - S_thth)/(rho r) vanishes and the planar pair sums cancel on the lattice.
+  Simulation sim(cylinder());
+  auto& p = sim.state.particles;
+  auto& pressure = p.get<Field::Pressure>();
+  auto& S = p.get<Field::DeviatoricStress>();
+  const double pr = 1.0e9, s = 2.0e8;
+  for (int j = 0; j < p.real_count(); ++j) {
+    pressure[j] = pr;
+    S[j] = Mat3::Zero();
+    S[j](0, 0) = S[j](2, 2) = s;
+    S[j](1, 1) = -2.0 * s;
+  }
+  update_neighbours(sim.state);
+  refresh_ghosts(sim.state);
+  velocity_gradient(sim.state);
+  compute_forces(sim.state);
+  axisymmetric_hoop_forces(sim.state);
+  const auto& a = p.get<Field::Acceleration>();
+  const auto& x = p.get<Field::Position>();
+  // Scale: the acceleration one spacing of stress gradient would give, (p / rho) / dr.
+  const double scale = pr / 8930.0 / 1e-4;
+  int checked = 0;
+  double worst = 0.0;
+  for (int j = 0; j < p.real_count(); ++j) {
+    if (depth(x[j]) < 3.0 * 1.3e-4) continue;
+    ++checked;
+    worst = std::max(worst, a[j].norm() / scale);
+  }
+  EXPECT_GT(checked, 100);
+  EXPECT_LT(worst, 1e-10);
+  // Off the lattice's symmetry the hoop force matters: S_rr != S_thth gives exactly
+  // (S_rr - S_thth)/(rho r) on a particle whose pair sums cancel.
+  for (int j = 0; j < p.real_count(); ++j) S[j](2, 2) = 0.0;  // now S_rr - S_thth = s
+  refresh_ghosts(sim.state);
+  compute_forces(sim.state);
+  axisymmetric_hoop_forces(sim.state);
+  for (int j = 0; j < p.real_count(); ++j) {
+    if (depth(x[j]) < 3.0 * 1.3e-4) continue;
+    EXPECT_NEAR(a[j][0], s / (8930.0 * x[j][0]), 1e-9 * s / (8930.0 * x[j][0])) << "r = " << x[j][0];
+  }
+}
+
+TEST(Axisymmetric, SceneReaderRefusesBodiesAcrossTheAxisAndThermalPhysics) {
+  auto message = [](const std::string& text) {
+    try {
+      parse_scene(text, "axi.toml");
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  std::string across = cylinder();
+  across.replace(across.find("min = [0.0, 0.0]"), 16, "min = [-0.001, 0.0]");
+  EXPECT_NE(message(across).find("r = x >= 0"), std::string::npos) << message(across);
+  std::string thermal = cylinder();
+  thermal.replace(thermal.find("end_time"), 8, "physics = \"thermomechanical\"\nend_time");
+  EXPECT_NE(message(thermal).find("mechanics only"), std::string::npos) << message(thermal);
+  EXPECT_NE(message(cylinder("[[wall]]\nkind = \"ghost\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n"))
+                .find("must be kind = \"symmetry\""),
+            std::string::npos);
+}
