@@ -618,17 +618,18 @@ int run_scene(const RunOptions& opt) {
   summary["max_effective_plastic_strain"] = max_eps;
   summary["max_abs_energy_drift"] = max_drift;
   const EnergyReport r = energy_report(state);
-  summary[axisymmetric ? "energy_J" : "energy_J_per_m"] = {{"kinetic", r.kinetic},
-                                                           {"internal", r.internal},
-                                                           {"plastic_dissipation", r.plastic},
-                                                           {"viscous_dissipation", r.viscous},
-                                                           {"viscous_fraction_of_initial", r.viscous_fraction},
-                                                           {"wall_work", r.wall_work},
-                                                           {"heat_exchanged", r.heat_exchanged},
-                                                           {"frozen_kinetic", r.frozen_kinetic},
-                                                           {"total", r.total},
-                                                           {"initial_total", state.energy.initial_total},
-                                                           {"relative_drift", r.drift}};
+  const std::string energy_unit = axisymmetric ? "_J" : "_J_per_m";  // the whole body's, or per unit depth
+  summary["energy" + energy_unit] = {{"kinetic", r.kinetic},
+                                     {"internal", r.internal},
+                                     {"plastic_dissipation", r.plastic},
+                                     {"viscous_dissipation", r.viscous},
+                                     {"viscous_fraction_of_initial", r.viscous_fraction},
+                                     {"wall_work", r.wall_work},
+                                     {"heat_exchanged", r.heat_exchanged},
+                                     {"frozen_kinetic", r.frozen_kinetic},
+                                     {"total", r.total},
+                                     {"initial_total", state.energy.initial_total},
+                                     {"relative_drift", r.drift}};
   if (coupled) {
     const HeatLedger l = coupling->ledger();
     const HeatSolverStats st = coupling->solver_stats();
@@ -646,11 +647,11 @@ int run_scene(const RunOptions& opt) {
         {"max_temperature_particle_id", hottest.id},
         {"max_temperature_position_m", {hottest.position[0], hottest.position[1]}},
         {"final_max_temperature_K", *std::max_element(t.begin(), t.begin() + state.particles.real_count())},
-        {"thermal_energy_J_per_m", l.thermal},
-        {"stored_cold_work_J_per_m", l.cold_work},
-        {"plastic_heat_J_per_m", l.plastic_heat},
-        {"viscous_heat_J_per_m", l.viscous_heat},
-        {"surface_heat_J_per_m", l.surface_heat},
+        {std::string("thermal_energy") + energy_unit, l.thermal},
+        {std::string("stored_cold_work") + energy_unit, l.cold_work},
+        {std::string("plastic_heat") + energy_unit, l.plastic_heat},
+        {std::string("viscous_heat") + energy_unit, l.viscous_heat},
+        {std::string("surface_heat") + energy_unit, l.surface_heat},
         {"melted_particles_at_end", melted},
         {"melted_particles_max", melted_max},
         {"coupling_interval_s", schedule.interval},

@@ -1,6 +1,9 @@
 #include "coupling/particle_heat_system.hpp"
 
+#include <algorithm>
 #include <cmath>
+
+#include "mechanics/geometry.hpp"
 
 namespace thermosph {
 
@@ -71,6 +74,15 @@ void ParticleHeatSystem<D>::refresh(const double* temperature) {
   const int ghosts = p.ghost_count();
   ghost_sign_.assign(ghosts, 1.0);  // rigid walls are insulated: T_g = T_parent
   ghost_offset_.assign(ghosts, 0.0);
+  ring_radius_.clear();
+  if (state_.options.geometry == Geometry::Axisymmetric) {  // the axis mirror too is insulated
+    const auto& h = p.template get<Field::SmoothingLength>();
+    ring_radius_.resize(n + ghosts);
+    for (int j = 0; j < n + ghosts; ++j) {
+      const int q = j < n ? j : state_.ghost_parent[j - n];
+      ring_radius_[j] = std::max(x[q][0], kAxisBand * h[q]);
+    }
+  }
   update_coefficients(temperature);
   assemble();
 }
@@ -102,6 +114,7 @@ void ParticleHeatSystem<D>::assemble() {
   in.ghost_offset = &ghost_offset_;
   in.boundary = &boundary_;
   if (state_.contact_active.size() == state_.neighbours.entries()) in.pair_active = &state_.contact_active;
+  if (!ring_radius_.empty()) in.ring_radius = &ring_radius_;
   complete_lower_entries(state_.neighbours, state_.kernel);
   operator_.assemble(state_.neighbours, state_.kernel, in);
 }
@@ -126,7 +139,7 @@ const SparseMatrixCsc& ParticleHeatSystem<D>::jacobian(double, const double* tem
 
 template <int D>
 double ParticleHeatSystem<D>::heat_content(const double* temperature) const {
-  const auto& m = state_.particles.template get<Field::Mass>();
+  const auto& m = conserved_mass(state_);  // the rings' in an axisymmetric state
   double sum = 0.0;
   for (int j = 0; j < size(); ++j) sum += m[j] * material_of(j).enthalpy(temperature[j]);
   return sum;
@@ -139,19 +152,23 @@ double ParticleHeatSystem<D>::boundary_power(const double* temperature) const {
   const auto& p = state_.particles;
   const auto& x = p.template get<Field::Position>();
   const auto& area = p.template get<Field::ConvectionArea>();
+  // Axisymmetric: the planar length A_j is the ring's 2 pi r A_j = (M_j / m_j) A_j.
+  const auto& ring = conserved_mass(state_);
+  const auto& m = p.template get<Field::Mass>();
   double sum = 0.0;
   for (int j = 0; j < size(); ++j) {
     if (area[j] <= 0.0) continue;
     const SurfaceExchange<D>* applies = exchange_at(x[j]);
     if (!applies) continue;
-    sum += area[j] * (applies->convection ? applies->h * (applies->t_inf - temperature[j]) : applies->flux);
+    sum += (ring[j] / m[j]) * area[j] *
+           (applies->convection ? applies->h * (applies->t_inf - temperature[j]) : applies->flux);
   }
   return sum;
 }
 
 template <int D>
 bool ParticleHeatSystem<D>::symmetric_weights(std::vector<double>& w) const {
-  const auto& m = state_.particles.template get<Field::Mass>();
+  const auto& m = conserved_mass(state_);  // M c: the ring's heat capacity makes W J symmetric
   w.resize(size());
   for (int j = 0; j < size(); ++j) w[j] = m[j] * c_now_[j];
   return true;

@@ -72,6 +72,7 @@ class ParticleHeatSystem final : public HeatSystem {
   ConductionOperator<D> operator_;
   ThermalBoundary boundary_;
   std::vector<double> k_now_, c_now_, ghost_sign_, ghost_offset_;
+  std::vector<double> ring_radius_;  ///< axisymmetric: r of every row (ghosts: the parent's), floored at the axis
   bool dependent_ = false;
 };
 

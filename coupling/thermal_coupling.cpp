@@ -4,6 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "mechanics/geometry.hpp"
 #include "sph/errors.hpp"
 
 namespace thermosph {
@@ -202,7 +203,7 @@ template <int D>
 HeatLedger ThermalCoupling<D>::ledger() const {
   HeatLedger l = ledger_;
   const auto& p = state_.particles;
-  const auto& m = p.template get<Field::Mass>();
+  const auto& m = conserved_mass(state_);
   const auto& wp = p.template get<Field::PlasticWork>();
   const auto& wv = p.template get<Field::ViscousWork>();
   const auto& body = p.template get<Field::BodyId>();

@@ -462,10 +462,10 @@ Scene read_scene(const toml::table& doc, Source& src) {
   sc.end_time = phased ? 0.0 : scene.positive("end_time", std::nullopt, "s");
   sc.max_steps = scene.integer("max_steps", 10'000'000, 1, 2'000'000'000);
   const bool axisymmetric = sc.mechanics.geometry == Geometry::Axisymmetric;
-  if (axisymmetric && sc.physics != Physics::Mechanics)
+  if (axisymmetric && sc.physics == Physics::Thermal)
     scene.fail("geometry", "\"axisymmetric\"",
-               "axisymmetric scenes run mechanics only so far (the axisymmetric heat operator is not built): "
-               "set scene.physics = \"mechanics\"");
+               "axisymmetric scenes run mechanics or thermomechanical physics so far (the thermal-only reader is "
+               "planar): set scene.physics = \"thermomechanical\" with a cooling [[phase]] for conduction alone");
   scene.finish();
 
   // A thermal scene has no mechanics: its keys are refused, never ignored.

@@ -65,6 +65,19 @@ void ConductionOperator<D>::assemble(const NeighbourList& list, const PairKernel
   b_.assign(n, 0.0);
   auto parent = [&](int k) { return k < n ? k : (*in.ghost_parent)[k - n]; };
   const std::vector<unsigned char>* active = in.pair_active;
+  const std::vector<double>* ring = in.ring_radius;
+  // A mirror's parent p couples through column p of row j. On the same side of a plane
+  // wall p is nearer j than its mirror, so it is j's neighbour too; a particle pressed
+  // past the wall plane breaks that, and the pair (j, mirror of p) is then left out. The
+  // test is symmetric (|x_j - R x_p| = |R x_j - x_p|, and the list is symmetric), so is
+  // the operator.
+  const std::int64_t* pattern_rows = matrix_.innerIndexPtr();
+  auto parent_in_pattern = [&](int j, int p) {
+    if (p == j) return true;
+    const auto first = pattern_rows + col_start[p], last = pattern_rows + col_start[p + 1];
+    const auto it = std::lower_bound(first, last, static_cast<std::int64_t>(j));
+    return it != last && *it == j;
+  };
   auto pair_f = [&](int j, int k, int e) {
     if (active && !(*active)[e]) return 0.0;
     const Vec<D> r = x[j] - x[k];
@@ -92,16 +105,23 @@ void ConductionOperator<D>::assemble(const NeighbourList& list, const PairKernel
     for (int e = list.begin(j); e < list.end(j); ++e) {
       const int k = list.neighbours[e];
       const int kk = parent(k);
+      if (k >= n && !parent_in_pattern(j, kk)) continue;
       const double f = pair_f(j, k, e) * 2.0 / (moment_[j] + moment_[kk]);
       const double kj = k_cond[j], kk_cond = k_cond[kk];
       const double kbar = mean_ == ConductivityMean::Harmonic
                               ? (kj + kk_cond > 0 ? 4.0 * kj * kk_cond / (kj + kk_cond) : 0.0)
                               : kj + kk_cond;
       const double common = kbar * f / (rho[j] * rho[k < n ? k : kk]);
-      const double a_jk = m[k < n ? k : kk] * common / c[j];
+      double ring_j = 1.0, ring_k = 1.0;  // rbar / r of each side (axisymmetric)
+      if (ring) {
+        const double rbar = 0.5 * ((*ring)[j] + (*ring)[kk]);
+        ring_j = rbar / (*ring)[j];
+        ring_k = rbar / (*ring)[kk];
+      }
+      const double a_jk = ring_j * m[k < n ? k : kk] * common / c[j];
       if (k < n) {
         if (pos == diagonal_[j]) ++pos;  // the diagonal slot sits before the first k > j
-        const double a_kj = m[j] * common / c[k];
+        const double a_kj = ring_k * m[j] * common / c[k];
         values[pos++] = fixed(k) ? 0.0 : -a_kj;
         diag += a_jk;
       } else {
@@ -129,21 +149,20 @@ void ConductionOperator<D>::assemble(const NeighbourList& list, const PairKernel
       if (fixed(j)) continue;
       for (int e = real_end(list, j, n); e < list.end(j); ++e) {
         const int g = list.neighbours[e], p = parent(g);
+        if (!parent_in_pattern(j, p)) continue;  // left out above too
         const double f = pair_f(j, g, e) * 2.0 / (moment_[j] + moment_[p]);
         const double kj = k_cond[j], kp = k_cond[p];
         const double kbar =
             mean_ == ConductivityMean::Harmonic ? (kj + kp > 0 ? 4.0 * kj * kp / (kj + kp) : 0.0) : kj + kp;
-        const double a_jg = m[p] * kbar * f / (rho[j] * rho[p] * c[j]);
+        const double ring_j = ring ? 0.5 * ((*ring)[j] + (*ring)[p]) / (*ring)[j] : 1.0;
+        const double a_jg = ring_j * m[p] * kbar * f / (rho[j] * rho[p] * c[j]);
         // Entry (row j, column p).
         std::int64_t where = -1;
         if (p == j) {
           where = diagonal_[j];
         } else {
-          const std::int64_t* rows = matrix_.innerIndexPtr();
-          const auto first = rows + col_start[p], last = rows + col_start[p + 1];
-          const auto it = std::lower_bound(first, last, static_cast<std::int64_t>(j));
-          if (it == last || *it != j) throw std::logic_error("conduction operator: mirror parent outside the pattern");
-          where = it - rows;
+          const auto first = pattern_rows + col_start[p], last = pattern_rows + col_start[p + 1];
+          where = std::lower_bound(first, last, static_cast<std::int64_t>(j)) - pattern_rows;
         }
         values[where] -= (*in.ghost_sign)[g - n] * a_jg;
       }

@@ -87,6 +87,12 @@ class ConductionOperator {
     /// Per neighbour entry: 0 where the pair does not conduct (two bodies out of
     /// contact). Must be symmetric (entry (j,k) equals entry (k,j)). Optional.
     const std::vector<unsigned char>* pair_active = nullptr;
+    /// Axisymmetric (r, z) rows, optional: r of each row (a ghost row: its parent's).
+    /// With planar masses m = M / (2 pi r) the ring's heat balance
+    ///   M_j c_j dT_j/dt = sum_k 2 pi rbar_jk G_jk (T_k - T_j),  rbar_jk = (r_j + r_k)/2,
+    /// G_jk the planar pair conductance, is conservative (the pair term is symmetric);
+    /// per unit planar heat capacity that is the planar a_jk times rbar_jk / r_j.
+    const std::vector<double>* ring_radius = nullptr;
   };
 
   /// `normalise`: scale each pair by 2/(n_j + n_k), n_j = -(1/D) sum_k V_k r_jk^2 F_jk

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "coupling/thermal_coupling.hpp"
 #include "io/scene.hpp"
 #include "mechanics/geometry.hpp"
 #include "sph/errors.hpp"
@@ -145,9 +146,137 @@ TEST(Axisymmetric, SceneReaderRefusesBodiesAcrossTheAxisAndThermalPhysics) {
   across.replace(across.find("min = [0.0, 0.0]"), 16, "min = [-0.001, 0.0]");
   EXPECT_NE(message(across).find("r = x >= 0"), std::string::npos) << message(across);
   std::string thermal = cylinder();
-  thermal.replace(thermal.find("end_time"), 8, "physics = \"thermomechanical\"\nend_time");
-  EXPECT_NE(message(thermal).find("mechanics only"), std::string::npos) << message(thermal);
+  thermal.replace(thermal.find("end_time"), 8, "physics = \"thermal\"\nend_time");
+  EXPECT_NE(message(thermal).find("thermal-only reader is planar"), std::string::npos) << message(thermal);
   EXPECT_NE(message(cylinder("[[wall]]\nkind = \"ghost\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n"))
                 .find("must be kind = \"symmetry\""),
             std::string::npos);
+}
+
+namespace {
+
+// theta / theta_0 of a long cylinder (radius R, insulated ends) cooled by convection
+// at Biot number bi, from a uniform start: the Bessel series
+//   sum_n C_n exp(-lambda_n^2 Fo) J0(lambda_n r/R),  lambda_n J1(lambda_n) = Bi J0(lambda_n),
+//   C_n = (2 / lambda_n) J1(lambda_n) / (J0(lambda_n)^2 + J1(lambda_n)^2),  Fo = alpha t / R^2.
+// r_over_R < 0: the mean over the cross-section, sum_n 4 Bi^2 / (l^2 (l^2 + Bi^2)) exp(-l^2 Fo).
+double cooling_cylinder(double r_over_R, double fourier, double bi) {
+  auto root_function = [&](double l) { return l * std::cyl_bessel_j(1.0, l) - bi * std::cyl_bessel_j(0.0, l); };
+  double sum = 0.0;
+  for (int n = 0; n < 40; ++n) {
+    // lambda_n lies between the n-th zeros of J1 and J0 ahead of it: bracket on a grid.
+    double lo = n == 0 ? 1e-9 : std::numbers::pi * n, hi = lo + std::numbers::pi;
+    double a = lo, fa = root_function(a);
+    for (double b = lo + 0.01; b <= hi; b += 0.01) {
+      const double fb = root_function(b);
+      if (fa * fb <= 0.0) {
+        lo = a;
+        hi = b;
+        break;
+      }
+      a = b;
+      fa = fb;
+    }
+    for (int it = 0; it < 100; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (root_function(lo) * root_function(mid) <= 0.0 ? hi : lo) = mid;
+    }
+    const double l = 0.5 * (lo + hi), j0 = std::cyl_bessel_j(0.0, l), j1 = std::cyl_bessel_j(1.0, l);
+    const double decay = std::exp(-l * l * fourier);
+    sum += r_over_R < 0.0 ? 4.0 * bi * bi / (l * l * (l * l + bi * bi)) * decay
+                          : 2.0 / l * j1 / (j0 * j0 + j1 * j1) * decay * std::cyl_bessel_j(0.0, l * r_over_R);
+  }
+  return sum;
+}
+
+// A steel cylinder, R = 10 mm, 5 mm long between two insulating (rigid, free-slip)
+// walls, at 400 K, cooled by convection on its mantle to 300 K: h R / k = 1.
+std::string cooling_cylinder_scene(const std::string& geometry, int cells_r) {
+  const int cells_z = cells_r / 2;
+  return R"([scene]
+geometry = ")" +
+         geometry +
+         R"("
+physics = "thermomechanical"
+end_time = 2.0
+[thermal]
+solver = "cvode_pcg"
+relative_tolerance = 1e-6
+absolute_tolerance = 1e-4
+[coupling]
+conduction = "on"
+[[material]]
+name = "steel"
+density = 7800.0
+youngs_modulus = 200.0e9
+poisson_ratio = 0.3
+yield_stress = 1.0e12
+eos = "linear"
+conductivity = 50.0
+specific_heat = 500.0
+[[body]]
+name = "bar"
+material = "steel"
+min = [0.0, 0.0]
+size = [0.01, 0.005]
+cells = [)" +
+         std::to_string(cells_r) + ", " + std::to_string(cells_z) + R"(]
+temperature = 400.0
+[[wall]]
+point = [0.0, 0.0]
+normal = [0.0, 1.0]
+[[wall]]
+point = [0.0, 0.005]
+normal = [0.0, -1.0]
+[[thermal_bc]]
+kind = "convection"
+h = 5000.0
+t_inf = 300.0
+)";
+}
+
+struct CoolingResult {
+  double rms = 0.0, worst = 0.0, mean_error = 0.0;  ///< K; mean: ring-mass weighted
+};
+
+// Conduction alone (the particles at rest) to Fourier number 0.2, against the series.
+CoolingResult cool(const std::string& geometry, int cells_r) {
+  CoupledSimulation sim(cooling_cylinder_scene(geometry, cells_r));
+  const double radius = 0.01, alpha = 50.0 / (7800.0 * 500.0), t = 0.2 * radius * radius / alpha;
+  sim.coupling->conduct_to(t);
+  const auto& p = sim.state.particles;
+  const auto& x = p.get<Field::Position>();
+  const auto& temperature = p.get<Field::Temperature>();
+  CoolingResult out;
+  for (int j = 0; j < p.real_count(); ++j) {
+    const double exact = 300.0 + 100.0 * cooling_cylinder(x[j][0] / radius, 0.2, 1.0);
+    const double e = temperature[j] - exact;
+    out.rms += e * e;
+    out.worst = std::max(out.worst, std::abs(e));
+  }
+  out.rms = std::sqrt(out.rms / p.real_count());
+  const auto& m = conserved_mass(sim.state);
+  double heat = 0.0, mass = 0.0;
+  for (int j = 0; j < p.real_count(); ++j) {
+    heat += m[j] * temperature[j];
+    mass += m[j];
+  }
+  out.mean_error = heat / mass - (300.0 + 100.0 * cooling_cylinder(-1.0, 0.2, 1.0));
+  return out;
+}
+
+}  // namespace
+
+TEST(Axisymmetric, CylinderCoolsAsTheBesselSeriesSays) {
+  // 100 K of cooling to Fo = 0.2 at Bi = 1, conduction alone (the coupled path's
+  // operator with ring weights). Measured: worst error 1.88 / 1.01 K, RMS 1.37 / 0.74 K
+  // at 10 / 20 particles across the radius (first order: the surface exchange's area
+  // estimate), the ring-weighted mean 0.50 / 0.47 K low; the same particles read as
+  // plane strain (a slab cooled from one face) are up to 25.7 K off the cylinder.
+  const CoolingResult coarse = cool("axisymmetric", 10), fine = cool("axisymmetric", 20);
+  const CoolingResult planar = cool("plane_strain", 20);
+  EXPECT_LT(fine.worst, 1.2) << "rms " << fine.rms;
+  EXPECT_LT(fine.rms, 0.6 * coarse.rms) << coarse.rms << " -> " << fine.rms;
+  EXPECT_LT(std::abs(fine.mean_error), 0.6);
+  EXPECT_GT(planar.worst, 10.0);
 }
