@@ -586,15 +586,9 @@ int run_scene(const RunOptions& opt) {
          {"outline_face_width_m",
           shape.outline_face_width > 0.0 ? nlohmann::json(shape.outline_face_width) : nlohmann::json()},
          {"max_effective_plastic_strain", shape.max_plastic_strain}});
-    // Axisymmetric: a body that reaches the axis has its face width as a radius.
-    const bool on_axis = axisymmetric && state.bodies[b].spacing[0] > 0.0 && [&] {
-      const auto& x = state.particles.get<Field::Position>();
-      const auto& id_body = state.particles.get<Field::BodyId>();
-      for (int j = 0; j < state.particles.real_count(); ++j)
-        if (id_body[j] == b && x[j][0] < state.bodies[b].spacing[0]) return true;
-      return false;
-    }();
-    if (on_axis) {
+    // Axisymmetric: a body built from the axis (its lattice starts at r = 0, and the
+    // axis mirror keeps it there) has its face width as a radius.
+    if (axisymmetric && scene.bodies[b].min[0] == 0.0) {
       bodies.back()["impact_face_diameter_m"] = 2.0 * shape.face_width;
       bodies.back()["outline_face_diameter_m"] =
           shape.outline_face_width > 0.0 ? nlohmann::json(2.0 * shape.outline_face_width) : nlohmann::json();

@@ -80,7 +80,7 @@ void ParticleHeatSystem<D>::refresh(const double* temperature) {
     ring_radius_.resize(n + ghosts);
     for (int j = 0; j < n + ghosts; ++j) {
       const int q = j < n ? j : state_.ghost_parent[j - n];
-      ring_radius_[j] = std::max(x[q][0], kAxisBand * h[q]);
+      ring_radius_[j] = axis_radius(x[q][0], h[q]);
     }
   }
   update_coefficients(temperature);

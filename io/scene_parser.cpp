@@ -667,6 +667,10 @@ Scene read_scene(const toml::table& doc, Source& src) {
             src.file, b.line);
     }
 
+  // The plane x = 0 with the material on x > 0: an axisymmetric scene's axis.
+  auto is_axis_plane = [](const Wall<2>& w) {
+    return std::abs(w.point[0]) <= 1e-12 && std::abs(w.normal[0] - 1.0) <= 1e-12;
+  };
   for (auto& w : root.tables("wall")) {
     Wall<2> wall;
     wall.name = w.string("name", "wall" + std::to_string(sc.walls.size()));
@@ -692,9 +696,9 @@ Scene read_scene(const toml::table& doc, Source& src) {
     wall.range = w.non_negative("range", 0.0, "m, 0 = half the particle spacing");
     if (wall.kind != WallKind::Repulsive && (w.has("strength") || w.has("range")))
       w.fail(w.has("strength") ? "strength" : "range", "", "only a repulsive wall takes strength and range");
-    // The axis of an axisymmetric scene is a symmetry plane the builder adds; a wall on
-    // it is that plane or an error.
-    const bool on_axis = axisymmetric && std::abs(wall.point[0]) <= 1e-12 && std::abs(wall.normal[0] - 1.0) <= 1e-12;
+    // The axis of an axisymmetric scene is a symmetry plane the reader adds (below); a
+    // wall on it is that plane or an error.
+    const bool on_axis = axisymmetric && is_axis_plane(wall);
     if (on_axis && !wall.symmetry)
       w.fail("kind", '"' + kind + '"',
              "a wall on the axis (x = 0, normal [1, 0]) of an axisymmetric scene must be kind = \"symmetry\" "
@@ -706,8 +710,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
   }
   if (axisymmetric) {
     bool has_axis = false;
-    for (const auto& w : sc.walls)
-      has_axis |= w.symmetry && std::abs(w.point[0]) <= 1e-12 && std::abs(w.normal[0] - 1.0) <= 1e-12;
+    for (const auto& w : sc.walls) has_axis |= w.symmetry && is_axis_plane(w);
     if (!has_axis) {
       Wall<2> axis;
       axis.name = "axis";

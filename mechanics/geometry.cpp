@@ -18,13 +18,6 @@ const std::vector<double>& conserved_mass(const MechanicsState<D>& s) {
   return s.particles.template get<Field::Mass>();
 }
 
-namespace {
-
-// r_j, kept at least kAxisBand h_j from the axis (a particle that reached it).
-inline double radius_floored(double r, double h) { return std::max(r, kAxisBand * h); }
-
-}  // namespace
-
 void axisymmetric_planar_mass(MechanicsState<2>& s) {
   auto& p = s.particles;
   const auto& x = p.get<Field::Position>();
@@ -34,7 +27,7 @@ void axisymmetric_planar_mass(MechanicsState<2>& s) {
   const int n = p.real_count();
   const double two_pi = 2.0 * std::numbers::pi;
 #pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
-  for (int j = 0; j < n; ++j) m[j] = ring[j] / (two_pi * radius_floored(x[j][0], h[j]));
+  for (int j = 0; j < n; ++j) m[j] = ring[j] / (two_pi * axis_radius(x[j][0], h[j]));
 }
 
 void axisymmetric_hoop_rate(MechanicsState<2>& s) {
@@ -62,7 +55,7 @@ void axisymmetric_hoop_rate(MechanicsState<2>& s) {
 #pragma omp parallel for schedule(static) if (all > streaming_parallel_min)
   for (int k = 0; k < all; ++k) {
     const double r = x[k][0];
-    ratio[k] = (r < 0.0 ? -v[k][0] : v[k][0]) / radius_floored(std::abs(r), h[k]);
+    ratio[k] = (r < 0.0 ? -v[k][0] : v[k][0]) / axis_radius(std::abs(r), h[k]);
   }
 #pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
   for (int j = 0; j < n; ++j) {

@@ -221,3 +221,26 @@ TEST(SceneParser, AutomaticHeatSolverFollowsTheMeasuredCrossovers) {
   // A preconditioner without a solver would be silently overridden by the choice: refused.
   expect_error(heat_scene(10, "preconditioner = \"amg\""), -1, "thermal.preconditioner", "automatic solver choice");
 }
+
+TEST(SceneParser, AxisymmetricScenesNameWhatTheyRefuse) {
+  const std::string axi = replace(good, "name = \"t\"", "name = \"t\"\ngeometry = \"axisymmetric\"");
+  EXPECT_EQ(parse_scene(axi, "case.toml").mechanics.geometry, Geometry::Axisymmetric);
+  expect_error(replace(good, "name = \"t\"", "name = \"t\"\ngeometry = \"3d\""), 3, "scene.geometry",
+               "not readable yet");
+  expect_error(replace(good, "name = \"t\"", "name = \"t\"\ngeometry = \"spherical\""), 3, "scene.geometry",
+               "expected one of: plane_strain, axisymmetric");
+  expect_error(replace(axi, "end_time = 1e-6", "end_time = 1e-6\nphysics = \"thermal\""), 3, "scene.geometry",
+               "thermal-only reader is planar");
+  expect_error(replace(axi, "min = [0.0, 0.0]", "min = [-0.001, 0.0]"), 17, "body.0.min", "r = x >= 0");
+  expect_error(axi + "[[wall]]\nkind = \"ghost\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n", 22, "wall.0.kind",
+               "must be kind = \"symmetry\"");
+  expect_error(axi + "[[wall]]\nkind = \"repulsive\"\npoint = [0.0, -0.001]\nnormal = [0.0, 1.0]\n", 22, "wall.0.kind",
+               "ghost or symmetry walls");
+  // The axis is added as a symmetry plane unless the scene has one.
+  const Scene s = parse_scene(axi, "case.toml");
+  ASSERT_EQ(s.walls.size(), 1u);
+  EXPECT_TRUE(s.walls[0].symmetry);
+  const Scene t =
+      parse_scene(axi + "[[wall]]\nkind = \"symmetry\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n", "case.toml");
+  EXPECT_EQ(t.walls.size(), 1u);
+}

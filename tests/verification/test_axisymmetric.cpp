@@ -1,7 +1,8 @@
 // Axisymmetric (r, z) mechanics (mechanics/geometry.hpp): the rings' masses, the hoop
 // strain rate of a uniformly expanding cylinder (v_r = a r exact), a uniform stress
-// state balanced everywhere inside (the hoop force and the pair sums cancel), and the
-// scene reader's axis.
+// state balanced everywhere inside (the hoop force and the pair sums cancel), and a
+// cooling cylinder against its Bessel series. The reader's refusals are in
+// tests/unit/test_scene_parser.cpp.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,7 +11,6 @@
 #include "coupling/thermal_coupling.hpp"
 #include "io/scene.hpp"
 #include "mechanics/geometry.hpp"
-#include "sph/errors.hpp"
 #include "test_support.hpp"
 
 using namespace thermosph;
@@ -131,26 +131,6 @@ TEST(Axisymmetric, UniformStressIsInEquilibriumInsideTheCylinder) {
     if (depth(x[j]) < 3.0 * 1.3e-4) continue;
     EXPECT_NEAR(a[j][0], s / (8930.0 * x[j][0]), 1e-9 * s / (8930.0 * x[j][0])) << "r = " << x[j][0];
   }
-}
-
-TEST(Axisymmetric, SceneReaderRefusesBodiesAcrossTheAxisAndThermalPhysics) {
-  auto message = [](const std::string& text) {
-    try {
-      parse_scene(text, "axi.toml");
-    } catch (const ConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
-  std::string across = cylinder();
-  across.replace(across.find("min = [0.0, 0.0]"), 16, "min = [-0.001, 0.0]");
-  EXPECT_NE(message(across).find("r = x >= 0"), std::string::npos) << message(across);
-  std::string thermal = cylinder();
-  thermal.replace(thermal.find("end_time"), 8, "physics = \"thermal\"\nend_time");
-  EXPECT_NE(message(thermal).find("thermal-only reader is planar"), std::string::npos) << message(thermal);
-  EXPECT_NE(message(cylinder("[[wall]]\nkind = \"ghost\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n"))
-                .find("must be kind = \"symmetry\""),
-            std::string::npos);
 }
 
 namespace {
