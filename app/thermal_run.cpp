@@ -18,121 +18,18 @@
 #include "io/checkpoint.hpp"
 #include "io/scene_builder.hpp"
 #include "io/vtk_output.hpp"
+#include "mechanics/geometry.hpp"
 #include "sph/errors.hpp"
 #include "thermosph_version.hpp"
 
 namespace thermosph {
 
-void build_conduction_problem(const Scene& scene, ConductionProblem<2>& p, std::vector<double>& temperature,
-                              std::vector<int>& body_of) {
-  using Kind = ThermalBcSpec::Kind;
-  // Mirror walls first: they decide which block faces are closed.
-  for (const auto& bc : scene.thermal_bcs) {
-    if (bc.kind != Kind::Dirichlet && bc.kind != Kind::Insulated) continue;
-    ThermalWall<2> w;
-    w.point = Vec<2>(bc.point[0], bc.point[1]);
-    w.normal = Vec<2>(bc.normal[0], bc.normal[1]).normalized();
-    w.temperature = bc.temperature;
-    w.insulated = bc.kind == Kind::Insulated;
-    p.walls.push_back(w);
-  }
-  struct Faces {
-    double length[4];
-    Vec<2> centre[4];
-    Vec<2> outward[4];
-  };
-  std::vector<Faces> faces;
-  for (int b = 0; b < static_cast<int>(scene.bodies.size()); ++b) {
-    const BodySpec& spec = scene.bodies[b];
-    const Material& mat = scene.materials[spec.material];
-    const ThermalMaterial& tm = scene.thermal_materials[spec.material];
-    const double dx = spec.size[0] / spec.cells[0], dy = spec.size[1] / spec.cells[1];
-    for (int iy = 0; iy < spec.cells[1]; ++iy)
-      for (int ix = 0; ix < spec.cells[0]; ++ix) {
-        const Vec<2> x(spec.min[0] + (ix + 0.5) * dx, spec.min[1] + (iy + 0.5) * dy);
-        p.position.push_back(x);
-        p.mass.push_back(mat.density * dx * dy);
-        p.density.push_back(mat.density);
-        p.smoothing_length.push_back(scene.mechanics.h_factor * std::sqrt(dx * dy));
-        p.conductivity.push_back(tm.conductivity);
-        p.specific_heat.push_back(tm.specific_heat);
-        p.material.push_back(spec.material);
-        temperature.push_back(initial_temperature(scene, b, x));
-        body_of.push_back(b);
-        // Block faces this particle sits on: x-min, x-max, y-min, y-max.
-        Faces f{};
-        const bool on[4] = {ix == 0, ix == spec.cells[0] - 1, iy == 0, iy == spec.cells[1] - 1};
-        const Vec<2> out[4] = {Vec<2>(-1, 0), Vec<2>(1, 0), Vec<2>(0, -1), Vec<2>(0, 1)};
-        const double half[4] = {0.5 * dx, 0.5 * dx, 0.5 * dy, 0.5 * dy};
-        const double len[4] = {dy, dy, dx, dx};
-        for (int s = 0; s < 4; ++s) {
-          f.outward[s] = out[s];
-          f.centre[s] = x + half[s] * out[s];
-          f.length[s] = on[s] ? len[s] : 0.0;
-        }
-        faces.push_back(f);
-      }
-  }
-  for (const auto& m : scene.thermal_materials) p.dependence.push_back(m.dependence);
-  p.kernel = scene.mechanics.kernel;
-  p.mean = scene.thermal.mean;
-  p.eta_factor = scene.thermal.eta;
-  p.normalise = scene.thermal.normalise;
-  const int n = static_cast<int>(p.position.size());
-  p.boundary.resize(n);
-  // A block face is free unless it lies on a mirror wall's plane facing it.
-  auto covered = [&](const Vec<2>& centre, const Vec<2>& outward) {
-    for (const auto& w : p.walls)
-      if (std::abs((centre - w.point).dot(w.normal)) < 1e-9 * (1.0 + centre.norm()) && outward.dot(w.normal) < -0.99)
-        return true;
-    return false;
-  };
-  auto in_box = [](const ThermalBcSpec& bc, const Vec<2>& x) {
-    return x[0] >= bc.box_min[0] && x[0] <= bc.box_max[0] && x[1] >= bc.box_min[1] && x[1] <= bc.box_max[1];
-  };
-  for (const auto& bc : scene.thermal_bcs) {
-    if (bc.kind == Kind::Fixed) {
-      int count = 0;
-      for (int j = 0; j < n; ++j)
-        if (in_box(bc, p.position[j])) {
-          p.boundary.fixed[j] = 1;
-          temperature[j] = bc.temperature;
-          ++count;
-        }
-      if (count == 0)
-        throw ConfigError("thermal_bc.min", "", "the box of this fixed-temperature condition contains no particle",
-                          scene.file, bc.line);
-      continue;
-    }
-    if (bc.kind != Kind::Convection && bc.kind != Kind::Flux) continue;
-    int count = 0;
-    for (int j = 0; j < n; ++j) {
-      double length = 0.0;
-      for (int s = 0; s < 4; ++s)
-        if (faces[j].length[s] > 0.0 && !covered(faces[j].centre[s], faces[j].outward[s]) &&
-            in_box(bc, faces[j].centre[s]))
-          length += faces[j].length[s];
-      if (length == 0.0) continue;
-      ++count;
-      // Several conditions on one particle: lengths add; convection keeps the last h.
-      if (bc.kind == Kind::Convection) {
-        p.boundary.convection_h[j] = bc.h;
-        p.boundary.convection_t_inf[j] = bc.t_inf;
-      } else {
-        p.boundary.flux[j] = bc.flux;
-      }
-      p.boundary.surface_length[j] = std::max(p.boundary.surface_length[j], length);
-    }
-    if (count == 0)
-      throw ConfigError("thermal_bc.kind", "", "this condition found no free surface (inside its box, if any)",
-                        scene.file, bc.line);
-  }
-  p.setup(temperature);
-}
+namespace {
 
-int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
+template <int D>
+int run_thermal(const Scene& scene, const RunOptions& opt) {
   using Clock = std::chrono::steady_clock;
-  ConductionProblem<2> problem;
+  ConductionProblem<D> problem;
   std::vector<double> temperature;
   std::vector<int> body_of;
   try {
@@ -169,25 +66,25 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
   const double explicit_dt = spectral > 0 ? 2.0 / spectral : 0.0;
 
   // Output store: only the fields a thermal scene has.
-  ParticleStore<2> store;
+  ParticleStore<D> store;
   for (Field f : {Field::Position, Field::Temperature, Field::Density, Field::Mass, Field::SmoothingLength,
                   Field::BodyId, Field::ParticleId})
     store.allocate(f);
   store.resize(n, 0);
   for (int j = 0; j < n; ++j) {
-    store.get<Field::Position>()[j] = problem.position[j];
-    store.get<Field::Density>()[j] = problem.density[j];
-    store.get<Field::Mass>()[j] = problem.mass[j];
-    store.get<Field::SmoothingLength>()[j] = problem.smoothing_length[j];
-    store.get<Field::BodyId>()[j] = body_of[j];
-    store.get<Field::ParticleId>()[j] = j;
+    store.template get<Field::Position>()[j] = problem.position[j];
+    store.template get<Field::Density>()[j] = problem.density[j];
+    store.template get<Field::Mass>()[j] = problem.mass[j];
+    store.template get<Field::SmoothingLength>()[j] = problem.smoothing_length[j];
+    store.template get<Field::BodyId>()[j] = body_of[j];
+    store.template get<Field::ParticleId>()[j] = j;
   }
   std::vector<int> probe_rows;
   for (const auto& pr : scene.probes) {
     int best = 0;
     double bd = 1e300;
     for (int j = 0; j < n; ++j) {
-      const double d = (problem.position[j] - Vec<2>(pr.position[0], pr.position[1])).norm();
+      const double d = (problem.position[j] - head_of<D>(pr.position)).norm();
       if (body_of[j] == pr.body && d < bd) {
         bd = d;
         best = j;
@@ -196,9 +93,14 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
     probe_rows.push_back(best);
   }
 
+  // What the particles are, and the unit of the heat content.
+  const std::string model = D == 3                 ? "3D"
+                            : problem.axisymmetric ? "axisymmetric (r, z): each particle a ring about the axis"
+                                                   : "2D, per unit depth";
+  const char* heat_key = D == 2 && !problem.axisymmetric ? "heat_content_J_per_m" : "heat_content_J";
   if (!opt.quiet)
     std::cout << "thermosph " << THERMOSPH_VERSION << ": thermal scene '" << scene.name << "' (" << scene.file << "), "
-              << n << " particles (2D, per unit depth), " << problem.neighbours().entries() << " neighbour entries, "
+              << n << " particles (" << model << "), " << problem.neighbours().entries() << " neighbour entries, "
               << problem.op().matrix().nonZeros() << " non-zeros\n"
               << "plan: no mechanics (no stress, no momentum equation, no mechanical time step); conduction operator "
                  "assembled once, integrated by the chosen solver between output times\n"
@@ -215,18 +117,23 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
   history << '\n';
   auto record = [&](double t) {
     double lo = 1e300, hi = -1e300, mean = 0.0;
-    for (double v : temperature) {
-      lo = std::min(lo, v);
-      hi = std::max(hi, v);
-      mean += v / n;
+    // The mean by mass (the rings' when axisymmetric: a plain mean over rings would
+    // weigh the axis as much as the rim).
+    double mass = 0.0;
+    for (int j = 0; j < n; ++j) {
+      lo = std::min(lo, temperature[j]);
+      hi = std::max(hi, temperature[j]);
+      mean += problem.heat_mass(j) * temperature[j];
+      mass += problem.heat_mass(j);
     }
+    mean /= mass;
     history << std::setprecision(10) << t << ',' << lo << ',' << hi << ',' << mean << ','
             << problem.heat_content(temperature.data());
     for (int r : probe_rows) history << ',' << temperature[r];
     history << '\n';
   };
   auto snapshot = [&](double t) {
-    std::copy(temperature.begin(), temperature.end(), store.get<Field::Temperature>().begin());
+    std::copy(temperature.begin(), temperature.end(), store.template get<Field::Temperature>().begin());
     if (scene.output.vtk) vtk.write(store, t);
     write_file_atomic(opt.out_dir + "/history.csv", history.str());
   };
@@ -309,8 +216,7 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
     code = unstable ? 3 : solver ? 4 : 1;
   }
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
-  nlohmann::json s =
-      summary_header(scene, opt, status, message, "2D heat conduction (per unit depth), particles fixed");
+  nlohmann::json s = summary_header(scene, opt, status, message, "heat conduction, particles fixed; " + model);
   s["particles"] = n;
   s["simulated_time_s"] = t;
   s["wall_time_s"] = wall;
@@ -335,7 +241,8 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
     hi = std::max(hi, v);
   }
   s["temperature_K"] = {{"min", lo}, {"max", hi}};
-  s["heat_content_J_per_m"] = {{"initial", heat0}, {"final", problem.heat_content(temperature.data())}};
+  s["geometry"] = geometry_name(scene.mechanics.geometry);
+  s[heat_key] = {{"initial", heat0}, {"final", problem.heat_content(temperature.data())}};
   if (!write_summary(opt.out_dir, s) && code == 0) code = 1;
   if (!opt.quiet && code == 0)
     std::cout << "done: " << wall << " s wall\n"
@@ -343,6 +250,12 @@ int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
                                    : std::string())
               << "\n";
   return code;
+}
+
+}  // namespace
+
+int run_thermal_scene(const Scene& scene, const RunOptions& opt) {
+  return scene.dimension == 3 ? run_thermal<3>(scene, opt) : run_thermal<2>(scene, opt);
 }
 
 }  // namespace thermosph

@@ -26,8 +26,8 @@
 #include <string>
 #include <vector>
 
-#include "app/thermal_run.hpp"
 #include "io/scene.hpp"
+#include "io/scene_builder.hpp"
 #include "sph/runtime_defaults.hpp"
 #include "thermal/conduction_problem.hpp"
 

@@ -146,7 +146,19 @@ struct BodySpec {
     return kept;
   }
 
- private:
+  /// The lattice's axes in the scene's frame: x, y, z (box, sphere); e1, e2, axis (cylinder).
+  std::array<std::array<double, 3>, 3> lattice_axes() const {
+    if (shape != Shape::Cylinder) return {{{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}}};
+    const auto [e1, e2] = cross_axes();
+    return {e1, e2, axis};
+  }
+  /// Whether lattice cell (ix, iy, iz) exists and the body keeps its point (false
+  /// outside the lattice): the outline of a body is where a kept cell meets one that is not.
+  bool keeps_cell(int ix, int iy, int iz, const std::array<double, 3>& d, const Frame& frame) const {
+    if (ix < 0 || iy < 0 || iz < 0 || ix >= cells[0] || iy >= cells[1] || iz >= cells[2]) return false;
+    return keeps(lattice_point(ix, iy, iz, d, frame));
+  }
+  /// lattice_point(ix, iy, iz) with the spacing and the cylinder's frame given.
   std::array<double, 3> lattice_point(int ix, int iy, int iz, const std::array<double, 3>& d,
                                       const Frame& frame) const {
     if (shape == Shape::Cylinder) {

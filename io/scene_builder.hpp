@@ -1,5 +1,6 @@
 #pragma once
-// Turns a parsed scene into the initial mechanics state: particles on each body's
+// Turns a parsed scene into the initial mechanics state (a thermal scene: its
+// conduction problem, io/conduction_builder.cpp): particles on each body's
 // lattice (cell centres), masses rho0 dx dy (3D: rho0 dx dy dz), h = h_factor times
 // the cell's (dx dy)^(1/2) (3D: (dx dy dz)^(1/3)), probes, initial temperatures, and
 // for coupled scenes the coupling and its schedule. D = scene.dimension.
@@ -9,12 +10,20 @@
 #include "coupling/thermal_coupling.hpp"
 #include "io/scene.hpp"
 #include "mechanics/state.hpp"
+#include "thermal/conduction_problem.hpp"
 
 namespace thermosph {
 
 /// Fill `s` from `scene` (fields allocated for the scene's options).
 template <int D>
 void build_mechanics_state(const Scene& scene, MechanicsState<D>& s);
+
+/// Particles, walls and boundary conditions of a thermal scene (D = scene.dimension:
+/// plane 2D, axisymmetric (r, z) or 3D); throws ConfigError. `temperature` receives
+/// the initial field, `body_of` each particle's body.
+template <int D>
+void build_conduction_problem(const Scene& scene, ConductionProblem<D>& problem, std::vector<double>& temperature,
+                              std::vector<int>& body_of);
 
 /// Initial temperature at x in body b: the body's, or the last [[initial_temperature]]
 /// circle (sphere) containing x, K.

@@ -498,15 +498,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
   sc.end_time = phased ? 0.0 : scene.positive("end_time", std::nullopt, "s");
   sc.max_steps = scene.integer("max_steps", 10'000'000, 1, 2'000'000'000);
   const bool axisymmetric = sc.mechanics.geometry == Geometry::Axisymmetric;
-  if (axisymmetric && sc.physics == Physics::Thermal)
-    scene.fail("geometry", "\"axisymmetric\"",
-               "axisymmetric scenes run mechanics or thermomechanical physics so far (the thermal-only reader is "
-               "planar): set scene.physics = \"thermomechanical\" with a cooling [[phase]] for conduction alone");
   const bool three_d = sc.dimension == 3;
-  if (three_d && sc.physics == Physics::Thermal)
-    scene.fail("geometry", "\"3d\"",
-               "3D scenes run mechanics or thermomechanical physics so far (the thermal-only reader is planar): set "
-               "scene.physics = \"thermomechanical\" with a cooling [[phase]] for conduction alone");
   // A 3D scene whose bodies are written in (r, z), two components, as an axisymmetric
   // scene's: read as one, then revolved about the y axis (the Taylor cases run both ways
   // with --set scene.geometry=3d). The first body's `min` decides; the rest must agree.
@@ -965,6 +957,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
     ThermalBcSpec bc;
     bc.line = r.line();
     using K = ThermalBcSpec::Kind;
+    bool implied_axis = false;  // an insulated wall on the axis of an (r, z) scene: added anyway
     bc.kind = r.choice<K>("kind", K::Dirichlet,
                           {{"dirichlet", K::Dirichlet},
                            {"insulated", K::Insulated},
@@ -974,8 +967,22 @@ Scene read_scene(const toml::table& doc, Source& src) {
     if (bc.kind == K::Dirichlet || bc.kind == K::Insulated) {
       bc.point = r.vec("point", std::nullopt, "m", nv);
       bc.normal = r.vec("normal", std::nullopt, "unit vector into the material", nv);
-      if (std::hypot(bc.normal[0], bc.normal[1], bc.normal[2]) == 0.0)
-        r.fail("normal", "", "expected a non-zero vector");
+      const double norm = std::hypot(bc.normal[0], bc.normal[1], bc.normal[2]);
+      if (norm == 0.0) r.fail("normal", "", "expected a non-zero vector");
+      if (rz) {
+        // (r, z): a mirror plane is the axis (x = 0, material on x > 0), which is
+        // insulated by symmetry, or a plane z = const; any other line revolves to a cone,
+        // and mirror rings through a cone are not rings of the body.
+        const bool on_axis = bc.point[0] == 0.0 && bc.normal[0] > 0.0 && bc.normal[1] == 0.0;
+        if (on_axis && bc.kind == K::Dirichlet)
+          r.fail("kind", "\"dirichlet\"", "the axis (x = 0) of an (r, z) scene is insulated by symmetry");
+        if (!on_axis && !(bc.normal[0] == 0.0))
+          r.fail("normal", "",
+                 "an (r, z) scene's mirror walls are the axis (point [0, z], normal [1, 0]) or planes z = const "
+                 "(normal [0, 1] or [0, -1]): any other line would revolve to a cone");
+        implied_axis = on_axis;  // the reader adds the axis below (revolved: there is none)
+        bc.point[0] = 0.0;       // revolved: the plane through (0, z, 0)
+      }
     }
     if (bc.kind == K::Dirichlet || bc.kind == K::Fixed) bc.temperature = r.positive("temperature", std::nullopt, "K");
     if (bc.kind == K::Convection) {
@@ -997,7 +1004,14 @@ Scene read_scene(const toml::table& doc, Source& src) {
       }
     }
     r.finish();
-    sc.thermal_bcs.push_back(bc);
+    if (!implied_axis) sc.thermal_bcs.push_back(bc);
+  }
+  // An axisymmetric thermal scene's axis: an insulated mirror (T even in r).
+  if (axisymmetric && sc.physics == Physics::Thermal) {
+    ThermalBcSpec axis;
+    axis.kind = ThermalBcSpec::Kind::Insulated;
+    axis.normal = {1.0, 0.0, 0.0};
+    sc.thermal_bcs.push_back(axis);
   }
   {  // The heat solver, now that the particle count and the conditions are known.
     auto& so = sc.thermal.solver;

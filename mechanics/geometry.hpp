@@ -30,16 +30,9 @@
 #include <vector>
 
 #include "mechanics/state.hpp"
+#include "sph/axis.hpp"  // kAxisBand, axis_radius
 
 namespace thermosph {
-
-/// Distance from the axis, in units of h, inside which the hoop terms take their
-/// on-axis limits.
-inline constexpr double kAxisBand = 0.1;
-
-/// r, kept at least kAxisBand h from the axis: the radius the hoop terms and the ring
-/// weights divide by.
-inline double axis_radius(double r, double h) { return r > kAxisBand * h ? r : kAxisBand * h; }
 
 /// "plane_strain" / "axisymmetric".
 const char* geometry_name(Geometry g);

@@ -3,6 +3,7 @@
 // spatial dimension D (1, 2 or 3). SI units throughout.
 #include <Eigen/Core>
 #include <Eigen/Dense>
+#include <array>
 #include <vector>
 
 namespace thermosph {
@@ -25,6 +26,14 @@ inline Mat3 embed3(const Mat<D>& a) {
   Mat3 out = Mat3::Zero();
   out.template topLeftCorner<D, D>() = a;
   return out;
+}
+
+/// The first D components of a 3-component array (scene files keep 3 for every vector).
+template <int D>
+inline Vec<D> head_of(const std::array<double, 3>& a) {
+  Vec<D> v;
+  for (int d = 0; d < D; ++d) v[d] = a[d];
+  return v;
 }
 
 }  // namespace thermosph

@@ -1,5 +1,7 @@
 #pragma once
 // Helpers shared by the mechanics tests: build a state from scene text and step it.
+#include <algorithm>
+#include <cmath>
 #include <string>
 
 #include "io/scene.hpp"
@@ -105,6 +107,69 @@ eos = "linear"
 conductivity = 50.0
 specific_heat = 500.0
 )";
+}
+
+/// The head of a thermal-only cooling scene (scene.physics = "thermal"): `geometry`,
+/// PCG at rtol 1e-6, and the steel "steel" of steel_cooling_scene (rho 7800, k 50 W/m/K,
+/// c 500 J/kg/K). Bodies and [[thermal_bc]] follow.
+inline std::string steel_thermal_scene(const std::string& geometry) {
+  return "[scene]\ngeometry = \"" + geometry + R"("
+physics = "thermal"
+end_time = 2.0
+[thermal]
+solver = "cvode_pcg"
+relative_tolerance = 1e-6
+absolute_tolerance = 1e-4
+[[material]]
+name = "steel"
+density = 7800.0
+conductivity = 50.0
+specific_heat = 500.0
+)";
+}
+
+/// A thermal-only scene parsed and built as the program builds it (its conduction
+/// problem on fixed particles), advanced by the scene's heat solver.
+template <int D>
+struct ThermalProblem {
+  Scene scene;
+  ConductionProblem<D> problem;
+  std::vector<double> temperature;
+  std::vector<int> body_of;
+
+  explicit ThermalProblem(const std::string& toml, const std::vector<std::string>& overrides = {}) {
+    scene = parse_scene(toml, "test.toml", overrides);
+    build_conduction_problem<D>(scene, problem, temperature, body_of);
+  }
+  /// From t = 0 to t (one integrator, CVODE's steps as accuracy allows).
+  void run_to(double t) {
+    auto integrator = make_heat_integrator(problem, scene.thermal.solver, 0.0, temperature.data());
+    integrator->advance_to(t, temperature.data());
+  }
+};
+
+/// A temperature field against an exact one, K: RMS and worst error over the particles,
+/// and the error of the heat-capacity-weighted mean (`mass(j)`: the mass the heat
+/// content counts) against `exact_mean`.
+struct CoolingResult {
+  double rms = 0.0, worst = 0.0, mean_error = 0.0;
+  int particles = 0;
+};
+template <class Exact, class Mass>
+CoolingResult cooling_error(int n, const double* temperature, Exact&& exact_at, Mass&& mass, double exact_mean) {
+  CoolingResult out;
+  out.particles = n;
+  double heat = 0.0, total = 0.0;
+  for (int j = 0; j < n; ++j) {
+    const double e = temperature[j] - exact_at(j);
+    out.rms += e * e;
+    out.worst = std::max(out.worst, std::abs(e));
+    heat += mass(j) * temperature[j];
+    total += mass(j);
+  }
+  out.rms = std::sqrt(out.rms / n);
+  out.mean_error = heat / total - exact_mean;
+  return out;
 }
 
 /// A symmetry plane through `point` with `normal` (TOML arrays, e.g. "[0.0, 1.0]").

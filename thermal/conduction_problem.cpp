@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 
+#include "sph/axis.hpp"
 #include "sph/errors.hpp"
 
 namespace thermosph {
@@ -17,6 +19,7 @@ void ConductionProblem<D>::setup(const std::vector<double>& temperature) {
     throw std::invalid_argument("ConductionProblem::setup: particle arrays differ in size");
   if (source.empty()) source.assign(n, 0.0);
   if (boundary.fixed.empty()) boundary.resize(n);
+  if (axisymmetric && D != 2) throw std::invalid_argument("ConductionProblem::setup: axisymmetric needs D = 2");
   ConductionOperator<D> fresh(mean, eta_factor, normalise);
   fresh.continue_values_versions(operator_);
   operator_ = std::move(fresh);
@@ -65,6 +68,16 @@ void ConductionProblem<D>::setup(const std::vector<double>& temperature) {
       }
     }
   }
+  ring_radius_.clear();
+  if (axisymmetric) {
+    ring_radius_.resize(all_position_.size());
+    for (std::size_t j = 0; j < ring_radius_.size(); ++j) {
+      const int q = j < static_cast<std::size_t>(n) ? static_cast<int>(j) : ghost_parent_[j - n];
+      if (position[q][0] < 0.0)
+        throw std::invalid_argument("ConductionProblem::setup: an axisymmetric particle at r < 0");
+      ring_radius_[j] = axis_radius(position[q][0], smoothing_length[q]);
+    }
+  }
   build_neighbour_list<D>(all_position_, n, radius * (1.0 + 1e-12), list_);
   evaluate_pair_kernel<D>(kernel, all_position_, all_h_, list_, kernel_);
   update_coefficients(temperature.data());
@@ -105,6 +118,7 @@ void ConductionProblem<D>::assemble() {
   in.ghost_sign = &ghost_sign_;
   in.ghost_offset = &ghost_offset_;
   in.boundary = &boundary;
+  if (axisymmetric) in.ring_radius = &ring_radius_;
   operator_.assemble(list_, kernel_, in);
 }
 
@@ -133,8 +147,13 @@ const SparseMatrixCsc& ConductionProblem<D>::jacobian(double, const double* temp
 template <int D>
 double ConductionProblem<D>::heat_content(const double* temperature) const {
   double e = 0.0;
-  for (int j = 0; j < size(); ++j) e += mass[j] * specific_heat[j] * temperature[j];
+  for (int j = 0; j < size(); ++j) e += heat_mass(j) * specific_heat[j] * temperature[j];
   return e;
+}
+
+template <int D>
+double ConductionProblem<D>::heat_mass(int j) const {
+  return axisymmetric ? 2.0 * std::numbers::pi * ring_radius_[j] * mass[j] : mass[j];
 }
 
 template <int D>
@@ -155,7 +174,7 @@ bool ConductionProblem<D>::symmetric_weights(std::vector<double>& w) const {
   for (unsigned char f : boundary.fixed)
     if (f) return false;
   w.resize(size());
-  for (int j = 0; j < size(); ++j) w[j] = mass[j] * c_now_[j];
+  for (int j = 0; j < size(); ++j) w[j] = heat_mass(j) * c_now_[j];  // the rings' when axisymmetric
   return true;
 }
 

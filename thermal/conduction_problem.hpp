@@ -42,6 +42,11 @@ class ConductionProblem final : public HeatSystem {
   ConductivityMean mean = ConductivityMean::Harmonic;
   double eta_factor = 0.1;
   bool normalise = true;  ///< second-moment normalisation (see ConductionOperator)
+  /// Axisymmetric (r, z), D = 2 only: x = r >= 0, y = z; `mass` is planar (rho dr dz),
+  /// each particle a ring of mass 2 pi r m. The operator takes the ring weights
+  /// rbar_jk / r_j (ConductionOperator::Inputs::ring_radius), the heat content and the
+  /// symmetric weights the rings' 2 pi r m c. The axis needs an insulated wall (x = 0).
+  bool axisymmetric = false;
 
   ConductionProblem() : operator_(ConductivityMean::Harmonic, 0.1) {}
 
@@ -62,8 +67,11 @@ class ConductionProblem final : public HeatSystem {
   const ConductionOperator<D>& op() const { return operator_; }
   const NeighbourList& neighbours() const { return list_; }
   const PairKernel<D>& kernel_values() const { return kernel_; }
-  /// Total heat content sum_j m_j c_j T_j (constant c), J (per depth in 2D).
+  /// Total heat content sum_j M_j c_j T_j (constant c), J (per depth in plane 2D;
+  /// M_j = m_j, or the ring's 2 pi r_j m_j when axisymmetric).
   double heat_content(const double* temperature) const;
+  /// The mass the heat content counts: m_j, or 2 pi r_j m_j when axisymmetric.
+  double heat_mass(int j) const;
   /// Particles whose kernel support is cut by a free surface (see detect_surface).
   std::vector<unsigned char> surface() const;
 
@@ -78,6 +86,7 @@ class ConductionProblem final : public HeatSystem {
   std::vector<int> ghost_parent_;
   std::vector<double> ghost_sign_, ghost_offset_;
   std::vector<double> k_now_, c_now_;
+  std::vector<double> ring_radius_;  ///< axisymmetric: r of every row (a ghost: its parent's), floored at the axis
 };
 
 }  // namespace thermosph

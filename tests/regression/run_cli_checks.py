@@ -146,6 +146,26 @@ with tempfile.TemporaryDirectory() as tmp:
     check(s["heat_content_J_per_m"]["final"] < s["heat_content_J_per_m"]["initial"], "the plate loses heat")
     check(300.0 < s["temperature_K"]["max"] < 800.0, "the hot spot spread (max %.1f K)" % s["temperature_K"]["max"])
     check(os.path.exists(os.path.join(out, "particles.pvd")), "thermal VTK series written")
+    # thermal-only in (r, z) and the same file revolved into 3D: the rings' and the 3D
+    # cylinder's heat content and core temperature agree (measured: +0.38% and -0.76 K at
+    # 1 600 rings vs 12 640 particles; the exact core temperature is tested in
+    # tests/verification/test_axisymmetric.cpp)
+    quench = {}
+    for label, extra in (("axisymmetric", []), ("3d", ["--set", "scene.geometry=3d", "--set", "sph.resolution=0.5"])):
+        out = os.path.join(tmp, "quench_" + label)
+        r = run(["run", os.path.join(cases, "quench_cylinder.toml"), "--out", out, "-q"] + extra)
+        check(r.returncode == 0, "quench_cylinder (%s) runs: %s" % (label, r.stderr.strip()[:200]))
+        s = json.load(open(os.path.join(out, "summary.json")))
+        rows = list(csv.DictReader(open(os.path.join(out, "history.csv"))))
+        quench[label] = (s, rows[-1])
+        check(s["geometry"] == label and "heat_content_J" in s and os.path.exists(os.path.join(out, "particles.pvd")),
+              "quench_cylinder (%s): geometry, heat content in J, VTK series" % label)
+    (sa, ha), (s3, h3) = quench["axisymmetric"], quench["3d"]
+    heat = s3["heat_content_J"]["final"] / sa["heat_content_J"]["final"] - 1.0
+    core = float(h3["core_temperature"]) - float(ha["core_temperature"])
+    check(abs(heat) < 0.02 and abs(core) < 3.0,
+          "quench_cylinder: 3D vs axisymmetric heat content %+.2f%%, core %+.2f K" % (100 * heat, core))
+
     # thermal keys in a mechanics scene are refused
     bad = os.path.join(tmp, "bad2.toml")
     with open(bad, "w") as f:

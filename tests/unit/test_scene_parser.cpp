@@ -227,8 +227,24 @@ TEST(SceneParser, AxisymmetricScenesNameWhatTheyRefuse) {
   EXPECT_EQ(parse_scene(axi, "case.toml").mechanics.geometry, Geometry::Axisymmetric);
   expect_error(replace(good, "name = \"t\"", "name = \"t\"\ngeometry = \"spherical\""), 3, "scene.geometry",
                "expected one of: plane_strain, axisymmetric, 3d");
-  expect_error(replace(axi, "end_time = 1e-6", "end_time = 1e-6\nphysics = \"thermal\""), 3, "scene.geometry",
-               "thermal-only reader is planar");
+  // A thermal-only (r, z) scene: its axis an insulated mirror the reader adds; mirror
+  // walls are planes z = const (or the axis, insulated); anything else would be a cone.
+  const std::string heat_axi =
+      replace(heat_scene(10), "physics = \"thermal\"", "physics = \"thermal\"\ngeometry = \"axisymmetric\"");
+  const Scene ht = parse_scene(heat_axi, "h.toml");
+  ASSERT_EQ(ht.thermal_bcs.size(), 1u);
+  EXPECT_EQ(ht.thermal_bcs[0].kind, ThermalBcSpec::Kind::Insulated);
+  EXPECT_DOUBLE_EQ(ht.thermal_bcs[0].normal[0], 1.0);
+  const std::string wall = "[[thermal_bc]]\nkind = \"insulated\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n";
+  EXPECT_EQ(parse_scene(heat_axi + wall, "h.toml").thermal_bcs.size(), 1u);  // the axis, once
+  expect_error(heat_axi + replace(replace(wall, "insulated", "dirichlet"), "normal", "temperature = 300.0\nnormal"), -1,
+               "thermal_bc.0.kind", "insulated by symmetry");
+  expect_error(heat_axi + replace(wall, "[1.0, 0.0]", "[1.0, 1.0]"), -1, "thermal_bc.0.normal", "cone");
+  // Revolved into 3D: a cylinder, no axis wall (there is no axis plane in 3D).
+  const Scene h3 = parse_scene(heat_axi, "h.toml", {"scene.geometry=3d"});
+  EXPECT_TRUE(h3.revolved);
+  EXPECT_EQ(h3.bodies[0].shape, BodySpec::Shape::Cylinder);
+  EXPECT_TRUE(h3.thermal_bcs.empty());
   expect_error(replace(axi, "min = [0.0, 0.0]", "min = [-0.001, 0.0]"), 17, "body.0.min", "r = x >= 0");
   expect_error(axi + "[[wall]]\nkind = \"ghost\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n", 22, "wall.0.kind",
                "must be kind = \"symmetry\"");
@@ -268,8 +284,6 @@ TEST(SceneParser, ThreeDScenesReadBoxesCylindersAndRevolvedBars) {
   expect_error(replace(box, "cells = [20, 4, 6]", "cells = [20, 4, 0]"), 19, "body.0.cells", "zero particles");
   expect_error(replace(box, "cells = [20, 4, 6]", "cells = [20, 4, 6]\nannulus = [0.0, 0.001]"), 20, "body.0.annulus",
                "not for 3D");
-  expect_error(replace(box, "end_time = 1e-6", "end_time = 1e-6\nphysics = \"thermal\""), 3, "scene.geometry",
-               "thermal-only reader is planar");
 
   // A cylinder: its axis normalised, a cubic lattice across and along, the points within
   // its radius kept (their count near pi (n/2)^2 per layer), its bounding box.

@@ -6,9 +6,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <numbers>
 
 #include "coupling/thermal_coupling.hpp"
+#include "io/atomic_file.hpp"
 #include "io/scene.hpp"
 #include "mechanics/geometry.hpp"
 #include "test_support.hpp"
@@ -140,9 +142,13 @@ namespace {
 //   sum_n C_n exp(-lambda_n^2 Fo) J0(lambda_n r/R),  lambda_n J1(lambda_n) = Bi J0(lambda_n),
 //   C_n = (2 / lambda_n) J1(lambda_n) / (J0(lambda_n)^2 + J1(lambda_n)^2),  Fo = alpha t / R^2.
 // r_over_R < 0: the mean over the cross-section, sum_n 4 Bi^2 / (l^2 (l^2 + Bi^2)) exp(-l^2 Fo).
-double cooling_cylinder(double r_over_R, double fourier, double bi) {
+// The first 40 roots lambda_n at Biot number bi (found once per bi: the tests evaluate
+// the series at every particle).
+const std::vector<double>& cylinder_roots(double bi) {
+  static std::map<double, std::vector<double>> cache;
+  auto [it, fresh] = cache.try_emplace(bi);
+  if (!fresh) return it->second;
   auto root_function = [&](double l) { return l * std::cyl_bessel_j(1.0, l) - bi * std::cyl_bessel_j(0.0, l); };
-  double sum = 0.0;
   for (int n = 0; n < 40; ++n) {
     // lambda_n lies between the n-th zeros of J1 and J0 ahead of it: bracket on a grid.
     double lo = n == 0 ? 1e-9 : std::numbers::pi * n, hi = lo + std::numbers::pi;
@@ -157,11 +163,19 @@ double cooling_cylinder(double r_over_R, double fourier, double bi) {
       a = b;
       fa = fb;
     }
-    for (int it = 0; it < 100; ++it) {
+    for (int iteration = 0; iteration < 100; ++iteration) {
       const double mid = 0.5 * (lo + hi);
       (root_function(lo) * root_function(mid) <= 0.0 ? hi : lo) = mid;
     }
-    const double l = 0.5 * (lo + hi), j0 = std::cyl_bessel_j(0.0, l), j1 = std::cyl_bessel_j(1.0, l);
+    it->second.push_back(0.5 * (lo + hi));
+  }
+  return it->second;
+}
+
+double cooling_cylinder(double r_over_R, double fourier, double bi) {
+  double sum = 0.0;
+  for (double l : cylinder_roots(bi)) {
+    const double j0 = std::cyl_bessel_j(0.0, l), j1 = std::cyl_bessel_j(1.0, l);
     const double decay = std::exp(-l * l * fourier);
     sum += r_over_R < 0.0 ? 4.0 * bi * bi / (l * l * (l * l + bi * bi)) * decay
                           : 2.0 / l * j1 / (j0 * j0 + j1 * j1) * decay * std::cyl_bessel_j(0.0, l * r_over_R);
@@ -169,11 +183,11 @@ double cooling_cylinder(double r_over_R, double fourier, double bi) {
   return sum;
 }
 
-// A steel cylinder, R = 10 mm, 5 mm long between two insulating (rigid, free-slip)
-// walls, at 400 K, cooled by convection on its mantle to 300 K: h R / k = 1.
-std::string cooling_cylinder_scene(const std::string& geometry, int cells_r) {
+// A steel cylinder, R = 10 mm, 5 mm long, at 400 K, cooled by convection on its mantle
+// to 300 K: h R / k = 1. Its ends are insulated by `ends` (walls or mirror conditions).
+std::string cooling_cylinder_body(int cells_r, const std::string& ends) {
   const int cells_z = cells_r / 2;
-  return thermosph::testing::steel_cooling_scene(geometry) + R"([[body]]
+  return R"([[body]]
 name = "bar"
 material = "steel"
 min = [0.0, 0.0]
@@ -181,47 +195,52 @@ size = [0.01, 0.005]
 cells = [)" +
          std::to_string(cells_r) + ", " + std::to_string(cells_z) + R"(]
 temperature = 400.0
-[[wall]]
-point = [0.0, 0.0]
-normal = [0.0, 1.0]
-[[wall]]
-point = [0.0, 0.005]
-normal = [0.0, -1.0]
 [[thermal_bc]]
 kind = "convection"
 h = 5000.0
 t_inf = 300.0
-)";
+)" + ends;
 }
 
-struct CoolingResult {
-  double rms = 0.0, worst = 0.0, mean_error = 0.0;  ///< K; mean: ring-mass weighted
-};
+constexpr double kCylinderRadius = 0.01, kSteelDiffusivity = 50.0 / (7800.0 * 500.0);
+/// The time at which the cylinder reaches Fourier number 0.2, s.
+constexpr double kFourier02 = 0.2 * kCylinderRadius * kCylinderRadius / kSteelDiffusivity;
 
-// Conduction alone (the particles at rest) to Fourier number 0.2, against the series.
+// Conduction alone (the particles at rest, two rigid free-slip walls at the ends) to
+// Fourier number 0.2, against the series.
 CoolingResult cool(const std::string& geometry, int cells_r) {
-  CoupledSimulation sim(cooling_cylinder_scene(geometry, cells_r));
-  const double radius = 0.01, alpha = 50.0 / (7800.0 * 500.0), t = 0.2 * radius * radius / alpha;
-  sim.coupling->conduct_to(t);
+  CoupledSimulation sim(steel_cooling_scene(geometry) +
+                        cooling_cylinder_body(cells_r,
+                                              "[[wall]]\npoint = [0.0, 0.0]\nnormal = [0.0, 1.0]\n"
+                                              "[[wall]]\npoint = [0.0, 0.005]\nnormal = [0.0, -1.0]\n"));
+  sim.coupling->conduct_to(kFourier02);
   const auto& p = sim.state.particles;
   const auto& x = p.get<Field::Position>();
-  const auto& temperature = p.get<Field::Temperature>();
-  CoolingResult out;
-  for (int j = 0; j < p.real_count(); ++j) {
-    const double exact = 300.0 + 100.0 * cooling_cylinder(x[j][0] / radius, 0.2, 1.0);
-    const double e = temperature[j] - exact;
-    out.rms += e * e;
-    out.worst = std::max(out.worst, std::abs(e));
-  }
-  out.rms = std::sqrt(out.rms / p.real_count());
   const auto& m = conserved_mass(sim.state);
-  double heat = 0.0, mass = 0.0;
-  for (int j = 0; j < p.real_count(); ++j) {
-    heat += m[j] * temperature[j];
-    mass += m[j];
-  }
-  out.mean_error = heat / mass - (300.0 + 100.0 * cooling_cylinder(-1.0, 0.2, 1.0));
-  return out;
+  return cooling_error(
+      p.real_count(), p.get<Field::Temperature>().data(),
+      [&](int j) { return 300.0 + 100.0 * cooling_cylinder(x[j][0] / kCylinderRadius, 0.2, 1.0); },
+      [&](int j) { return m[j]; }, 300.0 + 100.0 * cooling_cylinder(-1.0, 0.2, 1.0));
+}
+
+// The cylinder as a thermal-only scene: the particles fixed, the two end planes
+// insulated mirror conditions, the axis added by the reader. `overrides` as --set.
+template <int D>
+CoolingResult cool_thermal_only(int cells_r, const std::vector<std::string>& overrides = {}) {
+  const std::string mirror = "[[thermal_bc]]\nkind = \"insulated\"\npoint = [0.0, ";
+  ThermalProblem<D> run(steel_thermal_scene("axisymmetric") +
+                            cooling_cylinder_body(cells_r, mirror + "0.0]\nnormal = [0.0, 1.0]\n" + mirror +
+                                                               "0.005]\nnormal = [0.0, -1.0]\n"),
+                        overrides);
+  run.run_to(kFourier02);
+  const auto& x = run.problem.position;
+  return cooling_error(
+      run.problem.size(), run.temperature.data(),
+      [&](int j) {
+        const double r = D == 2 ? x[j][0] : std::hypot(x[j][0], x[j][D - 1]);  // revolved about y
+        return 300.0 + 100.0 * cooling_cylinder(r / kCylinderRadius, 0.2, 1.0);
+      },
+      [&](int j) { return run.problem.heat_mass(j); }, 300.0 + 100.0 * cooling_cylinder(-1.0, 0.2, 1.0));
 }
 
 }  // namespace
@@ -238,6 +257,95 @@ TEST(Axisymmetric, CylinderCoolsAsTheBesselSeriesSays) {
   EXPECT_LT(fine.rms, 0.6 * coarse.rms) << coarse.rms << " -> " << fine.rms;
   EXPECT_LT(std::abs(fine.mean_error), 0.6);
   EXPECT_GT(planar.worst, 10.0);
+}
+
+TEST(Axisymmetric, ThermalOnlyCylinderCoolsAsTheBesselSeriesSays) {
+  // The cooling cylinder as a thermal scene (scene.physics = "thermal"): the same ring
+  // operator on fixed particles, its mantle's exchange area taken from the lattice
+  // faces at r_face (2 pi r_face dz per ring). And the same file revolved into 3D
+  // (--set scene.geometry=3d: a cylinder on a cubic lattice, the end planes mirrored).
+  const CoolingResult coarse = cool_thermal_only<2>(10), fine = cool_thermal_only<2>(20);
+  const CoolingResult revolved = cool_thermal_only<3>(10, {"scene.geometry=3d"});
+  std::printf(
+      "thermal-only cylinder: worst %.3f / %.3f K, RMS %.3f / %.3f K, mean %.3f / %.3f K (10 / 20 across); "
+      "revolved 3D (10): worst %.3f, RMS %.3f, mean %.3f K\n",
+      coarse.worst, fine.worst, coarse.rms, fine.rms, coarse.mean_error, fine.mean_error, revolved.worst, revolved.rms,
+      revolved.mean_error);
+  EXPECT_LT(fine.worst, 1.2) << "rms " << fine.rms;
+  EXPECT_LT(fine.rms, 0.6 * coarse.rms) << coarse.rms << " -> " << fine.rms;
+  EXPECT_LT(std::abs(fine.mean_error), 0.6);
+  EXPECT_LT(revolved.worst, 3.0);
+}
+
+namespace {
+
+// theta / theta_0 in a slab 0 <= z <= L, insulated at z = 0, cooled by convection at
+// z = L at Biot number bi = h L / k, from a uniform start:
+//   sum_n C_n exp(-zeta_n^2 Fo) cos(zeta_n z / L),  zeta_n tan zeta_n = Bi,
+//   C_n = 4 sin zeta_n / (2 zeta_n + sin 2 zeta_n),  Fo = alpha t / L^2;
+// z_over_L < 0: the mean over the slab, sum_n C_n sin(zeta_n) / zeta_n exp(-zeta_n^2 Fo).
+double cooling_slab(double z_over_L, double fourier, double bi) {
+  static std::map<double, std::vector<double>> cache;  // zeta_n per Bi, found once
+  auto [it, fresh] = cache.try_emplace(bi);
+  if (fresh)
+    for (int n = 0; n < 60; ++n) {
+      double lo = n * std::numbers::pi + 1e-12, hi = n * std::numbers::pi + 0.5 * std::numbers::pi - 1e-12;
+      auto f = [&](double z) { return z * std::sin(z) - bi * std::cos(z); };  // (zeta tan zeta - Bi) cos zeta
+      for (int iteration = 0; iteration < 100; ++iteration) {
+        const double mid = 0.5 * (lo + hi);
+        (f(lo) * f(mid) <= 0.0 ? hi : lo) = mid;
+      }
+      it->second.push_back(0.5 * (lo + hi));
+    }
+  double sum = 0.0;
+  for (double z : it->second)
+    sum += 4.0 * std::sin(z) / (2.0 * z + std::sin(2.0 * z)) * std::exp(-z * z * fourier) *
+           (z_over_L < 0.0 ? std::sin(z) / z : std::cos(z * z_over_L));
+  return sum;
+}
+
+// cases/quench_cylinder.toml as shipped (with `overrides`), run to its end time, against
+// the product solution (T - 300) / 800 = C(r/R, alpha t/R^2, hR/k) P(z/L, alpha t/L^2, hL/k).
+template <int D>
+CoolingResult quench(const std::vector<std::string>& overrides) {
+  ThermalProblem<D> run(read_file_text(std::string(THERMOSPH_CASES_DIR) + "/quench_cylinder.toml"), overrides);
+  const double t = run.scene.end_time, radius = 0.01, height = 0.04, k = 45.0, h = 2000.0;
+  const double alpha = k / (7850.0 * 490.0);
+  run.run_to(t);
+  const auto& x = run.problem.position;
+  auto exact = [&](double r, double z) {
+    return 300.0 + 800.0 * cooling_cylinder(r / radius, alpha * t / (radius * radius), h * radius / k) *
+                       cooling_slab(z / height, alpha * t / (height * height), h * height / k);
+  };
+  // The mean: the cylinder's and the slab's means multiply too.
+  const double mean = 300.0 + 800.0 * cooling_cylinder(-1.0, alpha * t / (radius * radius), h * radius / k) *
+                                  cooling_slab(-1.0, alpha * t / (height * height), h * height / k);
+  return cooling_error(
+      run.problem.size(), run.temperature.data(),
+      [&](int j) { return D == 2 ? exact(x[j][0], x[j][1]) : exact(std::hypot(x[j][0], x[j][D - 1]), x[j][1]); },
+      [&](int j) { return run.problem.heat_mass(j); }, mean);
+}
+
+}  // namespace
+
+TEST(Axisymmetric, QuenchedCylinderCaseMatchesTheProductSolution) {
+  // The shipped thermal case: 800 K of cooling on the mantle and the top, the base
+  // insulated, to alpha t / R^2 = 1.4; at resolution 0.5 and 1 (400 / 1 600 rings) and
+  // revolved into 3D at 0.5 (12 560 particles).
+  const CoolingResult coarse = quench<2>({"sph.resolution=0.5"}), fine = quench<2>({});
+  const CoolingResult three = quench<3>({"scene.geometry=3d", "sph.resolution=0.5"});
+  std::printf("quench_cylinder: worst %.3f / %.3f K, RMS %.3f / %.3f K, mean %.3f / %.3f K (%d / %d rings); "
+              "3D (%d): worst %.3f, RMS %.3f, mean %.3f K\n",
+              coarse.worst, fine.worst, coarse.rms, fine.rms, coarse.mean_error, fine.mean_error, coarse.particles,
+              fine.particles, three.particles, three.worst, three.rms, three.mean_error);
+  // Measured: worst 8.03 / 4.08 K, RMS 7.24 / 3.76 K, mean 6.8 / 3.6 K too cool (first
+  // order: a surface particle's own temperature, not the face's, drives the exchange);
+  // 3D at 0.5: worst 5.36 K, RMS 4.66 K.
+  EXPECT_LT(fine.worst, 4.5);
+  EXPECT_LT(fine.rms, 0.6 * coarse.rms);
+  EXPECT_LT(std::abs(fine.mean_error), 4.0);
+  EXPECT_LT(three.worst, 6.0);
+  EXPECT_LT(three.rms, coarse.rms);
 }
 
 TEST(Axisymmetric, ParticlesNextToTheAxisStayFiniteAndOffIt) {

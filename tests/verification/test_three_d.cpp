@@ -16,10 +16,7 @@
 #include "test_support.hpp"
 
 using namespace thermosph;
-using thermosph::testing::CoupledSimulation3;
-using thermosph::testing::Simulation;
-using thermosph::testing::Simulation3;
-using thermosph::testing::symmetry_wall;
+using namespace thermosph::testing;
 
 namespace {
 
@@ -140,50 +137,66 @@ double cooling_ball(double r_over_R, double fourier, double bi) {
   return sum;
 }
 
-struct CoolingResult {
-  double rms = 0.0, worst = 0.0, mean_error = 0.0;  ///< K
-  int particles = 0;
-};
-
 // A steel ball, R = 10 mm, `across` particles across its diameter, 400 K, cooled by
-// convection to 300 K with h R / k = 1, conduction alone to Fo = 0.2.
-CoolingResult cool_ball(int across) {
-  CoupledSimulation3 sim(thermosph::testing::steel_cooling_scene("3d") + R"([[body]]
+// convection to 300 K with h R / k = 1.
+std::string cooling_ball_body(int across) {
+  return R"([[body]]
 name = "ball"
 material = "steel"
 shape = "sphere"
 center = [0.0, 0.0, 0.0]
 radius = 0.01
 cells = [)" + std::to_string(across) +
-                         R"(]
+         R"(]
 temperature = 400.0
 [[thermal_bc]]
 kind = "convection"
 h = 5000.0
 t_inf = 300.0
-)");
-  const double radius = 0.01, alpha = 50.0 / (7800.0 * 500.0), t = 0.2 * radius * radius / alpha;
-  sim.coupling->conduct_to(t);
+)";
+}
+
+constexpr double kBallRadius = 0.01, kSteelDiffusivity = 50.0 / (7800.0 * 500.0);
+/// The time at which the ball reaches Fourier number 0.2, s.
+constexpr double kFourier02 = 0.2 * kBallRadius * kBallRadius / kSteelDiffusivity;
+
+template <class Position, class Mass>
+CoolingResult ball_error(int n, const double* temperature, const Position& x, Mass&& mass) {
+  return cooling_error(
+      n, temperature, [&](int j) { return 300.0 + 100.0 * cooling_ball(x[j].norm() / kBallRadius, 0.2, 1.0); },
+      std::forward<Mass>(mass), 300.0 + 100.0 * cooling_ball(-1.0, 0.2, 1.0));
+}
+
+// Conduction alone on the coupled path (the particles at rest) to Fo = 0.2.
+CoolingResult cool_ball(int across) {
+  CoupledSimulation3 sim(steel_cooling_scene("3d") + cooling_ball_body(across));
+  sim.coupling->conduct_to(kFourier02);
   const auto& p = sim.state.particles;
-  const auto& x = p.get<Field::Position>();
   const auto& m = p.get<Field::Mass>();
-  const auto& temperature = p.get<Field::Temperature>();
-  CoolingResult out;
-  out.particles = p.real_count();
-  double heat = 0.0, mass = 0.0;
-  for (int j = 0; j < p.real_count(); ++j) {
-    const double e = temperature[j] - (300.0 + 100.0 * cooling_ball(x[j].norm() / radius, 0.2, 1.0));
-    out.rms += e * e;
-    out.worst = std::max(out.worst, std::abs(e));
-    heat += m[j] * temperature[j];
-    mass += m[j];
-  }
-  out.rms = std::sqrt(out.rms / p.real_count());
-  out.mean_error = heat / mass - (300.0 + 100.0 * cooling_ball(-1.0, 0.2, 1.0));
-  return out;
+  return ball_error(p.real_count(), p.get<Field::Temperature>().data(), p.get<Field::Position>(),
+                    [&](int j) { return m[j]; });
+}
+
+// The ball as a thermal-only scene (scene.physics = "thermal"): fixed particles, its
+// outline's staircase faces weighted by their projection on the sphere's normal.
+CoolingResult cool_ball_thermal_only(int across) {
+  ThermalProblem<3> run(steel_thermal_scene("3d") + cooling_ball_body(across));
+  run.run_to(kFourier02);
+  return ball_error(run.problem.size(), run.temperature.data(), run.problem.position,
+                    [&](int j) { return run.problem.heat_mass(j); });
 }
 
 }  // namespace
+
+TEST(ThreeD, ThermalOnlyBallCoolsAsItsFourierSeriesSays) {
+  const CoolingResult coarse = cool_ball_thermal_only(12), fine = cool_ball_thermal_only(24);
+  std::printf("thermal-only heat ball: %d / %d particles: worst %.3f / %.3f K, RMS %.3f / %.3f K, mean %.3f / %.3f K\n",
+              coarse.particles, fine.particles, coarse.worst, fine.worst, coarse.rms, fine.rms, coarse.mean_error,
+              fine.mean_error);
+  EXPECT_LT(fine.worst, 2.0);
+  EXPECT_LT(fine.rms, 0.7 * coarse.rms);
+  EXPECT_LT(std::abs(fine.mean_error), 1.0);
+}
 
 TEST(ThreeD, BallCoolsAsItsFourierSeriesSays) {
   // 100 K of cooling to Fo = 0.2 at Bi = 1 (the centre falls to 377.2 K, the mean to
