@@ -165,6 +165,9 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
               << " thread(s)\n"
               << bodies_note(scene, state.bodies) << "plan of one mechanical step:\n"
               << describe_plan(plan);
+    const ArtificialStress& as = state.options.artificial_stress;
+    std::cout << "artificial stress: " << (as.epsilon > 0.0 ? "epsilon " + csv_number(as.epsilon) : std::string("off"))
+              << " (" << (as.reason.empty() ? "set by the program" : as.reason) << ")\n";
     if (coupled) {
       std::cout << "coupling interval " << schedule.interval << " s: " << schedule.interval_reason << "\n";
       std::cout << "heat solver: " << heat_solver_name(scene.thermal.solver) << " (" << scene.thermal.solver_reason
@@ -582,6 +585,7 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
                                            : (coupled ? "2D plane strain, thermo-mechanical" : "2D plane strain");
   nlohmann::json summary = summary_header(scene, opt, status, message, model);
   summary["geometry"] = geometry_name(state.options.geometry);
+  summary["artificial_stress_epsilon"] = state.options.artificial_stress.epsilon;
   if (opt.restart) summary["restarted_from"] = {{"file", checkpoint_path}, {"step", restart_step}};
   if (checkpoint_interval > 0.0 || fs::exists(checkpoint_path)) summary["checkpoint"] = checkpoint_path;
   summary["particles"] = state.particles.real_count();

@@ -76,7 +76,7 @@ if args.compare:
     rows = []
     for res in [float(r) for r in args.resolutions.split(",")]:
         for geometry in ("axisymmetric", "3d"):
-            sets = ["sph.resolution=%g" % res] + (["scene.geometry=3d", "mechanics.artificial_stress.epsilon=0.3"]
+            sets = ["sph.resolution=%g" % res] + (["scene.geometry=3d"]
                                                   if geometry == "3d" else [])
             rows.append(record("compare", geometry, res, run(sets)))
     print("| geometry | resolution | particles | length (mm) | outline length | face diameter (mm) | outline "
@@ -91,7 +91,7 @@ if args.compare:
 if args.scaling:
     rows = []
     for res in [float(r) for r in args.scaling_resolutions.split(",")]:
-        s = run(["scene.geometry=3d", "mechanics.artificial_stress.epsilon=0.3", "sph.resolution=%g" % res,
+        s = run(["scene.geometry=3d", "sph.resolution=%g" % res,
                  "scene.end_time=%g" % args.scaling_time], vtk=False)
         rows.append(record("scaling", "3d", res, s))
     base = rows[0]["wall_time_s"] / (rows[0]["particles"] * rows[0]["steps"])

@@ -130,6 +130,13 @@ class Reader {
     if (!n->is_boolean()) fail(key, to_text(*n), "wrong type: expected true or false");
     return *n->value<bool>();
   }
+  /// A key that takes a number or a keyword: the keyword, or "" for a number (read it
+  /// then with number()); anything else is refused.
+  std::string string_or_number(std::string_view key) {
+    const toml::node* n = table_.get(key);
+    if (n && n->is_number()) return "";
+    return string(key, std::nullopt);
+  }
   std::string string(std::string_view key, std::optional<std::string> fallback) {
     used_.insert(std::string(key));
     const toml::node* n = table_.get(key);
@@ -579,7 +586,22 @@ Scene read_scene(const toml::table& doc, Source& src) {
     av.finish();
 
     Reader as = mech.table("artificial_stress");
-    mo.artificial_stress.epsilon = as.in_range("epsilon", 0.3, 0.0, 1.0, "dimensionless");
+    // "auto" (the default): off in axisymmetric scenes, 0.3 in plane strain and 3D. In
+    // (r, z) the particles are rings: the hoop stretching that makes a 3D rim's particles
+    // clump and part (the tensile instability: measured, a revolved Taylor bar's rim
+    // breaks into radial fingers without it) is a continuum term there, and the artificial
+    // stress has no hoop component; measured on taylor_copper with 0.3: unstable at 24.8 us
+    // at 2 592 rings, 15% of the internal energy its own work at 10 368.
+    const bool as_auto = !as.has("epsilon") || as.string_or_number("epsilon") == "auto";
+    if (as_auto) {
+      const bool rings = mo.geometry == Geometry::Axisymmetric;
+      mo.artificial_stress.epsilon = rings ? 0.0 : 0.3;
+      mo.artificial_stress.reason = rings ? "auto: off in (r, z), where the hoop stress is a continuum term"
+                                          : "auto: 0.3 where particles carry the tension";
+    } else {
+      mo.artificial_stress.epsilon = as.in_range("epsilon", std::nullopt, 0.0, 1.0, "dimensionless, or \"auto\"");
+      mo.artificial_stress.reason = "chosen in the scene";
+    }
     mo.artificial_stress.exponent = as.in_range("exponent", 4.0, 1.0, 12.0, "dimensionless");
     as.finish();
     // Measured: the switch without a floor next to the artificial stress blows up bar_wall

@@ -50,6 +50,7 @@ struct ArtificialViscosity {
 struct ArtificialStress {
   double epsilon = 0.3;   ///< -
   double exponent = 4.0;  ///< n, -
+  std::string reason;     ///< why this epsilon (a scene's "auto" resolves by geometry; the plan prints it)
 };
 
 /// Artificial heat flux (Monaghan 1992; Noh 1987):

@@ -309,8 +309,7 @@ with tempfile.TemporaryDirectory() as tmp:
     # checkpoint / restart: a run stopped early (max_steps, a signal) writes
     # checkpoint.bin; --restart continues it, and the continued run matches the
     # uninterrupted one bit for bit (same thread count): tables, index, snapshots.
-    taylor_3d = ["scene.geometry=3d", "sph.resolution=0.2", "mechanics.artificial_stress.epsilon=0.3",
-                 "coupling.conduction=\"on\""]
+    taylor_3d = ["scene.geometry=3d", "sph.resolution=0.2", "coupling.conduction=\"on\""]
     for case, extra in (("bar_wall.toml", []),
                         ("bar_wall_thermal.toml", ["sph.resolution=0.5", "coupling.conduction=\"on\""]),
                         ("taylor_42crmo4_thermal.toml", taylor_3d)):
@@ -335,11 +334,13 @@ with tempfile.TemporaryDirectory() as tmp:
         check(r3.returncode == 2 and "another scene" in r3.stderr, "a checkpoint of another scene is refused")
         if extra is taylor_3d:
             # The axisymmetric scene revolved into 3D through the program: whole-body units,
-            # a round face, x/y/z probe columns, the staircase volume reported.
+            # a round face, x/y/z probe columns, the staircase volume reported, and the
+            # artificial stress its "auto" turns on in 3D (off in (r, z)).
             s = json.load(open(os.path.join(ref, "summary.json")))
             b = s["bodies"][0]
             header = open(os.path.join(ref, "history.csv")).readline()
-            check(s["geometry"] == "3d" and "energy_J" in s and "thermal_energy_J" in s["thermal"]
+            check(s["geometry"] == "3d" and s["artificial_stress_epsilon"] == 0.3
+                  and "energy_J" in s and "thermal_energy_J" in s["thermal"]
                   and "face_centre_z" in header and abs(b["volume_ratio"] - 1.0) < 0.05
                   and abs(b["impact_face_widths_m"][0] - b["impact_face_widths_m"][1]) < 1e-9
                   and b["impact_face_diameter_m"] > 6.4e-3 and s["max_abs_energy_drift"] < 5e-3,

@@ -259,6 +259,21 @@ TEST(SceneParser, AxisymmetricScenesNameWhatTheyRefuse) {
   EXPECT_EQ(t.walls.size(), 1u);
 }
 
+TEST(SceneParser, ArtificialStressAutoFollowsTheGeometry) {
+  // Unset or "auto": off in (r, z) (rings: no particles around the hoop), 0.3 in plane
+  // strain and 3D; a number is kept as given; any other word is refused.
+  const std::string axi = replace(good, "name = \"t\"", "name = \"t\"\ngeometry = \"axisymmetric\"");
+  EXPECT_DOUBLE_EQ(parse_scene(good, "case.toml").mechanics.artificial_stress.epsilon, 0.3);
+  EXPECT_DOUBLE_EQ(parse_scene(axi, "case.toml").mechanics.artificial_stress.epsilon, 0.0);
+  const Scene revolved = parse_scene(axi, "case.toml", {"scene.geometry=3d", "body.0.velocity=[0.0, -10.0]"});
+  EXPECT_DOUBLE_EQ(revolved.mechanics.artificial_stress.epsilon, 0.3);
+  EXPECT_NE(revolved.mechanics.artificial_stress.reason.find("auto"), std::string::npos);
+  const std::string named = "\n[mechanics.artificial_stress]\nepsilon = ";
+  EXPECT_DOUBLE_EQ(parse_scene(axi + named + "0.2\n", "case.toml").mechanics.artificial_stress.epsilon, 0.2);
+  EXPECT_DOUBLE_EQ(parse_scene(axi + named + "\"auto\"\n", "case.toml").mechanics.artificial_stress.epsilon, 0.0);
+  expect_error(axi + named + "\"on\"\n", -1, "mechanics.artificial_stress.epsilon", "or \"auto\"");
+}
+
 TEST(SceneParser, ThreeDScenesReadBoxesCylindersAndRevolvedBars) {
   const std::string three = replace(good, "name = \"t\"", "name = \"t\"\ngeometry = \"3d\"");
   // A box in x, y, z.
