@@ -56,9 +56,8 @@ void build_conduction_problem(const Scene& scene, ConductionProblem<D>& p, std::
     const auto d = spec.spacing();
     const auto frame = spec.shape == BodySpec::Shape::Cylinder ? spec.cross_axes() : BodySpec::Frame{};
     const auto axes = spec.lattice_axes();
-    double cell = 1.0;  // dx dy per unit depth (planar; axisymmetric: the ring's cross-section), dx dy dz
-    for (int k = 0; k < D; ++k) cell *= d[k];
-    const double h = scene.mechanics.h_factor * (D == 2 ? std::sqrt(cell) : std::cbrt(cell));
+    const double cell = spec.cell_volume(D);  // per unit depth in 2D (axisymmetric: the ring's cross-section)
+    const double h = lattice_smoothing_length(scene.mechanics.h_factor, cell, D);
     // |n . e| at a face centre c with direction e along lattice axis a (1 on flat faces).
     auto projection = [&](const Vec<D>& c, const Vec<D>& e, int a) {
       Vec<D> n = Vec<D>::Zero();
@@ -82,43 +81,39 @@ void build_conduction_problem(const Scene& scene, ConductionProblem<D>& p, std::
       const double norm = n.norm();
       return norm > 0.0 ? std::abs(n.dot(e)) / norm : 1.0;
     };
-    for (int iz = 0; iz < spec.cells[2]; ++iz)
-      for (int iy = 0; iy < spec.cells[1]; ++iy)
-        for (int ix = 0; ix < spec.cells[0]; ++ix) {
-          const auto point = spec.lattice_point(ix, iy, iz, d, frame);
-          if (!spec.keeps(point)) continue;
-          const Vec<D> x = head_of<D>(point);
-          const int j = static_cast<int>(p.position.size());
-          p.position.push_back(x);
-          p.mass.push_back(mat.density * cell);  // planar when axisymmetric: the ring's is 2 pi r times it
-          p.density.push_back(mat.density);
-          p.smoothing_length.push_back(h);
-          p.conductivity.push_back(tm.conductivity);
-          p.specific_heat.push_back(tm.specific_heat);
-          p.material.push_back(spec.material);
-          temperature.push_back(initial_temperature(scene, b, x));
-          body_of.push_back(b);
-          const int index[3] = {ix, iy, iz};
-          for (int a = 0; a < D; ++a)
-            for (int side : {-1, 1}) {
-              int next[3] = {index[0], index[1], index[2]};
-              next[a] += side;
-              if (spec.keeps_cell(next[0], next[1], next[2], d, frame)) continue;
-              OutlineFace<D> f;
-              f.particle = j;
-              for (int k = 0; k < D; ++k) {
-                f.outward[k] = side * axes[a][k];
-                f.centre[k] = x[k] + 0.5 * d[a] * f.outward[k];
-              }
-              f.area = projection(f.centre, f.outward, a);
-              for (int k = 0; k < D; ++k)
-                if (k != a) f.area *= d[k];
-              // The ring's face has area 2 pi r_face x (its length): relative to the
-              // particle's 2 pi r, that is r_face / r (faces normal to z: 1).
-              if (axisymmetric) f.area *= f.centre[0] / x[0];
-              faces.push_back(f);
-            }
+    spec.for_each_kept_point([&](const std::array<double, 3>& point, const std::array<int, 3>& index) {
+      const Vec<D> x = head_of<D>(point);
+      const int j = static_cast<int>(p.position.size());
+      p.position.push_back(x);
+      p.mass.push_back(mat.density * cell);  // planar when axisymmetric: the ring's is 2 pi r times it
+      p.density.push_back(mat.density);
+      p.smoothing_length.push_back(h);
+      p.conductivity.push_back(tm.conductivity);
+      p.specific_heat.push_back(tm.specific_heat);
+      p.material.push_back(spec.material);
+      temperature.push_back(initial_temperature(scene, b, x));
+      body_of.push_back(b);
+      for (int a = 0; a < D; ++a)
+        for (int side : {-1, 1}) {
+          std::array<int, 3> next = index;
+          next[a] += side;
+          if (spec.keeps_cell(next[0], next[1], next[2], d, frame)) continue;
+          OutlineFace<D> f;
+          f.particle = j;
+          for (int k = 0; k < D; ++k) {
+            f.outward[k] = side * axes[a][k];
+            f.centre[k] = x[k] + 0.5 * d[a] * f.outward[k];
+          }
+          f.area = projection(f.centre, f.outward, a);
+          for (int k = 0; k < D; ++k)
+            if (k != a) f.area *= d[k];
+          // The ring's face has area 2 pi r_face x (its length): relative to the
+          // particle's 2 pi r, that is r_face / r (faces normal to z: 1).
+          if (axisymmetric) f.area *= f.centre[0] / x[0];
+          faces.push_back(f);
         }
+      return true;
+    });
   }
   for (const auto& m : scene.thermal_materials) p.dependence.push_back(m.dependence);
   p.kernel = scene.mechanics.kernel;

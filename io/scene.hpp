@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <numbers>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "mechanics/material.hpp"
@@ -71,8 +72,9 @@ struct BodySpec {
   std::array<double, 3> lattice_point(int ix, int iy, int iz = 0) const {
     return lattice_point(ix, iy, iz, spacing(), shape == Shape::Cylinder ? cross_axes() : Frame{});
   }
-  /// Visit the lattice points the body keeps, in lattice order (x fastest): f(point)
-  /// returns false to stop. The spacing and the cylinder's frame are taken once.
+  /// Visit the lattice points the body keeps, in lattice order (x fastest): f(point),
+  /// or f(point, {ix, iy, iz}), returns false to stop. The spacing and the cylinder's
+  /// frame are taken once.
   template <class F>
   void for_each_kept_point(F&& f) const {
     const auto d = spacing();
@@ -81,8 +83,21 @@ struct BodySpec {
       for (int iy = 0; iy < cells[1]; ++iy)
         for (int ix = 0; ix < cells[0]; ++ix) {
           const auto x = lattice_point(ix, iy, iz, d, frame);
-          if (keeps(x) && !f(x)) return;
+          if (!keeps(x)) continue;
+          bool more;
+          if constexpr (std::is_invocable_v<F&, const std::array<double, 3>&, const std::array<int, 3>&>)
+            more = f(x, std::array<int, 3>{ix, iy, iz});
+          else
+            more = f(x);
+          if (!more) return;
         }
+  }
+  /// One lattice cell's volume: dx dy (2D, per unit depth), dx dy dz (3D), m^dimension.
+  double cell_volume(int dimension) const {
+    const auto d = spacing();
+    double cell = 1.0;
+    for (int k = 0; k < dimension; ++k) cell *= d[k];
+    return cell;
   }
   /// Whether the body keeps lattice point x.
   bool keeps(const std::array<double, 3>& x) const {
@@ -131,10 +146,7 @@ struct BodySpec {
   /// `particles` cells' volume over exact_volume: 1 for a box; the staircase of a round
   /// body's lattice.
   double volume_ratio(std::int64_t particles, int dimension) const {
-    const auto d = spacing();
-    double cell = 1.0;
-    for (int k = 0; k < dimension; ++k) cell *= d[k];
-    return static_cast<double>(particles) * cell / exact_volume(dimension);
+    return static_cast<double>(particles) * cell_volume(dimension) / exact_volume(dimension);
   }
   /// Lattice points before the keep test (an upper bound on the particles).
   std::int64_t lattice_count() const { return static_cast<std::int64_t>(cells[0]) * cells[1] * cells[2]; }

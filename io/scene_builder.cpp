@@ -85,8 +85,8 @@ void build_mechanics_state(const Scene& scene, MechanicsState<D>& s) {
     const Material& mat = scene.materials[spec.material];
     const auto d = spec.spacing();
     // The cell: dx dy per unit depth (plane strain; planar, axisymmetric), dx dy dz in 3D.
-    double cell = 1.0;
-    for (int k = 0; k < D; ++k) cell *= d[k];
+    const double cell = spec.cell_volume(D);
+    const double h_cell = lattice_smoothing_length(scene.mechanics.h_factor, cell, D);
     Body<D> body_info;
     body_info.name = spec.name;
     body_info.material = spec.material;
@@ -112,7 +112,7 @@ void build_mechanics_state(const Scene& scene, MechanicsState<D>& s) {
       m[j] = mat.density * cell;
       if (ring) (*ring)[j] = mat.density * 2.0 * std::numbers::pi * point[0] * cell;
       rho[j] = mat.density;
-      h[j] = scene.mechanics.h_factor * (D == 2 ? std::sqrt(cell) : std::cbrt(cell));
+      h[j] = h_cell;
       body[j] = b;
       id[j] = j;
       ++j;

@@ -4,6 +4,7 @@
 // lattice (cell centres), masses rho0 dx dy (3D: rho0 dx dy dz), h = h_factor times
 // the cell's (dx dy)^(1/2) (3D: (dx dy dz)^(1/3)), probes, initial temperatures, and
 // for coupled scenes the coupling and its schedule. D = scene.dimension.
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -13,6 +14,12 @@
 #include "thermal/conduction_problem.hpp"
 
 namespace thermosph {
+
+/// The smoothing length of a lattice particle: h_factor times the cell's side,
+/// (dx dy)^(1/2) in 2D, (dx dy dz)^(1/3) in 3D (`cell`: BodySpec::cell_volume).
+inline double lattice_smoothing_length(double h_factor, double cell, int dimension) {
+  return h_factor * (dimension == 2 ? std::sqrt(cell) : std::cbrt(cell));
+}
 
 /// Fill `s` from `scene` (fields allocated for the scene's options).
 template <int D>

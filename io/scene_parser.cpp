@@ -519,6 +519,11 @@ Scene read_scene(const toml::table& doc, Source& src) {
   }
   // (r, z) coordinates: axisymmetric, or revolved into 3D.
   const bool rz = axisymmetric || sc.revolved;
+  // The plane x = 0 with the material on x > 0 (`normal` a unit vector): an (r, z)
+  // scene's axis, for the mechanics walls and the thermal mirrors alike.
+  auto is_axis_plane = [](const auto& point, const auto& normal) {
+    return std::abs(point[0]) <= 1e-12 && std::abs(normal[0] - 1.0) <= 1e-12;
+  };
   // Components of every position, size and velocity in the file.
   const int nv = three_d && !sc.revolved ? 3 : 2;
   scene.finish();
@@ -842,10 +847,6 @@ Scene read_scene(const toml::table& doc, Source& src) {
             src.file, b.line);
     }
 
-  // The plane x = 0 with the material on x > 0: an axisymmetric scene's axis.
-  auto is_axis_plane = [](const Wall<3>& w) {
-    return std::abs(w.point[0]) <= 1e-12 && std::abs(w.normal[0] - 1.0) <= 1e-12;
-  };
   for (auto& w : root.tables("wall")) {
     Wall<3> wall;
     wall.name = w.string("name", "wall" + std::to_string(sc.walls.size()));
@@ -873,7 +874,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
       w.fail(w.has("strength") ? "strength" : "range", "", "only a repulsive wall takes strength and range");
     // The axis of an axisymmetric scene is a symmetry plane the reader adds (below); a
     // wall on it is that plane or an error.
-    const bool on_axis = rz && is_axis_plane(wall);
+    const bool on_axis = rz && is_axis_plane(wall.point, wall.normal);
     if (on_axis && !wall.symmetry)
       w.fail("kind", '"' + kind + '"',
              "a wall on the axis (x = 0, normal [1, 0]) of an axisymmetric scene must be kind = \"symmetry\" "
@@ -892,7 +893,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
   }
   if (axisymmetric) {
     bool has_axis = false;
-    for (const auto& w : sc.walls) has_axis |= w.symmetry && is_axis_plane(w);
+    for (const auto& w : sc.walls) has_axis |= w.symmetry && is_axis_plane(w.point, w.normal);
     if (!has_axis) {
       Wall<3> axis;
       axis.name = "axis";
@@ -995,7 +996,8 @@ Scene read_scene(const toml::table& doc, Source& src) {
         // (r, z): a mirror plane is the axis (x = 0, material on x > 0), which is
         // insulated by symmetry, or a plane z = const; any other line revolves to a cone,
         // and mirror rings through a cone are not rings of the body.
-        const bool on_axis = bc.point[0] == 0.0 && bc.normal[0] > 0.0 && bc.normal[1] == 0.0;
+        const bool on_axis = is_axis_plane(
+            bc.point, std::array<double, 3>{bc.normal[0] / norm, bc.normal[1] / norm, bc.normal[2] / norm});
         if (on_axis && bc.kind == K::Dirichlet)
           r.fail("kind", "\"dirichlet\"", "the axis (x = 0) of an (r, z) scene is insulated by symmetry");
         if (!on_axis && !(bc.normal[0] == 0.0))

@@ -83,50 +83,31 @@ inline std::string elastic_material() { return aluminium("1.0e12", "0.0"); }
 /// The seed's bar_wall aluminium (Table 2): elastic-plastic, nearly perfectly plastic.
 inline std::string seed_aluminium_material() { return aluminium("0.117e9", "0.0068e9"); }
 
-/// The head of a conduction-only cooling scene (the Bessel cylinder, the heat ball):
-/// `geometry`, thermomechanical, PCG at rtol 1e-6, conduction on, and an elastic steel
-/// "steel" (rho 7800, k 50 W/m/K, c 500 J/kg/K, alpha 1.28e-5 m^2/s). Bodies, walls and
-/// the convection condition follow.
-inline std::string steel_cooling_scene(const std::string& geometry) {
-  return "[scene]\ngeometry = \"" + geometry + R"("
-physics = "thermomechanical"
+/// The head of a steel cooling scene: `geometry`, `physics` ("thermomechanical" or
+/// "thermal"), PCG at rtol 1e-6, and the steel "steel" (rho 7800, k 50 W/m/K,
+/// c 500 J/kg/K, alpha 1.28e-5 m^2/s); thermomechanical: conduction on and the steel
+/// elastic (E 200 GPa, nu 0.3). Bodies, walls and the convection condition follow.
+inline std::string steel_scene_head(const std::string& geometry, const std::string& physics) {
+  const bool coupled = physics == "thermomechanical";
+  return "[scene]\ngeometry = \"" + geometry + "\"\nphysics = \"" + physics + R"("
 end_time = 2.0
 [thermal]
 solver = "cvode_pcg"
 relative_tolerance = 1e-6
 absolute_tolerance = 1e-4
-[coupling]
-conduction = "on"
-[[material]]
-name = "steel"
-density = 7800.0
-youngs_modulus = 200.0e9
-poisson_ratio = 0.3
-yield_stress = 1.0e12
-eos = "linear"
-conductivity = 50.0
-specific_heat = 500.0
-)";
+)" + (coupled ? "[coupling]\nconduction = \"on\"\n" : "") +
+         "[[material]]\nname = \"steel\"\ndensity = 7800.0\n" +
+         (coupled ? "youngs_modulus = 200.0e9\npoisson_ratio = 0.3\nyield_stress = 1.0e12\neos = \"linear\"\n" : "") +
+         "conductivity = 50.0\nspecific_heat = 500.0\n";
 }
 
-/// The head of a thermal-only cooling scene (scene.physics = "thermal"): `geometry`,
-/// PCG at rtol 1e-6, and the steel "steel" of steel_cooling_scene (rho 7800, k 50 W/m/K,
-/// c 500 J/kg/K). Bodies and [[thermal_bc]] follow.
-inline std::string steel_thermal_scene(const std::string& geometry) {
-  return "[scene]\ngeometry = \"" + geometry + R"("
-physics = "thermal"
-end_time = 2.0
-[thermal]
-solver = "cvode_pcg"
-relative_tolerance = 1e-6
-absolute_tolerance = 1e-4
-[[material]]
-name = "steel"
-density = 7800.0
-conductivity = 50.0
-specific_heat = 500.0
-)";
+/// The head of a conduction-only coupled scene (the Bessel cylinder, the heat ball).
+inline std::string steel_cooling_scene(const std::string& geometry) {
+  return steel_scene_head(geometry, "thermomechanical");
 }
+
+/// The head of a thermal-only cooling scene (scene.physics = "thermal").
+inline std::string steel_thermal_scene(const std::string& geometry) { return steel_scene_head(geometry, "thermal"); }
 
 /// A thermal-only scene parsed and built as the program builds it (its conduction
 /// problem on fixed particles), advanced by the scene's heat solver.
@@ -147,6 +128,17 @@ struct ThermalProblem {
     integrator->advance_to(t, temperature.data());
   }
 };
+
+/// The root of f in [lo, hi] (f(lo) and f(hi) of opposite signs) by 100 bisections:
+/// the eigenvalues of the exact series solutions.
+template <class F>
+double bisect_root(F&& f, double lo, double hi) {
+  for (int iteration = 0; iteration < 100; ++iteration) {
+    const double mid = 0.5 * (lo + hi);
+    (f(lo) * f(mid) <= 0.0 ? hi : lo) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
 
 /// A temperature field against an exact one, K: RMS and worst error over the particles,
 /// and the error of the heat-capacity-weighted mean (`mass(j)`: the mass the heat

@@ -163,11 +163,7 @@ const std::vector<double>& cylinder_roots(double bi) {
       a = b;
       fa = fb;
     }
-    for (int iteration = 0; iteration < 100; ++iteration) {
-      const double mid = 0.5 * (lo + hi);
-      (root_function(lo) * root_function(mid) <= 0.0 ? hi : lo) = mid;
-    }
-    it->second.push_back(0.5 * (lo + hi));
+    it->second.push_back(bisect_root(root_function, lo, hi));
   }
   return it->second;
 }
@@ -284,21 +280,22 @@ namespace {
 //   sum_n C_n exp(-zeta_n^2 Fo) cos(zeta_n z / L),  zeta_n tan zeta_n = Bi,
 //   C_n = 4 sin zeta_n / (2 zeta_n + sin 2 zeta_n),  Fo = alpha t / L^2;
 // z_over_L < 0: the mean over the slab, sum_n C_n sin(zeta_n) / zeta_n exp(-zeta_n^2 Fo).
-double cooling_slab(double z_over_L, double fourier, double bi) {
-  static std::map<double, std::vector<double>> cache;  // zeta_n per Bi, found once
+// The first 60 roots zeta_n at Biot number bi (found once per bi, as cylinder_roots).
+const std::vector<double>& slab_roots(double bi) {
+  static std::map<double, std::vector<double>> cache;
   auto [it, fresh] = cache.try_emplace(bi);
-  if (fresh)
-    for (int n = 0; n < 60; ++n) {
-      double lo = n * std::numbers::pi + 1e-12, hi = n * std::numbers::pi + 0.5 * std::numbers::pi - 1e-12;
-      auto f = [&](double z) { return z * std::sin(z) - bi * std::cos(z); };  // (zeta tan zeta - Bi) cos zeta
-      for (int iteration = 0; iteration < 100; ++iteration) {
-        const double mid = 0.5 * (lo + hi);
-        (f(lo) * f(mid) <= 0.0 ? hi : lo) = mid;
-      }
-      it->second.push_back(0.5 * (lo + hi));
-    }
+  if (!fresh) return it->second;
+  auto f = [&](double z) { return z * std::sin(z) - bi * std::cos(z); };  // (zeta tan zeta - Bi) cos zeta
+  for (int n = 0; n < 60; ++n) {
+    const double lo = n * std::numbers::pi + 1e-12, hi = n * std::numbers::pi + 0.5 * std::numbers::pi - 1e-12;
+    it->second.push_back(bisect_root(f, lo, hi));
+  }
+  return it->second;
+}
+
+double cooling_slab(double z_over_L, double fourier, double bi) {
   double sum = 0.0;
-  for (double z : it->second)
+  for (double z : slab_roots(bi))
     sum += 4.0 * std::sin(z) / (2.0 * z + std::sin(2.0 * z)) * std::exp(-z * z * fourier) *
            (z_over_L < 0.0 ? std::sin(z) / z : std::cos(z * z_over_L));
   return sum;
@@ -334,10 +331,11 @@ TEST(Axisymmetric, QuenchedCylinderCaseMatchesTheProductSolution) {
   // revolved into 3D at 0.5 (12 560 particles).
   const CoolingResult coarse = quench<2>({"sph.resolution=0.5"}), fine = quench<2>({});
   const CoolingResult three = quench<3>({"scene.geometry=3d", "sph.resolution=0.5"});
-  std::printf("quench_cylinder: worst %.3f / %.3f K, RMS %.3f / %.3f K, mean %.3f / %.3f K (%d / %d rings); "
-              "3D (%d): worst %.3f, RMS %.3f, mean %.3f K\n",
-              coarse.worst, fine.worst, coarse.rms, fine.rms, coarse.mean_error, fine.mean_error, coarse.particles,
-              fine.particles, three.particles, three.worst, three.rms, three.mean_error);
+  std::printf(
+      "quench_cylinder: worst %.3f / %.3f K, RMS %.3f / %.3f K, mean %.3f / %.3f K (%d / %d rings); "
+      "3D (%d): worst %.3f, RMS %.3f, mean %.3f K\n",
+      coarse.worst, fine.worst, coarse.rms, fine.rms, coarse.mean_error, fine.mean_error, coarse.particles,
+      fine.particles, three.particles, three.worst, three.rms, three.mean_error);
   // Measured: worst 8.03 / 4.08 K, RMS 7.24 / 3.76 K, mean 6.8 / 3.6 K too cool (first
   // order: a surface particle's own temperature, not the face's, drives the exchange);
   // 3D at 0.5: worst 5.36 K, RMS 4.66 K.

@@ -121,12 +121,8 @@ double cooling_ball(double r_over_R, double fourier, double bi) {
   auto f = [&](double z) { return z * std::cos(z) - (1.0 - bi) * std::sin(z); };
   double sum = 0.0;
   for (int n = 1; n <= 60; ++n) {
-    double lo = (n - 1) * std::numbers::pi + 1e-9, hi = n * std::numbers::pi - 1e-9;  // one root in between
-    for (int it = 0; it < 100; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      (f(lo) * f(mid) <= 0.0 ? hi : lo) = mid;
-    }
-    const double z = 0.5 * (lo + hi);
+    // One root in between.
+    const double z = bisect_root(f, (n - 1) * std::numbers::pi + 1e-9, n * std::numbers::pi - 1e-9);
     const double c = 4.0 * (std::sin(z) - z * std::cos(z)) / (2.0 * z - std::sin(2.0 * z));
     const double decay = std::exp(-z * z * fourier);
     if (r_over_R < 0.0)
@@ -146,7 +142,8 @@ material = "steel"
 shape = "sphere"
 center = [0.0, 0.0, 0.0]
 radius = 0.01
-cells = [)" + std::to_string(across) +
+cells = [)" +
+         std::to_string(across) +
          R"(]
 temperature = 400.0
 [[thermal_bc]]
