@@ -94,6 +94,9 @@ std::string bodies_note(const Scene& scene, const Bodies& built) {
       out << "body '" << b.name << "': " << built[i].particle_count << " particles on a cubic-cell lattice, volume "
           << std::setprecision(5) << b.volume_ratio(built[i].particle_count, scene.dimension)
           << " x the exact shape's (staircase surface)\n";
+    if (!b.cuts.empty())
+      out << "body '" << b.name << "': cut by " << b.cuts.size() << " symmetry plane(s), 1/" << (1 << b.cuts.size())
+          << " of it built: its masses, energies and forces are that part's\n";
   }
   return out.str();
 }
@@ -585,6 +588,11 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
                                            : (coupled ? "2D plane strain, thermo-mechanical" : "2D plane strain");
   nlohmann::json summary = summary_header(scene, opt, status, message, model);
   summary["geometry"] = geometry_name(state.options.geometry);
+  // A revolved half or quarter: masses, energies and forces below are that part's.
+  if (scene.revolved)
+    summary["revolve"] = scene.revolve == Scene::Revolve::Full   ? "full"
+                         : scene.revolve == Scene::Revolve::Half ? "half"
+                                                                 : "quarter";
   summary["artificial_stress_epsilon"] = state.options.artificial_stress.epsilon;
   if (opt.restart) summary["restarted_from"] = {{"file", checkpoint_path}, {"step", restart_step}};
   if (checkpoint_interval > 0.0 || fs::exists(checkpoint_path)) summary["checkpoint"] = checkpoint_path;

@@ -47,6 +47,13 @@ struct BodySpec {
   // Cylinder: the centre of its first end face, the unit axis, length and radii.
   std::array<double, 3> base{}, axis{0.0, 0.0, 1.0};
   double length = 0.0, radius = 0.0, inner_radius = 0.0;
+  /// Symmetry planes that cut the body (the reader adds one for each symmetry wall the
+  /// body's lattice crosses): only the lattice points on a plane's normal side are kept;
+  /// the mirror ghosts of that wall stand in for the rest.
+  struct Cut {
+    std::array<double, 3> point{}, normal{};  ///< normal unit, into the kept part
+  };
+  std::vector<Cut> cuts;
 
   bool is_annulus() const { return annulus[1] > 0.0; }
   using Frame = std::array<std::array<double, 3>, 2>;
@@ -101,6 +108,10 @@ struct BodySpec {
   }
   /// Whether the body keeps lattice point x.
   bool keeps(const std::array<double, 3>& x) const {
+    for (const Cut& c : cuts)
+      if (!((x[0] - c.point[0]) * c.normal[0] + (x[1] - c.point[1]) * c.normal[1] + (x[2] - c.point[2]) * c.normal[2] >
+            0.0))
+        return false;
     if (shape == Shape::Sphere) return distance_from_centre(x) <= radius;
     if (shape == Shape::Cylinder) {
       const double r = distance_from_axis(x);
@@ -133,8 +144,10 @@ struct BodySpec {
       if (!(x[d] > min[d] + margin && x[d] < min[d] + size[d] - margin)) return false;
     return true;
   }
-  /// The exact shape's volume (2D: area per unit depth), m^3.
-  double exact_volume(int dimension) const {
+  /// The exact shape's volume (2D: area per unit depth), m^3; a cut body's kept part
+  /// (each cut is one of its symmetry planes, perpendicular to the others: half each).
+  double exact_volume(int dimension) const { return whole_volume(dimension) / static_cast<double>(1 << cuts.size()); }
+  double whole_volume(int dimension) const {
     constexpr double pi = std::numbers::pi;
     if (shape == Shape::Sphere) return 4.0 / 3.0 * pi * radius * radius * radius;
     if (shape == Shape::Cylinder) return pi * (radius * radius - inner_radius * inner_radius) * length;
@@ -152,7 +165,7 @@ struct BodySpec {
   std::int64_t lattice_count() const { return static_cast<std::int64_t>(cells[0]) * cells[1] * cells[2]; }
   /// Particles the body makes: the lattice points it keeps (a box keeps them all).
   std::int64_t particle_count() const {
-    if (shape == Shape::Box && !is_annulus()) return lattice_count();
+    if (shape == Shape::Box && !is_annulus() && cuts.empty()) return lattice_count();
     std::int64_t kept = 0;
     for_each_kept_point([&](const std::array<double, 3>&) { return ++kept, true; });
     return kept;
@@ -267,6 +280,11 @@ struct Scene {
   /// A 3D scene written in (r, z), as an axisymmetric one, and revolved about the y axis
   /// by the reader (bodies from r = 0 become cylinders, walls planes normal to y).
   bool revolved = false;
+  /// How much of a revolved scene is built (scene.revolve): the whole solid of
+  /// revolution, the half z >= 0 or the quarter x, z >= 0, behind symmetry planes through
+  /// its axis (the reader adds them as symmetry walls). Masses, energies and forces are
+  /// then the modelled part's.
+  enum class Revolve { Full, Half, Quarter } revolve = Revolve::Full;
   double end_time = 0.0;    ///< s
   double resolution = 1.0;  ///< multiplies every body's cells per axis
   long max_steps = 10'000'000;

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -468,6 +469,56 @@ void read_coupling(Reader& root, Scene& sc) {
                           cs.phases[i].line);
 }
 
+/// A symmetry wall cuts the bodies its plane crosses: each keeps the lattice points on
+/// the normal's side, and the wall's mirror ghosts stand in for the rest. So that the
+/// mirrored model is the body the file describes, the plane must be one of the body's own
+/// symmetry planes (through its centre, normal to a lattice axis) and lie between two
+/// lattice rows (an even number of cells across it): then the ghosts sit exactly on the
+/// lattice points cut away. Returns why not, or nothing (the cuts added).
+std::optional<std::string> cut_bodies(Scene& sc, const Wall<3>& wall) {
+  if (!wall.symmetry) return std::nullopt;
+  const std::array<double, 3> p{wall.point[0], wall.point[1], wall.point[2]};
+  const std::array<double, 3> n{wall.normal[0], wall.normal[1], wall.normal[2]};
+  auto side = [&](const std::array<double, 3>& x) {
+    return (x[0] - p[0]) * n[0] + (x[1] - p[1]) * n[1] + (x[2] - p[2]) * n[2];
+  };
+  for (BodySpec& b : sc.bodies) {
+    bool crosses = false;
+    b.for_each_kept_point([&](const std::array<double, 3>& x) { return !(crosses = side(x) <= 0.0); });
+    if (!crosses) continue;
+    const std::string who =
+        "symmetry wall '" + wall.name + "' cuts body '" + b.name + "' (line " + std::to_string(b.line) + "): ";
+    const auto axes = b.lattice_axes();
+    const auto d = b.spacing();
+    int a = -1;
+    for (int k = 0; k < sc.dimension; ++k)
+      if (std::abs(std::abs(axes[k][0] * n[0] + axes[k][1] * n[1] + axes[k][2] * n[2]) - 1.0) <= 1e-12) a = k;
+    if (a < 0) return who + "its plane must be normal to one of the body's lattice axes";
+    std::array<double, 3> centre = b.base;  // sphere
+    if (b.shape == BodySpec::Shape::Box)
+      for (int k = 0; k < 3; ++k) centre[k] = b.min[k] + 0.5 * b.size[k];
+    if (b.shape == BodySpec::Shape::Cylinder)
+      for (int k = 0; k < 3; ++k) centre[k] = b.base[k] + 0.5 * b.length * b.axis[k];
+    if (b.is_annulus()) centre = {b.min[0] + 0.5 * b.size[0], b.min[1] + 0.5 * b.size[1], 0.0};
+    if (!(std::abs(side(centre)) <= 1e-9 * d[a]))
+      return who + "its plane must pass through the body's centre (" + Reader::num(centre[0]) + ", " +
+             Reader::num(centre[1]) + ", " + Reader::num(centre[2]) +
+             ") m, a plane of the body's own symmetry; it is " + Reader::num(std::abs(side(centre))) + " m away";
+    double nearest = 1e300;
+    b.for_each_kept_point([&](const std::array<double, 3>& x) {
+      nearest = std::min(nearest, std::abs(side(x)));
+      return true;
+    });
+    if (!(std::abs(nearest - 0.5 * d[a]) <= 1e-6 * d[a]))
+      return who +
+             "it must lie between two lattice rows, half a spacing from each (give the body an even number "
+             "of cells across it): the nearest lattice points are " +
+             Reader::num(nearest) + " m from it, the spacing is " + Reader::num(d[a]) + " m";
+    b.cuts.push_back({p, n});
+  }
+  return std::nullopt;
+}
+
 Scene read_scene(const toml::table& doc, Source& src) {
   Scene sc;
   sc.file = src.file;
@@ -517,6 +568,15 @@ Scene read_scene(const toml::table& doc, Source& src) {
     const toml::array* min_arr = min_node ? min_node->as_array() : nullptr;
     sc.revolved = three_d && min_arr && min_arr->size() == 2;
   }
+  // Revolved: the whole solid, or the half or quarter behind symmetry planes through the
+  // axis (4x fewer particles for the same answer: the planes' mirror ghosts are the rest).
+  if (scene.has("revolve") && !sc.revolved)
+    scene.fail("revolve", '"' + scene.string("revolve", "full") + '"',
+               "not used: only a 3D scene written in (r, z) is revolved (scene.geometry = \"3d\" with "
+               "two-component bodies)");
+  sc.revolve = scene.choice<Scene::Revolve>(
+      "revolve", Scene::Revolve::Full,
+      {{"full", Scene::Revolve::Full}, {"half", Scene::Revolve::Half}, {"quarter", Scene::Revolve::Quarter}});
   // (r, z) coordinates: axisymmetric, or revolved into 3D.
   const bool rz = axisymmetric || sc.revolved;
   // The plane x = 0 with the material on x > 0 (`normal` a unit vector): an (r, z)
@@ -889,7 +949,24 @@ Scene read_scene(const toml::table& doc, Source& src) {
              "revolve to a cone");
     w.finish();
     if (sc.revolved && on_axis) continue;
+    if (const auto why = cut_bodies(sc, wall)) w.fail("point", "", *why);
     sc.walls.push_back(wall);
+  }
+  // A revolved half or quarter: symmetry planes through the axis (the y axis), x = 0 and
+  // z = 0, cutting every body built from the axis.
+  if (sc.revolve != Scene::Revolve::Full) {
+    std::vector<std::pair<std::string, Vec<3>>> planes{{"symmetry_z", Vec<3>(0.0, 0.0, 1.0)}};
+    if (sc.revolve == Scene::Revolve::Quarter) planes.insert(planes.begin(), {"symmetry_x", Vec<3>(1.0, 0.0, 0.0)});
+    for (const auto& [name, normal] : planes) {
+      Wall<3> plane;
+      plane.name = name;
+      plane.normal = normal;
+      plane.kind = WallKind::Ghost;
+      plane.symmetry = true;
+      plane.slip = true;
+      if (const auto why = cut_bodies(sc, plane)) scene.fail("revolve", "", *why);
+      sc.walls.push_back(plane);
+    }
   }
   if (axisymmetric) {
     bool has_axis = false;

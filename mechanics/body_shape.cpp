@@ -99,16 +99,13 @@ BodyShape measure_body(const MechanicsState<D>& s, int b) {
   double lo = 1e300, hi = -1e300;
   std::vector<Vec<D>> xb;
   std::vector<double> vb;
-  Vec<D> centroid = Vec<D>::Zero();
+  Vec<D> centroid;
   int peak = -1;
   for (int j = 0; j < s.particles.real_count(); ++j)
     if (body[j] == b) {
-      lo = std::min(lo, x[j][axis]);
-      hi = std::max(hi, x[j][axis]);
       if (peak < 0 || eps[j] > eps[peak]) peak = j;
       xb.push_back(x[j]);
       vb.push_back(m[j] / rho[j]);
-      centroid += x[j];
     }
   if (xb.empty()) return shape;
   shape.max_plastic_strain = eps[peak];
@@ -116,6 +113,27 @@ BodyShape measure_body(const MechanicsState<D>& s, int b) {
   // After an instability a body may hold non-finite positions or densities: no outline then.
   for (std::size_t i = 0; i < xb.size(); ++i)
     if (!xb[i].allFinite() || !(vb[i] > 0.0 && std::isfinite(vb[i]))) return shape;
+  // Behind a symmetry plane the body touches (3D or plane strain; the (r, z) axis is
+  // measured as a radius) is its mirror image: measure the whole body, images included.
+  if (s.options.geometry != Geometry::Axisymmetric)
+    for (const Wall<D>& w : s.walls) {
+      if (!w.symmetry) continue;
+      const double reach = info.spacing.maxCoeff();
+      bool touches = false;
+      for (const Vec<D>& p : xb) touches |= (p - w.point).dot(w.normal) < reach;
+      if (!touches) continue;
+      const std::size_t n = xb.size();
+      for (std::size_t i = 0; i < n; ++i) {
+        xb.push_back(xb[i] - 2.0 * (xb[i] - w.point).dot(w.normal) * w.normal);
+        vb.push_back(vb[i]);
+      }
+    }
+  centroid = Vec<D>::Zero();
+  for (const Vec<D>& p : xb) {
+    centroid += p;
+    lo = std::min(lo, p[axis]);
+    hi = std::max(hi, p[axis]);
+  }
   centroid /= static_cast<double>(xb.size());
   shape.length = hi - lo + info.spacing[axis];
   const double face = forward ? hi : lo;

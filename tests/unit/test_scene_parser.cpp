@@ -53,6 +53,15 @@ std::string replace(std::string s, const std::string& from, const std::string& t
   return s.replace(pos, from.size(), to);
 }
 
+// The good scene's bar stood on the axis, (r, z), 8 x 40, flying at 100 m/s onto an anvil.
+std::string rz_bar_on_anvil() {
+  return replace(replace(replace(replace(good, "name = \"t\"", "name = \"rz\"\ngeometry = \"axisymmetric\""),
+                                 "size = [0.01, 0.002]", "size = [0.002, 0.01]"),
+                         "cells = [20, 4]", "cells = [8, 40]"),
+                 "velocity = [-10.0, 0.0]", "velocity = [0.0, -100.0]") +
+         "\n[[wall]]\nname = \"anvil\"\npoint = [0.0, 0.0]\nnormal = [0.0, 1.0]\n";
+}
+
 }  // namespace
 
 TEST(SceneParser, ReadsAGoodScene) {
@@ -348,13 +357,7 @@ velocity = [0.0, 0.0, -100.0]
 
   // A scene written in (r, z) and run as 3D: its bar revolves to a cylinder about y with
   // the same spacing, its axis wall is no wall in 3D, its probes keep (r, z) as (x, y).
-  const std::string rz =
-      replace(replace(replace(replace(good, "name = \"t\"", "name = \"rz\"\ngeometry = \"axisymmetric\""),
-                              "size = [0.01, 0.002]", "size = [0.002, 0.01]"),
-                      "cells = [20, 4]", "cells = [8, 40]"),
-              "velocity = [-10.0, 0.0]", "velocity = [0.0, -100.0]") +
-      "\n[[wall]]\nname = \"anvil\"\npoint = [0.0, 0.0]\nnormal = [0.0, 1.0]\n"
-      "\n[[probe]]\nname = \"face\"\nbody = \"bar\"\nposition = [0.0, 0.0]\n";
+  const std::string rz = rz_bar_on_anvil() + "\n[[probe]]\nname = \"face\"\nbody = \"bar\"\nposition = [0.0, 0.0]\n";
   const Scene a = parse_scene(rz, "case.toml");
   EXPECT_EQ(a.walls.size(), 2u);  // the anvil and the axis
   const Scene r = parse_scene(rz, "case.toml", {"scene.geometry=3d"});
@@ -392,4 +395,47 @@ velocity = [0.0, 0.0, -100.0]
                -1, "initial_temperature.0.center", "torus",
                {"scene.geometry=3d", "scene.physics=\"thermomechanical\"", "material.0.conductivity=200.0",
                 "material.0.specific_heat=900.0"});
+}
+
+TEST(SceneParser, SymmetryPlanesCutBodiesThroughTheirOwnSymmetryPlanes) {
+  // A revolved bar built as a half or a quarter: symmetry planes through its axis, and
+  // the lattice points behind them cut away (the planes' mirror ghosts stand in for them).
+  const std::string rz = rz_bar_on_anvil();
+  const Scene full = parse_scene(rz, "case.toml", {"scene.geometry=3d"});
+  const Scene half = parse_scene(rz, "case.toml", {"scene.geometry=3d", "scene.revolve=\"half\""});
+  const Scene quarter = parse_scene(rz, "case.toml", {"scene.geometry=3d", "scene.revolve=\"quarter\""});
+  EXPECT_EQ(full.revolve, Scene::Revolve::Full);
+  EXPECT_EQ(quarter.revolve, Scene::Revolve::Quarter);
+  ASSERT_EQ(half.walls.size(), 2u);     // the anvil, z = 0
+  ASSERT_EQ(quarter.walls.size(), 3u);  // the anvil, x = 0, z = 0
+  for (const auto& w : quarter.walls) EXPECT_EQ(w.symmetry, w.name != "anvil") << w.name;
+  EXPECT_EQ(full.bodies[0].particle_count(), 208 * 40);
+  EXPECT_EQ(half.bodies[0].particle_count(), 104 * 40);
+  EXPECT_EQ(quarter.bodies[0].particle_count(), 52 * 40);
+  // Every point kept is x, z > 0; the exact volume is the quarter's.
+  quarter.bodies[0].for_each_kept_point([](const std::array<double, 3>& x) {
+    EXPECT_GT(x[0], 0.0);
+    EXPECT_GT(x[2], 0.0);
+    return true;
+  });
+  EXPECT_DOUBLE_EQ(quarter.bodies[0].volume_ratio(52 * 40, 3), full.bodies[0].volume_ratio(208 * 40, 3));
+  expect_error(rz, -1, "scene.revolve", "expected one of: full, half, quarter",
+               {"scene.geometry=3d", "scene.revolve=\"third\""});
+  expect_error(rz, -1, "scene.revolve", "only a 3D scene written in (r, z)", {"scene.revolve=\"quarter\""});
+
+  // A symmetry wall in a plane-strain scene cuts a box through its centre plane; off the
+  // centre, or through a lattice row, or oblique, it is refused by name.
+  const std::string box = replace(good, "velocity = [-10.0, 0.0]", "min = [-0.005, 0.0]\nvelocity = [0.0, -10.0]");
+  const std::string box_at_origin = replace(box, "min = [0.0, 0.0]\n", "");
+  const std::string plane =
+      "\n[[wall]]\nname = \"mid\"\nkind = \"symmetry\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n";
+  const Scene cut = parse_scene(box_at_origin + plane, "case.toml");
+  EXPECT_EQ(cut.bodies[0].particle_count(), 10 * 4);
+  ASSERT_EQ(cut.bodies[0].cuts.size(), 1u);
+  expect_error(box_at_origin + replace(plane, "point = [0.0, 0.0]", "point = [0.001, 0.0]"), 24, "wall.0.point",
+               "through the body's centre");
+  expect_error(replace(box_at_origin, "cells = [20, 4]", "cells = [21, 4]") + plane, 24, "wall.0.point",
+               "even number of cells");
+  expect_error(box_at_origin + replace(plane, "normal = [1.0, 0.0]", "normal = [1.0, 1.0]"), 24, "wall.0.point",
+               "normal to one of the body's lattice axes");
 }

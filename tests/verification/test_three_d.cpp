@@ -8,9 +8,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <numbers>
 #include <type_traits>
 
+#include "io/atomic_file.hpp"
+#include "mechanics/body_shape.hpp"
 #include "mechanics/geometry.hpp"
 #include "mechanics/passes.hpp"
 #include "test_support.hpp"
@@ -378,4 +381,72 @@ TEST(ThreeD, LameTubeIsInEquilibriumInThreeDAndAxisymmetric) {
   EXPECT_LT(three, 0.01);
   EXPECT_LT(axi, 0.05);
   EXPECT_GT(without, 0.5);
+}
+
+TEST(ThreeD, QuarterOfARevolvedBarBehindTwoSymmetryPlanesIsTheWholeBar) {
+  // The Taylor bar revolved into 3D (a short one: 12 x 12 x 30 lattice points, 0.4 mm),
+  // whole and as the quarter x, z > 0 behind the symmetry planes x = 0 and z = 0 (their
+  // mirror ghosts, and the corner ghosts where they meet each other and the anvil, stand
+  // in for the other three quarters). The whole bar is symmetric to round-off, so the
+  // quarter must follow it particle by particle through the impact, and its energies be
+  // a quarter of the whole bar's; the shape measures mirror it back to the whole.
+  auto scene = [](const std::string& part) {
+    return std::vector<std::string>{"scene.geometry=3d", "scene.revolve=\"" + part + "\"",
+                                    "body.0.size=[2.4e-3, 12e-3]", "body.0.cells=[6, 30]", "scene.end_time=1e-5"};
+  };
+  const std::string text = read_file_text(std::string(THERMOSPH_CASES_DIR) + "/taylor_copper.toml");
+  Simulation3 full(text, scene("full")), quarter(text, scene("quarter"));
+  const int n_full = full.state.particles.real_count(), n_quarter = quarter.state.particles.real_count();
+  ASSERT_EQ(n_full, 4 * n_quarter);
+  int steps = 0;
+  while (full.state.time < 1e-5) {
+    full.step();
+    quarter.step();
+    ++steps;
+  }
+  EXPECT_EQ(quarter.state.time, full.state.time);
+  // Particle by particle, by the lattice point each started from.
+  std::map<std::array<double, 3>, int> row_of_start;
+  const auto& x0 = full.state.particles.get<Field::ReferencePosition>();
+  for (int j = 0; j < n_full; ++j) row_of_start[{x0[j][0], x0[j][1], x0[j][2]}] = j;
+  const auto& xq = quarter.state.particles.get<Field::Position>();
+  const auto& vq = quarter.state.particles.get<Field::Velocity>();
+  const auto& epsq = quarter.state.particles.get<Field::EffectivePlasticStrain>();
+  const auto& x0q = quarter.state.particles.get<Field::ReferencePosition>();
+  const auto& xf = full.state.particles.get<Field::Position>();
+  const auto& vf = full.state.particles.get<Field::Velocity>();
+  const auto& epsf = full.state.particles.get<Field::EffectivePlasticStrain>();
+  const double dx = 0.4e-3;
+  double worst_x = 0.0, worst_v = 0.0, worst_eps = 0.0, peak_eps = 0.0, kinetic_q = 0.0, kinetic_f = 0.0;
+  for (int j = 0; j < n_quarter; ++j) {
+    const auto it = row_of_start.find({x0q[j][0], x0q[j][1], x0q[j][2]});
+    ASSERT_NE(it, row_of_start.end());
+    const int k = it->second;
+    worst_x = std::max(worst_x, (xq[j] - xf[k]).norm() / dx);
+    worst_v = std::max(worst_v, (vq[j] - vf[k]).norm() / 227.0);
+    worst_eps = std::max(worst_eps, std::abs(epsq[j] - epsf[k]));
+    peak_eps = std::max(peak_eps, epsq[j]);
+  }
+  const auto& mq = quarter.state.particles.get<Field::Mass>();
+  const auto& mf = full.state.particles.get<Field::Mass>();
+  for (int j = 0; j < n_quarter; ++j) kinetic_q += 0.5 * mq[j] * vq[j].squaredNorm();
+  for (int j = 0; j < n_full; ++j) kinetic_f += 0.5 * mf[j] * vf[j].squaredNorm();
+  const BodyShape shape_f = measure_body(full.state, 0), shape_q = measure_body(quarter.state, 0);
+  std::printf(
+      "Quarter against whole bar (%d / %d particles, %d steps to 10 us, peak eps_p %.3f): worst |dx| %.1e dx, |dv| "
+      "%.1e v0, |d eps_p| %.1e; kinetic energy x4 %.12f of the whole; face diameter %.6f / %.6f mm, outline "
+      "%.6f / %.6f mm, length %.6f / %.6f mm\n",
+      n_quarter, n_full, steps, peak_eps, worst_x, worst_v, worst_eps, 4.0 * kinetic_q / kinetic_f,
+      1e3 * shape_q.face_width, 1e3 * shape_f.face_width, 1e3 * shape_q.outline_face_width,
+      1e3 * shape_f.outline_face_width, 1e3 * shape_q.length, 1e3 * shape_f.length);
+  EXPECT_GT(peak_eps, 0.3);  // the impact has happened: the face has yielded and flowed
+  EXPECT_LT(worst_x, 1e-9);
+  EXPECT_LT(worst_v, 1e-9);
+  EXPECT_LT(worst_eps, 1e-9);
+  EXPECT_NEAR(4.0 * kinetic_q / kinetic_f, 1.0, 1e-9);
+  EXPECT_NEAR(shape_q.face_width, shape_f.face_width, 1e-9 * dx);
+  EXPECT_NEAR(shape_q.outline_face_width, shape_f.outline_face_width, 1e-9 * dx);
+  EXPECT_NEAR(shape_q.outline_length, shape_f.outline_length, 1e-9 * dx);
+  EXPECT_NEAR(shape_q.length, shape_f.length, 1e-9 * dx);
+  EXPECT_GT(shape_f.face_width, 2.4e-3 * 2.0 * 1.05);  // mushroomed: the quarter's width is 2x its own extent
 }
