@@ -187,6 +187,7 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
 
   VtkSeries vtk =
       opt.restart ? VtkSeries(opt.out_dir, "particles", resume.vtk_entries) : VtkSeries(opt.out_dir, "particles");
+  if (scene.output.vtk) vtk.set_revolved_copies(scene.output.revolved_copies);
   const bool has_temperature = state.particles.has(Field::Temperature);
   std::ostringstream history, energy;
   if (opt.restart) {
@@ -720,6 +721,8 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
       std::cout << "hottest: " << hottest.temperature << " K at t = " << hottest.time << " s (particle id "
                 << hottest.id << ")\n";
     if (scene.output.vtk) std::cout << "ParaView: open " << fs::absolute(vtk.pvd_path()).string() << "\n";
+    if (!vtk.revolved_pvd_path().empty())
+      std::cout << "ParaView, revolved into 3D: open " << fs::absolute(vtk.revolved_pvd_path()).string() << "\n";
     std::cout << "tables:   " << fs::absolute(opt.out_dir).string() << "/{history,energy}.csv, summary.json\n";
   }
   return exit_code;

@@ -114,6 +114,7 @@ int run_thermal(const Scene& scene, const RunOptions& opt) {
 
   VtkSeries vtk =
       opt.restart ? VtkSeries(opt.out_dir, "particles", resume.vtk_entries) : VtkSeries(opt.out_dir, "particles");
+  if (scene.output.vtk) vtk.set_revolved_copies(scene.output.revolved_copies);
   std::ostringstream history;
   history << "time,t_min,t_max,t_mean,heat_content";
   for (const auto& pr : scene.probes) history << ',' << pr.name << "_temperature";
@@ -251,6 +252,9 @@ int run_thermal(const Scene& scene, const RunOptions& opt) {
     std::cout << "done: " << wall << " s wall\n"
               << (scene.output.vtk ? "ParaView: open " + std::filesystem::absolute(vtk.pvd_path()).string()
                                    : std::string())
+              << (vtk.revolved_pvd_path().empty() ? std::string()
+                                                  : "\nParaView, revolved into 3D: open " +
+                                                        std::filesystem::absolute(vtk.revolved_pvd_path()).string())
               << "\n";
   return code;
 }

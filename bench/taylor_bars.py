@@ -3,7 +3,9 @@
 
   --compare: cases/taylor_copper.toml axisymmetric and revolved into 3D
              (--set scene.geometry=3d) at matched spacing (sph.resolution 0.5: dx = 0.2 mm,
-             2 592 / 131 544 particles; --resolutions to change), to 80 us: final length,
+             2 592 / 131 544 particles; --resolutions to change), to 80 us; the 3D bar as
+             its quarter behind two symmetry planes (--revolve, default quarter: 32 886
+             particles at 0.2 mm, the same answer to round-off as the whole): final length,
              impact-face diameter (extreme-particle and outline), peak plastic strain,
              energy drift, wall time, particle-steps per second.
   --scaling: the revolved bar for a short time (--scaling-time, 2 us) at sph.resolution
@@ -33,6 +35,8 @@ ap.add_argument("--scaling", action="store_true")
 ap.add_argument("--time-step", action="store_true")
 ap.add_argument("--cfls", default="0.15,0.3,0.6,0.9", help="comma list for --time-step")
 ap.add_argument("--resolutions", default="0.5", help="comma list for --compare")
+ap.add_argument("--revolve", default="quarter", choices=("full", "half", "quarter"),
+                help="how much of the 3D bar --compare builds")
 ap.add_argument("--scaling-resolutions", default="0.25,0.5,1.0")
 ap.add_argument("--scaling-time", type=float, default=2e-6)
 ap.add_argument("--threads", type=int, default=2)
@@ -62,7 +66,8 @@ def run(sets, vtk=True):
 def record(kind, geometry, resolution, s, cfl=None):
     b = s["bodies"][0]
     row = {
-        "kind": kind, "case": args.case, "geometry": geometry, "resolution": resolution, "cfl": cfl,
+        "kind": kind, "case": args.case, "geometry": geometry, "revolve": s.get("revolve"),
+        "resolution": resolution, "cfl": cfl,
         "particles": s["particles"], "steps": s["steps"], "simulated_time_s": s["simulated_time_s"],
         "wall_time_s": s["wall_time_s"], "particle_steps_per_second": s["particle_steps_per_second"],
         "final_length_m": b["final_length_m"], "outline_length_m": b.get("outline_length_m"),
@@ -82,7 +87,7 @@ if args.compare:
     rows = []
     for res in [float(r) for r in args.resolutions.split(",")]:
         for geometry in ("axisymmetric", "3d"):
-            sets = ["sph.resolution=%g" % res] + (["scene.geometry=3d"]
+            sets = ["sph.resolution=%g" % res] + (["scene.geometry=3d", 'scene.revolve="%s"' % args.revolve]
                                                   if geometry == "3d" else [])
             rows.append(record("compare", geometry, res, run(sets)))
     print("| geometry | resolution | particles | length (mm) | outline length | face diameter (mm) | outline "

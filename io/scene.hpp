@@ -269,6 +269,7 @@ struct OutputSpec {
   double interval = 0.0;          ///< VTK snapshot interval, s (0: 20 snapshots)
   double history_interval = 0.0;  ///< history.csv / energy.csv interval, s (0: every 10 steps)
   bool vtk = true;
+  int revolved_copies = 0;           ///< axisymmetric: also a revolved 3D view, this many points per ring (0: none)
   double checkpoint_interval = 0.0;  ///< s of simulated time between checkpoints (0: only when stopped early)
 };
 

@@ -1175,6 +1175,14 @@ Scene read_scene(const toml::table& doc, Source& src) {
   sc.output.interval = out.non_negative("interval", 0.0, "s, 0 = end_time/20");
   sc.output.history_interval = out.non_negative("history_interval", 0.0, "s, 0 = every 10 steps");
   sc.output.vtk = out.boolean("vtk", true);
+  // The revolved view of an (r, z) run for ParaView (io/vtk_output.hpp).
+  sc.output.revolved_copies = static_cast<int>(out.integer("revolved_copies", 0, 0, 3600));
+  if (sc.output.revolved_copies > 0 && sc.mechanics.geometry != Geometry::Axisymmetric)
+    out.fail("revolved_copies", std::to_string(sc.output.revolved_copies),
+             "not used: only an axisymmetric (r, z) scene has a revolved view (a 3D scene is 3D already)");
+  if (sc.output.revolved_copies > 0 && !sc.output.vtk)
+    out.fail("revolved_copies", std::to_string(sc.output.revolved_copies),
+             "not used with output.vtk = false (the revolved view is a VTK series)");
   sc.output.checkpoint_interval =
       out.non_negative("checkpoint_interval", 0.0, "s of simulated time, 0 = only when a run stops early");
   out.finish();

@@ -8,13 +8,16 @@
 #include <vtkNew.h>
 #include <vtkPointData.h>
 #include <vtkPoints.h>
+#include <vtkSmartPointer.h>
 #include <vtkUnstructuredGrid.h>
 #include <vtkXMLUnstructuredGridWriter.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -30,8 +33,10 @@ VtkSeries::VtkSeries(std::string dir, std::string stem) : dir_(std::move(dir)), 
   // false writes none). Nothing else.
   remove_unlisted_snapshots();
   std::error_code ec;
-  std::filesystem::remove(pvd_, ec);
-  std::filesystem::remove(pvd_ + ".tmp", ec);
+  for (const std::string& index : {pvd_, dir_ + "/" + stem_ + "_revolved.pvd"}) {
+    std::filesystem::remove(index, ec);
+    std::filesystem::remove(index + ".tmp", ec);
+  }
 }
 
 VtkSeries::VtkSeries(std::string dir, std::string stem, std::vector<std::pair<double, std::string>> entries)
@@ -41,13 +46,26 @@ VtkSeries::VtkSeries(std::string dir, std::string stem, std::vector<std::pair<do
   write_index();
 }
 
+void VtkSeries::set_revolved_copies(int copies) {
+  if (copies < 0 || copies > 3600) throw std::invalid_argument("revolved copies must be in [0, 3600]");
+  revolved_copies_ = copies;
+  write_index();
+}
+
+std::string VtkSeries::revolved_name(const std::string& name) const {
+  return stem_ + "_revolved" + name.substr(stem_.size());  // <stem>_NNNNN.vtu -> <stem>_revolved_NNNNN.vtu
+}
+
 void VtkSeries::remove_unlisted_snapshots() {
   // VTK's own error prints (pipeline dumps) are replaced by our one-line messages.
   vtkObject::GlobalWarningDisplayOff();
   namespace fs = std::filesystem;
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(dir_, ec)) {
-    const std::string name = entry.path().filename().string();
+    std::string name = entry.path().filename().string();
+    // The revolved view's snapshots go with the (r, z) ones they revolve.
+    const std::string revolved_prefix = stem_ + "_revolved_";
+    if (name.rfind(revolved_prefix, 0) == 0) name = stem_ + "_" + name.substr(revolved_prefix.size());
     const std::string prefix = stem_ + "_";
     if (name.rfind(prefix, 0) != 0) continue;
     const std::string rest = name.substr(prefix.size());  // NNNNN.vtu or NNNNN.vtu.tmp
@@ -99,6 +117,89 @@ void add_integer(const ParticleStore<D>& p, vtkPointData* pd) {
   a->SetNumberOfTuples(p.real_count());
   for (int j = 0; j < p.real_count(); ++j) a->SetValue(j, v[j]);
   pd->AddArray(a);
+}
+
+/// The (r, z) grid revolved about the y axis, `copies` points per ring (see the header):
+/// 3-component arrays as (r, z, 0) vectors, 9-component ones as (r, z, theta) tensors,
+/// the rest repeated.
+vtkNew<vtkUnstructuredGrid> revolved(vtkUnstructuredGrid* rz, int copies) {
+  const vtkIdType n = rz->GetNumberOfPoints(), total = n * copies;
+  vtkNew<vtkUnstructuredGrid> grid;
+  vtkNew<vtkPoints> points;
+  points->SetDataTypeToDouble();
+  points->SetNumberOfPoints(total);
+  std::vector<double> c(copies), s(copies);
+  for (int k = 0; k < copies; ++k) {
+    c[k] = std::cos(2.0 * std::numbers::pi * k / copies);
+    s[k] = std::sin(2.0 * std::numbers::pi * k / copies);
+  }
+  for (int k = 0; k < copies; ++k)
+    for (vtkIdType j = 0; j < n; ++j) {
+      double q[3];
+      rz->GetPoint(j, q);
+      points->SetPoint(k * n + j, q[0] * c[k], q[1], q[0] * s[k]);
+    }
+  grid->SetPoints(points);
+  vtkNew<vtkCellArray> cells;
+  for (vtkIdType j = 0; j < total; ++j) cells->InsertNextCell(1, &j);
+  grid->SetCells(VTK_VERTEX, cells);
+  vtkPointData* from = rz->GetPointData();
+  for (int a = 0; a < from->GetNumberOfArrays(); ++a) {
+    vtkDataArray* in = from->GetArray(a);
+    const int nc = in->GetNumberOfComponents();
+    vtkSmartPointer<vtkDataArray> out;
+    out.TakeReference(in->NewInstance());
+    out->SetName(in->GetName());
+    out->SetNumberOfComponents(nc);
+    out->SetNumberOfTuples(total);
+    std::vector<double> t(nc), r(nc);
+    for (int k = 0; k < copies; ++k) {
+      // Q = [e_r e_z e_theta] in (x, y, z): e_r = (c, 0, s), e_z = (0, 1, 0), e_theta = (-s, 0, c).
+      const double Q[3][3] = {{c[k], 0.0, -s[k]}, {0.0, 1.0, 0.0}, {s[k], 0.0, c[k]}};
+      for (vtkIdType j = 0; j < n; ++j) {
+        in->GetTuple(j, t.data());
+        if (nc == 3) {
+          for (int i = 0; i < 3; ++i) r[i] = Q[i][0] * t[0] + Q[i][1] * t[1];  // (v_r, v_z, 0)
+        } else if (nc == 9) {
+          for (int i = 0; i < 3; ++i)
+            for (int l = 0; l < 3; ++l) {
+              double sum = 0.0;
+              for (int a2 = 0; a2 < 3; ++a2)
+                for (int b2 = 0; b2 < 3; ++b2) sum += Q[i][a2] * t[3 * a2 + b2] * Q[l][b2];
+              r[3 * i + l] = sum;
+            }
+        } else {
+          r = t;
+        }
+        out->SetTuple(k * n + j, r.data());
+      }
+    }
+    grid->GetPointData()->AddArray(out);
+  }
+  return grid;
+}
+
+/// Write `grid` to dir/name atomically (a failed or truncated file is never renamed into place).
+void write_grid(vtkUnstructuredGrid* grid, const std::string& dir, const std::string& name) {
+  const std::string path = dir + "/" + name, tmp = path + ".tmp";
+  vtkNew<vtkXMLUnstructuredGridWriter> writer;
+  writer->SetFileName(tmp.c_str());
+  writer->SetInputData(grid);
+  writer->SetDataModeToBinary();
+  // LZ4: snapshot writes sit on the time loop; LZ4 is several times faster than
+  // zlib for a similar ratio on these arrays, and ParaView reads it natively.
+  writer->SetCompressorTypeToLZ4();
+  // VTK can report success for a file it truncated (a full disk): check its error
+  // code too, and never rename a failed file into place.
+  const int ok = writer->Write();
+  const unsigned long code = writer->GetErrorCode();
+  if (ok != 1 || code != vtkErrorCode::NoError) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(
+        "cannot write " + tmp + ": " +
+        (code != vtkErrorCode::NoError ? vtkErrorCode::GetStringFromErrorCode(code) : "the VTK writer failed"));
+  }
+  commit_file(tmp, path);
 }
 
 }  // namespace
@@ -168,45 +269,41 @@ void VtkSeries::write(const ParticleStore<D>& p, double time) {
 
   char name[64];
   std::snprintf(name, sizeof name, "%s_%05d.vtu", stem_.c_str(), static_cast<int>(entries_.size()));
-  const std::string path = dir_ + "/" + name, tmp = path + ".tmp";
-  vtkNew<vtkXMLUnstructuredGridWriter> writer;
-  writer->SetFileName(tmp.c_str());
-  writer->SetInputData(grid);
-  writer->SetDataModeToBinary();
-  // LZ4: snapshot writes sit on the time loop; LZ4 is several times faster than
-  // zlib for a similar ratio on these arrays, and ParaView reads it natively.
-  writer->SetCompressorTypeToLZ4();
-  // VTK can report success for a file it truncated (a full disk): check its error
-  // code too, and never rename a failed file into place.
-  const int ok = writer->Write();
-  const unsigned long code = writer->GetErrorCode();
-  if (ok != 1 || code != vtkErrorCode::NoError) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error(
-        "cannot write " + tmp + ": " +
-        (code != vtkErrorCode::NoError ? vtkErrorCode::GetStringFromErrorCode(code) : "the VTK writer failed"));
+  write_grid(grid, dir_, name);
+  if (D == 2 && revolved_copies_ > 0) {
+    try {
+      write_grid(revolved(grid, revolved_copies_), dir_, revolved_name(name));
+    } catch (...) {
+      std::remove((dir_ + "/" + name).c_str());
+      throw;
+    }
   }
-  commit_file(tmp, path);
   entries_.emplace_back(time, name);
   try {
     write_index();
   } catch (...) {
     // Keep the index and the series consistent: the snapshot it could not list goes.
     entries_.pop_back();
-    std::remove(path.c_str());
+    std::remove((dir_ + "/" + name).c_str());
+    if (revolved_copies_ > 0) std::remove((dir_ + "/" + revolved_name(name)).c_str());
     throw;
   }
 }
 
 void VtkSeries::write_index() {
-  std::ostringstream out;
-  out.precision(12);
-  out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  "
-         "<Collection>\n";
-  for (const auto& [t, file] : entries_)
-    out << "    <DataSet timestep=\"" << t << "\" group=\"\" part=\"0\" file=\"" << file << "\"/>\n";
-  out << "  </Collection>\n</VTKFile>\n";
-  write_file_atomic(pvd_, out.str());
+  auto index = [&](bool revolved_view) {
+    std::ostringstream out;
+    out.precision(12);
+    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  "
+           "<Collection>\n";
+    for (const auto& [t, file] : entries_)
+      out << "    <DataSet timestep=\"" << t << "\" group=\"\" part=\"0\" file=\""
+          << (revolved_view ? revolved_name(file) : file) << "\"/>\n";
+    out << "  </Collection>\n</VTKFile>\n";
+    return out.str();
+  };
+  write_file_atomic(pvd_, index(false));
+  if (revolved_copies_ > 0) write_file_atomic(revolved_pvd_path(), index(true));
 }
 
 template void VtkSeries::write<2>(const ParticleStore<2>&, double);

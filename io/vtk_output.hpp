@@ -2,6 +2,13 @@
 // ParaView output: one binary, LZ4-compressed VTK XML unstructured grid (.vtu)
 // of vertex cells per snapshot, and a .pvd collection indexing them by time.
 // Both are written atomically. VTK stays out of this header.
+//
+// An axisymmetric (r, z) run can add a revolved view (output.revolved_copies = N): each
+// snapshot also as <stem>_revolved_NNNNN.vtu, every ring drawn as N points around the
+// y axis at theta_k = 2 pi k / N, at (r cos theta, z, r sin theta), indexed by
+// <stem>_revolved.pvd. Its vectors (v_r, v_z) become (v_r cos theta, v_z, v_r sin theta),
+// its stress tensors Q sigma Q^T with Q = [e_r e_z e_theta] (the (r, z) tensor's third
+// axis is the hoop direction); scalars are the ring's (ring_mass is the whole ring's).
 #include <string>
 #include <vector>
 
@@ -24,13 +31,21 @@ class VtkSeries {
   template <int D>
   void write(const ParticleStore<D>& p, double time);
 
+  /// Also write the revolved view of each (r, z) snapshot, `copies` points per ring
+  /// (0: none). For 2D stores of an axisymmetric run only; set before the first write.
+  void set_revolved_copies(int copies);
+
   const std::string& pvd_path() const { return pvd_; }
+  /// The revolved view's index, or "" when there is none.
+  std::string revolved_pvd_path() const { return revolved_copies_ > 0 ? dir_ + "/" + stem_ + "_revolved.pvd" : ""; }
   int snapshots() const { return static_cast<int>(entries_.size()); }
 
  private:
   void write_index();
   void remove_unlisted_snapshots();
+  std::string revolved_name(const std::string& name) const;
   std::string dir_, stem_, pvd_;
+  int revolved_copies_ = 0;
   std::vector<std::pair<double, std::string>> entries_;
 };
 

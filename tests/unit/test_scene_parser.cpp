@@ -439,3 +439,14 @@ TEST(SceneParser, SymmetryPlanesCutBodiesThroughTheirOwnSymmetryPlanes) {
   expect_error(box_at_origin + replace(plane, "normal = [1.0, 0.0]", "normal = [1.0, 1.0]"), 24, "wall.0.point",
                "normal to one of the body's lattice axes");
 }
+
+TEST(SceneParser, RevolvedViewIsForAxisymmetricScenesWithVtkOutput) {
+  const std::string rz = rz_bar_on_anvil();
+  EXPECT_EQ(parse_scene(rz, "case.toml", {"output.revolved_copies=24"}).output.revolved_copies, 24);
+  expect_error(good, -1, "output.revolved_copies", "only an axisymmetric (r, z) scene", {"output.revolved_copies=24"});
+  expect_error(rz, -1, "output.revolved_copies", "3D scene is 3D already",
+               {"scene.geometry=3d", "output.revolved_copies=24"});
+  expect_error(rz, -1, "output.revolved_copies", "output.vtk = false",
+               {"output.revolved_copies=24", "output.vtk=false"});
+  expect_error(rz, -1, "output.revolved_copies", "3600", {"output.revolved_copies=5000"});
+}
