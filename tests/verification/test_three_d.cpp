@@ -450,3 +450,36 @@ TEST(ThreeD, QuarterOfARevolvedBarBehindTwoSymmetryPlanesIsTheWholeBar) {
   EXPECT_NEAR(shape_q.length, shape_f.length, 1e-9 * dx);
   EXPECT_GT(shape_f.face_width, 2.4e-3 * 2.0 * 1.05);  // mushroomed: the quarter's width is 2x its own extent
 }
+
+TEST(ThreeD, TaylorBarAgreesWithTheAxisymmetricOneAtMatchedSpacing) {
+  // cases/taylor_copper.toml at 0.4 mm spacing to 40 us (the bar has shortened by 7.4 of
+  // its ~10 mm), axisymmetric (8 x 81 rings) and revolved into 3D as its quarter behind
+  // two symmetry planes (4 212 particles; the whole bar's answer, see the test above).
+  // Stated tolerance: the lengths within 0.5%, the outline face diameters within 6%.
+  // Measured: lengths 0.19% apart (outline 0.09%), outline faces 4.3% (extreme-particle
+  // faces 10%: the 3D face is the wider from the first microsecond, 6.90 against 6.85 mm
+  // at 1 us). The length is the converged quantity (the FE reference in
+  // bench/fe_reference: 21.47 mm final); the face diameter converges from below in
+  // both geometries and the (r, z) one more slowly (at 0.2 mm: 12.66 against 13.54 mm
+  // at 80 us, FE 13.84 at that spacing; bench/taylor_bars.py --compare).
+  const std::string text = read_file_text(std::string(THERMOSPH_CASES_DIR) + "/taylor_copper.toml");
+  const std::vector<std::string> common{"sph.resolution=0.25", "scene.end_time=4e-5"};
+  Simulation axi(text, common);
+  std::vector<std::string> three = common;
+  three.insert(three.end(), {"scene.geometry=3d", "scene.revolve=\"quarter\""});
+  Simulation3 quarter(text, three);
+  axi.run_until(4e-5);
+  quarter.run_until(4e-5);
+  const BodyShape a = measure_body(axi.state, 0), q = measure_body(quarter.state, 0);
+  // (r, z): the face width is a radius (the body starts on the axis).
+  const double face_a = 2.0 * a.outline_face_width, face_q = q.outline_face_width;
+  std::printf(
+      "Taylor bar at 0.4 mm, 40 us: length (r, z) %.3f / 3D %.3f mm (outline %.3f / %.3f), outline face diameter "
+      "%.3f / %.3f mm (extreme-particle %.3f / %.3f)\n",
+      1e3 * a.length, 1e3 * q.length, 1e3 * a.outline_length, 1e3 * q.outline_length, 1e3 * face_a, 1e3 * face_q,
+      2e3 * a.face_width, 1e3 * q.face_width);
+  EXPECT_LT(a.length, 0.8 * 32.4e-3);  // the bar has shortened (by 7.4 mm)
+  EXPECT_NEAR(q.length / a.length, 1.0, 0.005);
+  EXPECT_NEAR(q.outline_length / a.outline_length, 1.0, 0.005);
+  EXPECT_NEAR(face_q / face_a, 1.0, 0.06);
+}
