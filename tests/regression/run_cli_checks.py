@@ -312,10 +312,13 @@ with tempfile.TemporaryDirectory() as tmp:
     # checkpoint / restart: a run stopped early (max_steps, a signal) writes
     # checkpoint.bin; --restart continues it, and the continued run matches the
     # uninterrupted one bit for bit (same thread count): tables, index, snapshots.
+    # The (r, z) Taylor bar with its revolved ParaView view: that series too.
     taylor_3d = ["scene.geometry=3d", "sph.resolution=0.2", "coupling.conduction=\"on\""]
+    taylor_revolved_view = ["sph.resolution=0.25", "output.revolved_copies=6"]
     for case, extra in (("bar_wall.toml", []),
                         ("bar_wall_thermal.toml", ["sph.resolution=0.5", "coupling.conduction=\"on\""]),
-                        ("taylor_42crmo4_thermal.toml", taylor_3d)):
+                        ("taylor_42crmo4_thermal.toml", taylor_3d),
+                        ("taylor_copper.toml", taylor_revolved_view)):
         base = ["scene.end_time=4e-6", "output.interval=1e-6"] + extra
         def sets(lst):
             out = []
@@ -327,8 +330,12 @@ with tempfile.TemporaryDirectory() as tmp:
         r1 = run(["run", os.path.join(cases, case), "--out", cont, "-q"] + sets(base + ["scene.max_steps=30"]))
         has_ckpt = os.path.exists(os.path.join(cont, "checkpoint.bin"))
         r2 = run(["run", os.path.join(cases, case), "--out", cont, "-q", "--restart"] + sets(base))
-        same = all(open(os.path.join(ref, f), "rb").read() == open(os.path.join(cont, f), "rb").read()
-                   for f in ("history.csv", "energy.csv", "particles.pvd", "particles_00004.vtu"))
+        compared = ["history.csv", "energy.csv", "particles.pvd", "particles_00004.vtu"]
+        if extra is taylor_revolved_view:
+            compared += ["particles_revolved.pvd", "particles_revolved_00004.vtu"]
+        same = all(os.path.exists(os.path.join(ref, f)) and
+                   open(os.path.join(ref, f), "rb").read() == open(os.path.join(cont, f), "rb").read()
+                   for f in compared)
         check(r1.returncode == 5 and has_ckpt and r2.returncode == 0 and same,
               "%s stopped at step 30 and restarted matches the uninterrupted run bit for bit (exit %d, %d)"
               % (case, r1.returncode, r2.returncode))
