@@ -42,6 +42,23 @@ void build_conduction_problem(const Scene& scene, ConductionProblem<D>& p, std::
     w.insulated = bc.kind == Kind::Insulated;
     p.walls.push_back(w);
   }
+  // The symmetry planes the reader adds (a revolved half or quarter; the axis, which is
+  // already a thermal mirror above) are insulated mirrors: no heat crosses a plane of
+  // symmetry.
+  for (const auto& sw : scene.walls) {
+    if (!sw.symmetry) continue;
+    const Vec<D> point = head_of<D>(std::array<double, 3>{sw.point[0], sw.point[1], sw.point[2]});
+    const Vec<D> normal = head_of<D>(std::array<double, 3>{sw.normal[0], sw.normal[1], sw.normal[2]});
+    bool held = false;
+    for (const auto& w : p.walls)
+      held |= w.normal.dot(normal) > 1.0 - 1e-12 && std::abs((w.point - point).dot(normal)) <= 1e-12;
+    if (held) continue;
+    ThermalWall<D> w;
+    w.point = point;
+    w.normal = normal;
+    w.insulated = true;
+    p.walls.push_back(w);
+  }
   // Particles: every lattice point a body keeps (boxes, annuli, cylinders, spheres),
   // each with its cell's volume; the outline faces where a kept cell meets one that
   // is not. A round body's outline is a staircase whose face area exceeds the surface's

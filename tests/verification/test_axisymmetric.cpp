@@ -333,6 +333,15 @@ TEST(Axisymmetric, QuenchedCylinderCaseMatchesTheProductSolution) {
   // revolved into 3D at 0.5 (12 560 particles).
   const CoolingResult coarse = quench<2>({"sph.resolution=0.5"}), fine = quench<2>({});
   const CoolingResult three = quench<3>({"scene.geometry=3d", "sph.resolution=0.5"});
+  // Its quarter behind the two symmetry planes (insulated mirrors) is the whole cylinder
+  // (measured: the same errors to 1e-4 K; the heat content x 4 to 4e-7).
+  const CoolingResult quarter = quench<3>({"scene.geometry=3d", "sph.resolution=0.5", "scene.revolve=\"quarter\""});
+  std::printf("quench_cylinder 3D quarter (%d): worst %.4f, RMS %.4f, mean %.4f K\n", quarter.particles, quarter.worst,
+              quarter.rms, quarter.mean_error);
+  EXPECT_EQ(4 * quarter.particles, three.particles);
+  EXPECT_NEAR(quarter.worst, three.worst, 0.01);
+  EXPECT_NEAR(quarter.rms, three.rms, 0.01);
+  EXPECT_NEAR(quarter.mean_error, three.mean_error, 0.01);
   std::printf(
       "quench_cylinder: worst %.3f / %.3f K, RMS %.3f / %.3f K, mean %.3f / %.3f K (%d / %d rings); "
       "3D (%d): worst %.3f, RMS %.3f, mean %.3f K\n",
