@@ -404,7 +404,8 @@ TEST(ThreeD, QuarterOfARevolvedBarBehindTwoSymmetryPlanesIsTheWholeBar) {
     quarter.step();
     ++steps;
   }
-  EXPECT_EQ(quarter.state.time, full.state.time);
+  // The same steps: dt from the same particles (round-off apart: the sums run in another order).
+  EXPECT_NEAR(quarter.state.time, full.state.time, 1e-12 * full.state.time);
   // Particle by particle, by the lattice point each started from.
   std::map<std::array<double, 3>, int> row_of_start;
   const auto& x0 = full.state.particles.get<Field::ReferencePosition>();
