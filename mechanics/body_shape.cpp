@@ -115,19 +115,31 @@ BodyShape measure_body(const MechanicsState<D>& s, int b) {
     if (!xb[i].allFinite() || !(vb[i] > 0.0 && std::isfinite(vb[i]))) return shape;
   // Behind a symmetry plane the body touches (3D or plane strain; the (r, z) axis is
   // measured as a radius) is its mirror image: measure the whole body, images included.
+  // Between two parallel planes it touches (a slab of an endless body, e.g. held in
+  // uniaxial strain) there is no whole body: those planes are not mirrored.
+  const double touch_distance = info.spacing.maxCoeff();
+  auto touches = [&](const Wall<D>& w) {
+    if (!w.symmetry) return false;
+    for (const Vec<D>& p : xb)
+      if ((p - w.point).dot(w.normal) < touch_distance) return true;
+    return false;
+  };
+  std::vector<const Wall<D>*> mirrors;  // chosen from the body's own particles, before any image
   if (s.options.geometry != Geometry::Axisymmetric)
     for (const Wall<D>& w : s.walls) {
-      if (!w.symmetry) continue;
-      const double reach = info.spacing.maxCoeff();
-      bool touches = false;
-      for (const Vec<D>& p : xb) touches |= (p - w.point).dot(w.normal) < reach;
-      if (!touches) continue;
-      const std::size_t n = xb.size();
-      for (std::size_t i = 0; i < n; ++i) {
-        xb.push_back(xb[i] - 2.0 * (xb[i] - w.point).dot(w.normal) * w.normal);
-        vb.push_back(vb[i]);
-      }
+      if (!touches(w)) continue;
+      bool parallel_partner = false;
+      for (const Wall<D>& o : s.walls)
+        parallel_partner |= &o != &w && std::abs(o.normal.dot(w.normal)) > 1.0 - 1e-12 && touches(o);
+      if (!parallel_partner) mirrors.push_back(&w);
     }
+  for (const Wall<D>* w : mirrors) {
+    const std::size_t n = xb.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      xb.push_back(xb[i] - 2.0 * (xb[i] - w->point).dot(w->normal) * w->normal);
+      vb.push_back(vb[i]);
+    }
+  }
   centroid = Vec<D>::Zero();
   for (const Vec<D>& p : xb) {
     centroid += p;

@@ -108,5 +108,24 @@ velocity = [10.0, 0.0]
   EXPECT_GT(s.outline_face_width, 0.0);
 }
 
+TEST(BodyShape, SymmetryPlanesAreMirroredUnlessTheBodyLiesBetweenTwoParallelOnes) {
+  // A 3D block 4 x 2 x 1 mm (0.25 mm spacing) moving in -x, its y = 0 face on a symmetry
+  // plane, held between two more at z = 0 and z = 1 mm: across y the whole body is its
+  // mirrored double (4 mm wide); across z it is an endless slab, measured as modelled.
+  const std::string scene =
+      "[scene]\ngeometry = \"3d\"\nend_time = 1e-6\n[[body]]\nname = \"block\"\nmaterial = \"al\"\n"
+      "min = [0.0, 0.0, 0.0]\nsize = [0.004, 0.002, 0.001]\ncells = [16, 8, 4]\nvelocity = [-10.0, 0.0, 0.0]\n" +
+      testing::symmetry_wall("[0.0, 0.0, 0.0]", "[0.0, 1.0, 0.0]") +
+      testing::symmetry_wall("[0.0, 0.0, 0.0]", "[0.0, 0.0, 1.0]") +
+      testing::symmetry_wall("[0.0, 0.0, 0.001]", "[0.0, 0.0, -1.0]") + testing::elastic_material();
+  testing::Simulation3 sim(scene);
+  const BodyShape s = measure_body(sim.state, 0);
+  ASSERT_EQ(s.face_widths.size(), 2u);
+  EXPECT_NEAR(s.length, 0.004, 1e-12);
+  EXPECT_NEAR(s.face_widths[0], 0.004, 1e-12);  // y: mirrored
+  EXPECT_NEAR(s.face_widths[1], 0.001, 1e-12);  // z: between parallel planes, as modelled
+  EXPECT_NEAR(s.outline_face_widths[0], 0.004, 1e-3 * 0.004);
+}
+
 }  // namespace
 }  // namespace thermosph
