@@ -47,8 +47,7 @@ void build_conduction_problem(const Scene& scene, ConductionProblem<D>& p, std::
   // symmetry.
   for (const auto& sw : scene.walls) {
     if (!sw.symmetry) continue;
-    const Vec<D> point = head_of<D>(std::array<double, 3>{sw.point[0], sw.point[1], sw.point[2]});
-    const Vec<D> normal = head_of<D>(std::array<double, 3>{sw.normal[0], sw.normal[1], sw.normal[2]});
+    const Vec<D> point = sw.point.template head<D>(), normal = sw.normal.template head<D>();
     bool held = false;
     for (const auto& w : p.walls)
       held |= w.normal.dot(normal) > 1.0 - 1e-12 && std::abs((w.point - point).dot(normal)) <= 1e-12;

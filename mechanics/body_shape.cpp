@@ -136,7 +136,7 @@ BodyShape measure_body(const MechanicsState<D>& s, int b) {
   for (const Wall<D>* w : mirrors) {
     const std::size_t n = xb.size();
     for (std::size_t i = 0; i < n; ++i) {
-      xb.push_back(xb[i] - 2.0 * (xb[i] - w->point).dot(w->normal) * w->normal);
+      xb.push_back(mirror_in_plane<D>(xb[i], w->point, w->normal));
       vb.push_back(vb[i]);
     }
   }

@@ -36,4 +36,11 @@ inline Vec<D> head_of(const std::array<double, 3>& a) {
   return v;
 }
 
+/// The mirror image of x in the plane through `point` with unit normal n:
+/// x - 2 ((x - point) . n) n (wall ghosts, thermal mirrors, mirrored shape measures).
+template <int D>
+inline Vec<D> mirror_in_plane(const Vec<D>& x, const Vec<D>& point, const Vec<D>& n) {
+  return x - 2.0 * (x - point).dot(n) * n;
+}
+
 }  // namespace thermosph

@@ -41,9 +41,7 @@ void ConductionProblem<D>::setup(const std::vector<double>& temperature) {
     sign = walls[w].insulated ? 1.0 : -1.0;
     offset = walls[w].insulated ? 0.0 : 2.0 * walls[w].temperature;
   };
-  auto mirror = [&](const Vec<D>& x, int w) {
-    return Vec<D>(x - 2.0 * (x - walls[w].point).dot(walls[w].normal) * walls[w].normal);
-  };
+  auto mirror = [&](const Vec<D>& x, int w) { return mirror_in_plane<D>(x, walls[w].point, walls[w].normal); };
   const int nw = static_cast<int>(walls.size());
   for (int j = 0; j < n; ++j) {
     for (int w = 0; w < nw; ++w) {
