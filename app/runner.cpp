@@ -30,6 +30,7 @@
 #include "mechanics/geometry.hpp"
 #include "mechanics/plan.hpp"
 #include "sph/errors.hpp"
+#include "sph/runtime_defaults.hpp"
 #include "thermosph_version.hpp"
 
 namespace thermosph {
@@ -165,7 +166,7 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
     std::cout << "thermosph " << THERMOSPH_VERSION << ": scene '" << scene.name << "' (" << scene.file << "), "
               << state.particles.real_count() << " particles, " << geometry_label(state.options.geometry) << ", "
               << (coupled ? "thermo-mechanical" : "mechanics only (isothermal, no thermal solver)") << ", " << threads
-              << " thread(s)\n"
+              << " thread(s); waits: " << wait_policy_report() << "\n"
               << bodies_note(scene, state.bodies) << "plan of one mechanical step:\n"
               << describe_plan(plan);
     const ArtificialStress& as = state.options.artificial_stress;
@@ -606,6 +607,7 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
           ? state.particles.real_count() * static_cast<double>(state.step) / (wall - cooling_seconds)
           : 0.0;
   summary["threads"] = threads;
+  summary["thread_waits"] = wait_policy_report();
   summary["neighbour_rebuilds"] = state.rebuilds;
   summary["last_dt_s"] = state.dt;
   double max_eps = 0.0;

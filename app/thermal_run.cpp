@@ -20,6 +20,7 @@
 #include "io/vtk_output.hpp"
 #include "mechanics/geometry.hpp"
 #include "sph/errors.hpp"
+#include "sph/runtime_defaults.hpp"
 #include "thermosph_version.hpp"
 
 namespace thermosph {
@@ -225,6 +226,7 @@ int run_thermal(const Scene& scene, const RunOptions& opt) {
   s["simulated_time_s"] = t;
   s["wall_time_s"] = wall;
   s["threads"] = omp_get_max_threads();
+  s["thread_waits"] = wait_policy_report();
   s["matrix_nonzeros"] = problem.op().matrix().nonZeros();
   s["explicit_stability_limit_s"] = explicit_dt;
   s["end_time_over_explicit_limit"] = explicit_dt > 0 ? scene.end_time / explicit_dt : 0.0;

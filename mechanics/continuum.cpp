@@ -157,7 +157,7 @@ void velocity_gradient(MechanicsState<D>& s) {
   const std::vector<double>& buffer = s.scratch_buffer;
   // Ordered reduction over the thread buffers (depends on the thread count only);
   // a streaming loop: threaded only where it outweighs a fork (sph/parallel.hpp).
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) {
     double acc[stride] = {};
     for (int t = 0; t < threads; ++t) {
@@ -185,7 +185,7 @@ void integrate_density(MechanicsState<D>& s) {
   const auto& drho = s.particles.template get<Field::DensityRate>();
   const int n = s.particles.real_count();
   const double dt = s.dt;
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) rho[j] += dt * drho[j];
 }
 
@@ -197,7 +197,7 @@ void density_summation(MechanicsState<D>& s) {
   const auto& list = s.neighbours;
   const int n = p.real_count();
   complete_lower_entries(list, s.kernel);
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) {
     double sum = m[j] * s.kernel.w_self[j];
     for (int e = list.begin(j); e < list.end(j); ++e) sum += m[list.neighbours[e]] * s.kernel.w[e];
@@ -332,7 +332,7 @@ void update_stress(MechanicsState<D>& s) {
   // The out-of-plane strain rate: 0 in plane strain, L_thth = v_r / r axisymmetric.
   const std::vector<double>* hoop = p.has(Field::HoopStrainRate) ? &p.template get<Field::HoopStrainRate>() : nullptr;
   for (std::size_t i = 0; i < s.materials.size(); ++i) plane[i] = plane_strain_constants(s.materials[i]);
-#pragma omp parallel for schedule(static) reduction(min : failed_row) if (n > local_update_parallel_min)
+#pragma omp parallel for schedule(static) reduction(min : failed_row) if (n > local_update_parallel_min())
   for (int j = 0; j < n; ++j) {
     const int material = s.bodies[body[j]].material;
     const Material& mat = s.materials[material];

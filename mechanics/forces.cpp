@@ -227,7 +227,7 @@ void compute_forces(MechanicsState<D>& s) {
   visc_b.resize(per_row ? all : 0);
 
   // Per-particle pre-pass (real and ghost rows): A = sigma/rho^2 in the D x D plane.
-#pragma omp parallel for schedule(static) if (all > local_update_parallel_min)
+#pragma omp parallel for schedule(static) if (all > local_update_parallel_min())
   for (int j = 0; j < all; ++j) {
     const Mat<D> sigma = S[j].template topLeftCorner<D, D>() - pressure[j] * Mat<D>::Identity();
     A[j] = sigma / (rho[j] * rho[j]);
@@ -281,7 +281,7 @@ void compute_forces(MechanicsState<D>& s) {
 
   // Ordered reduction over the thread buffers (a streaming loop, see sph/parallel.hpp).
   const double dt = s.dt;
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) {
     double acc[D] = {}, visc = 0.0, art = 0.0;
     for (int t = 0; t < threads; ++t) {
@@ -315,7 +315,7 @@ void artificial_heat_flux(MechanicsState<D>& s) {
   std::vector<double> zeta(p.size()), rate(n);
   // Ghost rows carry their parent's velocity gradient (copied by refresh_ghosts).
   for (int j = 0; j < p.size(); ++j) zeta[j] = g1 * h[j] * c[j] + g2 * h[j] * h[j] * std::abs(grad[j].trace());
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) {
     double r_sum = 0.0;
     for (int e_ = list.begin(j); e_ < list.end(j); ++e_) {

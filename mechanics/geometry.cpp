@@ -47,7 +47,7 @@ void axisymmetric_planar_mass(MechanicsState<2>& s) {
   auto& m = p.get<Field::Mass>();
   const int n = p.real_count();
   const double two_pi = 2.0 * std::numbers::pi;
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) m[j] = ring[j] / (two_pi * axis_radius(x[j][0], h[j]));
 }
 
@@ -80,7 +80,7 @@ void axisymmetric_hoop_rate(MechanicsState<2>& s) {
   double* ratio = scratch.data();
   double* volume = ratio + all;
   double* sums = volume + all;  // per thread, per row: sum V_k W_jk (v_r/r)_k, sum V_k W_jk
-#pragma omp parallel for schedule(static) if (all > streaming_parallel_min)
+#pragma omp parallel for schedule(static) if (all > streaming_parallel_min())
   for (int k = 0; k < all; ++k) {
     const double r = x[k][0];
     ratio[k] = (r < 0.0 ? -v[k][0] : v[k][0]) / axis_radius(std::abs(r), h[k]);
@@ -109,7 +109,7 @@ void axisymmetric_hoop_rate(MechanicsState<2>& s) {
       mine[2 * j + 1] += weight;
     }
   }
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) {
     const double self = volume[j] * s.kernel.w_self[j];
     double sum = self * ratio[j], weight = self;
@@ -133,7 +133,7 @@ void axisymmetric_hoop_forces(MechanicsState<2>& s) {
   auto& a = p.get<Field::Acceleration>();
   auto& power = p.get<Field::WallPower>();
   const int n = p.real_count();
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) {
     // rho a_r = d sigma_rr/dr + d sigma_rz/dz + (sigma_rr - sigma_thth)/r,
     // rho a_z = d sigma_rz/dr + d sigma_zz/dz + sigma_rz/r: the planar force pass did

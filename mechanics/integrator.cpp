@@ -14,7 +14,7 @@ void half_kick(MechanicsState<D>& s) {
   const auto& a = s.particles.template get<Field::Acceleration>();
   const double half = 0.5 * s.dt;
   const int n = s.particles.real_count();
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) v[j] += half * a[j];
 }
 
@@ -47,7 +47,7 @@ void drift(MechanicsState<D>& s) {
   const auto& v = xsph ? s.particles.template get<Field::XsphVelocity>() : s.particles.template get<Field::Velocity>();
   const int n = s.particles.real_count();
   const double dt = s.dt;
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) x[j] += dt * v[j];
   s.time += dt;
   ++s.step;
@@ -89,7 +89,7 @@ void compute_time_step(MechanicsState<D>& s) {
     return step(hd[j], cd[j], v2, a2);
   };
   double dt = std::numeric_limits<double>::infinity();
-  if (n > streaming_parallel_min) {
+  if (n > streaming_parallel_min()) {
 #pragma omp parallel for simd schedule(static) reduction(min : dt)
     for (int j = 0; j < n; ++j) dt = std::min(dt, local(j));
   } else {

@@ -17,7 +17,7 @@ void refresh_ghosts(MechanicsState<D>& s) {
   auto& id = p.template get<Field::ParticleId>();
   const int ghosts = static_cast<int>(s.ghost_parent.size());
   p.copy_rows(s.ghost_parent.data(), ghosts, n);  // ghost rows are [n, n + ghosts)
-#pragma omp parallel for schedule(static) if (ghosts > streaming_parallel_min)
+#pragma omp parallel for schedule(static) if (ghosts > streaming_parallel_min())
   for (int i = 0; i < ghosts; ++i) {
     const int g = n + i, j = s.ghost_parent[i];
     // The mirror in one wall, then (corner ghost) the mirror of that in the others.
@@ -70,7 +70,7 @@ bool neighbour_list_holds(const MechanicsState<D>& s) {
   }
 #pragma omp parallel for schedule(static) reduction(min                     \
                                                     : lo[:D]) reduction(max \
-                                                                        : hi[:D]) if (n > streaming_parallel_min)
+                                                                        : hi[:D]) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j)
     for (int a = 0; a < D; ++a) {
       const double d = x[j][a] - s.position_at_build[j][a];
@@ -87,7 +87,7 @@ bool neighbour_list_holds(const MechanicsState<D>& s) {
 #pragma omp parallel for schedule(static) reduction(max    \
                                                     : dt2) \
     reduction(max                                          \
-              : near2[:kMaxWalls]) if (n > streaming_parallel_min)
+              : near2[:kMaxWalls]) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) {
     const Vec<D> d = x[j] - s.position_at_build[j];
     dt2 = std::max(dt2, (d - t).squaredNorm());
@@ -255,7 +255,7 @@ void repulsive_walls(MechanicsState<D>& s) {
   for (const Wall<D>& w : s.walls) {
     if (w.kind != WallKind::Repulsive) continue;
     const double r0 = w.range, strength = w.strength;
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min)
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
     for (int j = 0; j < n; ++j) {
       const double d = (x[j] - w.point).dot(w.normal);
       if (d >= r0) continue;

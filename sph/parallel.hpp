@@ -1,13 +1,34 @@
 #pragma once
 // When to parallelise a loop. A streaming O(N) loop (a kick, a drift, a min over
-// particles) costs ~1-10 ns per particle; an OpenMP fork/join with the passive wait
-// policy costs ~20 us on these VMs (bench/), more than the whole loop below a few
-// tens of thousands of particles. Such loops run in parallel only above this size.
+// particles) costs ~1-10 ns per particle, a local per-particle update (the stress
+// update, the force pass's per-row stress terms) a few tens. What a fork costs
+// depends on how the threads wait between regions (sph/runtime_defaults.hpp):
+// - sleeping (OMP_WAIT_POLICY=passive): ~20 us per fork on these VMs, and a vCPU that
+//   slept comes back with its caches cold; at 4800 particles on 2 threads the stress
+//   update took 21 ns per particle against 17 on one. Streaming loops run in parallel
+//   above 50 000 particles, local updates above 20 000.
+// - spinning (GOMP_SPINCOUNT, active, or GNU OpenMP's default): a fork costs ~3 us,
+//   and a thread that keeps the same rows in every pass keeps them in its own cache:
+//   bar_wall (4800, 2 threads, spinning) 5.82-5.92 s with both thresholds at 1000
+//   against 6.38-6.49 s with the sleeping ones, the same results bit for bit.
+// Every loop under these thresholds is elementwise or an exact reduction (min, a sum
+// of zeros), so where it runs changes no result.
+#include "sph/runtime_defaults.hpp"
+
 namespace thermosph {
-inline constexpr int streaming_parallel_min = 50000;
-// A local per-particle update of a few tens of ns (the stress update, the force pass's
-// per-row stress terms) still loses to the fork below ~10^4 particles: at 4800
-// particles on 2 threads the stress update took 21 ns per particle against 17 on one
-// (bench/mechanics_passes, OMP_WAIT_POLICY=active).
-inline constexpr int local_update_parallel_min = 20000;
+
+struct ParallelThresholds {
+  int streaming;     ///< particles above which a streaming loop forks
+  int local_update;  ///< particles above which a local update forks
+};
+
+/// The thresholds for how this process's threads wait (read once).
+inline const ParallelThresholds& parallel_thresholds() {
+  static const ParallelThresholds t =
+      threads_spin_while_waiting() ? ParallelThresholds{1000, 1000} : ParallelThresholds{50000, 20000};
+  return t;
+}
+inline int streaming_parallel_min() { return parallel_thresholds().streaming; }
+inline int local_update_parallel_min() { return parallel_thresholds().local_update; }
+
 }  // namespace thermosph

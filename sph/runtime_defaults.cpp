@@ -1,16 +1,116 @@
 #include "sph/runtime_defaults.hpp"
 
+#include <sched.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
 
 namespace thermosph {
+
+namespace {
+
+// Threads of this process that are runnable now (a library's pool at load time,
+// OpenBLAS's say, counts in procs_running too): state R in /proc/self/task/*/stat.
+int own_running_threads() {
+  int running = 0;
+  std::error_code ec;
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task", ec)) {
+    std::ifstream stat(task.path() / "stat");
+    std::string line;
+    std::getline(stat, line);
+    const auto close = line.rfind(')');  // the name may hold spaces and parentheses
+    if (close != std::string::npos && close + 2 < line.size() && line[close + 2] == 'R') ++running;
+  }
+  return std::max(running, 1);  // the reader itself is running
+}
+
+// Runnable tasks on the machine other than this process's: /proc/stat's
+// procs_running less our own, the least of a few samples 5 ms apart so that a
+// passing task (a shell, a compiler's start-up) does not count. -1 if unreadable.
+int other_running_tasks() {
+  int least = -1;
+  for (int sample = 0; sample < 4; ++sample) {
+    if (sample > 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    std::ifstream stat("/proc/stat");
+    std::string key;
+    int running = -1;
+    while (stat >> key) {
+      if (key == "procs_running") {
+        stat >> running;
+        break;
+      }
+      stat.ignore(1 << 20, '\n');
+    }
+    if (running < 1) return -1;
+    const int others = std::max(0, running - own_running_threads());
+    least = least < 0 ? others : std::min(least, others);
+  }
+  return least;
+}
+
+int usable_cores() {
+  cpu_set_t set;
+  if (sched_getaffinity(0, sizeof(set), &set) == 0) return std::max(1, CPU_COUNT(&set));
+  return std::max(1u, std::thread::hardware_concurrency());
+}
+
+// The thread count the run will ask for: --threads N / -j N / --threads=N, else
+// OMP_NUM_THREADS, else 0 (all cores). Read before the command line is parsed.
+int requested_threads(char** argv) {
+  for (int i = 1; argv[i]; ++i) {
+    const std::string a = argv[i];
+    if ((a == "--threads" || a == "-j") && argv[i + 1]) return std::atoi(argv[i + 1]);
+    if (a.rfind("--threads=", 0) == 0) return std::atoi(a.c_str() + 10);
+  }
+  if (const char* n = std::getenv("OMP_NUM_THREADS")) return std::atoi(n);
+  return 0;
+}
+
+}  // namespace
+
+WaitPolicy choose_wait_policy(int others_running, int threads, int cores) {
+  WaitPolicy p;
+  const int used = threads > 0 ? threads : cores;
+  // One thread never waits for another; more threads than free cores must not spin
+  // (one of them is always off its core); an unreadable load is taken as busy.
+  p.spin = used > 1 && others_running >= 0 && others_running + used <= cores;
+  // GOMP_SPINCOUNT=20000 (0.2 ms by GNU OpenMP's estimate of 100 000 spins a ms):
+  // longer than the serial stretches inside a step, after which the thread sleeps
+  // (through a snapshot's output, say). As fast as OMP_WAIT_POLICY=active here
+  // (bar_wall 5.81-6.03 s against 5.89-5.99 s, alternated).
+  if (p.spin) {
+    p.variable = "GOMP_SPINCOUNT";
+    p.value = "20000";
+  } else {
+    p.variable = "OMP_WAIT_POLICY";
+    p.value = "passive";
+  }
+  return p;
+}
 
 void apply_runtime_defaults(char** argv) {
   if (std::getenv("THERMOSPH_RUNTIME_SET")) return;  // this is the restarted process
   bool restart = false;
   if (!std::getenv("OMP_WAIT_POLICY") && !std::getenv("GOMP_SPINCOUNT")) {
-    setenv("OMP_WAIT_POLICY", "passive", 1);
+    const int others = other_running_tasks(), threads = requested_threads(argv), cores = usable_cores();
+    const WaitPolicy p = choose_wait_policy(others, threads, cores);
+    setenv(p.variable.c_str(), p.value.c_str(), 1);
+    std::ostringstream why;
+    why << (p.spin ? "spin" : "passive") << " (" << p.variable << "=" << p.value << "): ";
+    if (others < 0)
+      why << "machine load unreadable";
+    else
+      why << others << " other running task" << (others == 1 ? "" : "s") << " at start";
+    why << ", " << (threads > 0 ? std::to_string(threads) : "all") << " threads, " << cores << " cores";
+    setenv("THERMOSPH_WAIT_POLICY", why.str().c_str(), 1);
     restart = true;
   }
   if (!std::getenv("GLIBC_TUNABLES")) {
@@ -20,6 +120,23 @@ void apply_runtime_defaults(char** argv) {
   if (!restart) return;
   setenv("THERMOSPH_RUNTIME_SET", "1", 1);
   execv("/proc/self/exe", argv);  // returns only on failure
+}
+
+std::string wait_policy_report() {
+  if (const char* why = std::getenv("THERMOSPH_WAIT_POLICY")) return why;
+  std::string s = "as set by the user:";
+  if (const char* w = std::getenv("OMP_WAIT_POLICY")) s += std::string(" OMP_WAIT_POLICY=") + w;
+  if (const char* c = std::getenv("GOMP_SPINCOUNT")) s += std::string(" GOMP_SPINCOUNT=") + c;
+  return s == "as set by the user:" ? "GNU OpenMP default (spins, then sleeps)" : s;
+}
+
+bool threads_spin_while_waiting() {
+  const char* policy = std::getenv("OMP_WAIT_POLICY");
+  const char* count = std::getenv("GOMP_SPINCOUNT");
+  if (policy && strcasecmp(policy, "passive") == 0) return count && std::strtod(count, nullptr) > 0.0;
+  if (policy && strcasecmp(policy, "active") == 0) return true;
+  if (count) return std::strtod(count, nullptr) > 0.0 || strncasecmp(count, "inf", 3) == 0;
+  return true;  // neither: GNU OpenMP spins for a while (300 000 spins) before it sleeps
 }
 
 }  // namespace thermosph

@@ -2,19 +2,44 @@
 // Process-level runtime settings that must be in the environment before the process
 // starts (GNU OpenMP and glibc read them at load time). Unless the user chose them,
 // restart the program once (execv of /proc/self/exe, same arguments) with
-//   OMP_WAIT_POLICY=passive       spinning waits make 2 threads slower than 1 on a busy
-//                                 2-core machine (bar_wall: 12-24 s against 5.7-6.2 s
-//                                 with one other busy process; README, Threads and load)
+//   the OpenMP wait policy (choose_wait_policy): threads that spin between parallel
+//                                 regions, if every thread has a core of its own at
+//                                 start; otherwise OMP_WAIT_POLICY=passive
 //   GLIBC_TUNABLES=glibc.malloc.hugetlb=1
 //                                 malloc asks for transparent huge pages (madvise): the
 //                                 first touch of a large run's memory and its TLB misses
 //                                 cost less (heat_plate at 1M particles: 49.9 / 46.0 s
 //                                 against 57.0 / 60-61 s, the same result bit for bit)
-// Settings the user made (either variable, or GOMP_SPINCOUNT) are kept as they are.
+// Settings the user made (OMP_WAIT_POLICY, GOMP_SPINCOUNT, GLIBC_TUNABLES) are kept.
+// The choice and why are in THERMOSPH_WAIT_POLICY (wait_policy_report()) for the plan
+// print and summary.json.
+#include <string>
+
 namespace thermosph {
 
 /// Returns only if no restart was needed or the restart failed (then the run goes on
 /// with the settings it has).
 void apply_runtime_defaults(char** argv);
+
+/// How the OpenMP threads wait between parallel regions, for a run of `threads`
+/// threads on `cores` cores while `others_running` other tasks are runnable.
+/// Measured on a 2-vCPU Xeon VM (bar_wall, 4800 particles, 2 threads, 2026-12-15):
+/// idle machine, passive 7.0-7.6 s against spinning 5.8-6.0 s (a sleeping vCPU
+/// wakes in 15-45 us and with its caches cold); one other busy process, passive
+/// 7.9 s against spinning 15.7 s (a spinning thread takes the core the working one
+/// needs). So: spin when each thread has a free core, else sleep at once.
+struct WaitPolicy {
+  bool spin = false;
+  std::string variable, value;  ///< the environment setting that makes it
+};
+WaitPolicy choose_wait_policy(int others_running, int threads, int cores);
+
+/// What the run's threads do while they wait, and why (the restart's note), e.g.
+/// "spin (GOMP_SPINCOUNT=20000): 0 other running tasks at start, 2 threads, 2 cores".
+std::string wait_policy_report();
+
+/// True when the OpenMP threads of this process spin while they wait: OMP_WAIT_POLICY
+/// active, GOMP_SPINCOUNT above zero, or neither set (GNU OpenMP's own default spins).
+bool threads_spin_while_waiting();
 
 }  // namespace thermosph
