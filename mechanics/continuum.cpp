@@ -1,6 +1,7 @@
 // Kernel evaluation, velocity gradient, density and constitutive update.
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -38,8 +39,9 @@ namespace {
 // InlineKernel: W and grad_j W_jk are computed here from r and written to the upper
 // entries only (the force pass reads those; complete_lower_entries fills the rest for
 // the consumers of the full list). Otherwise they come from evaluate_kernels.
+// Returns the threads that filled a buffer (the reduction reads that many).
 template <int D, bool InlineKernel, typename K>
-void velocity_gradient_pairs(MechanicsState<D>& s) {
+int velocity_gradient_pairs(MechanicsState<D>& s) {
   auto& p = s.particles;
   const auto& x = p.template get<Field::Position>();
   const auto& v = p.template get<Field::Velocity>();
@@ -63,10 +65,16 @@ void velocity_gradient_pairs(MechanicsState<D>& s) {
   constexpr int stride = D * D + 1;
   const int threads = omp_get_max_threads();
   std::vector<double>& buffer = s.scratch_buffer;
-  buffer.assign(static_cast<std::size_t>(threads) * n * stride, 0.0);
+  if (buffer.size() < static_cast<std::size_t>(threads) * n * stride)
+    buffer.resize(static_cast<std::size_t>(threads) * n * stride);
+  int team = 1;
 #pragma omp parallel
   {
+    if (omp_get_thread_num() == 0) team = omp_get_num_threads();
+    // Each thread clears its own buffer: no serial pass over all of them, and the
+    // buffer is then in the cache of the core that fills it.
     double* mine = buffer.data() + static_cast<std::size_t>(omp_get_thread_num()) * n * stride;
+    std::fill(mine, mine + static_cast<std::size_t>(n) * stride, 0.0);
 #pragma omp for schedule(static)
     for (int j = 0; j < n; ++j) {
       // Plain scalar accumulators: an Eigen 2x2 accumulator here compiled (GCC 12,
@@ -130,6 +138,7 @@ void velocity_gradient_pairs(MechanicsState<D>& s) {
       for (int i = 0; i < stride; ++i) row[i] += acc[i];
     }
   }
+  return team;
 }
 
 }  // namespace
@@ -145,15 +154,12 @@ void velocity_gradient(MechanicsState<D>& s) {
   const Array<Mat<D>>* corr = corrected ? &p.template get<Field::KernelCorrection>() : nullptr;
   // The corrected gradient needs the whole kernel cache first (evaluate_kernels); the
   // plain one evaluates the kernel inside the pair loop.
+  int threads = 1;
   with_kernel<D>(s.options.kernel, [&](auto k) {
     using K = decltype(k);
-    if (corrected)
-      velocity_gradient_pairs<D, false, K>(s);
-    else
-      velocity_gradient_pairs<D, true, K>(s);
+    threads = corrected ? velocity_gradient_pairs<D, false, K>(s) : velocity_gradient_pairs<D, true, K>(s);
   });
   constexpr int stride = D * D + 1;
-  const int threads = omp_get_max_threads();
   const std::vector<double>& buffer = s.scratch_buffer;
   // Ordered reduction over the thread buffers (depends on the thread count only);
   // a streaming loop: threaded only where it outweighs a fork (sph/parallel.hpp).

@@ -29,8 +29,9 @@ struct ForceInputs {
 // ghost pairs' wall power. The artificial
 // stress (AS: 0 off, 1 the usual exponent n = 4, 2 any other, by pow) and PerRow are
 // compile-time so the constant-viscosity, no-art-stress loop carries neither.
+// Returns the threads that filled a buffer (the reduction reads that many).
 template <int D, int AS, bool PerRow>
-void force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, std::vector<double>& buffer, int threads) {
+int force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, std::vector<double>& buffer, int threads) {
   const int n = s.particles.real_count();
   const auto& list = s.neighbours;
   auto& power = s.particles.template get<Field::WallPower>();
@@ -40,10 +41,13 @@ void force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, std::vector<dou
   const std::size_t slab = static_cast<std::size_t>(longest) * (D + 2);
   std::vector<double>& pair_scratch = s.scratch_pairs;
   pair_scratch.resize(static_cast<std::size_t>(threads) * slab);
+  int team = 1;
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num();
+    if (t == 0) team = omp_get_num_threads();
     double* mine = buffer.data() + static_cast<std::size_t>(t) * n * stride;
+    std::fill(mine, mine + static_cast<std::size_t>(n) * stride, 0.0);
     double* q_row = pair_scratch.data() + static_cast<std::size_t>(t) * slab;  // [D][longest], visc, art
 #pragma omp for schedule(static)
     for (int j = 0; j < n; ++j) {
@@ -186,6 +190,7 @@ void force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, std::vector<dou
       power[j] = wall_power;
     }
   }
+  return team;
 }
 
 }  // namespace
@@ -270,21 +275,23 @@ void compute_forces(MechanicsState<D>& s) {
   // count, never on scheduling.
   constexpr int stride = D + 2;
   const int threads = omp_get_max_threads();
-  std::vector<double>& buffer = s.scratch_buffer;
-  buffer.assign(static_cast<std::size_t>(threads) * n * stride, 0.0);
+  std::vector<double>& buffer = s.scratch_buffer;  // each thread clears its own (force_pairs)
+  if (buffer.size() < static_cast<std::size_t>(threads) * n * stride)
+    buffer.resize(static_cast<std::size_t>(threads) * n * stride);
+  int team = 1;
   if (as_mode == 1)
-    per_row ? force_pairs<D, 1, true>(s, in, buffer, threads) : force_pairs<D, 1, false>(s, in, buffer, threads);
+    team = per_row ? force_pairs<D, 1, true>(s, in, buffer, threads) : force_pairs<D, 1, false>(s, in, buffer, threads);
   else if (as_mode == 2)
-    per_row ? force_pairs<D, 2, true>(s, in, buffer, threads) : force_pairs<D, 2, false>(s, in, buffer, threads);
+    team = per_row ? force_pairs<D, 2, true>(s, in, buffer, threads) : force_pairs<D, 2, false>(s, in, buffer, threads);
   else
-    per_row ? force_pairs<D, 0, true>(s, in, buffer, threads) : force_pairs<D, 0, false>(s, in, buffer, threads);
+    team = per_row ? force_pairs<D, 0, true>(s, in, buffer, threads) : force_pairs<D, 0, false>(s, in, buffer, threads);
 
   // Ordered reduction over the thread buffers (a streaming loop, see sph/parallel.hpp).
   const double dt = s.dt;
 #pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) {
     double acc[D] = {}, visc = 0.0, art = 0.0;
-    for (int t = 0; t < threads; ++t) {
+    for (int t = 0; t < team; ++t) {
       const double* b = buffer.data() + (static_cast<std::size_t>(t) * n + j) * stride;
       for (int d = 0; d < D; ++d) acc[d] += b[d];
       visc += b[D];
