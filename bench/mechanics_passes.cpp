@@ -2,8 +2,9 @@
 // as the program builds it, run to --warm seconds (so the state is deformed, plastic
 // and in contact), then stepped in blocks; each plan step's cost is the minimum over
 // blocks of its time per particle-step, which filters out a shared machine's
-// interruptions. Threads: OMP_NUM_THREADS (thermosph's passive wait policy is not
-// applied here: set OMP_WAIT_POLICY yourself to compare policies).
+// interruptions. Threads: OMP_NUM_THREADS. The wait policy is the one thermosph would
+// choose (sph/runtime_defaults.hpp: spin on an idle machine, else passive) unless
+// OMP_WAIT_POLICY or GOMP_SPINCOUNT is set; the first line says which.
 //
 //   ./build/bench/mechanics_passes cases/bar_wall.toml [--set k=v ...] [--warm 10e-6]
 //       [--blocks 10] [--steps 200]
@@ -18,9 +19,11 @@
 #include "io/scene.hpp"
 #include "io/scene_builder.hpp"
 #include "mechanics/plan.hpp"
+#include "sph/runtime_defaults.hpp"
 
 int main(int argc, char** argv) {
   using namespace thermosph;
+  apply_runtime_defaults(argv);
   if (argc < 2) {
     std::fprintf(stderr, "usage: %s SCENE [--set k=v] [--warm T] [--blocks B] [--steps S]\n", argv[0]);
     return 2;
@@ -66,8 +69,8 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < plan.size(); ++i) best[i] = std::min(best[i], t[i]);
   }
   const double per = 1e9 / (static_cast<double>(steps) * state.particles.real_count());
-  std::printf("%d particles, %d threads, %d blocks x %d steps from t = %.3g s\n", state.particles.real_count(),
-              omp_get_max_threads(), blocks, steps, warm);
+  std::printf("%d particles, %d threads, %d blocks x %d steps from t = %.3g s; waits: %s\n",
+              state.particles.real_count(), omp_get_max_threads(), blocks, steps, warm, wait_policy_report().c_str());
   double sum = 0.0;
   for (std::size_t i = 0; i < plan.size(); ++i) {
     std::printf("%9.1f ns  %s\n", best[i] * per, plan[i].name.c_str());

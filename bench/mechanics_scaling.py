@@ -33,14 +33,15 @@ for t in threads:
         steps = max(3, int(2e6 / particles_guess))  # ~2e6 particle-steps per block
         cmd = ["/usr/bin/time", "-f", "RSS %M", BIN, os.path.join(ROOT, "cases", "bar_wall.toml"),
                "--set", "sph.resolution=%g" % r, "--warm", "2e-7", "--blocks", "3", "--steps", str(steps)]
-        env = dict(os.environ, OMP_NUM_THREADS=str(t), OMP_WAIT_POLICY=os.environ.get("OMP_WAIT_POLICY", "passive"))
+        env = dict(os.environ, OMP_NUM_THREADS=str(t))  # waits: thermosph's choice unless set
         p = subprocess.run(cmd, capture_output=True, text=True, env=env)
         if p.returncode != 0:
             sys.exit("mechanics_passes failed at resolution %g:\n%s" % (r, p.stderr[-2000:]))
         n = int(re.search(r"^(\d+) particles", p.stdout, re.M).group(1))
         best = float(re.search(r"([\d.]+) ns  best block", p.stdout).group(1))
         rss_kb = int(re.search(r"RSS (\d+)", p.stderr).group(1))
-        row = dict(threads=t, resolution=r, particles=n, steps_per_block=steps, ns_per_particle_step=best,
+        waits = re.search(r"waits: (\S+)", p.stdout).group(1)  # spin / passive / as set by the user
+        row = dict(threads=t, waits=waits, resolution=r, particles=n, steps_per_block=steps, ns_per_particle_step=best,
                    particle_steps_per_s=round(1e9 / best), peak_rss_mb=round(rss_kb / 1024, 1),
                    bytes_per_particle=round(rss_kb * 1024 / n))
         rows.append(row)
@@ -51,13 +52,14 @@ with open(os.path.join(OUT, "mechanics_scaling.csv"), "w", newline="") as f:
     w.writeheader()
     w.writerows(rows)
 with open(os.path.join(OUT, "mechanics_scaling.md"), "w") as f:
-    f.write("bar_wall, best block of 3, no output, OMP_WAIT_POLICY=%s\n\n" % os.environ.get("OMP_WAIT_POLICY", "passive"))
-    f.write("| threads | particles | ns per particle-step | vs smallest | particle-steps/s | peak RSS (MB) | bytes per particle |\n")
-    f.write("|---|---|---|---|---|---|---|\n")
+    f.write("bar_wall, best block of 3, no output; waits per row: thermosph's choice (spin on an idle machine)"
+            " unless OMP_WAIT_POLICY/GOMP_SPINCOUNT were set\n\n")
+    f.write("| threads | waits | particles | ns per particle-step | vs smallest | particle-steps/s | peak RSS (MB) | bytes per particle |\n")
+    f.write("|---|---|---|---|---|---|---|---|\n")
     for t in threads:
         mine = [r for r in rows if r["threads"] == t]
         for r in mine:
-            f.write("| %d | %d | %.1f | %.2f | %.3g | %.1f | %d |\n" % (
-                t, r["particles"], r["ns_per_particle_step"], r["ns_per_particle_step"] / mine[0]["ns_per_particle_step"],
+            f.write("| %d | %s | %d | %.1f | %.2f | %.3g | %.1f | %d |\n" % (
+                t, r["waits"], r["particles"], r["ns_per_particle_step"], r["ns_per_particle_step"] / mine[0]["ns_per_particle_step"],
                 r["particle_steps_per_s"], r["peak_rss_mb"], r["bytes_per_particle"]))
 print(open(os.path.join(OUT, "mechanics_scaling.md")).read())
