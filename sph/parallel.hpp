@@ -3,14 +3,17 @@
 // particles) costs ~1-10 ns per particle, a local per-particle update (the stress
 // update, the force pass's per-row stress terms) a few tens. What a fork costs
 // depends on how the threads wait between regions (sph/runtime_defaults.hpp):
-// - sleeping (OMP_WAIT_POLICY=passive): ~20 us per fork on these VMs, and a vCPU that
-//   slept comes back with its caches cold; at 4800 particles on 2 threads the stress
-//   update took 21 ns per particle against 17 on one. Streaming loops run in parallel
-//   above 50 000 particles, local updates above 20 000.
-// - spinning (GOMP_SPINCOUNT, active, or GNU OpenMP's default): a fork costs ~3 us,
-//   and a thread that keeps the same rows in every pass keeps them in its own cache:
-//   bar_wall (4800, 2 threads, spinning) 5.82-5.92 s with both thresholds at 1000
-//   against 6.38-6.49 s with the sleeping ones, the same results bit for bit.
+// - sleeping (OMP_WAIT_POLICY=passive): ~20 us per fork on these VMs (15-45 us on the
+//   Xeon VM of 2026-12-15, bench/), and a vCPU that slept comes back with its caches
+//   cold. Streaming loops run in parallel above 50 000 particles, local updates above
+//   20 000.
+// - spinning (GOMP_SPINCOUNT, active, or GNU OpenMP's default): a few us (a parallel
+//   loop of 19 200 updates took 10.4 us on 2 spinning threads, 25.4 us on 2 passive
+//   ones, 16.2 us on one thread, Xeon VM), and a thread that keeps the same rows in every pass keeps them in its own
+//   cache: bar_wall (4800, 2 threads, spinning, Xeon VM) 5.82-5.92 s with both thresholds at 1000 against 6.38-6.49 s
+//   with the sleeping ones, alternated, the same results bit for bit. (On the session-6 EPYC, OMP_WAIT_POLICY=active,
+//   the stress update alone at 4800 particles took 21 ns per particle on 2 threads against 17 on one: the whole run is
+//   what was measured here, not each loop.)
 // Every loop under these thresholds is elementwise or an exact reduction (min, a sum
 // of zeros), so where it runs changes no result.
 #include "sph/runtime_defaults.hpp"
