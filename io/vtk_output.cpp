@@ -185,7 +185,12 @@ void write_grid(vtkUnstructuredGrid* grid, const std::string& dir, const std::st
   vtkNew<vtkXMLUnstructuredGridWriter> writer;
   writer->SetFileName(tmp.c_str());
   writer->SetInputData(grid);
-  writer->SetDataModeToBinary();
+  // Appended raw data (no base64): inline binary data is base64-encoded by VTK a few
+  // bytes per stream write, which with LZ4 was most of a snapshot's cost (perf: base64
+  // and iostream character writes 21% of an output-heavy run, LZ4 7%). ParaView and
+  // VTK's reader read appended raw data natively.
+  writer->SetDataModeToAppended();
+  writer->EncodeAppendedDataOff();
   // LZ4: snapshot writes sit on the time loop; LZ4 is several times faster than
   // zlib for a similar ratio on these arrays, and ParaView reads it natively.
   writer->SetCompressorTypeToLZ4();

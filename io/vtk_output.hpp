@@ -1,5 +1,5 @@
 #pragma once
-// ParaView output: one binary, LZ4-compressed VTK XML unstructured grid (.vtu)
+// ParaView output: one binary (appended raw), LZ4-compressed VTK XML unstructured grid (.vtu)
 // of vertex cells per snapshot, and a .pvd collection indexing them by time.
 // Both are written atomically. VTK stays out of this header.
 //

@@ -410,14 +410,17 @@ with tempfile.TemporaryDirectory() as tmp:
             r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q",
                      "--set", "output.interval=1e-6", "--set", "scene.end_time=20e-6"])
             files = os.listdir(out)
-            check(r.returncode == 1 and "OutOfDiskSpace" in r.stderr, "full disk exits 1 naming the reason: " + r.stderr.strip()[:160])
+            # the reason as VTK names it: its OutOfDiskSpaceError, or the system's ENOSPC
+            # text when it reports errno (appended-data mode does)
+            full = ("OutOfDiskSpace", "No space left on device")
+            check(r.returncode == 1 and any(w in r.stderr for w in full), "full disk exits 1 naming the reason: " + r.stderr.strip()[:160])
             check(not any(f.endswith(".tmp") for f in files), "no temporary left on a full disk: " + " ".join(sorted(files)))
             vtus = sorted(f for f in files if f.endswith(".vtu"))
             pvd = open(os.path.join(out, "particles.pvd")).read()
             check(all(v in pvd for v in vtus) and all(open(os.path.join(out, v), "rb").read().rstrip().endswith(b"</VTKFile>") for v in vtus),
                   "every kept snapshot is complete and in the .pvd (%d)" % len(vtus))
             summary = json.load(open(os.path.join(out, "summary.json")))
-            check(summary["status"] == "failed" and "OutOfDiskSpace" in summary.get("message", ""), "summary.json says why")
+            check(summary["status"] == "failed" and any(w in summary.get("message", "") for w in full), "summary.json says why")
         finally:
             subprocess.run(["umount", small])
     else:
