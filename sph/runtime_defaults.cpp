@@ -35,10 +35,16 @@ int own_running_threads() {
 // Runnable tasks on the machine other than this process's: /proc/stat's
 // procs_running less our own, the least of a few samples 5 ms apart so that a
 // passing task (a shell, a compiler's start-up) does not count. -1 if unreadable.
+// Between samples the process stays runnable (a busy wait, not a sleep): two runs
+// started together then each count the other, and both choose to sleep.
 int other_running_tasks() {
   int least = -1;
   for (int sample = 0; sample < 4; ++sample) {
-    if (sample > 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    if (sample > 0) {
+      const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(5);
+      volatile unsigned spin = 0;
+      while (std::chrono::steady_clock::now() < until) spin = spin + 1;
+    }
     std::ifstream stat("/proc/stat");
     std::string key;
     int running = -1;
