@@ -40,7 +40,7 @@ for t in threads:
         n = int(re.search(r"^(\d+) particles", p.stdout, re.M).group(1))
         best = float(re.search(r"([\d.]+) ns  best block", p.stdout).group(1))
         rss_kb = int(re.search(r"RSS (\d+)", p.stderr).group(1))
-        waits = re.search(r"waits: (\S+)", p.stdout).group(1)  # spin / passive / as set by the user
+        waits = re.search(r"waits: ([^(:\n]+)", p.stdout).group(1).strip()  # spin / passive / as set by the user
         row = dict(threads=t, waits=waits, resolution=r, particles=n, steps_per_block=steps, ns_per_particle_step=best,
                    particle_steps_per_s=round(1e9 / best), peak_rss_mb=round(rss_kb / 1024, 1),
                    bytes_per_particle=round(rss_kb * 1024 / n))

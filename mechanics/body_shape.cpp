@@ -118,21 +118,24 @@ BodyShape measure_body(const MechanicsState<D>& s, int b) {
   // Between two parallel planes it touches (a slab of an endless body, e.g. held in
   // uniaxial strain) there is no whole body: those planes are not mirrored.
   const double touch_distance = info.spacing.maxCoeff();
-  auto touches = [&](const Wall<D>& w) {
-    if (!w.symmetry) return false;
-    for (const Vec<D>& p : xb)
-      if ((p - w.point).dot(w.normal) < touch_distance) return true;
-    return false;
-  };
-  std::vector<const Wall<D>*> mirrors;  // chosen from the body's own particles, before any image
+  const std::size_t walls = s.walls.size();
+  std::vector<char> touching(walls, 0);  // from the body's own particles, before any image
   if (s.options.geometry != Geometry::Axisymmetric)
-    for (const Wall<D>& w : s.walls) {
-      if (!touches(w)) continue;
-      bool parallel_partner = false;
-      for (const Wall<D>& o : s.walls)
-        parallel_partner |= &o != &w && std::abs(o.normal.dot(w.normal)) > 1.0 - 1e-12 && touches(o);
-      if (!parallel_partner) mirrors.push_back(&w);
-    }
+    for (std::size_t w = 0; w < walls; ++w)
+      if (s.walls[w].symmetry)
+        for (const Vec<D>& p : xb)
+          if ((p - s.walls[w].point).dot(s.walls[w].normal) < touch_distance) {
+            touching[w] = 1;
+            break;
+          }
+  std::vector<const Wall<D>*> mirrors;
+  for (std::size_t w = 0; w < walls; ++w) {
+    if (!touching[w]) continue;
+    bool parallel_partner = false;
+    for (std::size_t o = 0; o < walls; ++o)
+      parallel_partner |= o != w && touching[o] && std::abs(s.walls[o].normal.dot(s.walls[w].normal)) > 1.0 - 1e-12;
+    if (!parallel_partner) mirrors.push_back(&s.walls[w]);
+  }
   for (const Wall<D>* w : mirrors) {
     const std::size_t n = xb.size();
     for (std::size_t i = 0; i < n; ++i) {

@@ -75,6 +75,7 @@ int requested_threads(char** argv) {
     const std::string a = argv[i];
     if ((a == "--threads" || a == "-j") && argv[i + 1]) return std::atoi(argv[i + 1]);
     if (a.rfind("--threads=", 0) == 0) return std::atoi(a.c_str() + 10);
+    if (a.size() > 2 && a.rfind("-j", 0) == 0) return std::atoi(a.c_str() + 2);  // -j2
   }
   if (const char* n = std::getenv("OMP_NUM_THREADS")) return std::atoi(n);
   return 0;
@@ -137,12 +138,12 @@ std::string wait_policy_report() {
 }
 
 bool threads_spin_while_waiting() {
+  // An explicit GOMP_SPINCOUNT decides, whatever the policy (libgomp reads it so);
+  // strtod reads "infinite" / "infinity" as inf.
+  if (const char* count = std::getenv("GOMP_SPINCOUNT")) return std::strtod(count, nullptr) > 0.0;
   const char* policy = std::getenv("OMP_WAIT_POLICY");
-  const char* count = std::getenv("GOMP_SPINCOUNT");
-  if (policy && strcasecmp(policy, "passive") == 0) return count && std::strtod(count, nullptr) > 0.0;
-  if (policy && strcasecmp(policy, "active") == 0) return true;
-  if (count) return std::strtod(count, nullptr) > 0.0 || strncasecmp(count, "inf", 3) == 0;
-  return true;  // neither: GNU OpenMP spins for a while (300 000 spins) before it sleeps
+  // Neither set: GNU OpenMP spins for a while (300 000 spins) before it sleeps.
+  return !policy || strcasecmp(policy, "passive") != 0;
 }
 
 }  // namespace thermosph

@@ -5,8 +5,4 @@ add_executable(unit_tests test_kernels.cpp test_neighbours.cpp test_interpolatio
 target_include_directories(unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(unit_tests PRIVATE thermosph_io SUNDIALS::nvecserial ${VTK_LIBRARIES} GTest::gtest_main)
 include(GoogleTest)
-# ctest --parallel 2 runs two test processes on the cores at once: their OpenMP threads
-# sleep while they wait (what thermosph chooses itself on a busy machine,
-# sph/runtime_defaults.hpp). With libgomp's spinning default the verification tests
-# took 503 s against 40 s (2026-12-15, 2 cores). No result depends on the policy.
-gtest_discover_tests(unit_tests PROPERTIES LABELS unit ENVIRONMENT OMP_WAIT_POLICY=passive)
+gtest_discover_tests(unit_tests PROPERTIES LABELS unit ENVIRONMENT ${THERMOSPH_TEST_ENVIRONMENT})

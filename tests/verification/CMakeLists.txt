@@ -7,8 +7,4 @@ target_include_directories(verification_tests PRIVATE ${PROJECT_SOURCE_DIR}/test
 target_compile_definitions(verification_tests PRIVATE THERMOSPH_CASES_DIR="${PROJECT_SOURCE_DIR}/cases")
 target_link_libraries(verification_tests PRIVATE thermosph_io GTest::gtest_main)
 include(GoogleTest)
-# ctest --parallel 2 runs two test processes on the cores at once: their OpenMP threads
-# sleep while they wait (what thermosph chooses itself on a busy machine,
-# sph/runtime_defaults.hpp). With libgomp's spinning default the verification tests
-# took 503 s against 40 s (2026-12-15, 2 cores). No result depends on the policy.
-gtest_discover_tests(verification_tests PROPERTIES LABELS verification ENVIRONMENT OMP_WAIT_POLICY=passive)
+gtest_discover_tests(verification_tests PROPERTIES LABELS verification ENVIRONMENT ${THERMOSPH_TEST_ENVIRONMENT})
