@@ -1,24 +1,32 @@
 #!/usr/bin/python3
-"""Aluminium bar on a rigid wall (seed case bar_wall), plane strain: finite-element
-reference computed with CalculiX (ccx 2.20).
+"""Aluminium bar on a frictionless rigid wall, plane strain: finite-element
+reference computed with CalculiX (ccx 2.20), for two seed cases (--case):
+
+  bar_wall (default, cases/bar_wall.toml): bar L = 25 mm (x) by W = 7.5 mm (y), every
+     point at -50 m/s into the wall x = 0, followed to 35 us.  rho = 2700,
+     E = 68.9 GPa, nu = 0.33, yield 117 MPa, uniaxial tangent modulus E_T = 6.8 MPa.
+  two_bars (cases/two_bars.toml): two identical bars 30 mm x 10 mm, each at 100 m/s
+     towards the other, touching at x = 0 at t = 0, unilateral contact, followed to
+     20 us.  By mirror symmetry about x = 0 the interface is a frictionless rigid
+     wall that the bar can leave (sigma_xy is odd under the mirror, both faces slide
+     alike), so the model is the right bar, 0 <= x <= 30 mm, at -100 m/s on the wall
+     x = 0.  rho = 2700, E = 73 GPa, nu = 0.33, yield 290 MPa, E_T = 388 MPa.
+
+Both: von Mises, linear isotropic hardening with plastic modulus
+H = E E_T / (E - E_T), NLGEOM, rate independent, isothermal, SI units.
 
 Writes a ccx input deck for a given mesh level, runs ccx, parses the .dat output
 and the ccx log and prints (optionally appends to a .jsonl file) one JSON line with
 the final length, impact-face width, peak equivalent plastic strain (and where it
-is), the PEEQ profile along the centre line, the energies, the number of
-increments and the wall time.
-
-Problem (SI units, cases/bar_wall.toml): aluminium bar L = 25 mm (x) by
-W = 7.5 mm (y), plane strain, impact face on the frictionless rigid wall x = 0 at
-t = 0, every point at -50 m/s (into the wall); followed to 35 us.  rho = 2700,
-E = 68.9 GPa, nu = 0.33, von Mises, yield 117 MPa, linear isotropic hardening with
-uniaxial tangent modulus E_T = 6.8 MPa (plastic modulus H = E E_T / (E - E_T)),
-NLGEOM, rate independent, isothermal.
+is), the PEEQ profile along the centre line, the energies (two_bars also the mean
+x-velocity of the bar), the number of increments and the wall time.
 
 Model: half of the bar (symmetry plane y = 0, u_y = 0 there), 0 <= x <= L,
-0 <= y <= W/2, meshed with nx x ny elements (nx = 60 * level, ny = 10 * level; so
-hy = 0.375 / level mm, hx = 0.41667 / level mm: level 2 is the SPH seed lattice,
-dx = 25/120 mm, dy = 7.5/40 mm).  Plane strain as a one-element-thick slab of
+0 <= y <= W/2, meshed with nx x ny elements, nx = NX1 k, ny = floor(NY1 k + 1/2) at
+level k (CASES below).  bar_wall: 60 k x 10 k, hy = 0.375 / k mm,
+hx = 0.41667 / k mm, level 2 is the SPH seed lattice (dx = 25/120 mm,
+dy = 7.5/40 mm).  two_bars: NX1 x NY1 = 45 x 7.5, i.e. 45 x 8, 90 x 15, 180 x 30 at
+levels 1, 2, 4; level 2 is the SPH seed lattice (dx = dy = 1/3 mm).  Plane strain as a one-element-thick slab of
 C3D8R bricks (thickness --thickness-rel x hy in z) with u_z = 0 on every node.
 C3D8R carries ccx's built-in hourglass control (automatic since ccx 2.3).  Nodes
 of the z = 0 face carry the 2D node numbers j * (nx + 1) + i + 1; the z = t face
@@ -28,13 +36,13 @@ The wall (--wall):
   contact (default): frictionless node-to-surface penalty contact of the impact-face
      nodes with a fixed plate (C3D8, all DOF fixed, one master face by default,
      --plate-faces) occupying -1 mm <= x <= 0; every node of the bar starts at
-     -50 m/s.  Lift-off possible.  Linear penalty, slope
+     -v.  Lift-off possible.  Linear penalty, slope
      --contact-slope (default E / hx: it keeps ccx's stable increment at the
      Courant value and the energy balanced; 10 E / hx makes ccx cut the increment
-     3x and gains ~1.4 % energy, see README.md).
+     3x and gains ~1.4 % energy in bar_wall, see README.md).
   bc (as taylor_copper_ccx.py): the impact-face nodes (x = 0) get u_x = 0 for the
      whole run and are free in y (frictionless); they start at rest, every other
-     node at -50 m/s.  No lift-off is possible: the reactions are printed so that
+     node at -v.  No lift-off is possible: the reactions are printed so that
      tensile reactions (where a real contact would open) show.
 
 Time integration: explicit *DYNAMIC (central differences, lumped mass), ccx's own
@@ -43,6 +51,7 @@ which the print frequency for about --n-out outputs follows).
 
 Examples:
   bar_wall_ccx.py --level 2 --jsonl bar_wall_ccx.jsonl
+  bar_wall_ccx.py --case two_bars --level 2 --jsonl two_bars_ccx.jsonl
   bar_wall_ccx.py --summarize bar_wall_ccx.jsonl
 """
 
@@ -62,18 +71,52 @@ import ccx_common
 from ccx_common import parse_dat, richardson, write_id_lines
 
 # ---------------------------------------------------------------- problem data
-LENGTH = 25.0e-3        # m, along x (impact axis)
-HALF_W = 3.75e-3        # m, half height (symmetry plane y = 0)
-VELOCITY = 50.0         # m/s, towards the wall (-x)
-T_END = 35e-6           # s
-RHO = 2700.0            # kg/m^3
-YOUNG = 68.9e9          # Pa
-POISSON = 0.33
-YIELD = 117e6           # Pa
-E_TANGENT = 6.8e6       # Pa, uniaxial tangent modulus
-H_PLASTIC = YOUNG * E_TANGENT / (YOUNG - E_TANGENT)   # plastic modulus, 6.8007 MPa
-NX1, NY1 = 60, 10       # elements of level 1 (half model)
-PROFILE_X_MM = [0.0, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0]
+CASES = {
+    "bar_wall": dict(           # cases/bar_wall.toml
+        title="Al bar on a rigid wall (bar_wall)",
+        length=25.0e-3,         # m, along x (impact axis)
+        half_w=3.75e-3,         # m, half height (symmetry plane y = 0)
+        velocity=50.0,          # m/s, towards the wall (-x)
+        t_end=35e-6,            # s
+        rho=2700.0, young=68.9e9, poisson=0.33,
+        yield_stress=117e6,     # Pa
+        e_tangent=6.8e6,        # Pa, uniaxial tangent modulus (H = 6.8007 MPa)
+        nx1=60, ny1=10,         # elements of level 1 (half model)
+        n_out=14,
+        profile_x_mm=[0.0, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0],
+        print_velocity=False,   # the bar_wall decks stay as they were run
+        richardson=("final_length_mm", "centre_line_length_mm", "face_width_mm",
+                    "body_width_mm", "peeq_max", "peeq_centre_node")),
+    "two_bars": dict(           # cases/two_bars.toml, the right bar on the mirror plane
+        title="Al bar on the mirror plane of two colliding bars (two_bars)",
+        length=30.0e-3, half_w=5.0e-3, velocity=100.0, t_end=20e-6,
+        rho=2700.0, young=73.0e9, poisson=0.33,
+        yield_stress=290e6, e_tangent=388e6,    # H = 390.07 MPa
+        # level 1 45 x 8 (hx 0.667, hy 0.625 mm); levels 2, 4: 90 x 15, 180 x 30,
+        # i.e. dx = dy = 1/3 mm (the SPH seed lattice) and 1/6 mm
+        nx1=45, ny1=7.5,
+        n_out=20,
+        profile_x_mm=[0.0, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0],
+        print_velocity=True,    # nodal V: the bar's momentum (mean x-velocity)
+        richardson=("final_length_mm", "centre_line_length_mm", "face_width_mm",
+                    "peeq_max", "peeq_centre_node", "peeq_corner_node",
+                    "mean_vx_final_m_per_s", "plastic_work_final_J_per_m")),
+}
+
+
+class Case:
+    """The selected problem: CASES[name] as attributes."""
+
+    def __init__(self, name):
+        self.name = name
+        self.__dict__.update(CASES[name])
+        self.h_plastic = self.young * self.e_tangent / (self.young - self.e_tangent)
+
+    def mesh_size(self, level):
+        return self.nx1 * level, int(math.floor(self.ny1 * level + 0.5))
+
+
+C = Case("bar_wall")            # replaced in main() by --case
 
 
 # ---------------------------------------------------------------- mesh
@@ -84,7 +127,7 @@ class Mesh:
     def __init__(self, nx, ny, thickness):
         self.nx, self.ny, self.t = nx, ny, thickness
         self.ni, self.nj = nx + 1, ny + 1
-        self.hx, self.hy = LENGTH / nx, HALF_W / ny
+        self.hx, self.hy = C.length / nx, C.half_w / ny
         self.nodes = {}
         for j in range(self.nj):
             for i in range(self.ni):
@@ -115,7 +158,8 @@ class Mesh:
 
 # ---------------------------------------------------------------- deck
 def write_material(f, args):
-    ccx_common.write_material(f, "AL", YOUNG, POISSON, YIELD, H_PLASTIC, RHO, args.elastic)
+    ccx_common.write_material(f, "AL", C.young, C.poisson, C.yield_stress, C.h_plastic, C.rho,
+                              args.elastic)
 
 
 def write_wall_plate(f, mesh, args):
@@ -125,7 +169,7 @@ def write_wall_plate(f, mesh, args):
     (frictionless, linear penalty).  The plate is flat and fixed, so one face is
     enough, and ccx's contact cost grows with the number of master faces."""
     n_y = args.plate_faces or 3 * mesh.ny
-    y_hi, thick = 3.0 * HALF_W, 1e-3
+    y_hi, thick = 3.0 * C.half_w, 1e-3
     base = 4 * mesh.off
     ids = {}
     f.write("*NODE, NSET=NWALL\n")
@@ -160,8 +204,8 @@ def write_deck(path, mesh, args):
     face = mesh.face_nodes()
     sym = mesh.sym_nodes()
     with open(path, "w") as f:
-        f.write("*HEADING\nAl bar on a rigid wall (bar_wall), plane strain C3D8R slab, %d x %d, SI\n"
-                % (mesh.nx, mesh.ny))
+        f.write("*HEADING\n%s, plane strain C3D8R slab, %d x %d, SI\n"
+                % (C.title, mesh.nx, mesh.ny))
         f.write("*NODE, NSET=NALL\n")
         for n in front:
             x, y = mesh.nodes[n]
@@ -199,7 +243,7 @@ def write_deck(path, mesh, args):
         sel = "FREQUENCY=%d" % args.out_freq
         f.write("*STEP, NLGEOM, INC=%d\n" % args.max_inc)
         f.write("*DYNAMIC, EXPLICIT\n%.6e, %.6e\n" % (args.dt, args.t_end))
-        f.write("*NODE PRINT, NSET=NFRONT, %s\nU\n" % sel)
+        f.write("*NODE PRINT, NSET=NFRONT, %s\n%s\n" % (sel, "U, V" if C.print_velocity else "U"))
         f.write("*NODE PRINT, NSET=%s, %s\nRF\n" % ("NWALL" if args.wall == "contact" else "NFACE", sel))
         f.write("*EL PRINT, ELSET=EALL, %s\nPEEQ\n" % sel)
         f.write("*EL PRINT, ELSET=EALL, %s, TOTALS=ONLY\nELSE, EVOL\n" % sel)
@@ -220,8 +264,8 @@ def elastic_energy(stress_rows, vol_rows, scale):
     Cauchy stresses and current volumes: 0.5 sigma : C^-1 : sigma dV (small elastic
     strains; the Kirchhoff/Cauchy difference J - 1 is ~1e-3 here)."""
     vol = {int(r[0]): r[1] for r in vol_rows}
-    g = YOUNG / (2.0 * (1.0 + POISSON))
-    k = YOUNG / (3.0 * (1.0 - 2.0 * POISSON))
+    g = C.young / (2.0 * (1.0 + C.poisson))
+    k = C.young / (3.0 * (1.0 - 2.0 * C.poisson))
     w = 0.0
     for r in stress_rows:
         e = int(r[0])
@@ -264,6 +308,33 @@ def analyse(blocks, mesh, args, scale):
                           "length_mm": round((max(xs) - min(xs)) * 1e3, 5),
                           "face_width_mm": round(2e3 * max(fy), 5)})
     out["shape_history"] = shape
+    vblks_ = [b for b in blocks if b[0].startswith("velocit")]
+    if vblks_:
+        # the bar's momentum with ccx's lumped mass: on this uniform mesh every
+        # element gives each of its nodes the same share, so a node weighs as many
+        # elements as touch it.  Mean x-velocity = momentum / mass (+x: away from
+        # the wall); the kinetic energy from the same weights checks them
+        wt = {}
+        for _, cn, _ in mesh.elements:
+            for n in cn:
+                wt[n] = wt.get(n, 0) + 1
+        m_node = C.rho * C.length * 2.0 * C.half_w / (4.0 * len(mesh.elements))  # per m depth, full bar
+        vh = []
+        for b in vblks_:
+            v = {int(r[0]): r for r in b[3] if int(r[0]) in wt}
+            if len(v) != len(wt):
+                continue
+            wsum = sum(wt.values())
+            vh.append({"t_us": round(b[2] * 1e6, 4),
+                       "mean_vx_m_per_s": sum(wt[n] * v[n][1] for n in wt) / wsum,
+                       "ke_from_v_J_per_m": 0.5 * m_node * sum(
+                           wt[n] * (v[n][1] ** 2 + v[n][2] ** 2) for n in wt),
+                       "face_centre_vx_m_per_s": v[face[0]][1],
+                       "face_corner_vx_m_per_s": v[face[-1]][1]})
+        out["velocity_history"] = vh
+        if vh and abs(vh[-1]["t_us"] - ublks[-1][2] * 1e6) < 1e-6:
+            out["mean_vx_final_m_per_s"] = vh[-1]["mean_vx_m_per_s"]
+            out["ke_from_v_final_J_per_m"] = vh[-1]["ke_from_v_J_per_m"]
     ub = ublks[-1]
     t_last = ub[2]
     out["t_last_us"] = round(t_last * 1e6, 6)
@@ -285,10 +356,10 @@ def analyse(blocks, mesh, args, scale):
     out["body_width_at_x_mm"] = coords[max(coords, key=lambda n: coords[n][1])][0] * 1e3
     corner, centre = face[-1], face[0]
     out["corner_node_mm"] = [round(c * 1e3, 5) for c in coords[corner]]
-    out["corner_uy_mm"] = (coords[corner][1] - HALF_W) * 1e3
+    out["corner_uy_mm"] = (coords[corner][1] - C.half_w) * 1e3
     out["centre_node_mm"] = [round(c * 1e3, 5) for c in coords[centre]]
     far = mesh.nid(mesh.nx, 0)
-    out["rear_centre_ux_mm"] = (coords[far][0] - LENGTH) * 1e3
+    out["rear_centre_ux_mm"] = (coords[far][0] - C.length) * 1e3
     # the deformed outline (mm): impact face upwards, then the top edge y = W/2
     outline = face + [mesh.nid(i, mesh.ny) for i in range(1, mesh.ni)]
     out["_outline"] = [(round(coords[n][0] * 1e3, 5), round(coords[n][1] * 1e3, 5)) for n in outline]
@@ -322,21 +393,22 @@ def analyse(blocks, mesh, args, scale):
         x_face = coords[centre][0] * 1e3
         nx_ = [coords[n][0] * 1e3 - x_face for n in sym]
         nv_ = [pn[n] for n in sym]
-        out["profile_x_mm"] = PROFILE_X_MM
-        out["peeq_profile_centre_nodes"] = interp_profile(nx_, nv_, PROFILE_X_MM)
+        out["profile_x_mm"] = C.profile_x_mm
+        out["peeq_profile_centre_nodes"] = interp_profile(nx_, nv_, C.profile_x_mm)
         ex_, ev_ = [], []
         for i in range(mesh.nx):
             cn = mesh.elements[mesh.eid(i, 0) - 1][1]
             ex_.append(float(np.mean([coords[n][0] for n in cn])) * 1e3 - x_face)
             ev_.append(pe[mesh.eid(i, 0)])
-        out["peeq_profile_first_row_elements"] = interp_profile(ex_, ev_, PROFILE_X_MM)
+        out["peeq_profile_first_row_elements"] = interp_profile(ex_, ev_, C.profile_x_mm)
         out["first_row_centroid_y_mm"] = float(np.mean(
             [coords[n][1] for n in mesh.elements[0][1]])) * 1e3
-        out["peeq_centre_nodes_raw"] = [[round(a, 4), round(b, 5)] for a, b in zip(nx_, nv_) if a <= 2.5]
+        out["peeq_centre_nodes_raw"] = [[round(a, 4), round(b, 5)] for a, b in zip(nx_, nv_)
+                                        if a <= C.profile_x_mm[-1] + 0.5]
         # the face: nodal PEEQ from the centre outwards
         out["peeq_face_nodes_raw"] = [[round(coords[n][1] * 1e3, 4), round(pn[n], 5)] for n in face]
         out["plastic_area_fraction"] = sum(1 for v in pe.values() if v > 0) / len(pe)
-    out["ke_initial_J_per_m"] = 0.5 * RHO * LENGTH * 2 * HALF_W * args.velocity ** 2
+    out["ke_initial_J_per_m"] = 0.5 * C.rho * C.length * 2 * C.half_w * args.velocity ** 2
     sblks = [b for b in blocks if b[0].startswith("stresses")]
     vblks = [b for b in blocks if b[0].startswith("volume") and len(b[3]) > 1]
     if sblks and vblks and abs(sblks[-1][2] - t_last) < 1e-12:
@@ -392,17 +464,55 @@ def fmt(v, spec="%.4f"):
     return "-" if v is None else spec % v
 
 
+def summarize_motion(lv, wall):
+    """two_bars: the bar's mean x-velocity, energies against the initial KE, and
+    when the face leaves the wall (contact) or pulls on it (bc)."""
+    print("  lvl  mean_vx_m/s  (history at outputs)")
+    for n in sorted(lv):
+        r = lv[n]
+        vh = r.get("velocity_history", [])
+        print("  %-3d  %8.3f     %s" % (n, r.get("mean_vx_final_m_per_s", float("nan")),
+                                       " ".join("%.2f" % h["mean_vx_m_per_s"] for h in vh)))
+    print("  lvl  KE0_J/m  E0_J/m   KE_J/m  KE(V)_J/m  Wp_J/m (%KE0)  elastic_J/m  KE+IE range_J/m")
+    for n in sorted(lv):
+        r = lv[n]
+        ke0 = r["ke_initial_J_per_m"]
+        tot = [h["ke_J_per_m"] + h["ie_J_per_m"] for h in r.get("energy_history", [])]
+        wp = r.get("plastic_work_final_J_per_m")
+        print("  %-3d  %7.1f  %7.1f  %7.1f  %9.1f  %7.1f (%4.1f)  %11.1f  %.1f-%.1f"
+              % (n, ke0, r.get("energy_start_of_step_J_per_m", ke0), r.get("ke_final_J_per_m", float("nan")),
+                 r.get("ke_from_v_final_J_per_m", float("nan")), wp if wp is not None else float("nan"),
+                 100.0 * wp / ke0 if wp is not None else float("nan"),
+                 r.get("elastic_energy_final_J_per_m", float("nan")), min(tot or [0.0]), max(tot or [0.0])))
+    for n in sorted(lv):
+        r = lv[n]
+        if wall == "contact":
+            lh = r.get("face_liftoff_history", [])
+            print("  lvl %d lift-off (t_us: face nodes off of %d, max gap um): %s; max penetration %.3f um"
+                  % (n, r["ny"] + 1, ", ".join("%g: %d %.2f" % (h["t_us"], h["n_lifted"], h["max_gap_um"])
+                                               for h in lh if h["n_lifted"]) or "none",
+                     r.get("max_penetration_um", 0.0)))
+        else:
+            rh = r.get("wall_reaction_history", [])
+            print("  lvl %d tensile wall reactions (t_us: nodes, total N/m): %s"
+                  % (n, ", ".join("%g: %d %.3g" % (h["t_us"], h["n_tensile"], h["sum_fx_N_per_m"])
+                                  for h in rh if h.get("n_tensile")) or "none"))
+
+
 def summarize(path):
     rows = [json.loads(line) for line in open(path) if line.strip()]
     groups = {}
     for r in rows:
         if r.get("verification") or r.get("check") or r.get("status") != "ok" or not r.get("face_width_mm"):
             continue
-        key = (r["element"], r["wall_model"], r.get("thickness_rel"),
+        key = (r.get("case", "bar_wall"), r["element"], r["wall_model"], r.get("thickness_rel"),
                round(r.get("contact_slope_rel_E_over_hx") or 0.0, 3))
         groups.setdefault(key, {})[r["level"]] = r      # last line per level wins
-    for key, lv in sorted(groups.items()):
-        print("%s slab (thickness %.2f hy), wall %s%s" % (key[0], key[2], key[1],
+    for (case, *key), lv in sorted(groups.items()):
+        cs = Case(case)
+        # the case name heads every group but bar_wall's (whose summary stays as it was)
+        print("%s%s slab (thickness %.2f hy), wall %s%s" % (
+              "" if case == "bar_wall" else case + ": ", key[0], key[2], key[1],
               ", penalty slope %.3g E/hx" % key[3] if key[1] == "contact" else ""))
         print("  lvl  nx x ny    hy_mm   length_mm  cl_len_mm  face_w_mm  body_w_mm  "
               "peeq_max (x, y mm)       peeq_ctr  peeq_crn  KE_J/m  IE_J/m  Wp_J/m  incs  ccx_s")
@@ -418,16 +528,19 @@ def summarize(path):
                      r["peeq_centre_node"], r["peeq_corner_node"],
                      r.get("ke_final_J_per_m", float("nan")), r.get("ie_final_J_per_m", float("nan")),
                      fmt(wp, "%.1f"), r.get("increments"), r.get("ccx_time_s")))
-        print("  centre-line nodal PEEQ at x [mm] = %s" % PROFILE_X_MM)
+        print("  centre-line nodal PEEQ at x [mm] = %s" % cs.profile_x_mm)
         for n in sorted(lv):
             print("  lvl %d: %s" % (n, " ".join(fmt(v, "%.3f") for v in lv[n]["peeq_profile_centre_nodes"])))
+        if any("mean_vx_final_m_per_s" in lv[n] for n in lv):
+            summarize_motion(lv, key[1])
         ns = sorted(lv)
         for k in range(len(ns) - 2):
             a, b, c = ns[k:k + 3]
             if b != 2 * a or c != 2 * b:
                 continue
-            for q in ("final_length_mm", "centre_line_length_mm", "face_width_mm", "body_width_mm",
-                      "peeq_max", "peeq_centre_node"):
+            for q in cs.richardson:
+                if any(lv[m].get(q) is None for m in (a, b, c)):
+                    continue
                 rr = richardson(lv[a][q], lv[b][q], lv[c][q])
                 vals = "%.4f / %.4f / %.4f" % (lv[a][q], lv[b][q], lv[c][q])
                 if rr is None:
@@ -460,12 +573,16 @@ def summarize(path):
 
 # ---------------------------------------------------------------- main
 def main():
+    global C
     if len(sys.argv) == 3 and sys.argv[1] == "--summarize":
         return summarize(sys.argv[2])
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--case", default="bar_wall", choices=sorted(CASES),
+                    help="problem data (CASES): bar_wall (default) or two_bars")
     ap.add_argument("--level", type=int, default=2,
-                    help="mesh level k: %d k x %d k elements on the half bar (hy = 0.375/k mm)" % (NX1, NY1))
+                    help="mesh level k: NX1 k x floor(NY1 k + 1/2) elements on the half bar "
+                         "(bar_wall 60 x 10, two_bars 45 x 7.5)")
     ap.add_argument("--element", default="C3D8R", help="C3D8R (default) or C3D8I / C3D8")
     ap.add_argument("--thickness-rel", type=float, default=1.0,
                     help="slab thickness in z as a multiple of hy (sets the stable increment if < hx)")
@@ -482,11 +599,12 @@ def main():
                     help="contact: tension at large clearances [Pa] (ccx LINEAR second value)")
     ap.add_argument("--dt", type=float, default=1e-8, help="initial time increment [s] (ccx picks its own)")
     ap.add_argument("--max-inc", type=int, default=1000000)
-    ap.add_argument("--n-out", type=int, default=14, help="number of outputs (about)")
-    ap.add_argument("--t-end", type=float, default=T_END, help="verification runs only")
-    ap.add_argument("--velocity", type=float, default=VELOCITY, help="verification runs only")
+    ap.add_argument("--n-out", type=int, default=None,
+                    help="number of outputs (about; bar_wall 14, two_bars 20)")
+    ap.add_argument("--t-end", type=float, default=None, help="verification runs only")
+    ap.add_argument("--velocity", type=float, default=None, help="verification runs only")
     ap.add_argument("--elastic", action="store_true", help="verification runs only: no plasticity")
-    ap.add_argument("--workdir", default=None, help="default /tmp/bar_wall_ccx/<job>")
+    ap.add_argument("--workdir", default=None, help="default /tmp/<case>_ccx/<job>")
     ap.add_argument("--jsonl", default=None, help="append the JSON line to this file")
     ap.add_argument("--outline", default=None, help="write the deformed outline (CSV, mm) here")
     ap.add_argument("--label", default=None, help="free text stored in the JSON line")
@@ -495,24 +613,32 @@ def main():
     ap.add_argument("--no-run", action="store_true", help="only write the deck")
     ap.add_argument("--parse-only", action="store_true", help="re-parse an existing run")
     args = ap.parse_args()
+    C = Case(args.case)
+    if args.n_out is None:
+        args.n_out = C.n_out
+    if args.t_end is None:
+        args.t_end = C.t_end
+    if args.velocity is None:
+        args.velocity = C.velocity
+    verif = args.elastic or args.velocity != C.velocity or args.t_end != C.t_end
 
-    nx, ny = NX1 * args.level, NY1 * args.level
-    mesh = Mesh(nx, ny, args.thickness_rel * HALF_W / ny)
+    nx, ny = C.mesh_size(args.level)
+    mesh = Mesh(nx, ny, args.thickness_rel * C.half_w / ny)
     if args.contact_slope is None:
-        args.contact_slope = args.contact_slope_rel * YOUNG / mesh.hx
+        args.contact_slope = args.contact_slope_rel * C.young / mesh.hx
     scale = 2.0 / mesh.t            # half model, slab thickness t -> per metre of the full bar
-    job = "bar_wall_%s_l%d" % (args.element.lower(), args.level)
+    job = "%s_%s_l%d" % (C.name, args.element.lower(), args.level)
     if args.wall == "bc":
         job += "_bc"
-    elif abs(args.contact_slope / (YOUNG / mesh.hx) - 1.0) > 1e-9:
-        job += "_k%.3g" % (args.contact_slope / (YOUNG / mesh.hx))
+    elif abs(args.contact_slope / (C.young / mesh.hx) - 1.0) > 1e-9:
+        job += "_k%.3g" % (args.contact_slope / (C.young / mesh.hx))
     if args.wall == "contact" and args.plate_faces != 1:
         job += "_pf%d" % args.plate_faces
     if args.thickness_rel != 1.0:
         job += "_t%g" % args.thickness_rel
-    if args.elastic or args.velocity != VELOCITY or args.t_end != T_END:
+    if verif:
         job += "_verif"
-    workdir = args.workdir or os.path.join("/tmp/bar_wall_ccx", job)
+    workdir = args.workdir or os.path.join("/tmp/%s_ccx" % C.name, job)
     os.makedirs(workdir, exist_ok=True)
     deck = os.path.join(workdir, job + ".inp")
     status, wall = "ok", 0.0
@@ -565,7 +691,7 @@ def main():
         args.out_freq = int(m.group(1)) if m else None
 
     result = {
-        "case": "bar_wall", "code": "calculix-ccx 2.20", "model": "plane-strain slab",
+        "case": C.name, "code": "calculix-ccx 2.20", "model": "plane-strain slab",
         "element": args.element, "procedure": "explicit", "level": args.level,
         "nx": nx, "ny": ny, "hx_mm": mesh.hx * 1e3, "hy_mm": mesh.hy * 1e3,
         "thickness_rel": args.thickness_rel, "thickness_mm": mesh.t * 1e3,
@@ -576,11 +702,11 @@ def main():
                  % args.contact_slope),
         "wall_model": args.wall,
         "plate_faces": (args.plate_faces or 3 * ny) if args.wall == "contact" else None, "contact_slope_Pa_per_m": args.contact_slope if args.wall == "contact" else None,
-        "contact_slope_rel_E_over_hx": (args.contact_slope / (YOUNG / mesh.hx)
+        "contact_slope_rel_E_over_hx": (args.contact_slope / (C.young / mesh.hx)
                                         if args.wall == "contact" else None),
         "label": args.label, "status": status,
     }
-    if args.elastic or args.velocity != VELOCITY or args.t_end != T_END:
+    if verif:
         result["verification"] = {"elastic": args.elastic, "velocity": args.velocity,
                                   "t_end": args.t_end}
     datfile = os.path.join(workdir, job + ".dat")
@@ -590,9 +716,9 @@ def main():
         result.update(res)
         if args.outline and outline:
             with open(args.outline, "w") as f:
-                f.write("# bar_wall ccx level %d: deformed outline of the half bar (y >= 0) at "
+                f.write("# %s ccx level %d: deformed outline of the half bar (y >= 0) at "
                         "t = %s us: impact face from the axis up, then the edge y = W/2 to the "
-                        "rear; x_mm, y_mm\n" % (args.level, res.get("t_last_us")))
+                        "rear; x_mm, y_mm\n" % (C.name, args.level, res.get("t_last_us")))
                 for x, y in outline:
                     f.write("%.5f,%.5f\n" % (x, y))
     # energies: ccx logs kinetic and internal energy of every explicit increment
