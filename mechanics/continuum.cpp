@@ -59,6 +59,8 @@ int velocity_gradient_pairs(MechanicsState<D>& s) {
     kernel.w.resize(list.entries());
     kernel.grad_w.resize(list.entries());
     kernel.w_self.resize(list.rows());
+    kernel.active.resize(list.entries());
+    kernel.active_end.resize(list.rows());
     kernel.support = K::support;
     kernel.lower_current = false;
   }
@@ -96,7 +98,14 @@ int velocity_gradient_pairs(MechanicsState<D>& s) {
         evaluate_row_kernel<D, K>(x_j, h_j, list.neighbours.data(), x.data()->data(), h.data(), row_begin, row_end,
                                   kernel.w.data(), kernel.grad_w.data()->data());
       }
-      for (int e = row_begin; e < row_end; ++e) {
+      // Only the entries within the support: the skin's have W = grad W = 0, so every
+      // pair term here and in the force pass is exactly zero for them.
+      if constexpr (InlineKernel)
+        kernel.active_end[j] = compact_supported_entries(kernel.w.data(), row_begin, row_end, kernel.active.data());
+      const int* active = kernel.active.data();
+      const int active_end = kernel.active_end[j];
+      for (int i = row_begin; i < active_end; ++i) {
+        const int e = active[i];
         const int k = list.neighbours[e];
         double vjk[D], gw[D];
         for (int a = 0; a < D; ++a) {

@@ -19,6 +19,7 @@ struct ForceInputs {
   const double *x, *v, *m, *rho, *h, *c, *A, *R, *visc_g, *w, *grad_w;
   const unsigned char* contact;
   const int* neighbours;
+  const int *active, *active_end;      // per row, its entries within the support (PairKernel::active)
   double alpha, beta, eta2, as_scale;  // as_scale = 1/W(dp, h = 1)
   double as_exponent;                  // n of f^n
   double as_onset;                     // weight max(f^n - as_onset, 0): 0 Monaghan's, 1 only closer than dp
@@ -52,7 +53,8 @@ int force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, std::vector<doub
     double* q_row = pair_scratch.data() + static_cast<std::size_t>(t) * slab;  // [D][longest], visc, art
 #pragma omp for schedule(static)
     for (int j = 0; j < n; ++j) {
-      const int begin = list.upper[j], end = list.end(j), len = end - begin;
+      // The row's entries within the support (PairKernel::active).
+      const int begin = list.upper[j], len = in.active_end[j] - begin;
       double x_j[D], v_j[D], A_j[DD], R_j[DD];
       for (int a = 0; a < D; ++a) {
         x_j[a] = in.x[j * D + a];
@@ -84,10 +86,11 @@ int force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, std::vector<doub
       const double* __restrict grad_w_ = in.grad_w;
       const unsigned char* __restrict contact_ = in.contact;
       const int* __restrict neighbours_ = in.neighbours;
+      const int* __restrict active_ = in.active;
       const double eta2 = in.eta2, as_scale = in.as_scale, as_exponent = in.as_exponent, as_onset = in.as_onset;
       // Scalar on purpose: vectorised, its 16 gathers per pair made it slower (measured).
       for (int i = 0; i < len; ++i) {
-        const int e = begin + i;
+        const int e = active_[begin + i];
         const int k = neighbours_[e];
         double r[D], vjk[D], gw[D], r2 = 0.0, vr = 0.0, vg = 0.0;
         for (int a = 0; a < D; ++a) {
@@ -161,7 +164,7 @@ int force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, std::vector<doub
       const double m_j = in.m[j];
       double wall_power = 0.0;
       for (int i = 0; i < len; ++i) {
-        const int e = begin + i;
+        const int e = in.active[begin + i];
         const int k = in.neighbours[e];
         if (k < n) {
           double* out_k = mine + static_cast<std::size_t>(k) * stride;
@@ -260,6 +263,8 @@ void compute_forces(MechanicsState<D>& s) {
   in.grad_w = s.kernel.grad_w.data()->data();
   in.contact = s.contact_active.data();
   in.neighbours = s.neighbours.neighbours.data();
+  in.active = s.kernel.active.data();
+  in.active_end = s.kernel.active_end.data();
   in.alpha = av.alpha;
   in.beta = av.beta;
   in.eta2 = av.eta * av.eta;

@@ -33,6 +33,8 @@ void evaluate_pair_kernel(KernelKind kind, const Array<Vec<D>>& x, const std::ve
   out.w.resize(list.entries());
   out.grad_w.resize(list.entries());
   out.w_self.resize(rows);
+  out.active.resize(list.entries());
+  out.active_end.resize(rows);
   with_kernel<D>(kind, [&](auto kernel) {
     using K = decltype(kernel);
     out.support = K::support;
@@ -43,6 +45,7 @@ void evaluate_pair_kernel(KernelKind kind, const Array<Vec<D>>& x, const std::ve
       out.w_self[j] = K::w(0.0, h[j]);
       evaluate_row_kernel<D, K>(x[j].data(), h[j], list.neighbours.data(), x.data()->data(), h.data(), list.upper[j],
                                 list.end(j), out.w.data(), out.grad_w.data()->data());
+      out.active_end[j] = compact_supported_entries(out.w.data(), list.upper[j], list.end(j), out.active.data());
     }
   });
   out.lower_current = false;

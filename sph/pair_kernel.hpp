@@ -19,9 +19,27 @@ struct PairKernel {
   /// the kernel inside its half-list loop writes those only. complete_lower_entries()
   /// fills the rest before any pass that walks the full list reads them.
   bool lower_current = true;
+  /// Per row j, its upper entries within the support (W_jk > 0), in list order:
+  /// active[upper[j] .. active_end[j]). The Verlet skin's entries (W = grad W = 0, so
+  /// every pair term is exactly zero) are left out of the half-list pair passes.
+  std::vector<int> active;
+  std::vector<int> active_end;
 };
 
-/// Evaluate W and grad W for all entries of `list` (rows are real particles).
+/// Compact the entries [begin, end) with w[e] != 0 into active[begin ..), without a
+/// branch; returns the end of the compacted run. Every kernel is positive inside its
+/// support and exactly 0 (with its gradient) beyond it.
+inline int compact_supported_entries(const double* w, int begin, int end, int* active) {
+  int last = begin;
+  for (int e = begin; e < end; ++e) {
+    active[last] = e;
+    last += w[e] != 0.0;
+  }
+  return last;
+}
+
+/// Evaluate W and grad W for all entries of `list` (rows are real particles), and the
+/// rows' supported upper entries (PairKernel::active).
 template <int D>
 void evaluate_pair_kernel(KernelKind kind, const Array<Vec<D>>& x, const std::vector<double>& h,
                           const NeighbourList& list, PairKernel<D>& out);
