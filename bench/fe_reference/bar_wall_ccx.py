@@ -100,7 +100,7 @@ CASES = {
         print_velocity=True,    # nodal V: the bar's momentum (mean x-velocity)
         richardson=("final_length_mm", "centre_line_length_mm", "face_width_mm",
                     "peeq_max", "peeq_centre_node", "peeq_corner_node",
-                    "mean_vx_final_m_per_s", "plastic_work_final_J_per_m")),
+                    "mean_vx_final_m_per_s", "plastic_work_at_t_last_J_per_m")),
 }
 
 
@@ -413,6 +413,15 @@ def analyse(blocks, mesh, args, scale):
     vblks = [b for b in blocks if b[0].startswith("volume") and len(b[3]) > 1]
     if sblks and vblks and abs(sblks[-1][2] - t_last) < 1e-12:
         out["elastic_energy_final_J_per_m"] = elastic_energy(sblks[-1][3], vblks[-1][3], scale)
+    # internal energy at the last output (the .dat's ELSE total equals the log's
+    # internal energy at the same time); the log's last entry can be up to one
+    # print interval earlier, so W_p at t_last comes from this one
+    ieb = [b for b in blocks if b[0].startswith("total internal energy") and b[3]]
+    if ieb and abs(ieb[-1][2] - t_last) < 1e-12:
+        out["ie_at_t_last_J_per_m"] = ieb[-1][3][0][0] * scale
+        if "elastic_energy_final_J_per_m" in out:
+            out["plastic_work_at_t_last_J_per_m"] = (out["ie_at_t_last_J_per_m"]
+                                                     - out["elastic_energy_final_J_per_m"])
     tv = [b for b in blocks if b[0].startswith("total volume") and b[3]]
     if tv:
         out["area_final_mm2_full"] = tv[-1][3][0][0] * scale * 1e6
@@ -467,23 +476,36 @@ def fmt(v, spec="%.4f"):
 def summarize_motion(lv, wall):
     """two_bars: the bar's mean x-velocity, energies against the initial KE, and
     when the face leaves the wall (contact) or pulls on it (bc)."""
-    print("  lvl  mean_vx_m/s  (history at outputs)")
+    print("  lvl  mean_vx_m/s  t(vx=0)_us  F_wall_end_N/m  (mean_vx history at outputs)")
     for n in sorted(lv):
         r = lv[n]
         vh = r.get("velocity_history", [])
-        print("  %-3d  %8.3f     %s" % (n, r.get("mean_vx_final_m_per_s", float("nan")),
-                                       " ".join("%.2f" % h["mean_vx_m_per_s"] for h in vh)))
-    print("  lvl  KE0_J/m  E0_J/m   KE_J/m  KE(V)_J/m  Wp_J/m (%KE0)  elastic_J/m  KE+IE range_J/m")
+        tz = None           # the bar at rest: linear between the outputs around it
+        for a, b in zip(vh, vh[1:]):
+            va, vb = a["mean_vx_m_per_s"], b["mean_vx_m_per_s"]
+            if va < 0.0 <= vb:
+                tz = a["t_us"] + (b["t_us"] - a["t_us"]) * (-va) / (vb - va)
+        rh = r.get("wall_reaction_history", [])
+        print("  %-3d  %8.3f     %7s     %10s      %s"
+              % (n, r.get("mean_vx_final_m_per_s", float("nan")), fmt(tz, "%.2f"),
+                 fmt(rh[-1]["sum_fx_N_per_m"] if rh else None, "%.3g"),
+                 " ".join("%.2f" % h["mean_vx_m_per_s"] for h in vh)))
+    print("  energies at the last output (KE from V, IE from the .dat); KE_log, KE+IE: ccx log")
+    print("  lvl  KE0_J/m  E0_J/m   KE_log   KE(V)_J/m  Wp_J/m (%KE0, %E0)  elastic_J/m  KE(V)+IE  KE+IE range_J/m")
     for n in sorted(lv):
         r = lv[n]
         ke0 = r["ke_initial_J_per_m"]
         tot = [h["ke_J_per_m"] + h["ie_J_per_m"] for h in r.get("energy_history", [])]
-        wp = r.get("plastic_work_final_J_per_m")
-        print("  %-3d  %7.1f  %7.1f  %7.1f  %9.1f  %7.1f (%4.1f)  %11.1f  %.1f-%.1f"
-              % (n, ke0, r.get("energy_start_of_step_J_per_m", ke0), r.get("ke_final_J_per_m", float("nan")),
+        wp = r.get("plastic_work_at_t_last_J_per_m")
+        e0 = r.get("energy_start_of_step_J_per_m", ke0)
+        print("  %-3d  %7.1f  %7.1f  %7.1f  %9.1f  %7.1f (%4.1f, %4.1f)  %11.1f  %8.1f  %.1f-%.1f"
+              % (n, ke0, e0, r.get("ke_final_J_per_m", float("nan")),
                  r.get("ke_from_v_final_J_per_m", float("nan")), wp if wp is not None else float("nan"),
                  100.0 * wp / ke0 if wp is not None else float("nan"),
-                 r.get("elastic_energy_final_J_per_m", float("nan")), min(tot or [0.0]), max(tot or [0.0])))
+                 100.0 * wp / e0 if wp is not None else float("nan"),
+                 r.get("elastic_energy_final_J_per_m", float("nan")),
+                 r.get("ke_from_v_final_J_per_m", float("nan")) + r.get("ie_at_t_last_J_per_m", float("nan")),
+                 min(tot or [0.0]), max(tot or [0.0])))
     for n in sorted(lv):
         r = lv[n]
         if wall == "contact":
@@ -520,6 +542,7 @@ def summarize(path):
             r = lv[n]
             wp = (r["ie_final_J_per_m"] - r["elastic_energy_final_J_per_m"]
                   if "elastic_energy_final_J_per_m" in r and "ie_final_J_per_m" in r else None)
+            wp = r.get("plastic_work_at_t_last_J_per_m", wp)
             print("  %-3d  %4d x %-3d %.4f  %9.4f  %9.4f  %9.4f  %9.4f  %6.4f (%.3f, %.3f)  "
                   "%8.4f  %8.4f  %6.1f  %6.1f  %6s  %5s  %5s"
                   % (n, r["nx"], r["ny"], r["hy_mm"], r["final_length_mm"],
@@ -752,7 +775,10 @@ def main():
     if len(times) > 2 and args.out_freq:
         dt_eff = (times[-2] - times[0]) / ((len(times) - 2) * args.out_freq)
         result["dt_used_s"] = dt_eff
-        result["increments"] = int(round(times[-1] / dt_eff))
+        # to the last .dat output (the run's end): the log's last printed
+        # increment can be up to out_freq increments earlier
+        t_run = result["t_last_us"] * 1e-6 if "t_last_us" in result else times[-1]
+        result["increments"] = int(round(t_run / dt_eff))
     elif times and args.dt_stable:
         result["increments"] = int(round(times[-1] / args.dt_stable))
     result["dt_stable_initial_s"] = args.dt_stable
