@@ -35,10 +35,15 @@ OUT = os.path.join(ROOT, "bench", "results")
 VISCOSITY = "mechanics.artificial_viscosity."
 SPACING = "mechanics.artificial_stress.onset=spacing"  # Monaghan's (2000) artificial stress, the seed's
 CLOSER = "mechanics.artificial_stress.onset=closer"    # only pairs nearer than the spacing (the default)
-DEFAULT = [VISCOSITY + "switch=morris_monaghan", VISCOSITY + "alpha_min=0.2", CLOSER]  # written out: the runs say it
+DEFAULT = [VISCOSITY + "switch=constant", CLOSER]  # written out: the runs say it (since session 15)
+# Session 14's default (the results named "default" up to 2026-12-15 morning): the switch, floor 0.2
+SWITCH02 = [VISCOSITY + "switch=morris_monaghan", VISCOSITY + "alpha_min=0.2", CLOSER]
 VARIANTS = {
-    # the program's defaults (switch, floor 0.2, artificial stress 0.3 on closer pairs), as the cases ship
+    # the program's defaults (constant alpha = beta = 1, artificial stress 0.3 on closer pairs), as the cases ship
     "default": DEFAULT,
+    "switch02_closer": SWITCH02,
+    "switch02_corrected": SWITCH02 + ["mechanics.kernel_correction=true"],
+    "switch02_wc2": SWITCH02 + ["sph.kernel=wendland_c2"],
     # the seed paper's settings: constant alpha = beta = 1, Monaghan's artificial stress 0.3, cubic spline
     "seed": [VISCOSITY + "switch=constant", SPACING],
     "switch01": [VISCOSITY + "switch=morris_monaghan", VISCOSITY + "alpha_min=0.1", SPACING],

@@ -34,7 +34,9 @@ struct ArtificialViscosity {
   double alpha = 1.0;  ///< linear (bulk) coefficient; the ceiling alpha_max with the switch, -
   double beta = 1.0;   ///< quadratic (von Neumann-Richtmyer) coefficient (at alpha_j = alpha), -
   double eta = 0.1;    ///< singularity guard as a fraction of h, -
-  ViscositySwitch switch_kind = ViscositySwitch::MorrisMonaghan;
+  /// Constant by default: the switch, nearer the FE references at the seed resolution, does
+  /// not converge under refinement in the plastic seed cases (README, Measured).
+  ViscositySwitch switch_kind = ViscositySwitch::Constant;
   double alpha_min = 0.2;  ///< floor the switch decays to, -
   double decay = 0.2;      ///< decay rate in units of c/h (Morris & Monaghan: 0.1-0.2), -
   /// Balsara (1995) shear limiter: each row's coefficients times its own f before the pair

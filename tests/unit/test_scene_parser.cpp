@@ -115,13 +115,17 @@ TEST(SceneParser, UnknownKernelListsTheChoices) {
 }
 
 TEST(SceneParser, ViscositySwitchKeysAreReadAndChecked) {
-  // Defaults (issue 8): the Morris-Monaghan switch with a floor of 0.2, and the artificial
-  // stress only on pairs closer than the spacing.
+  // Defaults (issue 8): the constant viscosity (the switch diverged under refinement in the
+  // seed cases), the switch's floor 0.2 when it is chosen, and the artificial stress only on
+  // pairs closer than the spacing.
   const Scene c = parse_scene(good, "case.toml");
-  EXPECT_EQ(c.mechanics.viscosity.switch_kind, ViscositySwitch::MorrisMonaghan);
-  EXPECT_DOUBLE_EQ(c.mechanics.viscosity.alpha_min, 0.2);
+  EXPECT_EQ(c.mechanics.viscosity.switch_kind, ViscositySwitch::Constant);
   EXPECT_EQ(c.mechanics.artificial_stress.onset, ArtificialStressOnset::Closer);
-  const Scene low = parse_scene(good + "\n[mechanics.artificial_viscosity]\nalpha = 0.15\n", "case.toml");
+  const Scene sw =
+      parse_scene(good + "\n[mechanics.artificial_viscosity]\nswitch = \"morris_monaghan\"\n", "case.toml");
+  EXPECT_DOUBLE_EQ(sw.mechanics.viscosity.alpha_min, 0.2);
+  const Scene low = parse_scene(
+      good + "\n[mechanics.artificial_viscosity]\nswitch = \"morris_monaghan\"\nalpha = 0.15\n", "case.toml");
   EXPECT_DOUBLE_EQ(low.mechanics.viscosity.alpha_min, 0.15);  // the floor never above the ceiling
   const Scene classic = parse_scene(good +
                                         "\n[mechanics.artificial_viscosity]\nswitch = \"constant\"\n"

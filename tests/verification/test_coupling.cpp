@@ -170,9 +170,11 @@ TEST(Coupling, EnergyLedgerOfACoupledImpactCloses) {
   EXPECT_NEAR(l.thermal, l.plastic_heat + l.viscous_heat, 1e-6 * l.thermal);  // conduction conserves heat
   // Bound 1%: the hypoelastic stress rate is not part of an elastic potential; the
   // mechanics-only drift of this bar is of that order (README: 0.15-0.3%). Measured
-  // 0.03% off with the default scheme. The artificial stress's own work is a numerical
-  // channel to keep small: measured 4.8 J/m (1.8%) here with the default (3.8% with a
-  // switch floor of 0.1; 0.8% with the seed's constant viscosity, which instead took 25%).
+  // 0.26% off with the default scheme (constant viscosity, artificial stress on closer
+  // pairs; the viscosity took 67 J/m, 25%), 0.03% with the viscosity switch. The artificial
+  // stress's own work is a numerical channel to keep small: measured -0.16 J/m (0.06%)
+  // with the default, 4.8 J/m (1.8%) with the switch (3.8% with a floor of 0.1; 0.8% with
+  // the seed's scheme).
   std::printf(
       "coupled ledger: kinetic %.3f + elastic %.3f + thermal %.3f + cold %.3f - wall %.3g - artificial stress %.3f"
       " = %.3f J/m of %.3f (%.3f%%); viscous heat %.3f\n",

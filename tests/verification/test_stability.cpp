@@ -88,11 +88,11 @@ bool all_finite(const MechanicsState<2>& s) {
 
 TEST(Stability, CflSweepFindsTheLimitAndTheDefaultSitsBelowIt) {
   // The elastic bar through its wall contact (2L/c = 3.7 us) at CFL 0.1 ... 1.5, with the
-  // default scheme (the viscosity switch, floor 0.2; the artificial stress on closer pairs).
-  // Measured: it survives every CFL (no NaN, the balance inside the program's 5% limit),
-  // with worst drifts 0.02 / 0.09 / 0.29 / 0.68 / 1.3 / 3.0%: the leapfrog's own error, which
-  // the constant alpha = beta = 1 of the seed damped (that form stopped at 1.5, the balance
-  // at 21%). "Accurate" (the balance within 1%) holds through 0.9.
+  // default scheme (constant alpha = beta = 1; the artificial stress on closer pairs).
+  // Measured: worst drifts 0.10 / 0.26 / 0.41 / 0.40 / 0.89% through 1.2, and at 1.5 the run
+  // stops cleanly (exit 3) with the balance at 23%: "accurate" (within 1%) holds through 1.2.
+  // (The viscosity switch, floor 0.2, survived every CFL with 0.02 / 0.09 / 0.29 / 0.68 /
+  // 1.3 / 3.0%: through 0.9 within 1%.)
   double largest_accurate = 0.0;
   // The parser caps cfl at 1; the sweep sets the option directly.
   for (double cfl : {0.1, 0.3, 0.6, 0.9, 1.2, 1.5}) {
@@ -156,8 +156,9 @@ TEST(Stability, JitteredLatticeSurvivesTheImpact) {
     }
     initialise_mechanics(sim.state);
     const Outcome o = run(sim, 4.5e-6);
-    // Measured worst drifts 0.08% / 0.12% / 1.0% with the default scheme (with the seed's
-    // constant viscosity and Monaghan's artificial stress: 0.40% / 0.57% / 3.4%): within 1%
+    // Measured worst drifts 0.29% / 0.34% / 1.5% with the default scheme (the constant
+    // viscosity, the artificial stress on closer pairs; the viscosity switch with a floor of
+    // 0.2: 0.08% / 0.12% / 1.0%; Monaghan's artificial stress: 0.40% / 0.57% / 3.4%): within 1%
     // up to 20% jitter is asserted; at 30% the closest pairs start at 0.4 dp, and surviving
     // (the balance inside the program's 5% limit, which `stable` already means) is.
     EXPECT_TRUE(o.stable) << jitter;
@@ -231,15 +232,15 @@ double period_error(const Ringing& r, double period) { return std::abs(r.period 
 
 TEST(Stability, FreeBarRingsFiftyPeriods) {
   const double period = 2.0 * 0.010 / kBarSpeed;  // 3.74 us
-  // The default scheme (switch, floor 0.2; artificial stress 0.3 on closer pairs): the mode
+  // The viscosity switch (floor 0.2; artificial stress 0.3 on closer pairs): the mode
   // rings on and the balance stays closed. Measured: period 1.0405 T, balance within 1%
   // throughout (worst 0.007%), 32% of the mode's energy left in the last period (56% with
-  // a floor of 0.1; the seed's form below keeps 0.4%).
-  const Ringing defaults = ring("", 50.0);
-  EXPECT_TRUE(defaults.survived);
-  EXPECT_LT(defaults.closed_until, 0.0);  // never past 1%
-  EXPECT_GT(defaults.kinetic_kept, 0.25);
-  EXPECT_NEAR(defaults.period / period, 1.0, 0.06);
+  // a floor of 0.1; the constant viscosity below keeps 0.4%).
+  const Ringing switched = ring("[mechanics.artificial_viscosity]\nswitch = \"morris_monaghan\"\n", 50.0);
+  EXPECT_TRUE(switched.survived);
+  EXPECT_LT(switched.closed_until, 0.0);  // never past 1%
+  EXPECT_GT(switched.kinetic_kept, 0.25);
+  EXPECT_NEAR(switched.period / period, 1.0, 0.06);
   // The seed's form (constant alpha = beta = 1, Monaghan's artificial stress at the spacing):
   // survives inside the 5% limit, but the viscosity takes almost all of the mode.
   // (Measured before: the switch with no floor and no artificial stress opened the balance
@@ -250,11 +251,18 @@ TEST(Stability, FreeBarRingsFiftyPeriods) {
       50.0);
   EXPECT_TRUE(seed.survived);
   EXPECT_LT(seed.kinetic_kept, 0.05);
+  // The default (the constant viscosity, the artificial stress on closer pairs only): the
+  // viscosity takes the mode as in the seed's form, and the balance stays closed. Measured:
+  // 0.39% of the mode left, worst drift 0.027% (the seed's form 3.6%: Monaghan's onset).
+  const Ringing defaults = ring("", 50.0);
+  EXPECT_TRUE(defaults.survived);
+  EXPECT_LT(defaults.closed_until, 0.0);  // never past 1%
+  EXPECT_LT(defaults.kinetic_kept, 0.05);
   std::printf(
-      "default: period %.4f T, worst drift %.3g, kinetic kept %.4f; seed form: period %.4f T, worst drift "
-      "%.3g, kinetic kept %.4f\n",
-      defaults.period / period, defaults.worst_drift, defaults.kinetic_kept, seed.period / period, seed.worst_drift,
-      seed.kinetic_kept);
+      "switch: period %.4f T, worst drift %.3g, kinetic kept %.4f; seed form: period %.4f T, worst drift "
+      "%.3g, kinetic kept %.4f; default: worst drift %.3g, kinetic kept %.4f\n",
+      switched.period / period, switched.worst_drift, switched.kinetic_kept, seed.period / period, seed.worst_drift,
+      seed.kinetic_kept, defaults.worst_drift, defaults.kinetic_kept);
 }
 
 TEST(Stability, FreeBarPeriodErrorFallsWithResolutionAndOnlyMonaghansArtificialStressAddsToIt) {
@@ -291,8 +299,9 @@ TEST(Stability, PlateInTensionKeepsItsParticlesApartWithTheArtificialStress) {
   // rate 6e4 /s, peak strain about 6%, elastic: a tension of GPa) and rings, 10 us. The
   // tensile instability pulls plain-SPH particles together; the artificial stress holds
   // them apart. Measured closest pair (of dp) and worst drift:
-  //   constant viscosity: none 0.876 (0.09%), Monaghan's 0.954 (1.0%), closer pairs 0.916 (0.08%)
-  //   the default switch (floor 0.2): none 0.462 (1.3%), closer pairs (the default) 0.796 (0.11%)
+  //   constant viscosity (the default): none 0.876 (0.09%), Monaghan's 0.954 (1.0%), closer pairs
+  //   (the default) 0.916 (0.08%)
+  //   the switch (floor 0.2): none 0.462 (1.3%), closer pairs 0.796 (0.11%)
   //   (floor 0.1: 0.213 and 0.767).
   // With little viscosity left the instability is much stronger, and the artificial
   // stress is what keeps the pairs apart; on closer pairs it costs no energy error.
@@ -307,9 +316,10 @@ TEST(Stability, PlateInTensionKeepsItsParticlesApartWithTheArtificialStress) {
   };
   const std::string constant = "[mechanics.artificial_viscosity]\nswitch = \"constant\"\n";
   const std::string none = "[mechanics.artificial_stress]\nepsilon = 0.0\n";
+  const std::string switched = "[mechanics.artificial_viscosity]\nswitch = \"morris_monaghan\"\n";
   const Outcome c_none = stretched(constant + none),
                 c_monaghan = stretched(constant + "[mechanics.artificial_stress]\nonset = \"spacing\"\n"),
-                c_closer = stretched(constant), d_none = stretched(none), d_closer = stretched("");
+                c_closer = stretched(constant), d_none = stretched(switched + none), d_closer = stretched(switched);
   std::printf(
       "plate in tension, closest pair / dp (drift): constant: none %.3f (%.3g), Monaghan %.3f (%.3g), closer "
       "%.3f (%.3g); switch: none %.3f (%.3g), closer %.3f (%.3g)\n",
