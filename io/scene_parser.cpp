@@ -627,24 +627,25 @@ Scene read_scene(const toml::table& doc, Source& src) {
   mo.max_energy_drift = mech.in_range("max_energy_drift", 0.05, 1e-9, 1e6, "fraction of the initial energy");
   {
     Reader av = mech.table("artificial_viscosity");
-    mo.viscosity.alpha = av.in_range("alpha", 1.0, 0.0, 10.0, "dimensionless");
-    mo.viscosity.beta = av.in_range("beta", 1.0, 0.0, 20.0, "dimensionless");
-    mo.viscosity.eta = av.in_range("eta", 0.1, 1e-4, 1.0, "fraction of h");
     const ArtificialViscosity viscosity_defaults;  // the defaults live in mechanics/options.hpp
+    mo.viscosity.alpha = av.in_range("alpha", viscosity_defaults.alpha, 0.0, 10.0, "dimensionless");
+    mo.viscosity.beta = av.in_range("beta", viscosity_defaults.beta, 0.0, 20.0, "dimensionless");
+    mo.viscosity.eta = av.in_range("eta", viscosity_defaults.eta, 1e-4, 1.0, "fraction of h");
     mo.viscosity.switch_kind = av.choice<ViscositySwitch>(
         "switch", viscosity_defaults.switch_kind,
         {{"morris_monaghan", ViscositySwitch::MorrisMonaghan}, {"constant", ViscositySwitch::Constant}});
     if (!mo.viscosity.switched())
       for (const char* key : {"alpha_min", "decay"})
         if (av.has(key)) av.fail(key, "", "not used with switch = \"constant\" (set switch = \"morris_monaghan\")");
-    // Default floor 0.2 (or alpha, if lower). Measured on bar_wall (switch, artificial stress
-    // on closer pairs): without a floor the 19 200-particle run drifted 4.8%; with 0.1 the
-    // 76 800-particle face widened 1.4% past the FE reference and its peak strain jumped
-    // to 0.46; with 0.2 the face width is within 0.3% of it from 1200 to 19 200 particles.
+    // The switch's default floor 0.2 (or alpha, if lower). Measured on bar_wall (switch,
+    // artificial stress on closer pairs): without a floor the 19 200-particle run drifted
+    // 4.8%; with 0.1 the 76 800-particle face widened 1.4% past the FE reference; with 0.2
+    // it is within 0.3% of it from 1200 to 19 200 particles, but no floor up to 0.5 converges
+    // in two_bars (why the default is switch = "constant"; README, Measured).
     mo.viscosity.alpha_min = av.in_range("alpha_min", std::min(viscosity_defaults.alpha_min, mo.viscosity.alpha), 0.0,
                                          10.0, "dimensionless, floor of the switch");
-    mo.viscosity.decay = av.in_range("decay", 0.2, 1e-3, 10.0, "decay rate in units of c/h");
-    mo.viscosity.balsara = av.boolean("balsara", false);
+    mo.viscosity.decay = av.in_range("decay", viscosity_defaults.decay, 1e-3, 10.0, "decay rate in units of c/h");
+    mo.viscosity.balsara = av.boolean("balsara", viscosity_defaults.balsara);
     if (mo.viscosity.switched()) {
       if (!(mo.viscosity.alpha > 0.0))
         av.fail("alpha", Reader::num(mo.viscosity.alpha),

@@ -9,6 +9,7 @@
 #include <set>
 
 #include "sph/neighbour_list.hpp"
+#include "sph/pair_kernel.hpp"
 
 using namespace thermosph;
 
@@ -144,4 +145,38 @@ TEST(SpaceFillingCurve, IsAPermutationThatImprovesLocality) {
   Array<Vec<2>> reordered(5000);
   for (int i = 0; i < 5000; ++i) reordered[i] = x[perm[i]];
   EXPECT_LT(mean_gap(reordered), 0.1 * mean_gap(x));
+}
+
+// The half-list pair passes walk PairKernel::active only: it must hold exactly the upper
+// entries within the kernel's support (|r_jk| < support hbar_jk), in list order, for every
+// kernel, with unequal h and a search radius with a skin beyond the support.
+TEST(PairKernel, SupportedEntriesAreExactlyTheUpperEntriesInsideTheSupport) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const int n = 1500;
+  Array<Vec<2>> x(n);
+  std::vector<double> h(n);
+  for (int i = 0; i < n; ++i) {
+    x[i] = Vec<2>(u(rng), u(rng));
+    h[i] = 0.01 * (1.0 + 0.3 * u(rng));
+  }
+  NeighbourList list;
+  build_neighbour_list<2>(x, n, 2.0 * 0.013 * 1.2, list);  // support 2 h_max, skin 20%
+  for (KernelKind kind : {KernelKind::CubicSpline, KernelKind::QuadraticSpline, KernelKind::Gaussian,
+                          KernelKind::SuperGaussian, KernelKind::WendlandC2, KernelKind::WendlandC4}) {
+    PairKernel<2> kernel;
+    evaluate_pair_kernel<2>(kind, x, h, list, kernel);
+    long skipped = 0;
+    for (int j = 0; j < n; ++j) {
+      std::vector<int> expected;
+      for (int e = list.upper[j]; e < list.end(j); ++e) {
+        const int k = list.neighbours[e];
+        if ((x[j] - x[k]).norm() < kernel.support * 0.5 * (h[j] + h[k])) expected.push_back(e);
+      }
+      const std::vector<int> got(kernel.active.begin() + list.upper[j], kernel.active.begin() + kernel.active_end[j]);
+      ASSERT_EQ(got, expected) << "row " << j << " kernel " << static_cast<int>(kind);
+      skipped += (list.end(j) - list.upper[j]) - static_cast<long>(got.size());
+    }
+    EXPECT_GT(skipped, 0);  // the skin's entries exist, and are left out
+  }
 }
