@@ -67,6 +67,10 @@ VARIANTS = {
     "switch01_closer015": [VISCOSITY + "switch=morris_monaghan", VISCOSITY + "alpha_min=0.1", CLOSER,
                            "mechanics.artificial_stress.epsilon=0.15"],
     "default_corrected": DEFAULT + ["mechanics.kernel_correction=true"],
+    # The seed cases ship cfl 0.6 since session 16 (so "default" runs at 0.6 from then on);
+    # the results up to 2026-12-23 named "default" ran at 0.3, the then shipped value.
+    "default_cfl06": DEFAULT + ["mechanics.cfl=0.6"],
+    "default_cfl03": DEFAULT + ["mechanics.cfl=0.3"],
     "default_wc2": DEFAULT + ["sph.kernel=wendland_c2"],
     # the elastic case's own settings (switch, no floor, no artificial stress), and with the constant form
     "elastic_case": [],

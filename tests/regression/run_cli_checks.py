@@ -296,7 +296,10 @@ with tempfile.TemporaryDirectory() as tmp:
     import time
     for sig, code in ((signal.SIGINT, 130), (signal.SIGTERM, 143)):
         out = os.path.join(tmp, "sig%d" % code)
-        p = subprocess.Popen([exe, "run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q"],
+        # 2 ms of simulated time: far longer than the 1.5 s wait on any machine (the
+        # shipped 35 us takes about 1.3 s here since cfl 0.6, and the signal must land mid-run).
+        p = subprocess.Popen([exe, "run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q",
+                              "--set", "scene.end_time=2e-3"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         time.sleep(1.5)
         p.send_signal(sig)
