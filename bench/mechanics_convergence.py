@@ -71,6 +71,9 @@ VARIANTS = {
     # the results up to 2026-12-23 named "default" ran at 0.3, the then shipped value.
     "default_cfl06": DEFAULT + ["mechanics.cfl=0.6"],
     "default_cfl03": DEFAULT + ["mechanics.cfl=0.3"],
+    # XSPH transport smoothing (Monaghan 1989; 0.5 in Gray, Monaghan & Swift 2001)
+    "default_xsph025": DEFAULT + ["mechanics.xsph=0.25"],
+    "default_xsph05": DEFAULT + ["mechanics.xsph=0.5"],
     "default_wc2": DEFAULT + ["sph.kernel=wendland_c2"],
     # the elastic case's own settings (switch, no floor, no artificial stress), and with the constant form
     "elastic_case": [],
