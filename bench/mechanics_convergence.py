@@ -28,7 +28,7 @@ import subprocess
 import tempfile
 import time
 
-from strain_profile import FE_PROFILE, profile_errors
+from strain_profile import DISTANCES, errors_of, profile_errors, reference
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXE = os.path.join(ROOT, "build", "app", "thermosph")
@@ -87,7 +87,7 @@ def run(case, variant, resolution, threads):
     with tempfile.TemporaryDirectory() as d:
         # Output off, but for the cases with an FE strain profile the last state (an
         # interval past the end: the first and the final snapshot only).
-        output = ["output.vtk=true", "output.interval=1"] if case in FE_PROFILE else ["output.vtk=false"]
+        output = ["output.vtk=true", "output.interval=1"] if case in DISTANCES else ["output.vtk=false"]
         args = [EXE, "run", os.path.join(ROOT, "cases", case + ".toml"), "--out", d, "-q", "--threads",
                 str(threads), "--set", "sph.resolution=%g" % resolution]
         for o in output:
@@ -98,7 +98,7 @@ def run(case, variant, resolution, threads):
         r = subprocess.run(args, capture_output=True, text=True)
         wall = time.time() - t0
         s = json.load(open(os.path.join(d, "summary.json")))
-        profile = profile_errors(d, case) if case in FE_PROFILE and r.returncode == 0 else {}
+        profile = profile_errors(d, case) if case in DISTANCES and r.returncode == 0 else {}
     b = s["bodies"][0]
     row = {"case": case, "variant": variant, "resolution": resolution, "threads": threads, "particles": s["particles"],
            "steps": s["steps"], "wall_s": wall, "status": s["status"], "exit": r.returncode,
@@ -175,6 +175,9 @@ def report(rows, name, external=None):
     thread_label = "/".join(str(t) for t in sorted({r.get("threads", 2) for r in rows}))
     for case in dict.fromkeys(r["case"] for r in rows):
         crow = [r for r in rows if r["case"] == case and r["exit"] == 0]
+        for r in crow:  # profile errors from the stored SPH values against the FE jsonl as it is now
+            if r.get("profile_mm"):
+                r.update(errors_of(r["profile_mm"], case))
         variants = list(dict.fromkeys(r["variant"] for r in crow))
         qs = [q for q in QUANTITIES if any(r.get(q) for r in crow)]  # skip all-zero / absent ones
         if case != "bar_wall_elastic":
@@ -244,7 +247,7 @@ def report(rows, name, external=None):
         if has_profile:
             lines += ["", "Strain profile on the centre line (distance from the face, mm: SPH value), "
                       "FE mean of the two wall models: " +
-                      ", ".join("%s: %.3f" % (d, 0.5 * sum(v)) for d, v in sorted(FE_PROFILE[case].items())), ""]
+                      ", ".join("%g: %.3f" % (d, v[0]) for d, v in sorted(reference(case).items())), ""]
             for i in order:
                 r = crow[i]
                 if r.get("profile_mm"):

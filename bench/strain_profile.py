@@ -19,33 +19,48 @@ the interface x = 0 into the left bar (two_bars, symmetric).
   /usr/bin/python3 bench/strain_profile.py RUN_DIR CASE      prints the profile and its errors
 """
 import glob
+import json
 import math
 import os
 import sys
 
-# FE nodal PEEQ on the centre line (bench/fe_reference/README.md), the finest level of
-# each wall model: distance [mm] -> (contact, held face).
-FE_PROFILE = {
-    "bar_wall": {0.75: (0.246, 0.240), 1.0: (0.211, 0.214), 1.5: (0.150, 0.162), 2.0: (0.115, 0.123)},
-    "two_bars": {0.5: (0.285, 0.282), 1.0: (0.265, 0.263), 2.0: (0.208, 0.207), 3.0: (0.147, 0.147),
-                 5.0: (0.054, 0.054)},
-}
+import numpy as np
+
+FE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "fe_reference")
+# The distances [mm from the face] compared: where both FE wall models agree (the
+# face-centre value itself depends on the wall model; bench/fe_reference/README.md).
+DISTANCES = {"bar_wall": (0.75, 1.0, 1.5, 2.0), "two_bars": (0.5, 1.0, 2.0, 3.0, 5.0)}
 # which body the line runs through, and the direction from the face into it
 LINE = {"bar_wall": (0, +1.0), "two_bars": (0, -1.0)}
 
 
+def fe_profiles(case):
+    """distance -> (contact, held face): the FE nodal PEEQ on the centre line of each wall
+    model's finest mesh-study run in fe_reference/CASE_ccx.jsonl."""
+    finest = {}
+    for line in open(os.path.join(FE_DIR, case + "_ccx.jsonl")):
+        r = json.loads(line)
+        if r.get("label", "").startswith("mesh study") and r.get("peeq_profile_centre_nodes"):
+            if r["wall_model"] not in finest or r["level"] > finest[r["wall_model"]]["level"]:
+                finest[r["wall_model"]] = r
+    out = {}
+    for d in DISTANCES[case]:
+        pair = []
+        for model in ("contact", "bc"):
+            r = finest[model]
+            pair.append(r["peeq_profile_centre_nodes"][r["profile_x_mm"].index(d)])
+        out[d] = tuple(pair)
+    return out
+
+
 def reference(case):
     """distance -> (reference value = mean of the wall models, half their spread)."""
-    return {d: (0.5 * (a + b), 0.5 * abs(a - b)) for d, (a, b) in FE_PROFILE[case].items()}
+    return {d: (0.5 * (a + b), 0.5 * abs(a - b)) for d, (a, b) in fe_profiles(case).items()}
 
 
 def cubic_spline_2d(q):
     """Monaghan's M4 without its normalisation (it cancels in a Shepard sum), support q < 2."""
-    if q < 1.0:
-        return 1.0 - 1.5 * q * q + 0.75 * q ** 3
-    if q < 2.0:
-        return 0.25 * (2.0 - q) ** 3
-    return 0.0
+    return np.where(q < 1.0, 1.0 - 1.5 * q * q + 0.75 * q ** 3, np.where(q < 2.0, 0.25 * (2.0 - q) ** 3, 0.0))
 
 
 def last_snapshot(run_dir):
@@ -70,35 +85,36 @@ def profile(run_dir, case):
     rho = vtk_to_numpy(pd.GetArray("density"))
     body = vtk_to_numpy(pd.GetArray("body_id"))
     which, direction = LINE[case]
+    mine = body == which
+    x, eps, h, rho = x[mine], eps[mine], h[mine], rho[mine]
     out = {}
-    for d in sorted(FE_PROFILE[case]):
-        px, num, den = direction * d * 1e-3, 0.0, 0.0
-        for j in range(len(eps)):
-            if body[j] != which:
-                continue
-            r = math.hypot(x[j][0] - px, x[j][1])
-            if r >= 2.0 * h[j]:
-                continue
-            w = cubic_spline_2d(r / h[j]) / (rho[j] * h[j] * h[j])
-            num += w * eps[j]
-            den += w
-        out[d] = num / den if den > 0.0 else float("nan")
+    for d in DISTANCES[case]:
+        r = np.hypot(x[:, 0] - direction * d * 1e-3, x[:, 1])
+        w = cubic_spline_2d(r / h) / (rho * h * h)
+        out[d] = float(np.sum(w * eps) / np.sum(w)) if np.sum(w) > 0.0 else float("nan")
     return out
 
 
-def profile_errors(run_dir, case):
-    """{"profile_mm": {d: value}, "profile_rms_error": relative RMS error against the FE
-    mean over the table's distances, "profile_max_error": the largest relative error}."""
+def errors_of(values, case):
+    """SPH values (distance -> value; keys as numbers or strings) -> {"profile_rms_error",
+    "profile_max_error"}, relative to the FE mean over the compared distances."""
     ref = reference(case)
-    values = profile(run_dir, case)
-    errors = [(values[d] - ref[d][0]) / ref[d][0] for d in sorted(ref)]
-    return {"profile_mm": {"%g" % d: values[d] for d in sorted(values)},
-            "profile_rms_error": math.sqrt(sum(e * e for e in errors) / len(errors)),
+    by = {float(k): v for k, v in values.items()}
+    errors = [(by[d] - ref[d][0]) / ref[d][0] for d in sorted(ref)]
+    return {"profile_rms_error": math.sqrt(sum(e * e for e in errors) / len(errors)),
             "profile_max_error": max(errors, key=abs)}
 
 
+def profile_errors(run_dir, case):
+    """{"profile_mm": {d: value}, "profile_rms_error", "profile_max_error"} of a run."""
+    values = profile(run_dir, case)
+    out = {"profile_mm": {"%g" % d: values[d] for d in sorted(values)}}
+    out.update(errors_of(values, case))
+    return out
+
+
 def main():
-    if len(sys.argv) != 3 or sys.argv[2] not in FE_PROFILE:
+    if len(sys.argv) != 3 or sys.argv[2] not in DISTANCES:
         raise SystemExit(__doc__)
     run_dir, case = sys.argv[1], sys.argv[2]
     ref = reference(case)
@@ -107,7 +123,7 @@ def main():
     for d in sorted(ref):
         print("%8.2f      %.4f  %.4f +- %.4f          %+.1f%%" % (d, values[d], ref[d][0], ref[d][1],
                                                                  100.0 * (values[d] - ref[d][0]) / ref[d][0]))
-    e = profile_errors(run_dir, case)
+    e = errors_of(values, case)
     print("rms %.1f%%, largest %+.1f%%" % (100.0 * e["profile_rms_error"], 100.0 * e["profile_max_error"]))
 
 
