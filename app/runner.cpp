@@ -670,6 +670,8 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
                                      {"viscous_fraction_of_initial", r.viscous_fraction},
                                      {"artificial_stress_work", r.artificial_stress_work},
                                      {"artificial_stress_fraction_of_initial", r.artificial_stress_fraction},
+                                     {"hourglass_work", r.hourglass_work},
+                                     {"hourglass_fraction_of_initial", r.hourglass_fraction},
                                      {"wall_work", r.wall_work},
                                      {"heat_exchanged", r.heat_exchanged},
                                      {"frozen_kinetic", r.frozen_kinetic},

@@ -8,6 +8,7 @@
 
 #include "io/atomic_file.hpp"
 #include "mechanics/passes.hpp"
+#include "mechanics/total_lagrangian.hpp"
 #include "sph/errors.hpp"
 #include "thermosph_version.hpp"
 
@@ -252,6 +253,13 @@ void read_checkpoint(const std::string& path, const std::string& fingerprint, Ru
   const bool has_coupling = in.get<std::uint8_t>() != 0;
   if (has_coupling != (coupling != nullptr)) in.damaged("the physics differs");
   s.force_rebuild = false;
+  if (s.options.formulation == Formulation::TotalLagrangian) {
+    // The reference pairs and their kernel values follow from X alone; F, L and rho are
+    // restored fields, and the next step recomputes them before any use.
+    build_reference_configuration(s);
+    if (coupling) coupling->restore(in.template get<typename ThermalCoupling<D>::Snapshot>());
+    return;
+  }
   restore_neighbours(s);
   // Kernel values at the current positions, as the last step left them (the
   // gradient correction, a store field, is restored and recomputed by the next step).

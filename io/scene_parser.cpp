@@ -618,6 +618,32 @@ Scene read_scene(const toml::table& doc, Source& src) {
                                {{"continuity", DensityMode::Continuity}, {"summation", DensityMode::Summation}});
   mo.contact = mech.choice<ContactMode>("contact", ContactMode::Unilateral,
                                         {{"unilateral", ContactMode::Unilateral}, {"fused", ContactMode::Fused}});
+  mo.formulation = mech.choice<Formulation>(
+      "formulation", Formulation::UpdatedLagrangian,
+      {{"updated_lagrangian", Formulation::UpdatedLagrangian}, {"total_lagrangian", Formulation::TotalLagrangian}});
+  const bool total_lagrangian = mo.formulation == Formulation::TotalLagrangian;
+  if (!total_lagrangian && mech.has("hourglass"))
+    mech.fail("hourglass", "",
+              "only the total-Lagrangian scheme takes it (mechanics.formulation = \"total_lagrangian\")");
+  mo.total_lagrangian.hourglass =
+      mech.in_range("hourglass", TotalLagrangianOptions{}.hourglass, 0.0, 100.0, "dimensionless, times E");
+  if (total_lagrangian) {
+    // What the reference sums replace (the neighbour list and its kernels, the density
+    // equation, the correction, the tensile-instability remedies) and what they do not have yet.
+    for (const char* key : {"kernel_correction", "xsph", "density", "contact"})
+      if (mech.has(key))
+        mech.fail(key, "",
+                  "not used by the total-Lagrangian scheme (its gradient is corrected, its density is rho0 / det F, "
+                  "its bodies meet only through walls): remove it");
+    if (sc.physics != Physics::Mechanics)
+      mech.fail("formulation", "\"total_lagrangian\"",
+                "the total-Lagrangian scheme runs mechanics-only scenes (scene.physics = \"mechanics\") for now");
+    if (mo.geometry == Geometry::Axisymmetric)
+      mech.fail("formulation", "\"total_lagrangian\"", "not available in axisymmetric scenes (no hoop terms)");
+    if (sph.has("skin") || sph.has("reorder_every"))
+      sph.fail(sph.has("skin") ? "skin" : "reorder_every", "",
+               "not used by the total-Lagrangian scheme (its neighbours are fixed at t = 0)");
+  }
   mo.kernel_correction = mech.boolean("kernel_correction", false);
   mo.xsph_epsilon = mech.in_range("xsph", 0.0, 0.0, 1.0, "XSPH epsilon, dimensionless");
   mo.cfl = mech.in_range("cfl", 0.3, 1e-3, 1.0, "dimensionless");
@@ -665,7 +691,17 @@ Scene read_scene(const toml::table& doc, Source& src) {
     // stress has no hoop component; measured on taylor_copper with 0.3: unstable at 24.8 us
     // at 2 592 rings, 15% of the internal energy its own work at 10 368.
     const bool as_auto = !as.has("epsilon") || as.string_or_number("epsilon") == "auto";
-    if (as_auto) {
+    if (total_lagrangian) {
+      if (!as_auto || as.has("exponent") || as.has("onset"))
+        as.fail(as.has("epsilon")    ? "epsilon"
+                : as.has("exponent") ? "exponent"
+                                     : "onset",
+                "",
+                "not used by the total-Lagrangian scheme (no pair enters or leaves a kernel, so there is no tensile "
+                "instability to damp): remove mechanics.artificial_stress");
+      mo.artificial_stress.epsilon = 0.0;
+      mo.artificial_stress.reason = "auto: off in the total-Lagrangian scheme (fixed neighbours)";
+    } else if (as_auto) {
       const bool rings = mo.geometry == Geometry::Axisymmetric;
       mo.artificial_stress.epsilon = rings ? 0.0 : 0.3;
       mo.artificial_stress.reason = rings ? "auto: off in (r, z), where the hoop stress is a continuum term"
@@ -888,6 +924,12 @@ Scene read_scene(const toml::table& doc, Source& src) {
     for (const auto& b : sc.bodies) total += b.particle_count();
     return total;
   }();
+  // The total-Lagrangian scheme has no contact between bodies: two would pass through each other.
+  if (sc.mechanics.formulation == Formulation::TotalLagrangian && sc.bodies.size() > 1)
+    throw ConfigError("body.1.name", '"' + sc.bodies[1].name + '"',
+                      "a second body: the total-Lagrangian scheme has no contact between bodies yet (they would pass "
+                      "through each other); one body, or mechanics.formulation = \"updated_lagrangian\"",
+                      src.file, sc.bodies[1].line);
   // Overlapping bodies: boxes whose interiors intersect; with a cylinder, bounding boxes
   // that intersect and a lattice point of one strictly inside the other.
   for (std::size_t i = 0; i < sc.bodies.size(); ++i)
@@ -949,6 +991,10 @@ Scene read_scene(const toml::table& doc, Source& src) {
       w.fail("kind", '"' + kind + '"',
              "a wall on the axis (x = 0, normal [1, 0]) of an axisymmetric scene must be kind = \"symmetry\" "
              "(or leave it out: the axis is added as one)");
+    if (sc.mechanics.formulation == Formulation::TotalLagrangian && wall.kind != WallKind::Repulsive)
+      w.fail("kind", '"' + kind + '"',
+             "the total-Lagrangian scheme takes repulsive walls only (mirror particles are not reference "
+             "neighbours): kind = \"repulsive\"");
     if (rz && wall.kind == WallKind::Repulsive)
       w.fail("kind", "\"repulsive\"", "axisymmetric scenes take ghost or symmetry walls");
     // Revolved into 3D, a wall is a plane normal to the axis (y = const); the axis plane

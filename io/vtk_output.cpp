@@ -242,8 +242,9 @@ void VtkSeries::write(const ParticleStore<D>& p, double time) {
   add_scalar<D, Field::ConvectionArea>(p, pd);
   add_scalar<D, Field::ViscosityAlpha>(p, pd);
   add_scalar<D, Field::ArtificialStressWork>(p, pd);  // with the artificial stress only
-  add_scalar<D, Field::RingMass>(p, pd);        // axisymmetric only
-  add_scalar<D, Field::HoopStrainRate>(p, pd);  // axisymmetric only
+  add_scalar<D, Field::HourglassWork>(p, pd);         // total Lagrangian only
+  add_scalar<D, Field::RingMass>(p, pd);              // axisymmetric only
+  add_scalar<D, Field::HoopStrainRate>(p, pd);        // axisymmetric only
   add_integer<D, Field::BodyId>(p, pd);
   add_integer<D, Field::ParticleId>(p, pd);
   if (p.has(Field::ReferencePosition)) {
@@ -255,6 +256,20 @@ void VtkSeries::write(const ParticleStore<D>& p, double time) {
       a->SetTuple(j, t);
     }
     pd->AddArray(a);
+  }
+  if (p.has(Field::DeformationGradient)) {  // total Lagrangian: F as a 3x3 tensor (F_zz = 1 in 2D) and J = det F
+    const auto& F = p.template get<Field::DeformationGradient>();
+    auto f = make_array("deformation_gradient", 9, n);
+    auto jac = make_array("jacobian", 1, n);
+    for (int j = 0; j < n; ++j) {
+      double t[9] = {0, 0, 0, 0, 0, 0, 0, 0, 1};
+      for (int a = 0; a < D; ++a)
+        for (int b = 0; b < D; ++b) t[3 * a + b] = F[j](a, b);
+      f->SetTuple(j, t);
+      jac->SetValue(j, F[j].determinant());
+    }
+    pd->AddArray(f);
+    pd->AddArray(jac);
   }
   if (p.has(Field::DeviatoricStress) && p.has(Field::Pressure)) {
     const auto& S = p.template get<Field::DeviatoricStress>();

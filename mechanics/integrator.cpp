@@ -78,7 +78,8 @@ void compute_time_step(MechanicsState<D>& s) {
   const StableStep step{s.options.cfl, s.options.cfl_acceleration};
   const double* vd = v.data()->data();
   const double* ad = a.data()->data();
-  const double* hd = h.data();
+  // Total Lagrangian: h stays h0 (in X); the step takes h0 times F's smallest stretch.
+  const double* hd = s.reference.built ? s.reference.step_length.data() : h.data();
   const double* cd = c.data();
   const auto local = [=](int j) {
     double v2 = 0.0, a2 = 0.0;

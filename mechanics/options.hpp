@@ -77,7 +77,29 @@ enum class Geometry {
   ThreeD         ///< (x, y, z): MechanicsState<3>
 };
 
+/// Which configuration the SPH sums run over (mechanics/total_lagrangian.hpp).
+enum class Formulation {
+  UpdatedLagrangian,  ///< kernels over the current positions, neighbours rebuilt as particles move (the default)
+  TotalLagrangian  ///< kernels over the reference positions, fixed neighbours, F and the first Piola-Kirchhoff stress
+};
+
+/// Total-Lagrangian hourglass control (Ganzenmueller 2015, Comput. Methods Appl. Mech. Eng. 286, 87):
+/// a pair force against the part of the motion the deformation gradient does not describe,
+///   f_j^hg = -alpha E V0_j V0_k W0_jk / R_jk^2 (gamma_jk . n_jk) n_jk,
+///   gamma_jk = (F_j + F_k)/2 (X_k - X_j) - (x_k - x_j),  n_jk = (x_k - x_j)/|x_k - x_j|,
+/// R_jk = |X_k - X_j|, E the Young's modulus. alpha = 0 switches it off (the default).
+/// Its work on the motion heats the pair (hourglass_work), taken with v^{n+1/2} like the
+/// viscosity's: measured on the free ringing bar (tests/verification/test_total_lagrangian.cpp)
+/// that bookkeeping leaves 3% (alpha = 1) to 7% (alpha = 5) of the energy unbalanced over 20
+/// periods, and on bar_wall it stiffens the face (peak strain 0.23 -> 0.19 at alpha = 1).
+/// Off, the ring keeps its balance to 1.4e-4 and shows no hourglass mode.
+struct TotalLagrangianOptions {
+  double hourglass = 0.0;  ///< alpha, -
+};
+
 struct MechanicsOptions {
+  Formulation formulation = Formulation::UpdatedLagrangian;
+  TotalLagrangianOptions total_lagrangian;
   Geometry geometry = Geometry::PlaneStrain;
   KernelKind kernel = KernelKind::CubicSpline;
   double h_factor = 1.3;   ///< h = h_factor * initial particle spacing, -

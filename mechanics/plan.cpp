@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "mechanics/geometry.hpp"
+#include "mechanics/total_lagrangian.hpp"
 
 namespace thermosph {
 
@@ -47,6 +48,10 @@ void allocate_mechanics_fields(MechanicsState<D>& s) {
     s.particles.allocate(Field::ArtificialStress);
     s.particles.allocate(Field::ArtificialStressWork);
   }
+  if (s.options.formulation == Formulation::TotalLagrangian) {
+    s.particles.allocate(Field::DeformationGradient);
+    s.particles.allocate(Field::HourglassWork);
+  }
   if (s.options.kernel_correction) s.particles.allocate(Field::KernelCorrection);
   if (s.options.xsph_epsilon > 0.0) s.particles.allocate(Field::XsphVelocity);
   if (s.options.viscosity.switched()) s.particles.allocate(Field::ViscosityAlpha);
@@ -57,9 +62,90 @@ void allocate_mechanics_fields(MechanicsState<D>& s) {
   }
 }
 
+namespace {
+
+template <int D>
+MechanicsStep<D> viscosity_switch_step() {
+  using F = Field;
+  return {"viscosity switch (Morris-Monaghan 1997)",
+          {F::VelocityGradient, F::SoundSpeed, F::SmoothingLength, F::ViscosityAlpha},
+          {F::ViscosityAlpha},
+          update_viscosity_switch<D>};
+}
+
+/// The constitutive update, the same in both formulations (it sees L and rho only).
+template <int D>
+MechanicsStep<D> stress_step(const MechanicsState<D>& s) {
+  using F = Field;
+  std::vector<F> reads{F::Density, F::VelocityGradient, F::DeviatoricStress, F::EffectivePlasticStrain,
+                       F::InternalEnergy};
+  std::vector<F> writes{F::Pressure,    F::DeviatoricStress, F::EffectivePlasticStrain,
+                        F::PlasticWork, F::PlasticWorkRate,  F::InternalEnergy,
+                        F::SoundSpeed};
+  const bool thermal = s.particles.has(F::Temperature);
+  if (thermal) reads.push_back(F::Temperature);
+  if (s.options.geometry == Geometry::Axisymmetric) reads.push_back(F::HoopStrainRate);
+  if (s.particles.has(F::FlowStress)) writes.push_back(F::FlowStress);
+  return {std::string("stress: EOS + Jaumann + J2 radial return") + (thermal ? " at T" : "") + ", energy (eq 15)",
+          reads, writes, update_stress<D>};
+}
+
+/// The total-Lagrangian step (mechanics/total_lagrangian.hpp): no neighbour search, no
+/// kernel evaluation, no artificial stress; walls by force (the parser refuses ghosts).
+template <int D>
+std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
+  using F = Field;
+  std::vector<MechanicsStep<D>> plan;
+  bool repulsive = false;
+  for (const auto& w : s.walls) {
+    if (w.kind == WallKind::Ghost)
+      throw std::logic_error("total_lagrangian_plan: ghost walls are not part of the total-Lagrangian scheme");
+    repulsive = true;
+  }
+  plan.push_back({"half kick (v^n -> v^{n+1/2})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
+  plan.push_back({"drift (x^n -> x^{n+1})", {F::Position, F::Velocity}, {F::Position}, drift<D>});
+  plan.push_back({"total Lagrangian: F, L = Fdot F^-1, rho = rho0 / det F (reference pairs)",
+                  {F::Position, F::Velocity},
+                  {F::DeformationGradient, F::VelocityGradient, F::Density},
+                  total_lagrangian_deformation<D>});
+  if (s.options.viscosity.switched()) plan.push_back(viscosity_switch_step<D>());
+  plan.push_back(stress_step(s));
+  plan.push_back(
+      {std::string("total Lagrangian: momentum (first Piola-Kirchhoff) + artificial viscosity") +
+           (s.options.total_lagrangian.hourglass > 0.0 ? " + hourglass control (Ganzenmueller 2015)" : ""),
+       s.options.viscosity.switched()
+           ? std::vector<F>{F::Position, F::Velocity, F::Mass, F::Density, F::SoundSpeed, F::Pressure,
+                            F::DeviatoricStress, F::DeformationGradient, F::ViscosityAlpha}
+           : std::vector<F>{F::Position, F::Velocity, F::Mass, F::Density, F::SoundSpeed, F::Pressure,
+                            F::DeviatoricStress, F::DeformationGradient},
+       {F::Acceleration, F::ViscousHeatingRate, F::ViscousWork, F::HourglassWork, F::InternalEnergy, F::WallPower},
+       total_lagrangian_forces<D>});
+  if (repulsive) {
+    plan.push_back({"repulsive walls (Monaghan 1994)",
+                    {F::Position, F::Velocity, F::Mass},
+                    {F::Acceleration, F::WallPower},
+                    repulsive_walls<D>});
+    plan.push_back({"wall work", {F::WallPower}, {}, account_wall_work<D>});
+  }
+  plan.push_back({"half kick (v^{n+1/2} -> v^{n+1})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
+  plan.push_back({"time step (CFL on h0 x smallest stretch of F + acceleration)",
+                  {F::Velocity, F::Acceleration, F::SoundSpeed},
+                  {},
+                  compute_time_step<D>});
+  plan.push_back(
+      {"health check", {F::Position, F::Velocity, F::Density, F::Pressure, F::DeviatoricStress}, {}, check_health<D>});
+  std::set<Field> initial = mechanics_initial_fields();
+  initial.insert(F::HourglassWork);
+  validate_plan(plan, initial, [&](Field f) { return s.particles.has(f); });
+  return plan;
+}
+
+}  // namespace
+
 template <int D>
 std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
   using F = Field;
+  if (s.options.formulation == Formulation::TotalLagrangian) return total_lagrangian_plan(s);
   std::vector<MechanicsStep<D>> plan;
   const auto& o = s.options;
   bool ghost_walls = false, repulsive = false;
@@ -106,29 +192,12 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
                       {F::Position, F::Velocity, F::SmoothingLength, F::Mass, F::Density, F::DensityRate},
                       {F::HoopStrainRate, F::DensityRate},
                       axisymmetric_hoop_rate});
-  if (o.viscosity.switched())
-    plan.push_back({"viscosity switch (Morris-Monaghan 1997)",
-                    {F::VelocityGradient, F::SoundSpeed, F::SmoothingLength, F::ViscosityAlpha},
-                    {F::ViscosityAlpha},
-                    update_viscosity_switch<D>});
+  if (o.viscosity.switched()) plan.push_back(viscosity_switch_step<D>());
   if (o.density == DensityMode::Continuity)
     plan.push_back({"density (continuity)", {F::Density, F::DensityRate}, {F::Density}, integrate_density<D>});
   else
     plan.push_back({"density (summation)", {F::Mass}, {F::Density}, density_summation<D>});
-  {
-    std::vector<F> reads{F::Density, F::VelocityGradient, F::DeviatoricStress, F::EffectivePlasticStrain,
-                         F::InternalEnergy};
-    std::vector<F> writes{F::Pressure,    F::DeviatoricStress, F::EffectivePlasticStrain,
-                          F::PlasticWork, F::PlasticWorkRate,  F::InternalEnergy,
-                          F::SoundSpeed};
-    const bool thermal = s.particles.has(F::Temperature);
-    if (thermal) reads.push_back(F::Temperature);
-    if (axisymmetric) reads.push_back(F::HoopStrainRate);
-    if (s.particles.has(F::FlowStress)) writes.push_back(F::FlowStress);
-    plan.push_back(
-        {std::string("stress: EOS + Jaumann + J2 radial return") + (thermal ? " at T" : "") + ", energy (eq 15)", reads,
-         writes, update_stress<D>});
-  }
+  plan.push_back(stress_step(s));
   if (ghost_walls)
     plan.push_back(
         {"ghost particles: mirror state", {F::Position, F::Velocity, F::DeviatoricStress}, {}, refresh_ghosts<D>});
@@ -213,8 +282,20 @@ void initialise_mechanics(MechanicsState<D>& s) {
     auto& alpha = p.template get<Field::ViscosityAlpha>();
     std::fill(alpha.begin(), alpha.begin() + n, s.options.viscosity.alpha_min);
   }
-  s.force_rebuild = true;
   s.dt = 0.0;
+  bool repulsive = false;
+  for (const auto& w : s.walls) repulsive |= w.kind == WallKind::Repulsive;
+  if (s.options.formulation == Formulation::TotalLagrangian) {
+    build_reference_configuration(s);
+    total_lagrangian_deformation(s);
+    total_lagrangian_forces(s);
+    if (repulsive) repulsive_walls(s);
+    compute_time_step(s);
+    const EnergyReport e0 = energy_report(s);
+    s.energy.initial_total = e0.kinetic + e0.internal;
+    return;
+  }
+  s.force_rebuild = true;
   [[maybe_unused]] const bool axisymmetric = s.options.geometry == Geometry::Axisymmetric;
   if constexpr (D == 2)
     if (axisymmetric) axisymmetric_planar_mass(s);
@@ -224,8 +305,6 @@ void initialise_mechanics(MechanicsState<D>& s) {
   if constexpr (D == 2)
     if (axisymmetric) axisymmetric_hoop_rate(s);
   compute_forces(s);
-  bool repulsive = false;
-  for (const auto& w : s.walls) repulsive |= w.kind == WallKind::Repulsive;
   if (repulsive) repulsive_walls(s);
   if constexpr (D == 2)
     if (axisymmetric) axisymmetric_hoop_forces(s);
@@ -244,6 +323,7 @@ EnergyReport energy_report(const MechanicsState<D>& s) {
   const auto& wv = p.template get<Field::ViscousWork>();
   const double* aw =
       p.has(Field::ArtificialStressWork) ? p.template get<Field::ArtificialStressWork>().data() : nullptr;
+  const double* hw = p.has(Field::HourglassWork) ? p.template get<Field::HourglassWork>().data() : nullptr;
   EnergyReport r;
   for (int j = 0; j < p.real_count(); ++j) {  // serial: independent of threads
     r.kinetic += 0.5 * m[j] * v[j].squaredNorm();
@@ -251,6 +331,7 @@ EnergyReport energy_report(const MechanicsState<D>& s) {
     r.plastic += m[j] * wp[j];
     r.viscous += m[j] * wv[j];
     if (aw) r.artificial_stress_work += m[j] * aw[j];
+    if (hw) r.hourglass_work += m[j] * hw[j];
   }
   r.wall_work = s.energy.wall_work;
   r.heat_exchanged = s.energy.heat_exchanged;
@@ -261,6 +342,7 @@ EnergyReport energy_report(const MechanicsState<D>& s) {
   r.viscous_fraction = s.energy.initial_total != 0.0 ? r.viscous / s.energy.initial_total : 0.0;
   r.artificial_stress_fraction =
       s.energy.initial_total != 0.0 ? r.artificial_stress_work / s.energy.initial_total : 0.0;
+  r.hourglass_fraction = s.energy.initial_total != 0.0 ? r.hourglass_work / s.energy.initial_total : 0.0;
   return r;
 }
 

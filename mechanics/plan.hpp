@@ -42,6 +42,9 @@ struct EnergyReport {
   /// neither elastic energy nor heat. > 0: it pushed energy into the motion.
   double artificial_stress_work = 0;
   double artificial_stress_fraction = 0;  ///< artificial_stress_work / initial energy
+  /// Total Lagrangian: the work the hourglass control did on the motion (taken from e), J.
+  double hourglass_work = 0;
+  double hourglass_fraction = 0;  ///< hourglass_work / initial energy
 };
 template <int D>
 EnergyReport energy_report(const MechanicsState<D>& s);

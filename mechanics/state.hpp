@@ -32,6 +32,26 @@ struct EnergyAccounts {
   double frozen_kinetic = 0.0;  ///< kinetic energy taken out when a cooling phase froze the particles
 };
 
+/// The reference configuration of a total-Lagrangian state (mechanics/total_lagrangian.hpp):
+/// fixed neighbours and their kernel values at t = 0, never rebuilt.
+template <int D>
+struct ReferenceConfiguration {
+  NeighbourList list;                     ///< pairs within the support at t = 0, same body only, real rows
+  Array<Vec<D>> grad_w;                   ///< per entry (j, k): grad_j W(X_j - X_k, hbar0) (uncorrected), 1/m^(D+1)
+  std::vector<double> w;                  ///< per entry: W(|X_j - X_k|, hbar0), 1/m^D
+  std::vector<double> dw_dr;              ///< per entry: dW/dr at |X_j - X_k|, 1/m^(D+1)
+  Array<Mat<D>> shape_inverse;            ///< per row: M_j^{-1}, M_j = sum_k V0_k (X_k - X_j) (x) grad_j W_jk
+  std::vector<double> volume;             ///< per row: V0_j = m_j / rho0_j, m^D
+  std::vector<double> density;            ///< per row: rho0_j, kg/m^3
+  std::vector<double> smoothing_length;   ///< per row: h0_j, m
+  std::vector<double> hourglass_modulus;  ///< per row: alpha E of its material, Pa
+  Array<Mat<D>> piola_weighted;           ///< per row, work array: V0_j P_j M_j^{-T}
+  /// Per row: h0 times the smallest singular value of F, the length of the CFL condition
+  /// (compute_time_step): a pair compressed to r = s R is s times closer in time too.
+  std::vector<double> step_length;
+  bool built = false;
+};
+
 template <int D>
 struct MechanicsState {
   ParticleStore<D> particles;
@@ -41,6 +61,7 @@ struct MechanicsState {
   std::vector<Body<D>> bodies;
   std::vector<Wall<D>> walls;
   MechanicsOptions options;
+  ReferenceConfiguration<D> reference;  ///< total Lagrangian only
 
   // Ghost bookkeeping: ghost row g = real_count + i mirrors real row ghost_parent[i]
   // in wall ghost_wall[i], and then, for a corner ghost, in the walls of

@@ -43,6 +43,8 @@ enum class Field : int {
   RingMass,        ///< axisymmetric: the mass of the particle's whole ring, kg (Mass holds the planar m / (2 pi r))
   HoopStrainRate,  ///< axisymmetric: L_thth = v_r / r, 1/s (new fields go last: checkpoints index fields)
   ArtificialStressWork,  ///< accumulated work of the artificial stress on the motion, J/kg (taken from e)
+  DeformationGradient,   ///< total Lagrangian: F = dx/dX in the D x D plane, -
+  HourglassWork,         ///< total Lagrangian: accumulated work of the hourglass control on the motion, J/kg
   Count
 };
 
@@ -89,6 +91,8 @@ inline constexpr std::array<FieldInfo, static_cast<int>(Field::Count)> field_tab
     {"ring_mass", FieldKind::Scalar, "kg"},
     {"hoop_strain_rate", FieldKind::Scalar, "1/s"},
     {"artificial_stress_work", FieldKind::Scalar, "J/kg"},
+    {"deformation_gradient", FieldKind::TensorD, "-"},
+    {"hourglass_work", FieldKind::Scalar, "J/kg"},
 }};
 
 inline constexpr const FieldInfo& field_info(Field f) { return field_table[static_cast<int>(f)]; }

@@ -469,3 +469,30 @@ TEST(SceneParser, RevolvedViewIsForAxisymmetricScenesWithVtkOutput) {
                {"output.revolved_copies=24", "output.vtk=false"});
   expect_error(rz, -1, "output.revolved_copies", "3600", {"output.revolved_copies=5000"});
 }
+
+TEST(SceneParser, TotalLagrangianRefusesWhatItDoesNotRun) {
+  const std::string tl = good + "\n[mechanics]\nformulation = \"total_lagrangian\"\n";  // formulation on line 22
+  // Mirror walls are not reference neighbours: the wall's kind is named, at its line.
+  expect_error(tl + "[[wall]]\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n", 23, "wall.0.kind", "repulsive walls only");
+  expect_error(tl + "[[wall]]\nkind = \"symmetry\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n", 24, "wall.0.kind",
+               "repulsive walls only");
+  // A second body would pass through the first: no contact between bodies yet.
+  expect_error(tl + "[[body]]\nname = \"second\"\nmaterial = \"al\"\nmin = [0.02, 0.0]\nsize = [0.01, 0.002]\n"
+                    "cells = [20, 4]\n",
+               23, "body.1.name", "no contact between bodies");
+  // The updated-Lagrangian remedies and options it replaces.
+  expect_error(tl + "kernel_correction = true\n", 23, "mechanics.kernel_correction",
+               "not used by the total-Lagrangian");
+  expect_error(tl + "[mechanics.artificial_stress]\nepsilon = 0.3\n", 24, "mechanics.artificial_stress.epsilon",
+               "no tensile instability");
+  expect_error(tl + "[sph]\nskin = 0.2\n", 24, "sph.skin", "fixed at t = 0");
+  // Its hourglass coefficient belongs to it alone.
+  expect_error(good + "\n[mechanics]\nhourglass = 1.0\n", 22, "mechanics.hourglass", "total_lagrangian");
+  // And what it does accept: a repulsive wall, the hourglass control, the viscosity switch.
+  const Scene ok = parse_scene(tl + "hourglass = 0.5\n[mechanics.artificial_viscosity]\nswitch = \"morris_monaghan\"\n"
+                                    "[[wall]]\nkind = \"repulsive\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n",
+                               "case.toml");
+  EXPECT_EQ(ok.mechanics.formulation, Formulation::TotalLagrangian);
+  EXPECT_EQ(ok.mechanics.total_lagrangian.hourglass, 0.5);
+  EXPECT_EQ(ok.mechanics.artificial_stress.epsilon, 0.0);
+}

@@ -1,0 +1,48 @@
+#pragma once
+// Total-Lagrangian SPH for solids (Bonet & Lok 1999; Vignjevic, Reveles & Campbell 2006;
+// Ganzenmueller 2015): every sum runs over the reference configuration X (the positions
+// at t = 0) with neighbours and kernel values fixed at t = 0. The updated-Lagrangian
+// scheme's tensile instability (rows pairing up across a flow in tension, README,
+// Measured) cannot arise: no pair enters or leaves a kernel.
+//
+// Sign convention: tension positive; grad_j W_jk = dW/dr (X_j - X_k)/|X_j - X_k|, taken
+// w.r.t. X_j; V0_j = m_j / rho0_j.
+//
+//   M_j = sum_k V0_k (X_k - X_j) (x) grad_j W_jk,          (shape matrix; first-order correction)
+//   F_j = [sum_k V0_k (x_k - x_j) (x) grad_j W_jk] M_j^{-1},  exact for every affine motion
+//   Fdot_j = [sum_k V0_k (v_k - v_j) (x) grad_j W_jk] M_j^{-1},  L_j = Fdot_j F_j^{-1},
+//   rho_j = rho0_j / det F_j,
+//   the Cauchy stress sigma_j from L_j by the updated-Lagrangian constitutive update
+//   (Jaumann rate, J2 return, EOS: update_stress), P_j = det F_j sigma_j F_j^{-T},
+//   m_j dv_j/dt = sum_k V0_j V0_k (P_j M_j^{-T} + P_k M_k^{-T}) grad_j W_jk + viscosity + hourglass.
+// The momentum sum is -dE/dx_j of E = sum_j V0_j psi(F_j): its power is exactly
+// -sum_j V0_j P_j : Fdot_j, the stress power update_stress puts into e (sigma : D / rho =
+// P : Fdot / rho0), so the energy balance closes pair by pair.
+//
+// Artificial viscosity (Monaghan & Gingold 1983, on the reference pairs, as LAMMPS's
+// SMD/TLSPH applies it): mu_jk = hbar0 v_jk.r_jk / (r_jk^2 + eta^2 hbar0^2) for closing pairs,
+// Pi_jk = (-alpha cbar mu + beta mu^2) / rhobar, f_j = m_j m_k Pi_jk dW/dr(R_jk) (x_k - x_j)/r_jk.
+// Hourglass control: TotalLagrangianOptions. The work both do on the motion heats the
+// pair, half to each particle (viscous_work; hourglass_work), so the total is conserved.
+#include "mechanics/state.hpp"
+
+namespace thermosph {
+
+/// Build the reference configuration from ReferencePosition, Mass, Density (t = 0) and
+/// SmoothingLength: pairs within the kernel support of the same body, their kernel values,
+/// the shape matrices' inverses. Throws std::runtime_error naming the particle if a shape
+/// matrix is singular (too few neighbours, e.g. a body one particle thick).
+template <int D>
+void build_reference_configuration(MechanicsState<D>& s);
+
+/// F, L = Fdot F^{-1}, rho = rho0 / det F on every real particle, and the time step's
+/// length h0 times F's smallest singular value (h in the most compressed direction).
+template <int D>
+void total_lagrangian_deformation(MechanicsState<D>& s);
+
+/// Momentum with the first Piola-Kirchhoff stress, artificial viscosity and hourglass
+/// control, on the reference pairs; the viscous and hourglass work into e.
+template <int D>
+void total_lagrangian_forces(MechanicsState<D>& s);
+
+}  // namespace thermosph

@@ -1,0 +1,219 @@
+// The total-Lagrangian scheme (mechanics/total_lagrangian.hpp): the deformation gradient
+// exact for every affine motion (free surfaces included), pair forces that conserve
+// momentum and vanish inside a uniformly stressed body, the energy balance, and the
+// elastic bar's wave speed (its free ringing and its contact time on a wall).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "mechanics/passes.hpp"
+#include "mechanics/total_lagrangian.hpp"
+#include "test_support.hpp"
+
+using namespace thermosph;
+using thermosph::testing::Simulation;
+
+namespace {
+
+constexpr double kBarSpeed = 5351.0;  // sqrt(E / (rho (1 - nu^2))), plane strain, m/s
+constexpr double kLength = 0.010;     // the test bar (test_support.hpp: 10 mm x 2 mm, 50 x 10)
+
+/// The test bar in the total-Lagrangian scheme, on a repulsive wall at x = 0 or free.
+std::string tl_bar(double speed, const std::string& extra, bool wall, const std::string& mechanics = "") {
+  const std::string head = "[mechanics]\nformulation = \"total_lagrangian\"\n" + mechanics + "\n";
+  const std::string repulsive = wall ? "[[wall]]\nkind = \"repulsive\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n" : "";
+  return thermosph::testing::bar_on_wall(speed, thermosph::testing::elastic_material(), head + extra + repulsive,
+                                         /*wall=*/false);
+}
+
+double max_abs(const Mat<2>& m) { return m.cwiseAbs().maxCoeff(); }
+
+}  // namespace
+
+TEST(TotalLagrangian, DeformationGradientIsExactForEveryAffineMotionFreeSurfacesIncluded) {
+  Simulation sim(tl_bar(0.0, "", false));
+  auto& p = sim.state.particles;
+  const int n = p.real_count();
+  const auto& x0 = p.get<Field::ReferencePosition>();
+  auto& x = p.get<Field::Position>();
+  auto& v = p.get<Field::Velocity>();
+  // A stretch, shear and rotation (det G = 1.09) and a velocity gradient of all four parts.
+  Mat<2> G, H;
+  G << 1.2, 0.3, -0.1, 0.9;
+  H << 1e3, -2e3, 5e2, 3e3;
+  const Vec<2> shift(1e-3, -2e-3), drift(4.0, -1.0);
+  for (int j = 0; j < n; ++j) {
+    x[j] = G * x0[j] + shift;
+    v[j] = H * x0[j] + drift;
+  }
+  total_lagrangian_deformation(sim.state);
+  const auto& F = p.get<Field::DeformationGradient>();
+  const auto& L = p.get<Field::VelocityGradient>();
+  const auto& rho = p.get<Field::Density>();
+  const Mat<2> L_exact = H * G.inverse();  // Fdot = H, L = Fdot F^-1
+  double worst_f = 0.0, worst_l = 0.0, worst_rho = 0.0;
+  for (int j = 0; j < n; ++j) {  // every particle: the corners have a quarter of a kernel
+    worst_f = std::max(worst_f, max_abs(F[j] - G));
+    worst_l = std::max(worst_l, max_abs(L[j] - L_exact) / max_abs(L_exact));
+    worst_rho = std::max(worst_rho, std::abs(rho[j] * G.determinant() / 2700.0 - 1.0));
+  }
+  EXPECT_LT(worst_f, 1e-12);
+  EXPECT_LT(worst_l, 1e-12);
+  EXPECT_LT(worst_rho, 1e-12);
+}
+
+TEST(TotalLagrangian, PairForcesConserveMomentumAndVanishInsideAUniformlyStressedBody) {
+  Simulation sim(tl_bar(0.0, "[mechanics.artificial_viscosity]\nalpha = 0.0\nbeta = 0.0\n", false));
+  auto& p = sim.state.particles;
+  const int n = p.real_count();
+  const auto& x0 = p.get<Field::ReferencePosition>();
+  auto& x = p.get<Field::Position>();
+  auto& S = p.get<Field::DeviatoricStress>();
+  auto& pressure = p.get<Field::Pressure>();
+  const auto& m = p.get<Field::Mass>();
+  const auto& a = p.get<Field::Acceleration>();
+  // Random positions (5% of the spacing) and stresses: the pair sums cancel exactly.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int j = 0; j < n; ++j) {
+    x[j] = x0[j] + Vec<2>(u(rng), u(rng)) * 0.05 * 2e-4;
+    S[j].setZero();
+    S[j](0, 0) = 1e8 * u(rng);
+    S[j](1, 1) = 1e8 * u(rng);
+    S[j](2, 2) = -S[j](0, 0) - S[j](1, 1);
+    S[j](0, 1) = S[j](1, 0) = 1e8 * u(rng);
+    pressure[j] = 1e8 * u(rng);
+  }
+  total_lagrangian_deformation(sim.state);
+  total_lagrangian_forces(sim.state);
+  Vec<2> momentum_rate = Vec<2>::Zero();
+  double scale = 0.0;
+  for (int j = 0; j < n; ++j) {
+    momentum_rate += m[j] * a[j];
+    scale += m[j] * a[j].norm();
+  }
+  EXPECT_LT(momentum_rate.norm(), 1e-13 * scale);
+  // A uniform stress on the undeformed lattice (hourglass control idle: x = X): no force
+  // on any particle whose kernel stays inside the body, a traction on the surface rows.
+  for (int j = 0; j < n; ++j) {
+    x[j] = x0[j];
+    S[j].setZero();
+    S[j](0, 0) = 2e8;
+    S[j](1, 1) = -1e8;
+    S[j](2, 2) = -1e8;
+    S[j](0, 1) = S[j](1, 0) = 5e7;
+    pressure[j] = -3e7;
+  }
+  total_lagrangian_deformation(sim.state);
+  total_lagrangian_forces(sim.state);
+  // Deep: two supports from every surface, so that neither j's kernel nor its neighbours'
+  // (whose shape matrices M_k enter the pair force) reach the surface.
+  const double reach = 2.0 * 2.0 * 1.3 * 2e-4;
+  double inner = 0.0, surface = 0.0;
+  for (int j = 0; j < n; ++j) {
+    const bool deep = x0[j][0] > reach && x0[j][0] < kLength - reach && std::abs(x0[j][1]) < 0.001 - reach;
+    (deep ? inner : surface) = std::max(deep ? inner : surface, a[j].norm());
+  }
+  EXPECT_GT(surface, 1e8);  // m/s^2: sigma / (rho dp) ~ 2e8 / (2700 x 2e-4) = 4e8
+  EXPECT_LT(inner, 1e-9 * surface);
+}
+
+namespace {
+
+struct Ringing {
+  double period = 0.0, worst_drift = 0.0, kinetic_kept = 0.0;
+};
+
+// The free-free bar's first axial mode v_x = V cos(pi X / L), V = 5 m/s (strain 1e-3),
+// without viscosity, for `periods` periods of 2L/c_bar.
+Ringing ring(const std::string& mechanics, double periods) {
+  Simulation sim(tl_bar(0.0, "[mechanics.artificial_viscosity]\nalpha = 0.0\nbeta = 0.0\n", false, mechanics));
+  auto& v = sim.state.particles.get<Field::Velocity>();
+  const auto& x0 = sim.state.particles.get<Field::ReferencePosition>();
+  const int n = sim.state.particles.real_count();
+  for (int j = 0; j < n; ++j) v[j][0] = 5.0 * std::cos(M_PI * x0[j][0] / kLength);
+  initialise_mechanics(sim.state);
+  const double period = 2.0 * kLength / kBarSpeed;
+  int left = 0;  // the total-Lagrangian state never reorders its rows
+  for (int j = 0; j < n; ++j)
+    if (x0[j][0] < x0[left][0] || (x0[j][0] == x0[left][0] && std::abs(x0[j][1]) < std::abs(x0[left][1]))) left = j;
+  std::vector<double> crossings;
+  double last = 5.0;
+  Ringing r;
+  const double e0 = sim.state.energy.initial_total;
+  while (sim.state.time < periods * period) {
+    sim.step();
+    const double now = v[left][0];
+    if ((now > 0.0) != (last > 0.0)) crossings.push_back(sim.state.time);
+    last = now;
+    const EnergyReport e = energy_report(sim.state);
+    r.worst_drift = std::max(r.worst_drift, std::abs(e.drift));
+    if (sim.state.time > (periods - 1.0) * period) r.kinetic_kept = std::max(r.kinetic_kept, e.kinetic / e0);
+  }
+  if (crossings.size() >= 3) r.period = 2.0 * (crossings.back() - crossings.front()) / (crossings.size() - 1) / period;
+  return r;
+}
+
+}  // namespace
+
+TEST(TotalLagrangian, FreeBarRingsAtTheBarSpeedWithTheBalanceClosed) {
+  // No viscosity, no hourglass control (the default): nothing takes energy out, the
+  // reference sums conserve it exactly in time-continuous form, so the balance holds to the
+  // leapfrog's error and the mode keeps its amplitude. Measured: period 1.0053 T (the
+  // discrete bar is slightly soft), worst drift 1.4e-4, 99.6% of the kinetic peak kept.
+  const Ringing r = ring("", 20.0);
+  EXPECT_NEAR(r.period, 1.0, 0.01);
+  EXPECT_LT(r.worst_drift, 1e-3);
+  EXPECT_GT(r.kinetic_kept, 0.99);
+  // Hourglass control on: the same period, but its work, taken with v^{n+1/2}, unbalances
+  // the ledger (measured 3.1% at alpha = 1), the limitation TotalLagrangianOptions states.
+  const Ringing hg = ring("hourglass = 1.0", 20.0);
+  EXPECT_NEAR(hg.period, r.period, 0.002);
+  EXPECT_GT(hg.worst_drift, 10.0 * r.worst_drift);
+}
+
+namespace {
+
+struct Impact {
+  double contact = 0.0, worst_drift = 0.0, kinetic_after = 0.0;
+};
+
+// 50 m/s onto the repulsive wall, no viscosity; in contact while the wall pushes.
+Impact impact(const std::string& mechanics) {
+  Simulation sim(tl_bar(-50.0, "[mechanics.artificial_viscosity]\nalpha = 0.0\nbeta = 0.0\n", true, mechanics));
+  const auto& power = sim.state.particles.get<Field::WallPower>();
+  const int n = sim.state.particles.real_count();
+  double start = -1.0, end = -1.0;
+  Impact r;
+  while (sim.state.time < 1.5 * 2.0 * kLength / kBarSpeed) {
+    sim.step();
+    bool touching = false;
+    for (int j = 0; j < n; ++j) touching |= power[j] != 0.0;
+    if (touching && start < 0.0) start = sim.state.time - sim.state.dt;
+    if (touching) end = sim.state.time;
+    r.worst_drift = std::max(r.worst_drift, std::abs(energy_report(sim.state).drift));
+  }
+  r.contact = end - start;
+  r.kinetic_after = energy_report(sim.state).kinetic / sim.state.energy.initial_total;
+  return r;
+}
+
+}  // namespace
+
+TEST(TotalLagrangian, ElasticImpactOnAWallLastsTwoLengthsOverTheBarSpeedAndRebounds) {
+  // The exact 1D contact time is 2L/c_bar = 3.74 us; the bar leaves with its kinetic
+  // energy but for what stays in its vibration. Measured (cfl 0.3 as in the scene
+  // default): contact 3.92 us, +4.9% (the repulsive wall is a spring in series with the
+  // bar, its force rising over half a spacing), 96.1% of the energy leaves as kinetic,
+  // worst drift 1.1%; at cfl 0.1 3.90 us and 0.36%: the balance error is the leapfrog's
+  // on the stiff wall force and closes with dt. (The updated-Lagrangian scheme without
+  // viscosity and artificial stress goes unstable in the same run: the tensile instability.)
+  const Impact coarse = impact(""), fine = impact("cfl = 0.1");
+  const double exact = 2.0 * kLength / kBarSpeed;
+  EXPECT_NEAR(coarse.contact / exact, 1.0, 0.06);
+  EXPECT_NEAR(fine.contact / exact, 1.0, 0.06);
+  EXPECT_GT(coarse.kinetic_after, 0.95);
+  EXPECT_LT(coarse.worst_drift, 0.02);
+  EXPECT_LT(fine.worst_drift, 0.5 * coarse.worst_drift);
+}
