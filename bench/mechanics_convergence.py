@@ -75,6 +75,11 @@ VARIANTS = {
     "default_xsph025": DEFAULT + ["mechanics.xsph=0.25"],
     "default_xsph05": DEFAULT + ["mechanics.xsph=0.5"],
     "default_wc2": DEFAULT + ["sph.kernel=wendland_c2"],
+    # The total-Lagrangian scheme: its own case files (cases/<case>_tl.toml: repulsive wall, two_bars as
+    # its symmetric half, the switch with no floor), as shipped; and with the constant viscosity alpha = beta = 1
+    # (the switch held at its ceiling: floor 1; the case's alpha_min refuses switch = "constant").
+    "tl": [],
+    "tl_constant": [VISCOSITY + "alpha_min=1.0"],
     # the elastic case's own settings (switch, no floor, no artificial stress), and with the constant form
     "elastic_case": [],
     "elastic_constant": [VISCOSITY + "switch=constant"],
@@ -88,7 +93,8 @@ def run(case, variant, resolution, threads):
         # Output off, but for the cases with an FE strain profile the last state (an
         # interval past the end: the first and the final snapshot only).
         output = ["output.vtk=true", "output.interval=1"] if case in DISTANCES else ["output.vtk=false"]
-        args = [EXE, "run", os.path.join(ROOT, "cases", case + ".toml"), "--out", d, "-q", "--threads",
+        scene = case + ("_tl" if variant.startswith("tl") else "") + ".toml"
+        args = [EXE, "run", os.path.join(ROOT, "cases", scene), "--out", d, "-q", "--threads",
                 str(threads), "--set", "sph.resolution=%g" % resolution]
         for o in output:
             args += ["--set", o]
