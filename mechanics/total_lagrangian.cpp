@@ -2,6 +2,8 @@
 // Equations and sign conventions: mechanics/total_lagrangian.hpp.
 #include "mechanics/total_lagrangian.hpp"
 
+#include <omp.h>
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -151,6 +153,124 @@ void total_lagrangian_deformation(MechanicsState<D>& s) {
   }
 }
 
+namespace {
+
+/// Raw inputs of the total-Lagrangian force loop (rows: real particles).
+template <int D>
+struct PairInputs {
+  const double *x, *x0, *v, *m, *rho, *c, *h0, *volume, *hg_modulus, *visc_g, *A, *F, *grad_w, *w, *dw_dr;
+  double alpha, beta, eta2;
+};
+
+// The half-list pair loop of total_lagrangian_forces; Hourglass and PerRow (viscosity
+// scales per row) are compile-time so the default loop carries neither. Per pair, with
+// d = x_k - x_j, dv = v_k - v_j, r = |d|, the force on j (minus it on k):
+//   V0_j V0_k (P_j M_j^{-T} + P_k M_k^{-T}) grad_j W_jk              (A_j = V0_j P_j M_j^{-T})
+//   + m_j m_k Pi_jk dW/dr(R) d / r                                    (viscosity; dW/dr < 0)
+//   - alpha E V0_j V0_k W_jk / R^2 (gamma . d / r) d / r               (hourglass)
+// and the heat of each side, 1/2 f . dv (the pair's work on the motion is -f . dv).
+// Returns the threads that filled a buffer.
+template <int D, bool Hourglass, bool PerRow>
+int tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, std::vector<double>& buffer,
+                   int threads) {
+  constexpr int stride = D + 2, DD = D * D;
+  int team = 1;
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num();
+    if (t == 0) team = omp_get_num_threads();
+    double* mine = buffer.data() + static_cast<std::size_t>(t) * n * stride;
+    std::fill(mine, mine + static_cast<std::size_t>(n) * stride, 0.0);
+    const double* __restrict x = in.x;
+    const double* __restrict x0 = in.x0;
+    const double* __restrict v = in.v;
+    const double* __restrict A = in.A;
+    const double* __restrict F = in.F;
+    const double* __restrict grad_w = in.grad_w;
+    const double* __restrict dw_dr = in.dw_dr;
+    const int* __restrict neighbours = list.neighbours.data();
+    const double alpha = in.alpha, beta = in.beta, eta2 = in.eta2;
+#pragma omp for schedule(static)
+    for (int j = 0; j < n; ++j) {
+      double x_j[D], x0_j[D], v_j[D], A_j[DD], F_j[DD], acc[stride] = {};
+      for (int a = 0; a < D; ++a) {
+        x_j[a] = x[j * D + a];
+        x0_j[a] = x0[j * D + a];
+        v_j[a] = v[j * D + a];
+      }
+      for (int i = 0; i < DD; ++i) {
+        A_j[i] = A[j * DD + i];
+        F_j[i] = Hourglass ? F[j * DD + i] : 0.0;
+      }
+      const double vol_j = in.volume[j], m_j = in.m[j], h_j = in.h0[j], c_j = in.c[j], rho_j = in.rho[j];
+      const double g_j = PerRow ? in.visc_g[j] : 1.0, hg_j = Hourglass ? in.hg_modulus[j] : 0.0;
+      for (int e = list.upper[j]; e < list.end(j); ++e) {
+        const int k = neighbours[e];
+        const double vol_k = in.volume[k];
+        double d[D], dv[D], f[D], r2 = 0.0, vd = 0.0;
+        for (int a = 0; a < D; ++a) {
+          d[a] = x[k * D + a] - x_j[a];
+          dv[a] = v[k * D + a] - v_j[a];
+          r2 += d[a] * d[a];
+          vd += dv[a] * d[a];
+        }
+        // Stress (Eigen's column-major D x D: element (a, b) at a + b D).
+        for (int a = 0; a < D; ++a) {
+          double sum = 0.0;
+          for (int b = 0; b < D; ++b)
+            sum += (vol_k * A_j[a + b * D] + vol_j * A[k * DD + a + b * D]) * grad_w[e * D + b];
+          f[a] = sum;
+        }
+        // Viscosity on closing pairs: mu = hbar min(v_jk . r_jk, 0) / (r^2 + eta^2 hbar^2),
+        // Pi = g_jk (beta mu - alpha cbar) mu / rhobar; with u = hbar min(vd, 0) and
+        // den = r^2 + eta^2 hbar^2 the force factor m_j m_k Pi dW/dr / r takes one division:
+        //   m_j m_k g_jk dW/dr u (beta u - alpha cbar den) / (den^2 rhobar r).
+        const double hbar = 0.5 * (h_j + in.h0[k]);
+        const double u = hbar * std::min(vd, 0.0), den = r2 + eta2 * hbar * hbar;
+        const double g_jk = PerRow ? 0.5 * (g_j + in.visc_g[k]) : 1.0;
+        const double r = std::sqrt(r2);
+        const double inv = 1.0 / (den * den * 0.5 * (rho_j + in.rho[k]) * r);
+        const double visc =
+            m_j * in.m[k] * g_jk * dw_dr[e] * u * (beta * u - alpha * 0.5 * (c_j + in.c[k]) * den) * inv;
+        double hg = 0.0;
+        if constexpr (Hourglass) {
+          // gamma = (F_j + F_k)/2 (X_k - X_j) - d, projected on d / r.
+          double proj = 0.0, r0sq = 0.0;
+          for (int a = 0; a < D; ++a) {
+            double predicted = 0.0;
+            for (int b = 0; b < D; ++b) {
+              const double dx0 = x0[k * D + b] - x0_j[b];
+              predicted += 0.5 * (F_j[a + b * D] + F[k * DD + a + b * D]) * dx0;
+            }
+            proj += (predicted - d[a]) * d[a];
+            const double dx0 = x0[k * D + a] - x0_j[a];
+            r0sq += dx0 * dx0;
+          }
+          hg = -0.5 * (hg_j + in.hg_modulus[k]) * vol_j * vol_k * in.w[e] * proj / (r0sq * r2);
+        }
+        double visc_heat = 0.0, hg_heat = 0.0;
+        for (int a = 0; a < D; ++a) {
+          visc_heat += visc * d[a] * dv[a];
+          if constexpr (Hourglass) hg_heat += hg * d[a] * dv[a];
+          f[a] += (visc + hg) * d[a];
+          acc[a] += f[a];
+        }
+        acc[D] += 0.5 * visc_heat;
+        acc[D + 1] += 0.5 * hg_heat;
+        double* out_k = mine + static_cast<std::size_t>(k) * stride;
+        for (int a = 0; a < D; ++a) out_k[a] -= f[a];
+        out_k[D] += 0.5 * visc_heat;
+        out_k[D + 1] += 0.5 * hg_heat;
+      }
+      double* row = mine + static_cast<std::size_t>(j) * stride;
+      for (int i = 0; i < stride; ++i) row[i] += acc[i];
+    }
+  }
+  return team;
+}
+
+}  // namespace
+
 template <int D>
 void total_lagrangian_forces(MechanicsState<D>& s) {
   auto& p = s.particles;
@@ -196,41 +316,47 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
       visc_g[j] = switched ? f * (*alpha_j)[j] / alpha : f;
     }
   }
-  const double dt = s.dt;
+  // Half list: each reference pair (j, k > j) once, its force added to j and subtracted
+  // from k (momentum exact pair by pair); row j in registers, row k in the thread's
+  // buffer, the buffers summed in thread order (reproducible for a thread count).
+  constexpr int stride = D + 2;  // force (D), viscous heating, hourglass heating
+  const int threads = omp_get_max_threads();
+  std::vector<double>& buffer = s.scratch_buffer;
+  if (buffer.size() < static_cast<std::size_t>(threads) * n * stride)
+    buffer.resize(static_cast<std::size_t>(threads) * n * stride);
+  PairInputs<D> in{x.data()->data(),
+                   x0.data()->data(),
+                   v.data()->data(),
+                   m.data(),
+                   rho.data(),
+                   c.data(),
+                   ref.smoothing_length.data(),
+                   ref.volume.data(),
+                   ref.hourglass_modulus.data(),
+                   per_row ? visc_g.data() : nullptr,
+                   A.data()->data(),
+                   F.data()->data(),
+                   ref.grad_w.data()->data(),
+                   ref.w.data(),
+                   ref.dw_dr.data(),
+                   alpha,
+                   beta,
+                   eta2};
   const bool hourglass = s.options.total_lagrangian.hourglass > 0.0;
-#pragma omp parallel for schedule(static) if (n > local_update_parallel_min())
+  const int team = hourglass ? (per_row ? tl_force_pairs<D, true, true>(list, n, in, buffer, threads)
+                                        : tl_force_pairs<D, true, false>(list, n, in, buffer, threads))
+                             : (per_row ? tl_force_pairs<D, false, true>(list, n, in, buffer, threads)
+                                        : tl_force_pairs<D, false, false>(list, n, in, buffer, threads));
+  const double dt = s.dt;
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) {
-    Vec<D> force = Vec<D>::Zero();
-    double visc_heat = 0.0, hg_heat = 0.0;  // W per particle: the pair work, half to each side
-    const double vj = ref.volume[j], mj = m[j], h0j = ref.smoothing_length[j];
-    for (int e_ = list.begin(j); e_ < list.end(j); ++e_) {
-      const int k = list.neighbours[e_];
-      const Vec<D>& g = ref.grad_w[e_];
-      const double vk = ref.volume[k];
-      // Stress: V0_j V0_k (P_j M_j^{-T} + P_k M_k^{-T}) grad_j W_jk.
-      force.noalias() += (vk * A[j] + vj * A[k]) * g;
-      const Vec<D> d = x[k] - x[j];  // current separation, k from j
-      const Vec<D> dv = v[k] - v[j];
-      const double r2 = d.squaredNorm(), r = std::sqrt(r2);
-      const Vec<D> unit = d / r;
-      // Viscosity on closing pairs (v_jk . r_jk = dv . d < 0).
-      const double hbar = 0.5 * (h0j + ref.smoothing_length[k]);
-      const double mu = hbar * std::min(dv.dot(d), 0.0) / (r2 + eta2 * hbar * hbar);
-      const double g_jk = per_row ? 0.5 * (visc_g[j] + visc_g[k]) : 1.0;
-      const double pi = g_jk * (-alpha * 0.5 * (c[j] + c[k]) * mu + beta * mu * mu) / (0.5 * (rho[j] + rho[k]));
-      const Vec<D> f_visc = (mj * m[k] * pi * ref.dw_dr[e_]) * unit;  // dW/dr < 0: apart
-      visc_heat += 0.5 * f_visc.dot(dv);
-      if (hourglass) {
-        const Vec<D> gamma = 0.5 * (F[j] + F[k]) * (x0[k] - x0[j]) - d;  // predicted - actual
-        const double r0sq = (x0[k] - x0[j]).squaredNorm();
-        const double modulus = 0.5 * (ref.hourglass_modulus[j] + ref.hourglass_modulus[k]);
-        const Vec<D> f_hg = (-modulus * vj * vk * ref.w[e_] / r0sq * gamma.dot(unit)) * unit;
-        force += f_hg;
-        hg_heat += 0.5 * f_hg.dot(dv);
-      }
-      force += f_visc;
+    double acc[stride] = {};
+    for (int t = 0; t < team; ++t) {
+      const double* b = buffer.data() + (static_cast<std::size_t>(t) * n + j) * stride;
+      for (int i = 0; i < stride; ++i) acc[i] += b[i];
     }
-    a[j] = force / mj;
+    const double mj = m[j], visc_heat = acc[D], hg_heat = acc[D + 1];
+    for (int d = 0; d < D; ++d) a[j][d] = acc[d] / mj;
     heat[j] = visc_heat / mj;
     e[j] += dt * (visc_heat + hg_heat) / mj;
     wv[j] += dt * visc_heat / mj;
