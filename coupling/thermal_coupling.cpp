@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "mechanics/geometry.hpp"
+#include "mechanics/total_lagrangian.hpp"
 #include "sph/errors.hpp"
 
 namespace thermosph {
@@ -65,6 +66,8 @@ void ThermalCoupling<D>::add_steps(std::vector<MechanicsStep<D>>& plan) {
 template <int D>
 void ThermalCoupling<D>::start() {
   const auto& t = state_.particles.template get<Field::Temperature>();
+  // The total-Lagrangian mechanics keeps no current-position list: conduction builds its own.
+  if (state_.options.formulation == Formulation::TotalLagrangian) current_configuration_kernels(state_);
   system_->refresh(t.data());  // surface areas and boundary data of the initial configuration
   heat0_ = system_->heat_content(t.data());
   last_conduction_ = state_.time;
@@ -132,6 +135,7 @@ void ThermalCoupling<D>::conduct_to(double t_end) {
   // with its own step size and order instead of restarting.
   const bool continuing = integrator_ && state_.step == step_at_last_conduction_;
   if (!continuing) {
+    if (state_.options.formulation == Formulation::TotalLagrangian) current_configuration_kernels(state_);
     system_->refresh(t.data());
     work_.assign(t.begin(), t.begin() + n);
   }

@@ -609,6 +609,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
   mo.h_factor = sph.in_range("h_factor", 1.3, 0.8, 3.0, "h / particle spacing");
   mo.skin = sph.in_range("skin", 0.1, 0.0, 1.0, "fraction of the support radius");
   mo.reorder_every = static_cast<int>(sph.integer("reorder_every", 20, 0, 1'000'000));
+  // (set to 0 below for the total-Lagrangian scheme: its rows are its reference rows)
   sc.resolution = sph.in_range("resolution", 1.0, 0.05, 20.0, "multiplier of the cells per axis");
   sph.finish();
 
@@ -635,14 +636,12 @@ Scene read_scene(const toml::table& doc, Source& src) {
         mech.fail(key, "",
                   "not used by the total-Lagrangian scheme (its gradient is corrected, its density is rho0 / det F, "
                   "its bodies meet only through walls): remove it");
-    if (sc.physics != Physics::Mechanics)
-      mech.fail("formulation", "\"total_lagrangian\"",
-                "the total-Lagrangian scheme runs mechanics-only scenes (scene.physics = \"mechanics\") for now");
     if (mo.geometry == Geometry::Axisymmetric)
       mech.fail("formulation", "\"total_lagrangian\"", "not available in axisymmetric scenes (no hoop terms)");
     if (sph.has("skin") || sph.has("reorder_every"))
       sph.fail(sph.has("skin") ? "skin" : "reorder_every", "",
                "not used by the total-Lagrangian scheme (its neighbours are fixed at t = 0)");
+    mo.reorder_every = 0;
   }
   mo.kernel_correction = mech.boolean("kernel_correction", false);
   mo.xsph_epsilon = mech.in_range("xsph", 0.0, 0.0, 1.0, "XSPH epsilon, dimensionless");

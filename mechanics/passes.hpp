@@ -94,7 +94,12 @@ void artificial_heat_flux(MechanicsState<D>& s);
 template <int D>
 void repulsive_walls(MechanicsState<D>& s);
 
-/// Sum the wall power of this step into the energy accounts (serial, in order).
+/// The energy the repulsive walls store, sum_j m_j Phi(d_j) (walls.cpp), J (per depth in 2D).
+template <int D>
+double repulsive_wall_energy(const MechanicsState<D>& s);
+
+/// The walls' work of this step into the energy accounts (serial, in order): the ghost
+/// walls' power times dt, minus the change of the repulsive walls' stored energy.
 template <int D>
 void account_wall_work(MechanicsState<D>& s);
 

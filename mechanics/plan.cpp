@@ -121,11 +121,8 @@ std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
        {F::Acceleration, F::ViscousHeatingRate, F::ViscousWork, F::HourglassWork, F::InternalEnergy, F::WallPower},
        total_lagrangian_forces<D>});
   if (repulsive) {
-    plan.push_back({"repulsive walls (Monaghan 1994)",
-                    {F::Position, F::Velocity, F::Mass},
-                    {F::Acceleration, F::WallPower},
-                    repulsive_walls<D>});
-    plan.push_back({"wall work", {F::WallPower}, {}, account_wall_work<D>});
+    plan.push_back({"repulsive walls (Monaghan 1994)", {F::Position}, {F::Acceleration}, repulsive_walls<D>});
+    plan.push_back({"wall work", {F::Position, F::Mass, F::WallPower}, {}, account_wall_work<D>});
   }
   plan.push_back({"half kick (v^{n+1/2} -> v^{n+1})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
   plan.push_back({"time step (CFL on h0 x smallest stretch of F + acceleration)",
@@ -223,10 +220,7 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
                     {F::InternalEnergy},
                     artificial_heat_flux<D>});
   if (repulsive)
-    plan.push_back({"repulsive walls (Monaghan 1994)",
-                    {F::Position, F::Velocity, F::Mass},
-                    {F::Acceleration, F::WallPower},
-                    repulsive_walls<D>});
+    plan.push_back({"repulsive walls (Monaghan 1994)", {F::Position}, {F::Acceleration}, repulsive_walls<D>});
   if constexpr (D == 2)
     if (axisymmetric)
       plan.push_back({"axisymmetric: hoop forces (sigma_rr - sigma_thth, sigma_rz) / (rho r), ring wall power",
@@ -234,7 +228,8 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
                        F::Acceleration, F::WallPower},
                       {F::Acceleration, F::WallPower},
                       axisymmetric_hoop_forces});
-  if (ghost_walls || repulsive) plan.push_back({"wall work", {F::WallPower}, {}, account_wall_work<D>});
+  if (ghost_walls || repulsive)
+    plan.push_back({"wall work", {F::Position, F::Mass, F::WallPower}, {}, account_wall_work<D>});
   plan.push_back({"half kick (v^{n+1/2} -> v^{n+1})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
   plan.push_back({"time step (CFL + acceleration)",
                   {F::Velocity, F::Acceleration, F::SoundSpeed, F::SmoothingLength},
@@ -291,6 +286,7 @@ void initialise_mechanics(MechanicsState<D>& s) {
     total_lagrangian_forces(s);
     if (repulsive) repulsive_walls(s);
     compute_time_step(s);
+    s.energy.repulsive_wall_energy = repulsive_wall_energy(s);
     const EnergyReport e0 = energy_report(s);
     s.energy.initial_total = e0.kinetic + e0.internal;
     return;
@@ -309,6 +305,7 @@ void initialise_mechanics(MechanicsState<D>& s) {
   if constexpr (D == 2)
     if (axisymmetric) axisymmetric_hoop_forces(s);
   compute_time_step(s);
+  s.energy.repulsive_wall_energy = repulsive_wall_energy(s);
   const EnergyReport e0 = energy_report(s);
   s.energy.initial_total = e0.kinetic + e0.internal;
 }

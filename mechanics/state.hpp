@@ -26,10 +26,11 @@ struct Body {
 
 /// Running energy integrals, J (per unit depth in 2D).
 struct EnergyAccounts {
-  double wall_work = 0.0;       ///< work done by walls on the material
-  double initial_total = 0.0;   ///< kinetic + internal at t = 0
-  double heat_exchanged = 0.0;  ///< heat that entered through thermal boundaries (coupled runs; < 0: lost)
-  double frozen_kinetic = 0.0;  ///< kinetic energy taken out when a cooling phase froze the particles
+  double wall_work = 0.0;              ///< work done by walls on the material
+  double initial_total = 0.0;          ///< kinetic + internal at t = 0
+  double heat_exchanged = 0.0;         ///< heat that entered through thermal boundaries (coupled runs; < 0: lost)
+  double frozen_kinetic = 0.0;         ///< kinetic energy taken out when a cooling phase froze the particles
+  double repulsive_wall_energy = 0.0;  ///< energy the repulsive walls store now (wall_work is minus its change)
 };
 
 /// The reference configuration of a total-Lagrangian state (mechanics/total_lagrangian.hpp):

@@ -45,4 +45,10 @@ void total_lagrangian_deformation(MechanicsState<D>& s);
 template <int D>
 void total_lagrangian_forces(MechanicsState<D>& s);
 
+/// For the heat conduction of a coupled scene, which works in the current configuration:
+/// the current-position neighbour list (Verlet skin, never reordered: the rows are the
+/// reference rows) and its kernel values, in MechanicsState::neighbours and ::kernel.
+template <int D>
+void current_configuration_kernels(MechanicsState<D>& s);
+
 }  // namespace thermosph

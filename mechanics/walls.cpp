@@ -243,47 +243,79 @@ void restore_neighbours(MechanicsState<D>& s) {
   refresh_ghosts(s);
 }
 
+namespace {
+
+/// The repulsive wall's force per unit mass along its normal at distance d (capped
+/// below r0/2 at its value there, so a deeply penetrated particle is pushed back
+/// instead of producing infinity), and its potential, a = -dPhi/dd:
+///   a = D [(r0/d)^12 - (r0/d)^4] / d,  Phi = D [(r0/d)^12 / 12 - (r0/d)^4 / 4 + 1/6]  (r0/2 <= d < r0),
+///   a = a(r0/2),                       Phi = Phi(r0/2) + a(r0/2) (r0/2 - d)           (d < r0/2),
+/// both 0 from d = r0 on.
+struct RepulsiveLaw {
+  double r0, strength;
+  double acceleration(double d) const {
+    const double dd = std::max(d, 0.5 * r0), q = r0 / dd, q2 = q * q, q4 = q2 * q2;
+    return d >= r0 ? 0.0 : strength * (q4 * q4 * q4 - q4) / dd;
+  }
+  double potential(double d) const {
+    if (d >= r0) return 0.0;
+    const double dd = std::max(d, 0.5 * r0), q = r0 / dd, q2 = q * q, q4 = q2 * q2;
+    return strength * (q4 * q4 * q4 / 12.0 - q4 / 4.0 + 1.0 / 6.0) + acceleration(dd) * (dd - d);
+  }
+};
+
+}  // namespace
+
 template <int D>
 void repulsive_walls(MechanicsState<D>& s) {
   auto& p = s.particles;
   const int n = p.real_count();
   const auto& x = p.template get<Field::Position>();
-  const auto& v = p.template get<Field::Velocity>();
-  const auto& m = p.template get<Field::Mass>();
   auto& a = p.template get<Field::Acceleration>();
-  auto& power = p.template get<Field::WallPower>();
   for (const Wall<D>& w : s.walls) {
     if (w.kind != WallKind::Repulsive) continue;
-    const double r0 = w.range, strength = w.strength;
+    const RepulsiveLaw law{w.range, w.strength};
 #pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
     for (int j = 0; j < n; ++j) {
       const double d = (x[j] - w.point).dot(w.normal);
-      if (d >= r0) continue;
-      // Beyond the wall plane the force is capped at its value at d = r0/2 so a
-      // deeply penetrated particle is pushed back instead of producing infinity.
-      const double dd = std::max(d, 0.5 * r0);
-      const double q = r0 / dd, q2 = q * q, q4 = q2 * q2;
-      const Vec<D> acc = (strength * (q4 * q4 * q4 - q4) / dd) * w.normal;
-      a[j] += acc;
-      power[j] += m[j] * acc.dot(v[j]);
+      if (d < law.r0) a[j] += law.acceleration(d) * w.normal;
     }
   }
 }
 
 template <int D>
+double repulsive_wall_energy(const MechanicsState<D>& s) {
+  const auto& x = s.particles.template get<Field::Position>();
+  const auto& m = s.particles.template get<Field::Mass>();
+  double total = 0.0;
+  for (const Wall<D>& w : s.walls) {
+    if (w.kind != WallKind::Repulsive) continue;
+    const RepulsiveLaw law{w.range, w.strength};
+    for (int j = 0; j < s.particles.real_count(); ++j) total += m[j] * law.potential((x[j] - w.point).dot(w.normal));
+  }
+  return total;
+}
+
+template <int D>
 void account_wall_work(MechanicsState<D>& s) {
+  // Ghost walls: their power, summed over the step. Repulsive walls are conservative:
+  // their work is minus the change of the energy they store, exactly (a power integral
+  // with v^{n+1/2} would leave the leapfrog's first-order error of a stiff force).
   const auto& power = s.particles.template get<Field::WallPower>();
   double total = 0.0;
   for (int j = 0; j < s.particles.real_count(); ++j) total += power[j];
-  s.energy.wall_work += s.dt * total;
+  const double stored = repulsive_wall_energy(s);
+  s.energy.wall_work += s.dt * total - (stored - s.energy.repulsive_wall_energy);
+  s.energy.repulsive_wall_energy = stored;
 }
 
-#define THERMOSPH_INSTANTIATE(D)                              \
-  template void refresh_ghosts<D>(MechanicsState<D>&);        \
-  template void update_neighbours<D>(MechanicsState<D>&);     \
-  template void build_ghosts_and_list<D>(MechanicsState<D>&); \
-  template void restore_neighbours<D>(MechanicsState<D>&);    \
-  template void repulsive_walls<D>(MechanicsState<D>&);       \
+#define THERMOSPH_INSTANTIATE(D)                                      \
+  template void refresh_ghosts<D>(MechanicsState<D>&);                \
+  template void update_neighbours<D>(MechanicsState<D>&);             \
+  template void build_ghosts_and_list<D>(MechanicsState<D>&);         \
+  template void restore_neighbours<D>(MechanicsState<D>&);            \
+  template void repulsive_walls<D>(MechanicsState<D>&);               \
+  template double repulsive_wall_energy<D>(const MechanicsState<D>&); \
   template void account_wall_work<D>(MechanicsState<D>&);
 THERMOSPH_INSTANTIATE(2)
 THERMOSPH_INSTANTIATE(3)

@@ -103,7 +103,9 @@ TEST(Options, RepulsiveWallStopsAndReturnsTheBar) {
   for (int j = 0; j < sim.state.particles.real_count(); ++j) min_x = std::min(min_x, x[j][0]);
   EXPECT_GT(min_x, 0.0);         // nobody crossed the wall
   EXPECT_GT(mean_vx(sim), 5.0);  // it bounced
-  EXPECT_LT(drift, 2e-2);        // wall work accounted (LJ potential energy is not: a few 1e-3)
+  // The wall's work is minus the change of the energy its LJ potential stores (exact for a
+  // conservative force): measured 6.9e-4, the leapfrog's error through the contact.
+  EXPECT_LT(drift, 2e-3);
   std::printf("repulsive wall: max energy drift %.2e\n", drift);
 }
 

@@ -182,14 +182,15 @@ struct Impact {
 // 50 m/s onto the repulsive wall, no viscosity; in contact while the wall pushes.
 Impact impact(const std::string& mechanics) {
   Simulation sim(tl_bar(-50.0, "[mechanics.artificial_viscosity]\nalpha = 0.0\nbeta = 0.0\n", true, mechanics));
-  const auto& power = sim.state.particles.get<Field::WallPower>();
+  const auto& x = sim.state.particles.get<Field::Position>();
+  const double range = sim.state.walls[0].range;  // the wall pushes particles nearer than r0
   const int n = sim.state.particles.real_count();
   double start = -1.0, end = -1.0;
   Impact r;
   while (sim.state.time < 1.5 * 2.0 * kLength / kBarSpeed) {
     sim.step();
     bool touching = false;
-    for (int j = 0; j < n; ++j) touching |= power[j] != 0.0;
+    for (int j = 0; j < n; ++j) touching |= x[j][0] < range;
     if (touching && start < 0.0) start = sim.state.time - sim.state.dt;
     if (touching) end = sim.state.time;
     r.worst_drift = std::max(r.worst_drift, std::abs(energy_report(sim.state).drift));
@@ -206,14 +207,107 @@ TEST(TotalLagrangian, ElasticImpactOnAWallLastsTwoLengthsOverTheBarSpeedAndRebou
   // energy but for what stays in its vibration. Measured (cfl 0.3 as in the scene
   // default): contact 3.92 us, +4.9% (the repulsive wall is a spring in series with the
   // bar, its force rising over half a spacing), 96.1% of the energy leaves as kinetic,
-  // worst drift 1.1%; at cfl 0.1 3.90 us and 0.36%: the balance error is the leapfrog's
-  // on the stiff wall force and closes with dt. (The updated-Lagrangian scheme without
-  // viscosity and artificial stress goes unstable in the same run: the tensile instability.)
+  // worst drift 2.1e-4; at cfl 0.1 3.90 us and 4.1e-5: the leapfrog's error, closing with
+  // dt. (The wall's work is minus the change of its stored energy; booked as power times
+  // dt it left 1.1% / 0.36% open.) The updated-Lagrangian scheme without viscosity and
+  // artificial stress goes unstable in the same run: the tensile instability.
   const Impact coarse = impact(""), fine = impact("cfl = 0.1");
   const double exact = 2.0 * kLength / kBarSpeed;
   EXPECT_NEAR(coarse.contact / exact, 1.0, 0.06);
   EXPECT_NEAR(fine.contact / exact, 1.0, 0.06);
   EXPECT_GT(coarse.kinetic_after, 0.95);
-  EXPECT_LT(coarse.worst_drift, 0.02);
+  EXPECT_LT(coarse.worst_drift, 1e-3);
   EXPECT_LT(fine.worst_drift, 0.5 * coarse.worst_drift);
+}
+
+namespace {
+
+// The seed's case-3.2 aluminium with thermal data at 100 m/s onto the repulsive wall,
+// total-Lagrangian, switch with no floor; conduction on unless `adiabatic`.
+std::string tl_coupled_bar(bool adiabatic) {
+  return std::string(R"([scene]
+physics = "thermomechanical"
+end_time = 1e-5
+)") + (adiabatic ? "[coupling]\nconduction = \"off\"\n" : "") +
+         R"([thermal]
+solver = "cvode_pcg"
+relative_tolerance = 1e-8
+absolute_tolerance = 1e-8
+[mechanics]
+formulation = "total_lagrangian"
+[mechanics.artificial_viscosity]
+switch = "morris_monaghan"
+alpha_min = 0.0
+[[material]]
+name = "al"
+density = 2700.0
+youngs_modulus = 68.9e9
+poisson_ratio = 0.33
+yield_stress = 0.117e9
+tangent_modulus = 0.0068e9
+specific_heat = 896.0
+taylor_quinney = 0.9
+)" + (adiabatic ? "" : "conductivity = 167.0\n") +
+         R"([[body]]
+name = "bar"
+material = "al"
+min = [0.0, -0.001]
+size = [0.01, 0.002]
+cells = [50, 10]
+velocity = [-100.0, 0.0]
+temperature = 293.15
+[[wall]]
+kind = "repulsive"
+point = [0.0, 0.0]
+normal = [1.0, 0.0]
+)";
+}
+
+}  // namespace
+
+TEST(TotalLagrangian, CoupledImpactHeatsByTaylorQuinneyAndItsLedgerCloses) {
+  // Adiabatic: c (T - T0) = beta W_p + W_visc per particle, to round-off (the same
+  // per-step increments on both sides), as in the updated-Lagrangian scheme.
+  {
+    thermosph::testing::CoupledSimulation sim(tl_coupled_bar(true));
+    sim.run_until(5e-6);
+    const auto& p = sim.state.particles;
+    const auto& t = p.get<Field::Temperature>();
+    const auto& wp = p.get<Field::PlasticWork>();
+    const auto& wv = p.get<Field::ViscousWork>();
+    double max_rise = 0.0;
+    for (int j = 0; j < p.real_count(); ++j) {
+      EXPECT_NEAR(t[j] - 293.15, (0.9 * wp[j] + wv[j]) / 896.0, 1e-12 * 293.15 + 1e-10 * t[j]) << "row " << j;
+      max_rise = std::max(max_rise, t[j] - 293.15);
+    }
+    EXPECT_GT(max_rise, 5.0);
+  }
+  // Conducting (its list and kernels in the current configuration, built for it):
+  // kinetic + elastic (from the stress) + thermal + cold work - wall work = initial.
+  thermosph::testing::CoupledSimulation sim(tl_coupled_bar(false));
+  ASSERT_TRUE(sim.coupling->conducting());
+  sim.run_until(1e-5);
+  const auto& p = sim.state.particles;
+  const auto& v = p.get<Field::Velocity>();
+  const auto& m = p.get<Field::Mass>();
+  const auto& rho = p.get<Field::Density>();
+  const auto& S = p.get<Field::DeviatoricStress>();
+  const auto& pr = p.get<Field::Pressure>();
+  const Material& mat = sim.state.materials[0];
+  double kinetic = 0.0, elastic = 0.0;
+  for (int j = 0; j < p.real_count(); ++j) {
+    kinetic += 0.5 * m[j] * v[j].squaredNorm();
+    elastic += m[j] / rho[j] *
+               ((S[j].array() * S[j].array()).sum() / (4.0 * mat.shear_modulus()) +
+                pr[j] * pr[j] / (2.0 * mat.bulk_modulus()));
+  }
+  const HeatLedger l = sim.coupling->ledger();
+  const double initial = sim.state.energy.initial_total;
+  const double balance = kinetic + elastic + l.thermal + l.cold_work - sim.state.energy.wall_work;
+  std::printf("TL coupled ledger: kinetic %.3f + elastic %.3f + thermal %.3f + cold %.3f - wall %.3g = %.3f of %.3f\n",
+              kinetic, elastic, l.thermal, l.cold_work, sim.state.energy.wall_work, balance, initial);
+  EXPECT_GT(l.conduction_intervals, 5);
+  EXPECT_NEAR(l.thermal, l.plastic_heat + l.viscous_heat, 1e-6 * l.thermal);  // conduction conserves heat
+  EXPECT_NEAR(balance, initial, 0.01 * initial);
+  EXPECT_GT(l.thermal, 0.3 * initial);
 }
