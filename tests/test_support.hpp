@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "io/scene.hpp"
 #include "io/scene_builder.hpp"
@@ -68,6 +69,27 @@ struct BasicCoupledSimulation {
 };
 using CoupledSimulation = BasicCoupledSimulation<2>;
 using CoupledSimulation3 = BasicCoupledSimulation<3>;
+
+/// Kinetic energy and the elastic energy computed independently from the stress,
+/// sum_j V_j (S:S/(4G) + p^2/(2K)) of the linear EOS, of a one-material state, J (per depth in 2D).
+template <int D>
+std::pair<double, double> kinetic_and_elastic_energy(const MechanicsState<D>& s) {
+  const auto& p = s.particles;
+  const auto& v = p.template get<Field::Velocity>();
+  const auto& m = p.template get<Field::Mass>();
+  const auto& rho = p.template get<Field::Density>();
+  const auto& S = p.template get<Field::DeviatoricStress>();
+  const auto& pr = p.template get<Field::Pressure>();
+  const Material& mat = s.materials[0];
+  double kinetic = 0.0, elastic = 0.0;
+  for (int j = 0; j < p.real_count(); ++j) {
+    kinetic += 0.5 * m[j] * v[j].squaredNorm();
+    elastic += m[j] / rho[j] *
+               ((S[j].array() * S[j].array()).sum() / (4.0 * mat.shear_modulus()) +
+                pr[j] * pr[j] / (2.0 * mat.bulk_modulus()));
+  }
+  return {kinetic, elastic};
+}
 
 /// An aluminium `[[material]]` named "al" (rho 2700, E 68.9 GPa, nu 0.33) with the given
 /// yield stress and tangent modulus (Pa).

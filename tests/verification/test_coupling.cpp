@@ -145,21 +145,7 @@ TEST(Coupling, EnergyLedgerOfACoupledImpactCloses) {
   CoupledSimulation sim(coupled_bar(-100.0), {"coupling.conduction=\"on\""});
   ASSERT_TRUE(sim.coupling->conducting());
   sim.run_until(1e-5);
-  const auto& p = sim.state.particles;
-  const auto& v = p.get<Field::Velocity>();
-  const auto& m = p.get<Field::Mass>();
-  const auto& rho = p.get<Field::Density>();
-  const auto& S = p.get<Field::DeviatoricStress>();
-  const auto& pr = p.get<Field::Pressure>();
-  const Material& mat = sim.state.materials[0];
-  double kinetic = 0.0, elastic = 0.0;
-  for (int j = 0; j < p.real_count(); ++j) {
-    kinetic += 0.5 * m[j] * v[j].squaredNorm();
-    // Elastic energy density S:S/(4G) + p^2/(2K) of the linear EOS.
-    elastic += m[j] / rho[j] *
-               ((S[j].array() * S[j].array()).sum() / (4.0 * mat.shear_modulus()) +
-                pr[j] * pr[j] / (2.0 * mat.bulk_modulus()));
-  }
+  const auto [kinetic, elastic] = kinetic_and_elastic_energy(sim.state);
   const HeatLedger l = sim.coupling->ledger();
   const double initial = sim.state.energy.initial_total;
   // The artificial stress's work on the motion came out of the internal energy, not out of
