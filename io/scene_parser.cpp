@@ -923,12 +923,6 @@ Scene read_scene(const toml::table& doc, Source& src) {
     for (const auto& b : sc.bodies) total += b.particle_count();
     return total;
   }();
-  // The total-Lagrangian scheme has no contact between bodies: two would pass through each other.
-  if (sc.mechanics.formulation == Formulation::TotalLagrangian && sc.bodies.size() > 1)
-    throw ConfigError("body.1.name", '"' + sc.bodies[1].name + '"',
-                      "a second body: the total-Lagrangian scheme has no contact between bodies yet (they would pass "
-                      "through each other); one body, or mechanics.formulation = \"updated_lagrangian\"",
-                      src.file, sc.bodies[1].line);
   // Overlapping bodies: boxes whose interiors intersect; with a cylinder, bounding boxes
   // that intersect and a lattice point of one strictly inside the other.
   for (std::size_t i = 0; i < sc.bodies.size(); ++i)

@@ -120,6 +120,11 @@ std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
                             F::DeviatoricStress, F::DeformationGradient},
        {F::Acceleration, F::ViscousHeatingRate, F::ViscousWork, F::HourglassWork, F::InternalEnergy, F::WallPower},
        total_lagrangian_forces<D>});
+  if (s.bodies.size() > 1)
+    plan.push_back({"contact between bodies (repulsive pairs, frictionless)",
+                    {F::Position, F::Mass, F::BodyId},
+                    {F::Acceleration},
+                    total_lagrangian_contact<D>});
   if (repulsive) {
     plan.push_back({"repulsive walls (Monaghan 1994)", {F::Position}, {F::Acceleration}, repulsive_walls<D>});
     plan.push_back({"wall work", {F::Position, F::Mass, F::WallPower}, {}, account_wall_work<D>});
@@ -284,11 +289,12 @@ void initialise_mechanics(MechanicsState<D>& s) {
     build_reference_configuration(s);
     total_lagrangian_deformation(s);
     total_lagrangian_forces(s);
+    if (s.bodies.size() > 1) total_lagrangian_contact(s);
     if (repulsive) repulsive_walls(s);
     compute_time_step(s);
     s.energy.repulsive_wall_energy = repulsive_wall_energy(s);
     const EnergyReport e0 = energy_report(s);
-    s.energy.initial_total = e0.kinetic + e0.internal;
+    s.energy.initial_total = e0.kinetic + e0.internal + e0.contact;
     return;
   }
   s.force_rebuild = true;
@@ -333,7 +339,8 @@ EnergyReport energy_report(const MechanicsState<D>& s) {
   r.wall_work = s.energy.wall_work;
   r.heat_exchanged = s.energy.heat_exchanged;
   r.frozen_kinetic = s.energy.frozen_kinetic;
-  r.total = r.kinetic + r.internal - r.wall_work - r.heat_exchanged + r.frozen_kinetic;
+  r.contact = s.energy.contact_energy;
+  r.total = r.kinetic + r.internal + r.contact - r.wall_work - r.heat_exchanged + r.frozen_kinetic;
   const double scale = std::abs(s.energy.initial_total) > 0.0 ? std::abs(s.energy.initial_total) : 1.0;
   r.drift = (r.total - s.energy.initial_total) / scale;
   r.viscous_fraction = s.energy.initial_total != 0.0 ? r.viscous / s.energy.initial_total : 0.0;

@@ -36,6 +36,7 @@ void initialise_mechanics(MechanicsState<D>& s);
 struct EnergyReport {
   double kinetic = 0, internal = 0, plastic = 0, viscous = 0, wall_work = 0, heat_exchanged = 0, frozen_kinetic = 0,
          total = 0, drift = 0;
+  double contact = 0;           ///< energy stored in the total-Lagrangian contact between bodies, J
   double viscous_fraction = 0;  ///< viscous dissipation / initial energy (0 without initial energy)
   /// Work the artificial stress's pair forces did on the motion, taken from the internal
   /// energy by its energy counterpart (so the total balances): a numerical energy channel,

@@ -31,6 +31,7 @@ struct EnergyAccounts {
   double heat_exchanged = 0.0;         ///< heat that entered through thermal boundaries (coupled runs; < 0: lost)
   double frozen_kinetic = 0.0;         ///< kinetic energy taken out when a cooling phase froze the particles
   double repulsive_wall_energy = 0.0;  ///< energy the repulsive walls store now (wall_work is minus its change)
+  double contact_energy = 0.0;         ///< energy the total-Lagrangian contact between bodies stores now (in the total)
 };
 
 /// The reference configuration of a total-Lagrangian state (mechanics/total_lagrangian.hpp):
@@ -47,6 +48,13 @@ struct ReferenceConfiguration {
   std::vector<double> smoothing_length;   ///< per row: h0_j, m
   std::vector<double> hourglass_modulus;  ///< per row: alpha E of its material, Pa
   Array<Mat<D>> piola_weighted;           ///< per row, work array: V0_j P_j M_j^{-T}
+  // Contact between bodies (total_lagrangian_contact): pairs of different bodies in the
+  // current configuration, kept with a Verlet skin.
+  std::vector<int> contact_pairs;            ///< (j, k) flattened, j < k, bodies differ, within reach at the build
+  Array<Vec<D>> contact_built_at;            ///< positions at the last build
+  std::vector<double> contact_half_spacing;  ///< per row: half its body's spacing (the pair's r_c is the sum)
+  double contact_skin = 0.0;                 ///< m
+  double contact_strength = 0.0;             ///< D of the pair law, m^2/s^2 (the repulsive walls' default)
   /// Per row: h0 times the smallest singular value of F, the length of the CFL condition
   /// (compute_time_step): a pair compressed to r = s R is s times closer in time too.
   std::vector<double> step_length;

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "mechanics/passes.hpp"
+#include "mechanics/repulsive_law.hpp"
 #include "sph/parallel.hpp"
 
 namespace thermosph {
@@ -366,6 +367,65 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
 }
 
 template <int D>
+void total_lagrangian_contact(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  auto& ref = s.reference;
+  const int n = p.real_count();
+  const auto& x = p.template get<Field::Position>();
+  const auto& m = p.template get<Field::Mass>();
+  const auto& body = p.template get<Field::BodyId>();
+  auto& a = p.template get<Field::Acceleration>();
+  if (ref.contact_half_spacing.size() != static_cast<std::size_t>(n)) {  // first call: the per-row data
+    ref.contact_half_spacing.resize(n);
+    double c_max = 0.0, half_max = 0.0;
+    for (int j = 0; j < n; ++j) {
+      const Body<D>& b = s.bodies[body[j]];
+      ref.contact_half_spacing[j] = 0.5 * std::pow(b.spacing.prod(), 1.0 / D);
+      half_max = std::max(half_max, ref.contact_half_spacing[j]);
+      c_max = std::max(c_max, s.materials[b.material].longitudinal_speed(s.materials[b.material].density));
+    }
+    ref.contact_skin = half_max;                  // r_c / 2 at the largest spacing
+    ref.contact_strength = 0.01 * c_max * c_max;  // as the repulsive walls' default
+    ref.contact_built_at.clear();
+  }
+  // Verlet skin: the pairs found within r_c + skin stay complete until some particle has
+  // moved by half the skin.
+  bool rebuild = ref.contact_built_at.size() != static_cast<std::size_t>(n);
+  for (int j = 0; j < n && !rebuild; ++j)
+    rebuild = (x[j] - ref.contact_built_at[j]).squaredNorm() > 0.25 * ref.contact_skin * ref.contact_skin;
+  if (rebuild) {
+    NeighbourList all;
+    build_neighbour_list<D>(x, n, 4.0 * ref.contact_skin, all);  // r_c + skin <= 3 half_max: a margin
+    ref.contact_pairs.clear();
+    for (int j = 0; j < n; ++j)
+      for (int e = all.upper[j]; e < all.end(j); ++e) {
+        const int k = all.neighbours[e];
+        const double reach = ref.contact_half_spacing[j] + ref.contact_half_spacing[k] + ref.contact_skin;
+        if (body[k] != body[j] && (x[k] - x[j]).squaredNorm() < reach * reach) {
+          ref.contact_pairs.push_back(j);
+          ref.contact_pairs.push_back(k);
+        }
+      }
+    ref.contact_built_at.assign(x.begin(), x.begin() + n);
+  }
+  // Few pairs (the contact faces): serial, in list order, so reproducible.
+  double stored = 0.0;
+  for (std::size_t i = 0; i < ref.contact_pairs.size(); i += 2) {
+    const int j = ref.contact_pairs[i], k = ref.contact_pairs[i + 1];
+    const Vec<D> d = x[k] - x[j];
+    const double r = d.norm();
+    const RepulsiveLaw law{0.5 * (ref.contact_half_spacing[j] + ref.contact_half_spacing[k]), ref.contact_strength};
+    if (!(0.5 * r < law.r0)) continue;
+    const double mu = 2.0 * m[j] * m[k] / (m[j] + m[k]);
+    const Vec<D> f = (mu * law.acceleration(0.5 * r) / r) * d;  // on k, away from j
+    a[j] -= f / m[j];
+    a[k] += f / m[k];
+    stored += 2.0 * mu * law.potential(0.5 * r);
+  }
+  s.energy.contact_energy = stored;
+}
+
+template <int D>
 void current_configuration_kernels(MechanicsState<D>& s) {
   if (s.options.reorder_every != 0)
     throw std::logic_error("current_configuration_kernels: a total-Lagrangian state must not reorder its rows");
@@ -376,6 +436,7 @@ void current_configuration_kernels(MechanicsState<D>& s) {
 }
 
 #define THERMOSPH_INSTANTIATE(D)                                      \
+  template void total_lagrangian_contact<D>(MechanicsState<D>&);      \
   template void current_configuration_kernels<D>(MechanicsState<D>&); \
   template void build_reference_configuration<D>(MechanicsState<D>&); \
   template void total_lagrangian_deformation<D>(MechanicsState<D>&);  \

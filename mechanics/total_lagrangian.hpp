@@ -45,6 +45,17 @@ void total_lagrangian_deformation(MechanicsState<D>& s);
 template <int D>
 void total_lagrangian_forces(MechanicsState<D>& s);
 
+/// Contact between bodies (more than one body): a central repulsive force on every pair of
+/// particles of different bodies nearer than r_c = (dp_j + dp_k)/2 (the sum of their half
+/// spacings), Monaghan's law (mechanics/repulsive_law.hpp) taken as for a wall half-way:
+///   f_j = -mu_jk a(r/2) (x_k - x_j)/r,  a with r0 = r_c/2,  mu_jk = 2 m_j m_k / (m_j + m_k),
+/// so that two mirror-image bodies meet exactly as one meets a repulsive wall on the
+/// mirror plane. Frictionless, conservative: its stored energy 2 mu Phi(r/2) per pair is
+/// part of the energy total (EnergyAccounts::contact_energy). Pairs found in the current
+/// configuration with a Verlet skin of r_c/2.
+template <int D>
+void total_lagrangian_contact(MechanicsState<D>& s);
+
 /// For the heat conduction of a coupled scene, which works in the current configuration:
 /// the current-position neighbour list (Verlet skin, never reordered: the rows are the
 /// reference rows) and its kernel values, in MechanicsState::neighbours and ::kernel.

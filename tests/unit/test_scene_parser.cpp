@@ -476,10 +476,6 @@ TEST(SceneParser, TotalLagrangianRefusesWhatItDoesNotRun) {
   expect_error(tl + "[[wall]]\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n", 23, "wall.0.kind", "repulsive walls only");
   expect_error(tl + "[[wall]]\nkind = \"symmetry\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n", 24, "wall.0.kind",
                "repulsive walls only");
-  // A second body would pass through the first: no contact between bodies yet.
-  expect_error(tl + "[[body]]\nname = \"second\"\nmaterial = \"al\"\nmin = [0.02, 0.0]\nsize = [0.01, 0.002]\n"
-                    "cells = [20, 4]\n",
-               23, "body.1.name", "no contact between bodies");
   // The updated-Lagrangian remedies and options it replaces.
   expect_error(tl + "kernel_correction = true\n", 23, "mechanics.kernel_correction",
                "not used by the total-Lagrangian");

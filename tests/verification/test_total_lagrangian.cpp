@@ -298,3 +298,54 @@ TEST(TotalLagrangian, CoupledImpactHeatsByTaylorQuinneyAndItsLedgerCloses) {
   EXPECT_NEAR(balance, initial, 0.01 * initial);
   EXPECT_GT(l.thermal, 0.3 * initial);
 }
+
+TEST(TotalLagrangian, TwoMirrorBodiesMeetAsOneMeetsAWallOnTheMirrorPlane) {
+  // Two identical elastic-plastic bars head-on at 50 m/s each, against the left one alone
+  // at 50 m/s on a repulsive wall at the contact plane: the pair law is the wall's taken
+  // half-way (mechanics/total_lagrangian.hpp), so the motions agree to round-off, and
+  // momentum is exact (pair forces).
+  const std::string material = thermosph::testing::seed_aluminium_material();
+  const std::string head = "[scene]\nend_time = 4e-6\n[mechanics]\nformulation = \"total_lagrangian\"\n" + material;
+  const std::string left =
+      "[[body]]\nname = \"left\"\nmaterial = \"al\"\nmin = [-0.004, -0.001]\nsize = [0.004, 0.002]\n"
+      "cells = [20, 10]\nvelocity = [50.0, 0.0]\n";
+  const std::string right =
+      "[[body]]\nname = \"right\"\nmaterial = \"al\"\nmin = [0.0, -0.001]\nsize = [0.004, 0.002]\n"
+      "cells = [20, 10]\nvelocity = [-50.0, 0.0]\n";
+  const std::string wall = "[[wall]]\nkind = \"repulsive\"\npoint = [0.0, 0.0]\nnormal = [-1.0, 0.0]\n";
+  Simulation pair(head + left + right), half(head + left + wall);
+  double worst_momentum = 0.0, worst_drift = 0.0;
+  while (pair.state.time < 4e-6) {
+    pair.step();
+    Vec<2> momentum = Vec<2>::Zero();
+    const auto& v = pair.state.particles.get<Field::Velocity>();
+    const auto& m = pair.state.particles.get<Field::Mass>();
+    for (int j = 0; j < pair.state.particles.real_count(); ++j) momentum += m[j] * v[j];
+    worst_momentum = std::max(worst_momentum, momentum.norm());
+    worst_drift = std::max(worst_drift, std::abs(energy_report(pair.state).drift));
+  }
+  while (half.state.step < pair.state.step) half.step();
+  // The contact's stored energy is the wall's, twice: the two balances are the same.
+  const double drift_pair = energy_report(pair.state).drift, drift_half = energy_report(half.state).drift;
+  const auto& xp = pair.state.particles.get<Field::Position>();
+  const auto& xh = half.state.particles.get<Field::Position>();
+  const auto& ep = pair.state.particles.get<Field::EffectivePlasticStrain>();
+  const auto& eh = half.state.particles.get<Field::EffectivePlasticStrain>();
+  double worst_x = 0.0, worst_eps = 0.0, peak = 0.0;
+  for (int j = 0; j < half.state.particles.real_count(); ++j) {  // the left body's rows come first in both
+    worst_x = std::max(worst_x, (xp[j] - xh[j]).norm());
+    worst_eps = std::max(worst_eps, std::abs(ep[j] - eh[j]));
+    peak = std::max(peak, eh[j]);
+  }
+  const double m_total = 2.0 * 2700.0 * 0.004 * 0.002, scale = m_total * 50.0;
+  std::printf(
+      "TL contact: |x pair - x half| %.2e m, |eps| %.2e (peak %.3f), momentum %.2e of %.2e, drift %.3e (half %.3e), "
+      "worst %.2e\n",
+      worst_x, worst_eps, peak, worst_momentum, scale, drift_pair, drift_half, worst_drift);
+  EXPECT_GT(peak, 0.01);  // the faces yielded: the test compares plastic flow, not rest
+  EXPECT_LT(worst_x, 1e-12);
+  EXPECT_LT(worst_eps, 1e-9 * peak);
+  EXPECT_LT(worst_momentum, 1e-12 * scale);
+  EXPECT_NEAR(drift_pair, drift_half, 1e-9);
+  EXPECT_LT(worst_drift, 5e-3);  // measured: worst 1.4e-3 during the contact, 5.0e-4 at 4 us, the half's too
+}
