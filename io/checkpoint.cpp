@@ -238,7 +238,10 @@ void read_checkpoint(const std::string& path, const std::string& fingerprint, Ru
   for (int j = 0; j < n; ++j) max_id = std::max(max_id, id0[j]);
   s.index_of_id.assign(max_id + 1, -1);
   in.bytes_into(s.index_of_id.data(), s.index_of_id.size() * sizeof(int));
-  s.position_at_build.resize(n);
+  // (A total-Lagrangian state builds a current-position list only for a coupled scene's
+  // conduction: without coupling it has none.)
+  const bool total_lagrangian = s.options.formulation == Formulation::TotalLagrangian;
+  s.position_at_build.resize(total_lagrangian && !coupling ? 0 : n);
   in.bytes_into(s.position_at_build.data(), s.position_at_build.size() * sizeof(Vec<D>));
   const std::string contact = in.text();
   p.resize(n, 0);
@@ -253,10 +256,12 @@ void read_checkpoint(const std::string& path, const std::string& fingerprint, Ru
   const bool has_coupling = in.get<std::uint8_t>() != 0;
   if (has_coupling != (coupling != nullptr)) in.damaged("the physics differs");
   s.force_rebuild = false;
-  if (s.options.formulation == Formulation::TotalLagrangian) {
+  if (total_lagrangian) {
     // The reference pairs and their kernel values follow from X alone; F, L and rho are
-    // restored fields, and the next step recomputes them before any use.
+    // restored fields, and the next step recomputes them before any use. A coupled scene's
+    // conduction list is rebuilt exactly as it was built (as the updated-Lagrangian one).
     build_reference_configuration(s);
+    if (coupling) current_configuration_kernels(s, /*restore=*/true);
     if (coupling) coupling->restore(in.template get<typename ThermalCoupling<D>::Snapshot>());
     return;
   }

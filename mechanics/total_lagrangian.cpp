@@ -426,20 +426,23 @@ void total_lagrangian_contact(MechanicsState<D>& s) {
 }
 
 template <int D>
-void current_configuration_kernels(MechanicsState<D>& s) {
+void current_configuration_kernels(MechanicsState<D>& s, bool restore) {
   if (s.options.reorder_every != 0)
     throw std::logic_error("current_configuration_kernels: a total-Lagrangian state must not reorder its rows");
-  update_neighbours(s);
+  if (restore)
+    restore_neighbours(s);
+  else
+    update_neighbours(s);
   const auto& p = s.particles;
   evaluate_pair_kernel<D>(s.options.kernel, p.template get<Field::Position>(), p.template get<Field::SmoothingLength>(),
                           s.neighbours, s.kernel);
 }
 
-#define THERMOSPH_INSTANTIATE(D)                                      \
-  template void total_lagrangian_contact<D>(MechanicsState<D>&);      \
-  template void current_configuration_kernels<D>(MechanicsState<D>&); \
-  template void build_reference_configuration<D>(MechanicsState<D>&); \
-  template void total_lagrangian_deformation<D>(MechanicsState<D>&);  \
+#define THERMOSPH_INSTANTIATE(D)                                            \
+  template void total_lagrangian_contact<D>(MechanicsState<D>&);            \
+  template void current_configuration_kernels<D>(MechanicsState<D>&, bool); \
+  template void build_reference_configuration<D>(MechanicsState<D>&);       \
+  template void total_lagrangian_deformation<D>(MechanicsState<D>&);        \
   template void total_lagrangian_forces<D>(MechanicsState<D>&);
 THERMOSPH_INSTANTIATE(2)
 THERMOSPH_INSTANTIATE(3)

@@ -59,7 +59,9 @@ void total_lagrangian_contact(MechanicsState<D>& s);
 /// For the heat conduction of a coupled scene, which works in the current configuration:
 /// the current-position neighbour list (Verlet skin, never reordered: the rows are the
 /// reference rows) and its kernel values, in MechanicsState::neighbours and ::kernel.
+/// `restore`: after a checkpoint, rebuild the list exactly as it was last built
+/// (restore_neighbours) instead of testing the skin.
 template <int D>
-void current_configuration_kernels(MechanicsState<D>& s);
+void current_configuration_kernels(MechanicsState<D>& s, bool restore = false);
 
 }  // namespace thermosph

@@ -321,7 +321,9 @@ with tempfile.TemporaryDirectory() as tmp:
     for case, extra in (("bar_wall.toml", []),
                         ("bar_wall_thermal.toml", ["sph.resolution=0.5", "coupling.conduction=\"on\""]),
                         ("taylor_42crmo4_thermal.toml", taylor_3d),
-                        ("taylor_copper.toml", taylor_revolved_view)):
+                        ("taylor_copper.toml", taylor_revolved_view),
+                        ("two_bars_tl.toml", ["sph.resolution=0.5"]),
+                        ("bar_wall_thermal_tl.toml", ["sph.resolution=0.5", "coupling.interval=1e-6"])):
         base = ["scene.end_time=4e-6", "output.interval=1e-6"] + extra
         def sets(lst):
             out = []
