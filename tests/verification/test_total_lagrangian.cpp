@@ -349,3 +349,64 @@ TEST(TotalLagrangian, TwoMirrorBodiesMeetAsOneMeetsAWallOnTheMirrorPlane) {
   EXPECT_NEAR(drift_pair, drift_half, 1e-9);
   EXPECT_LT(worst_drift, 5e-3);  // measured: worst 1.4e-3 during the contact, 5.0e-4 at 4 us, the half's too
 }
+
+TEST(TotalLagrangian, ThreeDimensionalBlockHasTheExactFAndReboundsFromAWall) {
+  // The same templates on MechanicsState<3>: F exact for an affine map of a 3D block
+  // (corners and edges included), then the elastic block at 50 m/s onto a repulsive
+  // wall rebounds with the balance closed.
+  const std::string scene = R"([scene]
+geometry = "3d"
+end_time = 1e-5
+[mechanics]
+formulation = "total_lagrangian"
+[mechanics.artificial_viscosity]
+switch = "morris_monaghan"
+alpha_min = 0.0
+[[body]]
+name = "block"
+material = "al"
+min = [0.0, -0.0005, -0.0005]
+size = [0.002, 0.001, 0.001]
+cells = [16, 8, 8]
+velocity = [-50.0, 0.0, 0.0]
+[[wall]]
+kind = "repulsive"
+point = [0.0, 0.0, 0.0]
+normal = [1.0, 0.0, 0.0]
+)" + thermosph::testing::elastic_material();
+  {
+    thermosph::testing::Simulation3 sim(scene);
+    auto& p = sim.state.particles;
+    const auto& x0 = p.get<Field::ReferencePosition>();
+    auto& x = p.get<Field::Position>();
+    Mat<3> G;
+    G << 1.1, 0.2, -0.1, 0.05, 0.95, 0.3, -0.2, 0.1, 1.05;
+    for (int j = 0; j < p.real_count(); ++j) x[j] = G * x0[j];
+    total_lagrangian_deformation(sim.state);
+    const auto& F = p.get<Field::DeformationGradient>();
+    double worst = 0.0;
+    for (int j = 0; j < p.real_count(); ++j) worst = std::max(worst, (F[j] - G).cwiseAbs().maxCoeff());
+    EXPECT_LT(worst, 1e-12);
+  }
+  thermosph::testing::Simulation3 sim(scene);
+  const double e0 = sim.state.energy.initial_total;
+  double worst_drift = 0.0;
+  while (sim.state.time < 2.5 * 2.0 * 0.002 / 5351.0) {  // 2.5 contact times of the 1D bar
+    sim.step();
+    worst_drift = std::max(worst_drift, std::abs(energy_report(sim.state).drift));
+  }
+  const auto& v = sim.state.particles.get<Field::Velocity>();
+  const auto& m = sim.state.particles.get<Field::Mass>();
+  double momentum = 0.0, mass = 0.0;
+  for (int j = 0; j < sim.state.particles.real_count(); ++j) {
+    momentum += m[j] * v[j][0];
+    mass += m[j];
+  }
+  const double kinetic = energy_report(sim.state).kinetic;
+  // Measured: 45.4 m/s back, worst drift 7.2e-4.
+  std::printf("TL 3D: rebound %.2f m/s, kinetic %.4g of %.4g J, worst drift %.2e\n", momentum / mass, kinetic, e0,
+              worst_drift);
+  EXPECT_GT(momentum / mass, 40.0);  // it left the wall at most of its speed
+  EXPECT_GT(kinetic, 0.8 * e0);
+  EXPECT_LT(worst_drift, 1e-3);
+}
