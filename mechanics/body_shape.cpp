@@ -116,13 +116,16 @@ BodyShape measure_body(const MechanicsState<D>& s, int b) {
   // Behind a symmetry plane the body touches (3D or plane strain; the (r, z) axis is
   // measured as a radius) is its mirror image: measure the whole body, images included.
   // Between two parallel planes it touches (a slab of an endless body, e.g. held in
-  // uniaxial strain) there is no whole body: those planes are not mirrored.
+  // uniaxial strain) there is no whole body: those planes are not mirrored. Nor is a
+  // plane across the impact axis: it holds the impact face itself (a half of two bodies
+  // meeting head-on), whose width is the measure; mirrored, the doubled body's leading
+  // face would be the image's rear face.
   const double touch_distance = info.spacing.maxCoeff();
   const std::size_t walls = s.walls.size();
   std::vector<char> touching(walls, 0);  // from the body's own particles, before any image
   if (s.options.geometry != Geometry::Axisymmetric)
     for (std::size_t w = 0; w < walls; ++w)
-      if (s.walls[w].symmetry)
+      if (s.walls[w].symmetry && !(std::abs(s.walls[w].normal[axis]) > 1e-12))
         for (const Vec<D>& p : xb)
           if ((p - s.walls[w].point).dot(s.walls[w].normal) < touch_distance) {
             touching[w] = 1;

@@ -127,5 +127,27 @@ TEST(BodyShape, SymmetryPlanesAreMirroredUnlessTheBodyLiesBetweenTwoParallelOnes
   EXPECT_NEAR(s.outline_face_widths[0], 0.004, 1e-3 * 0.004);
 }
 
+TEST(BodyShape, ASymmetryPlaneAcrossTheImpactAxisHoldsTheFaceAndIsNotMirrored) {
+  // The 10 x 2 mm bar moving in -x with its impact face x = 0 on a symmetry plane (the
+  // half of two bars meeting head-on): the face is the bar's own, 2 mm wide, and the
+  // length its own 10 mm; mirrored, the 20 mm double's leading face would be the image's
+  // rear face (the bug: a two_bars half read its rear face, 10.00 mm).
+  testing::Simulation sim(testing::elastic_bar_on_wall(-50.0, testing::symmetry_wall("[0.0, 0.0]", "[1.0, 0.0]"),
+                                                       /*wall=*/false));
+  auto& x = sim.state.particles.get<Field::Position>();
+  auto& rho = sim.state.particles.get<Field::Density>();
+  for (int j = 0; j < sim.state.particles.real_count(); ++j) {  // widen the face: y *= 1 + 0.5 (1 - x / 10 mm)
+    const double stretch = 1.0 + 0.5 * (1.0 - x[j][0] / 0.010);
+    x[j][1] *= stretch;
+    rho[j] /= stretch;  // the mass stays: the volume fraction inside stays 1
+  }
+  const BodyShape s = measure_body(sim.state, 0);
+  const double face_row = 1.0 + 0.5 * (1.0 - 0.0001 / 0.010);  // the first row, x = 0.1 mm
+  EXPECT_NEAR(s.length, 0.010, 1e-12);
+  EXPECT_NEAR(s.face_width, (0.002 - 0.0002) * face_row + 0.0002, 1e-3 * 0.002);
+  EXPECT_GT(s.outline_face_width, 0.0025);  // the wide face (2.99 mm at x = 0.1 mm), not the 2 mm rear
+  EXPECT_NEAR(s.outline_length, 0.010, 2e-3 * 0.010);
+}
+
 }  // namespace
 }  // namespace thermosph
