@@ -984,10 +984,15 @@ Scene read_scene(const toml::table& doc, Source& src) {
       w.fail("kind", '"' + kind + '"',
              "a wall on the axis (x = 0, normal [1, 0]) of an axisymmetric scene must be kind = \"symmetry\" "
              "(or leave it out: the axis is added as one)");
-    if (sc.mechanics.formulation == Formulation::TotalLagrangian && wall.kind != WallKind::Repulsive)
-      w.fail("kind", '"' + kind + '"',
-             "the total-Lagrangian scheme takes repulsive walls only (mirror particles are not reference "
-             "neighbours): kind = \"repulsive\"");
+    if (sc.mechanics.formulation == Formulation::TotalLagrangian && kind == "ghost")
+      w.fail("kind", "\"ghost\"",
+             "the total-Lagrangian scheme takes repulsive walls and symmetry planes (a rigid wall's mirror "
+             "particles would hold the body to it): kind = \"repulsive\" or \"symmetry\"");
+    if (sc.mechanics.formulation == Formulation::TotalLagrangian && wall.symmetry &&
+        sc.physics == Physics::ThermoMechanical)
+      w.fail("kind", "\"symmetry\"",
+             "not yet with heat conduction in the total-Lagrangian scheme (its conduction list has no images): "
+             "model the whole body");
     if (rz && wall.kind == WallKind::Repulsive)
       w.fail("kind", "\"repulsive\"", "axisymmetric scenes take ghost or symmetry walls");
     // Revolved into 3D, a wall is a plane normal to the axis (y = const); the axis plane

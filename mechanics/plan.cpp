@@ -91,16 +91,17 @@ MechanicsStep<D> stress_step(const MechanicsState<D>& s) {
 }
 
 /// The total-Lagrangian step (mechanics/total_lagrangian.hpp): no neighbour search, no
-/// kernel evaluation, no artificial stress; walls by force (the parser refuses ghosts).
+/// kernel evaluation, no artificial stress; rigid walls by force (the parser refuses their
+/// ghosts), symmetry planes by fixed images (refreshed in the deformation pass).
 template <int D>
 std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
   using F = Field;
   std::vector<MechanicsStep<D>> plan;
   bool repulsive = false;
   for (const auto& w : s.walls) {
-    if (w.kind == WallKind::Ghost)
-      throw std::logic_error("total_lagrangian_plan: ghost walls are not part of the total-Lagrangian scheme");
-    repulsive = true;
+    if (w.kind == WallKind::Ghost && !w.symmetry)
+      throw std::logic_error("total_lagrangian_plan: rigid ghost walls are not part of the total-Lagrangian scheme");
+    repulsive |= w.kind == WallKind::Repulsive;
   }
   plan.push_back({"half kick (v^n -> v^{n+1/2})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
   plan.push_back({"drift (x^n -> x^{n+1})", {F::Position, F::Velocity}, {F::Position}, drift<D>});

@@ -47,7 +47,10 @@ struct ReferenceConfiguration {
   std::vector<double> density;            ///< per row: rho0_j, kg/m^3
   std::vector<double> smoothing_length;   ///< per row: h0_j, m
   std::vector<double> hourglass_modulus;  ///< per row: alpha E of its material, Pa
-  Array<Mat<D>> piola_weighted;           ///< per row, work array: V0_j P_j M_j^{-T}
+  Array<Mat<D>> piola_weighted;           ///< per row (and image), work array: V0_j P_j M_j^{-T}
+  /// Per image (ghost row n + g) of a symmetry plane: the linear part R of its mirror map
+  /// (a product of reflections I - 2 n n^T); its parent and planes are MechanicsState::ghost_*.
+  Array<Mat<D>> ghost_reflection;
   // Contact between bodies (total_lagrangian_contact): pairs of different bodies in the
   // current configuration, kept with a Verlet skin.
   std::vector<int> contact_pairs;            ///< (j, k) flattened, j < k, bodies differ, within reach at the build

@@ -16,35 +16,101 @@
 
 namespace thermosph {
 
+namespace {
+
+/// x mirrored in the plane (point, unit normal): x - 2 ((x - point) . n) n.
+template <int D>
+Vec<D> reflect(const Vec<D>& x, const Wall<D>& w) {
+  return x - 2.0 * (x - w.point).dot(w.normal) * w.normal;
+}
+
+}  // namespace
+
 template <int D>
 void build_reference_configuration(MechanicsState<D>& s) {
   auto& p = s.particles;
   auto& ref = s.reference;
   const int n = p.real_count();
-  const auto& x0 = p.template get<Field::ReferencePosition>();
-  const auto& m = p.template get<Field::Mass>();
-  const auto& h = p.template get<Field::SmoothingLength>();
-  const auto& body = p.template get<Field::BodyId>();
+  const double support = with_kernel<D>(s.options.kernel, [](auto k) { return decltype(k)::support; });
+  double h_max = 0.0;
+  {
+    const auto& h = p.template get<Field::SmoothingLength>();
+    for (int j = 0; j < n; ++j) h_max = std::max(h_max, h[j]);
+  }
+  // Symmetry planes: the mirror images of the particles within a support of a plane are
+  // fixed partners in the reference sums (ghost rows n, n + 1, ...: a particle near two or
+  // three planes also has its images through each pair and the triple, as at a model's
+  // edges and corners). Their state is their parent's, mirrored, every step.
+  std::vector<int> planes;
+  for (int w = 0; w < static_cast<int>(s.walls.size()); ++w)
+    if (s.walls[w].kind == WallKind::Ghost) {
+      if (!s.walls[w].symmetry)
+        throw std::logic_error("build_reference_configuration: only symmetry planes mirror a total-Lagrangian body");
+      planes.push_back(w);
+    }
+  s.ghost_parent.clear();
+  s.ghost_wall.clear();
+  s.ghost_corner_walls.clear();
+  ref.ghost_reflection.clear();
+  {
+    const auto& x0 = p.template get<Field::ReferencePosition>();
+    for (int k = 0; k < n; ++k) {
+      std::vector<int> near;
+      for (int w : planes)
+        if ((x0[k] - s.walls[w].point).dot(s.walls[w].normal) < support * h_max) near.push_back(w);
+      for (unsigned mask = 1; mask < (1u << near.size()); ++mask) {
+        std::array<int, 3> through{-1, -1, -1};
+        Mat<D> reflection = Mat<D>::Identity();
+        int count = 0;
+        for (std::size_t i = 0; i < near.size(); ++i)
+          if (mask & (1u << i)) {
+            through[count++] = near[i];
+            const Vec<D>& nrm = s.walls[near[i]].normal;
+            reflection = (Mat<D>::Identity() - 2.0 * nrm * nrm.transpose()) * reflection;
+          }
+        s.ghost_parent.push_back(k);
+        s.ghost_wall.push_back(through[0]);
+        s.ghost_corner_walls.push_back({through[1], through[2]});
+        ref.ghost_reflection.push_back(reflection);
+      }
+    }
+  }
+  const int ghosts = static_cast<int>(s.ghost_parent.size());
+  p.resize(n, ghosts);  // keeps the real rows
+  auto& x0 = p.template get<Field::ReferencePosition>();
+  auto& m = p.template get<Field::Mass>();
+  auto& h = p.template get<Field::SmoothingLength>();
+  auto& body = p.template get<Field::BodyId>();
   const auto& id = p.template get<Field::ParticleId>();
+  for (int g = 0; g < ghosts; ++g) {  // the reference state of the images
+    const int k = s.ghost_parent[g], row = n + g;
+    Vec<D> image = x0[k];
+    image = reflect<D>(image, s.walls[s.ghost_wall[g]]);
+    for (int w : s.ghost_corner_walls[g])
+      if (w >= 0) image = reflect<D>(image, s.walls[w]);
+    x0[row] = image;
+    m[row] = m[k];
+    h[row] = h[k];
+    body[row] = body[k];
+  }
+  const int all_rows = n + ghosts;
   // At t = 0 (or restored from a checkpoint, where Density has moved on) the reference
   // density is the material's: the scene starts every body at rho0. h stays h0 (the
   // kernel's, in X) throughout.
-  ref.density.resize(n);
-  ref.volume.resize(n);
-  ref.smoothing_length.resize(n);
-  ref.hourglass_modulus.resize(n);
-  double h_max = 0.0;
-  for (int j = 0; j < n; ++j) {
+  ref.density.resize(all_rows);
+  ref.volume.resize(all_rows);
+  ref.smoothing_length.resize(all_rows);
+  ref.hourglass_modulus.resize(all_rows);
+  for (int j = 0; j < all_rows; ++j) {
     const Material& mat = s.materials[s.bodies[body[j]].material];
     ref.density[j] = mat.density;
     ref.volume[j] = m[j] / mat.density;
     ref.smoothing_length[j] = h[j];
     ref.hourglass_modulus[j] = s.options.total_lagrangian.hourglass * mat.youngs_modulus;
-    h_max = std::max(h_max, ref.smoothing_length[j]);
   }
-  const double support = with_kernel<D>(s.options.kernel, [](auto k) { return decltype(k)::support; });
-  // All pairs within the support, then only those of the same body: bodies meet through
-  // walls (and contact, not in this formulation), never through the reference sums.
+  // All pairs within the support (rows: the real particles; columns: real and images),
+  // then only those of the same body: bodies meet through contact, never through the
+  // reference sums.
   NeighbourList all;
   build_neighbour_list<D>(x0, n, support * h_max, all);
   NeighbourList& list = ref.list;
@@ -67,7 +133,7 @@ void build_reference_configuration(MechanicsState<D>& s) {
   ref.w.resize(entries);
   ref.dw_dr.resize(entries);
   ref.shape_inverse.resize(n);
-  ref.piola_weighted.resize(n);
+  ref.piola_weighted.resize(all_rows);
   ref.step_length.assign(n, 0.0);
   for (int j = 0; j < n; ++j) ref.step_length[j] = ref.smoothing_length[j];
   int singular = -1;
@@ -98,7 +164,25 @@ void build_reference_configuration(MechanicsState<D>& s) {
            "a body needs at least two particles across in every direction";
     throw std::runtime_error(msg.str());
   }
+  refresh_reference_ghosts(s);
   ref.built = true;
+}
+
+template <int D>
+void refresh_reference_ghosts(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  const int n = p.real_count(), ghosts = p.ghost_count();
+  if (ghosts == 0) return;
+  auto& x = p.template get<Field::Position>();
+  auto& v = p.template get<Field::Velocity>();
+  for (int g = 0; g < ghosts; ++g) {
+    const int k = s.ghost_parent[g], row = n + g;
+    Vec<D> image = reflect<D>(x[k], s.walls[s.ghost_wall[g]]);
+    for (int w : s.ghost_corner_walls[g])
+      if (w >= 0) image = reflect<D>(image, s.walls[w]);
+    x[row] = image;
+    v[row] = s.reference.ghost_reflection[g] * v[k];
+  }
 }
 
 namespace {
@@ -132,6 +216,7 @@ void total_lagrangian_deformation(MechanicsState<D>& s) {
   auto& L = p.template get<Field::VelocityGradient>();
   auto& rho = p.template get<Field::Density>();
   auto& step_length = s.reference.step_length;
+  refresh_reference_ghosts(s);  // the images' x and v (after the drift)
 #pragma omp parallel for schedule(static) if (n > local_update_parallel_min())
   for (int j = 0; j < n; ++j) {
     Mat<D> f_sum = Mat<D>::Zero(), g_sum = Mat<D>::Zero();
@@ -151,6 +236,10 @@ void total_lagrangian_deformation(MechanicsState<D>& s) {
     L[j] = jac > 0.0 ? Mat<D>(fdot * fj.inverse()) : Mat<D>::Zero();
     rho[j] = ref.density[j] / jac;
     step_length[j] = ref.smoothing_length[j] * smallest_stretch<D>(fj);
+  }
+  for (int g = 0; g < p.ghost_count(); ++g) {  // an image's F: R F R^T
+    const Mat<D>& reflection = ref.ghost_reflection[g];
+    F[n + g] = reflection * F[s.ghost_parent[g]] * reflection.transpose();
   }
 }
 
@@ -258,10 +347,12 @@ int tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, st
         }
         acc[D] += 0.5 * visc_heat;
         acc[D + 1] += 0.5 * hg_heat;
-        double* out_k = mine + static_cast<std::size_t>(k) * stride;
-        for (int a = 0; a < D; ++a) out_k[a] -= f[a];
-        out_k[D] += 0.5 * visc_heat;
-        out_k[D + 1] += 0.5 * hg_heat;
+        if (k < n) {  // an image's reaction goes to its symmetry plane
+          double* out_k = mine + static_cast<std::size_t>(k) * stride;
+          for (int a = 0; a < D; ++a) out_k[a] -= f[a];
+          out_k[D] += 0.5 * visc_heat;
+          out_k[D + 1] += 0.5 * hg_heat;
+        }
       }
       double* row = mine + static_cast<std::size_t>(j) * stride;
       for (int i = 0; i < stride; ++i) row[i] += acc[i];
@@ -302,13 +393,26 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
     const Mat<D> piola = jac > 0.0 ? Mat<D>(jac * sigma * F[j].inverse().transpose()) : Mat<D>::Zero();
     A[j] = ref.volume[j] * piola * ref.shape_inverse[j].transpose();
   }
+  // The images: A_g = R A_k R^T (P and M mirror alike), density and sound speed their parent's.
+  const int ghosts = p.ghost_count();
+  {
+    auto& rho_rows = p.template get<Field::Density>();
+    auto& c_rows = p.template get<Field::SoundSpeed>();
+    for (int g = 0; g < ghosts; ++g) {
+      const int k = s.ghost_parent[g];
+      const Mat<D>& reflection = ref.ghost_reflection[g];
+      A[n + g] = reflection * A[k] * reflection.transpose();
+      rho_rows[n + g] = rho_rows[k];
+      c_rows[n + g] = c_rows[k];
+    }
+  }
   const ArtificialViscosity& av = s.options.viscosity;
   const double alpha = av.alpha, beta = av.beta, eta2 = av.eta * av.eta;
   // Per-row viscosity scales, as compute_forces takes them: g_j = f_j alpha_j / alpha with
   // the switch (f_j Balsara's factor or 1), f_j without; the pair takes (g_j + g_k)/2.
   const bool switched = av.switched(), per_row = switched || av.balsara;
   std::vector<double>& visc_g = s.scratch_viscosity_scale;
-  visc_g.assign(per_row ? n : 0, 1.0);
+  visc_g.assign(per_row ? n + ghosts : 0, 1.0);
   if (per_row) {
     const auto& grad = p.template get<Field::VelocityGradient>();
     const std::vector<double>* alpha_j = switched ? &p.template get<Field::ViscosityAlpha>() : nullptr;
@@ -316,6 +420,7 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
       const double f = av.balsara ? balsara_factor<D>(grad[j], c[j], ref.smoothing_length[j]) : 1.0;
       visc_g[j] = switched ? f * (*alpha_j)[j] / alpha : f;
     }
+    for (int g = 0; g < ghosts; ++g) visc_g[n + g] = visc_g[s.ghost_parent[g]];  // both invariant under a mirror
   }
   // Half list: each reference pair (j, k > j) once, its force added to j and subtracted
   // from k (momentum exact pair by pair); row j in registers, row k in the thread's
@@ -401,7 +506,7 @@ void total_lagrangian_contact(MechanicsState<D>& s) {
       for (int e = all.upper[j]; e < all.end(j); ++e) {
         const int k = all.neighbours[e];
         const double reach = ref.contact_half_spacing[j] + ref.contact_half_spacing[k] + ref.contact_skin;
-        if (body[k] != body[j] && (x[k] - x[j]).squaredNorm() < reach * reach) {
+        if (k < n && body[k] != body[j] && (x[k] - x[j]).squaredNorm() < reach * reach) {
           ref.contact_pairs.push_back(j);
           ref.contact_pairs.push_back(k);
         }

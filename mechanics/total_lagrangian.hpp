@@ -29,9 +29,9 @@
 namespace thermosph {
 
 /// Build the reference configuration from ReferencePosition, Mass, Density (t = 0) and
-/// SmoothingLength: pairs within the kernel support of the same body, their kernel values,
-/// the shape matrices' inverses. Throws std::runtime_error naming the particle if a shape
-/// matrix is singular (too few neighbours, e.g. a body one particle thick).
+/// SmoothingLength: the images in the symmetry planes (ghost rows), pairs within the
+/// kernel support of the same body, their kernel values, the shape matrices' inverses. Throws std::runtime_error naming
+/// the particle if a shape matrix is singular (too few neighbours, e.g. a body one particle thick).
 template <int D>
 void build_reference_configuration(MechanicsState<D>& s);
 
@@ -39,6 +39,12 @@ void build_reference_configuration(MechanicsState<D>& s);
 /// length h0 times F's smallest singular value (h in the most compressed direction).
 template <int D>
 void total_lagrangian_deformation(MechanicsState<D>& s);
+
+/// Symmetry planes: each image row (ghost n + g) takes its parent's position and velocity,
+/// mirrored (x_g = the mirror point, v_g = R v_k). F, A, density and sound speed follow in
+/// the passes that compute them.
+template <int D>
+void refresh_reference_ghosts(MechanicsState<D>& s);
 
 /// Momentum with the first Piola-Kirchhoff stress, artificial viscosity and hourglass
 /// control, on the reference pairs; the viscous and hourglass work into e.

@@ -410,3 +410,93 @@ normal = [1.0, 0.0, 0.0]
   EXPECT_GT(kinetic, 0.8 * e0);
   EXPECT_LT(worst_drift, 1e-3);
 }
+
+namespace {
+
+/// The largest distance between each particle of `part` and the particle of `whole` that
+/// started at the same place, relative to `scale`.
+template <int D>
+double worst_mismatch(const MechanicsState<D>& part, const MechanicsState<D>& whole, double scale) {
+  const auto& x0p = part.particles.template get<Field::ReferencePosition>();
+  const auto& x0w = whole.particles.template get<Field::ReferencePosition>();
+  const auto& xp = part.particles.template get<Field::Position>();
+  const auto& xw = whole.particles.template get<Field::Position>();
+  double worst = 0.0;
+  for (int j = 0; j < part.particles.real_count(); ++j) {
+    int match = -1;
+    for (int k = 0; k < whole.particles.real_count() && match < 0; ++k)
+      if ((x0w[k] - x0p[j]).norm() < 1e-3 * scale) match = k;
+    if (match < 0) return 1e300;
+    worst = std::max(worst, (xp[j] - xw[match]).norm() / scale);
+  }
+  return worst;
+}
+
+}  // namespace
+
+TEST(TotalLagrangian, SymmetryPlanesMakeTheHalfAndTheQuarterMoveAsTheWhole) {
+  // An elastic-plastic block with a velocity field odd about x = 0 (and y = 0 in 3D),
+  // v = 50 m/s sin(pi x / L): the whole block against its half behind a symmetry plane
+  // (2D) and its quarter behind two (3D, whose edge images go through both planes). The
+  // images are the mirrored parents, so the parts follow the whole to round-off; the
+  // flow yields (the comparison is of plastic motion).
+  const std::string material = thermosph::testing::seed_aluminium_material();
+  const std::string head = "[scene]\nend_time = 1e-5\n[mechanics]\nformulation = \"total_lagrangian\"\n" + material;
+  auto odd_velocity = [](auto& sim, double length) {  // v_x (2D), v_x and v_y (3D) odd in x, y
+    auto& v = sim.state.particles.template get<Field::Velocity>();
+    const auto& x0 = sim.state.particles.template get<Field::ReferencePosition>();
+    const int odd_axes = x0[0].size() == 3 ? 2 : 1;
+    for (int j = 0; j < sim.state.particles.real_count(); ++j)
+      for (int a = 0; a < odd_axes; ++a) v[j][a] = 50.0 * std::sin(M_PI * x0[j][a] / length);
+    initialise_mechanics(sim.state);
+  };
+  {
+    Simulation whole(head +
+                     "[[body]]\nname = \"b\"\nmaterial = \"al\"\nmin = [-0.004, -0.001]\nsize = [0.008, 0.002]\n"
+                     "cells = [40, 10]\n");
+    Simulation half(head +
+                    "[[body]]\nname = \"b\"\nmaterial = \"al\"\nmin = [0.0, -0.001]\nsize = [0.004, 0.002]\n"
+                    "cells = [20, 10]\n" +
+                    thermosph::testing::symmetry_wall("[0.0, 0.0]", "[1.0, 0.0]"));
+    odd_velocity(whole, 0.008);
+    odd_velocity(half, 0.008);
+    for (int i = 0; i < 200; ++i) {
+      whole.step();
+      half.step();
+    }
+    const auto& eps = half.state.particles.get<Field::EffectivePlasticStrain>();
+    const double peak = *std::max_element(eps.begin(), eps.begin() + half.state.particles.real_count());
+    const double mismatch = worst_mismatch(half.state, whole.state, 0.008);
+    // The plane transmits no power (an image pair's force is normal to it): the half's
+    // relative balance is the whole's.
+    const double drift_half = energy_report(half.state).drift, drift_whole = energy_report(whole.state).drift;
+    std::printf("TL half: mismatch %.2e of 8 mm after 200 steps, peak eps_p %.3f, drift %.3e (whole %.3e)\n", mismatch,
+                peak, drift_half, drift_whole);
+    EXPECT_GT(peak, 0.01);
+    EXPECT_LT(mismatch, 1e-12);
+    EXPECT_NEAR(drift_half, drift_whole, 1e-9);
+  }
+  const std::string head3 =
+      "[scene]\ngeometry = \"3d\"\nend_time = 1e-5\n[mechanics]\nformulation = "
+      "\"total_lagrangian\"\n" +
+      material;
+  thermosph::testing::Simulation3 whole(head3 +
+                                        "[[body]]\nname = \"b\"\nmaterial = \"al\"\nmin = [-0.0015, -0.0015, "
+                                        "0.0]\nsize = [0.003, 0.003, 0.001]\ncells = [12, 12, 4]\n");
+  thermosph::testing::Simulation3 quarter(
+      head3 +
+      "[[body]]\nname = \"b\"\nmaterial = \"al\"\nmin = [0.0, 0.0, 0.0]\nsize = [0.0015, 0.0015, 0.001]\n"
+      "cells = [6, 6, 4]\n" +
+      thermosph::testing::symmetry_wall("[0.0, 0.0, 0.0]", "[1.0, 0.0, 0.0]") +
+      thermosph::testing::symmetry_wall("[0.0, 0.0, 0.0]", "[0.0, 1.0, 0.0]"));
+  odd_velocity(whole, 0.003);
+  odd_velocity(quarter, 0.003);
+  for (int i = 0; i < 100; ++i) {
+    whole.step();
+    quarter.step();
+  }
+  const double mismatch = worst_mismatch(quarter.state, whole.state, 0.003);
+  std::printf("TL quarter: mismatch %.2e of 3 mm after 100 steps, %d images\n", mismatch,
+              quarter.state.particles.ghost_count());
+  EXPECT_LT(mismatch, 1e-12);
+}
