@@ -993,7 +993,7 @@ Scene read_scene(const toml::table& doc, Source& src) {
       w.fail("kind", "\"symmetry\"",
              "not yet with heat conduction in the total-Lagrangian scheme (its conduction list has no images): "
              "model the whole body");
-    if (rz && wall.kind == WallKind::Repulsive)
+    if (axisymmetric && wall.kind == WallKind::Repulsive)
       w.fail("kind", "\"repulsive\"", "axisymmetric scenes take ghost or symmetry walls");
     // Revolved into 3D, a wall is a plane normal to the axis (y = const); the axis plane
     // itself is not a wall in 3D.

@@ -58,6 +58,10 @@ void build_reference_configuration(MechanicsState<D>& s) {
       std::vector<int> near;
       for (int w : planes)
         if ((x0[k] - s.walls[w].point).dot(s.walls[w].normal) < support * h_max) near.push_back(w);
+      if (near.size() > 3)
+        throw std::runtime_error("total Lagrangian: a particle lies within a kernel support of " +
+                                 std::to_string(near.size()) +
+                                 " symmetry planes; at most three (a corner) can mirror it");
       for (unsigned mask = 1; mask < (1u << near.size()); ++mask) {
         std::array<int, 3> through{-1, -1, -1};
         Mat<D> reflection = Mat<D>::Identity();
