@@ -23,6 +23,13 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXE = os.path.join(ROOT, "build", "app", "thermosph")
 OUT = os.path.join(ROOT, "bench", "results")
+FLAGS = {"--pysph", "--quick", "--resolution-only", "--pysph-only", "--speed-only"}
+if "-h" in sys.argv[1:] or "--help" in sys.argv[1:]:
+    print(__doc__)
+    sys.exit(0)
+unknown = [a for a in sys.argv[1:] if a not in FLAGS]
+if unknown:  # a mistyped flag must not start the full study (and overwrite its results)
+    sys.exit("seed_cases.py: unknown option %s; expected some of %s" % (unknown[0], " ".join(sorted(FLAGS))))
 os.makedirs(OUT, exist_ok=True)
 quick = "--quick" in sys.argv
 
