@@ -23,15 +23,18 @@
 // SMD/TLSPH applies it): mu_jk = hbar0 v_jk.r_jk / (r_jk^2 + eta^2 hbar0^2) for closing pairs,
 // Pi_jk = (-alpha cbar mu + beta mu^2) / rhobar, f_j = m_j m_k Pi_jk dW/dr(R_jk) (x_k - x_j)/r_jk.
 // Hourglass control: TotalLagrangianOptions. The work both do on the motion heats the
-// pair, half to each particle (viscous_work; hourglass_work), so the total is conserved.
+// pair, half to each particle (viscous_work; hourglass_work), so the total is conserved in
+// time-continuous form (booked with v^{n+1/2}, the stiff hourglass force leaves the
+// leapfrog's first-order error: TotalLagrangianOptions).
 #include "mechanics/state.hpp"
 
 namespace thermosph {
 
-/// Build the reference configuration from ReferencePosition, Mass, Density (t = 0) and
-/// SmoothingLength: the images in the symmetry planes (ghost rows), pairs within the
-/// kernel support of the same body, their kernel values, the shape matrices' inverses. Throws std::runtime_error naming
-/// the particle if a shape matrix is singular (too few neighbours, e.g. a body one particle thick).
+/// Build the reference configuration from ReferencePosition, Mass, SmoothingLength and the
+/// materials' rho0: the images in the symmetry planes (ghost rows), pairs within the kernel
+/// support of the same body, their kernel values, the shape matrices' inverses. Throws
+/// std::runtime_error naming the particle if a shape matrix is singular (too few
+/// neighbours, e.g. a body one particle thick) or a particle is near more than 3 planes.
 template <int D>
 void build_reference_configuration(MechanicsState<D>& s);
 
