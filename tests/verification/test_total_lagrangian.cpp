@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "io/atomic_file.hpp"
 #include "mechanics/passes.hpp"
 #include "mechanics/total_lagrangian.hpp"
 #include "test_support.hpp"
@@ -499,4 +500,34 @@ TEST(TotalLagrangian, SymmetryPlanesMakeTheHalfAndTheQuarterMoveAsTheWhole) {
   std::printf("TL quarter: mismatch %.2e of 3 mm after 100 steps, %d images\n", mismatch,
               quarter.state.particles.ghost_count());
   EXPECT_LT(mismatch, 1e-12);
+}
+
+TEST(TotalLagrangian, ImpactSpeedSweepOnAHeldFaceSurvivesAndTheSwitchCapturesTheShock) {
+  // bar_wall_tl with its face held on a symmetry plane (the FE's second wall model) at 50
+  // and 1000 m/s, 1200 particles, 10 us: both complete (no instability, every value
+  // finite), the balance closed, and the switch turns the viscosity on in the 1000 m/s
+  // shock. Measured at 4800 particles: 50 / 200 / 500 / 1000 m/s all complete, drift
+  // 0.04-0.16%, viscous share 0.1 / 0.3 / 0.7 / 1.6%; at 1000 m/s the face spreads into a
+  // sheet along the plane (the bar 15.4 mm long from 25). (On a repulsive wall the bar
+  // breaks through at 1000 m/s in either scheme: the wall's limit, not the scheme's.)
+  std::string text = read_file_text(std::string(THERMOSPH_CASES_DIR) + "/bar_wall_tl.toml");
+  const std::string repulsive = "kind = \"repulsive\"";
+  text.replace(text.find(repulsive), repulsive.size(), "kind = \"symmetry\"");
+  double viscous[2] = {0.0, 0.0};
+  int i = 0;
+  for (const char* speed : {"[-50.0, 0.0]", "[-1000.0, 0.0]"}) {
+    Simulation sim(text, {"sph.resolution=0.5", std::string("body.0.velocity=") + speed});
+    double worst_drift = 0.0;
+    EXPECT_NO_THROW(while (sim.state.time < 1e-5) {
+      sim.step();
+      worst_drift = std::max(worst_drift, std::abs(energy_report(sim.state).drift));
+    }) << speed;
+    const auto& x = sim.state.particles.get<Field::Position>();
+    for (int j = 0; j < sim.state.particles.real_count(); ++j) ASSERT_TRUE(x[j].allFinite());
+    const EnergyReport e = energy_report(sim.state);
+    viscous[i++] = e.viscous_fraction;
+    std::printf("TL held face at %s m/s: worst drift %.2e, viscous %.4f\n", speed, worst_drift, e.viscous_fraction);
+    EXPECT_LT(worst_drift, 1e-2);
+  }
+  EXPECT_GT(viscous[1], 5.0 * viscous[0]);
 }
