@@ -1,9 +1,10 @@
 #!/usr/bin/python3
 """Cost per particle-step and memory per particle of the explicit mechanics against size.
 
-    /usr/bin/python3 bench/mechanics_scaling.py [--resolutions 1,2,4,8,14.43] [--threads 1,2]
+    /usr/bin/python3 bench/mechanics_scaling.py [--resolutions 1,2,4,8,14.43] [--threads 1,2] [--case bar_wall]
 
-Runs build/bench/mechanics_passes on cases/bar_wall.toml at each resolution (4800 particles
+Runs build/bench/mechanics_passes on cases/CASE.toml (bar_wall; bar_wall_tl for the
+total-Lagrangian scheme, into mechanics_scaling_bar_wall_tl.{csv,md}) at each resolution (4800 particles
 at 1; 14.43 gives about 1e6), one process per run (its peak RSS is its own, read by
 /usr/bin/time), a few steps after the start of the impact, best block of 3, and writes
 bench/results/mechanics_scaling.{csv,md}. The ratio to the smallest size is the number the
@@ -26,12 +27,14 @@ def arg(name, default):
 
 resolutions = [float(r) for r in arg("--resolutions", "1,2,4,8,14.43").split(",")]
 threads = [int(t) for t in arg("--threads", "1,2").split(",")]
+case = arg("--case", "bar_wall")
+stem = "mechanics_scaling" + ("" if case == "bar_wall" else "_" + case)
 rows = []
 for t in threads:
     for r in resolutions:
         particles_guess = 4800 * r * r
         steps = max(3, int(2e6 / particles_guess))  # ~2e6 particle-steps per block
-        cmd = ["/usr/bin/time", "-f", "RSS %M", BIN, os.path.join(ROOT, "cases", "bar_wall.toml"),
+        cmd = ["/usr/bin/time", "-f", "RSS %M", BIN, os.path.join(ROOT, "cases", case + ".toml"),
                "--set", "sph.resolution=%g" % r, "--warm", "2e-7", "--blocks", "3", "--steps", str(steps)]
         env = dict(os.environ, OMP_NUM_THREADS=str(t))  # waits: thermosph's choice unless set
         p = subprocess.run(cmd, capture_output=True, text=True, env=env)
@@ -47,12 +50,12 @@ for t in threads:
         rows.append(row)
         print(row, flush=True)
 os.makedirs(OUT, exist_ok=True)
-with open(os.path.join(OUT, "mechanics_scaling.csv"), "w", newline="") as f:
+with open(os.path.join(OUT, stem + ".csv"), "w", newline="") as f:
     w = csv.DictWriter(f, fieldnames=rows[0].keys())
     w.writeheader()
     w.writerows(rows)
-with open(os.path.join(OUT, "mechanics_scaling.md"), "w") as f:
-    f.write("bar_wall, best block of 3, no output; waits per row: thermosph's choice (spin on an idle machine)"
+with open(os.path.join(OUT, stem + ".md"), "w") as f:
+    f.write(case + ", best block of 3, no output; waits per row: thermosph's choice (spin on an idle machine)"
             " unless OMP_WAIT_POLICY/GOMP_SPINCOUNT were set\n\n")
     f.write("| threads | waits | particles | ns per particle-step | vs smallest | particle-steps/s | peak RSS (MB) | bytes per particle |\n")
     f.write("|---|---|---|---|---|---|---|---|\n")
@@ -62,4 +65,4 @@ with open(os.path.join(OUT, "mechanics_scaling.md"), "w") as f:
             f.write("| %d | %s | %d | %.1f | %.2f | %.3g | %.1f | %d |\n" % (
                 t, r["waits"], r["particles"], r["ns_per_particle_step"], r["ns_per_particle_step"] / mine[0]["ns_per_particle_step"],
                 r["particle_steps_per_s"], r["peak_rss_mb"], r["bytes_per_particle"]))
-print(open(os.path.join(OUT, "mechanics_scaling.md")).read())
+print(open(os.path.join(OUT, stem + ".md")).read())
