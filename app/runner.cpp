@@ -671,6 +671,7 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
                                      {"artificial_stress_work", r.artificial_stress_work},
                                      {"artificial_stress_fraction_of_initial", r.artificial_stress_fraction},
                                      {"hourglass_work", r.hourglass_work},
+                                     {"contact_energy", r.contact},  // stored in the TL contact between bodies
                                      {"hourglass_fraction_of_initial", r.hourglass_fraction},
                                      {"wall_work", r.wall_work},
                                      {"heat_exchanged", r.heat_exchanged},
