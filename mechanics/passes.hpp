@@ -94,6 +94,12 @@ void artificial_heat_flux(MechanicsState<D>& s);
 template <int D>
 void repulsive_walls(MechanicsState<D>& s);
 
+/// The default strength D of Monaghan's repulsive law, (0.1 c)^2 with c the fastest
+/// material's longitudinal speed at rho0, m^2/s^2: the repulsive walls' and the
+/// total-Lagrangian contact's.
+template <int D>
+double default_repulsive_strength(const MechanicsState<D>& s);
+
 /// The energy the repulsive walls store, sum_j m_j Phi(d_j) (walls.cpp), J (per depth in 2D).
 template <int D>
 double repulsive_wall_energy(const MechanicsState<D>& s);

@@ -50,7 +50,7 @@ void allocate_mechanics_fields(MechanicsState<D>& s) {
   }
   if (s.options.formulation == Formulation::TotalLagrangian) {
     s.particles.allocate(Field::DeformationGradient);
-    s.particles.allocate(Field::HourglassWork);
+    if (s.options.total_lagrangian.hourglass > 0.0) s.particles.allocate(Field::HourglassWork);
   }
   if (s.options.kernel_correction) s.particles.allocate(Field::KernelCorrection);
   if (s.options.xsph_epsilon > 0.0) s.particles.allocate(Field::XsphVelocity);
@@ -119,7 +119,10 @@ std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
                             F::DeviatoricStress, F::DeformationGradient, F::ViscosityAlpha}
            : std::vector<F>{F::Position, F::Velocity, F::Mass, F::Density, F::SoundSpeed, F::Pressure,
                             F::DeviatoricStress, F::DeformationGradient},
-       {F::Acceleration, F::ViscousHeatingRate, F::ViscousWork, F::HourglassWork, F::InternalEnergy, F::WallPower},
+       s.options.total_lagrangian.hourglass > 0.0
+           ? std::vector<F>{F::Acceleration, F::ViscousHeatingRate, F::ViscousWork, F::HourglassWork, F::InternalEnergy,
+                            F::WallPower}
+           : std::vector<F>{F::Acceleration, F::ViscousHeatingRate, F::ViscousWork, F::InternalEnergy, F::WallPower},
        total_lagrangian_forces<D>});
   if (s.bodies.size() > 1)
     plan.push_back({"contact between bodies (repulsive pairs, frictionless)",
@@ -138,7 +141,7 @@ std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
   plan.push_back(
       {"health check", {F::Position, F::Velocity, F::Density, F::Pressure, F::DeviatoricStress}, {}, check_health<D>});
   std::set<Field> initial = mechanics_initial_fields();
-  initial.insert(F::HourglassWork);
+  initial.insert(F::HourglassWork);  // accumulated from 0 (allocated with the control only)
   validate_plan(plan, initial, [&](Field f) { return s.particles.has(f); });
   return plan;
 }
@@ -255,14 +258,11 @@ void initialise_mechanics(MechanicsState<D>& s) {
   s.kernel_at_spacing_unit =
       with_kernel<D>(s.options.kernel, [&](auto k) { return decltype(k)::w(1.0 / s.options.h_factor, 1.0); });
   // Complete the repulsive walls' defaults from the materials.
-  double c_max = 0.0, dp_min = 1e300;
-  for (const auto& b : s.bodies) {
-    c_max = std::max(c_max, s.materials[b.material].longitudinal_speed(s.materials[b.material].density));
-    dp_min = std::min(dp_min, b.spacing.minCoeff());
-  }
+  double dp_min = 1e300;
+  for (const auto& b : s.bodies) dp_min = std::min(dp_min, b.spacing.minCoeff());
   for (auto& w : s.walls) {
     if (w.kind != WallKind::Repulsive) continue;
-    if (w.strength <= 0.0) w.strength = 0.01 * c_max * c_max;
+    if (w.strength <= 0.0) w.strength = default_repulsive_strength(s);
     if (w.range <= 0.0) w.range = 0.5 * dp_min;
   }
   {

@@ -138,8 +138,7 @@ void build_reference_configuration(MechanicsState<D>& s) {
   ref.dw_dr.resize(entries);
   ref.shape_inverse.resize(n);
   ref.piola_weighted.resize(all_rows);
-  ref.step_length.assign(n, 0.0);
-  for (int j = 0; j < n; ++j) ref.step_length[j] = ref.smoothing_length[j];
+  ref.step_length.assign(ref.smoothing_length.begin(), ref.smoothing_length.begin() + n);
   int singular = -1;
   with_kernel<D>(s.options.kernel, [&](auto k) {
     using K = decltype(k);
@@ -167,6 +166,20 @@ void build_reference_configuration(MechanicsState<D>& s) {
         << " m) has too few reference neighbours for a deformation gradient (|det M| <= 1e-3); "
            "a body needs at least two particles across in every direction";
     throw std::runtime_error(msg.str());
+  }
+  // Contact between bodies: each row's half spacing (a pair's r_c is the sum), the
+  // Verlet skin and the law's strength; the pairs themselves are found at the first step.
+  ref.contact_half_spacing.clear();
+  ref.contact_built_at.clear();
+  if (s.bodies.size() > 1) {
+    ref.contact_half_spacing.resize(n);
+    double half_max = 0.0;
+    for (int j = 0; j < n; ++j) {
+      ref.contact_half_spacing[j] = 0.5 * std::pow(s.bodies[body[j]].spacing.prod(), 1.0 / D);
+      half_max = std::max(half_max, ref.contact_half_spacing[j]);
+    }
+    ref.contact_skin = half_max;  // r_c / 2 at the largest spacing
+    ref.contact_strength = default_repulsive_strength(s);
   }
   refresh_reference_ghosts(s);
   ref.built = true;
@@ -385,7 +398,7 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
   auto& a = p.template get<Field::Acceleration>();
   auto& heat = p.template get<Field::ViscousHeatingRate>();
   auto& wv = p.template get<Field::ViscousWork>();
-  auto& whg = p.template get<Field::HourglassWork>();
+  double* whg = p.has(Field::HourglassWork) ? p.template get<Field::HourglassWork>().data() : nullptr;
   auto& e = p.template get<Field::InternalEnergy>();
   auto& power = p.template get<Field::WallPower>();
   auto& A = ref.piola_weighted;
@@ -470,8 +483,8 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
     heat[j] = visc_heat / mj;
     e[j] += dt * (visc_heat + hg_heat) / mj;
     wv[j] += dt * visc_heat / mj;
-    whg[j] -= dt * hg_heat / mj;  // its work on the motion, taken from e (as the artificial stress's)
-    power[j] = 0.0;               // the walls (repulsive) add theirs after this pass
+    if (whg) whg[j] -= dt * hg_heat / mj;  // its work on the motion, taken from e (as the artificial stress's)
+    power[j] = 0.0;                        // the walls (repulsive) add theirs after this pass
   }
 }
 
@@ -484,19 +497,6 @@ void total_lagrangian_contact(MechanicsState<D>& s) {
   const auto& m = p.template get<Field::Mass>();
   const auto& body = p.template get<Field::BodyId>();
   auto& a = p.template get<Field::Acceleration>();
-  if (ref.contact_half_spacing.size() != static_cast<std::size_t>(n)) {  // first call: the per-row data
-    ref.contact_half_spacing.resize(n);
-    double c_max = 0.0, half_max = 0.0;
-    for (int j = 0; j < n; ++j) {
-      const Body<D>& b = s.bodies[body[j]];
-      ref.contact_half_spacing[j] = 0.5 * std::pow(b.spacing.prod(), 1.0 / D);
-      half_max = std::max(half_max, ref.contact_half_spacing[j]);
-      c_max = std::max(c_max, s.materials[b.material].longitudinal_speed(s.materials[b.material].density));
-    }
-    ref.contact_skin = half_max;                  // r_c / 2 at the largest spacing
-    ref.contact_strength = 0.01 * c_max * c_max;  // as the repulsive walls' default
-    ref.contact_built_at.clear();
-  }
   // Verlet skin: the pairs found within r_c + skin stay complete until some particle has
   // moved by half the skin.
   bool rebuild = ref.contact_built_at.size() != static_cast<std::size_t>(n);

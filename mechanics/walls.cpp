@@ -262,6 +262,14 @@ void repulsive_walls(MechanicsState<D>& s) {
 }
 
 template <int D>
+double default_repulsive_strength(const MechanicsState<D>& s) {
+  double c_max = 0.0;
+  for (const auto& b : s.bodies)
+    c_max = std::max(c_max, s.materials[b.material].longitudinal_speed(s.materials[b.material].density));
+  return 0.01 * c_max * c_max;
+}
+
+template <int D>
 double repulsive_wall_energy(const MechanicsState<D>& s) {
   const auto& x = s.particles.template get<Field::Position>();
   const auto& m = s.particles.template get<Field::Mass>();
@@ -287,13 +295,14 @@ void account_wall_work(MechanicsState<D>& s) {
   s.energy.repulsive_wall_energy = stored;
 }
 
-#define THERMOSPH_INSTANTIATE(D)                                      \
-  template void refresh_ghosts<D>(MechanicsState<D>&);                \
-  template void update_neighbours<D>(MechanicsState<D>&);             \
-  template void build_ghosts_and_list<D>(MechanicsState<D>&);         \
-  template void restore_neighbours<D>(MechanicsState<D>&);            \
-  template void repulsive_walls<D>(MechanicsState<D>&);               \
-  template double repulsive_wall_energy<D>(const MechanicsState<D>&); \
+#define THERMOSPH_INSTANTIATE(D)                                           \
+  template void refresh_ghosts<D>(MechanicsState<D>&);                     \
+  template void update_neighbours<D>(MechanicsState<D>&);                  \
+  template void build_ghosts_and_list<D>(MechanicsState<D>&);              \
+  template void restore_neighbours<D>(MechanicsState<D>&);                 \
+  template void repulsive_walls<D>(MechanicsState<D>&);                    \
+  template double repulsive_wall_energy<D>(const MechanicsState<D>&);      \
+  template double default_repulsive_strength<D>(const MechanicsState<D>&); \
   template void account_wall_work<D>(MechanicsState<D>&);
 THERMOSPH_INSTANTIATE(2)
 THERMOSPH_INSTANTIATE(3)

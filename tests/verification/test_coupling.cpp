@@ -17,50 +17,6 @@ using namespace thermosph::testing;
 
 namespace {
 
-// The seed's case-3.2 aluminium with thermal data; `extra` keys are appended to
-// the material (e.g. expansion), `scene_extra` to the file.
-// `adiabatic`: coupling.conduction = "off" (then no conductivity is given: it
-// would be refused as unused).
-std::string coupled_bar(double speed, const std::string& material_extra = "", const std::string& scene_extra = "",
-                        bool adiabatic = false) {
-  const int nx = 50, ny = 10;
-  return std::string(R"([scene]
-physics = "thermomechanical"
-end_time = 1e-5
-)") + (adiabatic ? "[coupling]\nconduction = \"off\"\n" : "") +
-         R"([thermal]
-solver = "cvode_pcg"
-relative_tolerance = 1e-8
-absolute_tolerance = 1e-8
-[[material]]
-name = "al"
-density = 2700.0
-youngs_modulus = 68.9e9
-poisson_ratio = 0.33
-yield_stress = 0.117e9
-tangent_modulus = 0.0068e9
-specific_heat = 896.0
-taylor_quinney = 0.9
-)" + (adiabatic ? "" : "conductivity = 167.0\n") +
-         material_extra +
-         R"(
-[[body]]
-name = "bar"
-material = "al"
-min = [0.0, -0.001]
-size = [0.01, 0.002]
-cells = [)" +
-         std::to_string(nx) + ", " + std::to_string(ny) + R"(]
-velocity = [)" +
-         std::to_string(speed) +
-         R"(, 0.0]
-temperature = 293.15
-[[wall]]
-point = [0.0, 0.0]
-normal = [1.0, 0.0]
-)" + scene_extra;
-}
-
 // A thermomechanical scene of one elastic aluminium block (testing::elastic_material:
 // yield far above any stress): `tables` go before the material ([coupling],
 // [thermal], [mechanics]), `material` adds keys to it, then one block of `cells`

@@ -223,45 +223,14 @@ TEST(TotalLagrangian, ElasticImpactOnAWallLastsTwoLengthsOverTheBarSpeedAndRebou
 
 namespace {
 
-// The seed's case-3.2 aluminium with thermal data at 100 m/s onto the repulsive wall,
-// total-Lagrangian, switch with no floor; conduction on unless `adiabatic`.
+// The seed's case-3.2 aluminium with thermal data (testing::coupled_bar) at 100 m/s onto
+// the repulsive wall, total-Lagrangian, switch with no floor; conduction on unless `adiabatic`.
 std::string tl_coupled_bar(bool adiabatic) {
-  return std::string(R"([scene]
-physics = "thermomechanical"
-end_time = 1e-5
-)") + (adiabatic ? "[coupling]\nconduction = \"off\"\n" : "") +
-         R"([thermal]
-solver = "cvode_pcg"
-relative_tolerance = 1e-8
-absolute_tolerance = 1e-8
-[mechanics]
-formulation = "total_lagrangian"
-[mechanics.artificial_viscosity]
-switch = "morris_monaghan"
-alpha_min = 0.0
-[[material]]
-name = "al"
-density = 2700.0
-youngs_modulus = 68.9e9
-poisson_ratio = 0.33
-yield_stress = 0.117e9
-tangent_modulus = 0.0068e9
-specific_heat = 896.0
-taylor_quinney = 0.9
-)" + (adiabatic ? "" : "conductivity = 167.0\n") +
-         R"([[body]]
-name = "bar"
-material = "al"
-min = [0.0, -0.001]
-size = [0.01, 0.002]
-cells = [50, 10]
-velocity = [-100.0, 0.0]
-temperature = 293.15
-[[wall]]
-kind = "repulsive"
-point = [0.0, 0.0]
-normal = [1.0, 0.0]
-)";
+  return thermosph::testing::coupled_bar(
+      -100.0, "",
+      "[mechanics]\nformulation = \"total_lagrangian\"\n[mechanics.artificial_viscosity]\n"
+      "switch = \"morris_monaghan\"\nalpha_min = 0.0\n",
+      adiabatic, "[[wall]]\nkind = \"repulsive\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n");
 }
 
 }  // namespace
