@@ -988,11 +988,6 @@ Scene read_scene(const toml::table& doc, Source& src) {
       w.fail("kind", "\"ghost\"",
              "the total-Lagrangian scheme takes repulsive walls and symmetry planes (a rigid wall's mirror "
              "particles would hold the body to it): kind = \"repulsive\" or \"symmetry\"");
-    if (sc.mechanics.formulation == Formulation::TotalLagrangian && wall.symmetry &&
-        sc.physics == Physics::ThermoMechanical)
-      w.fail("kind", "\"symmetry\"",
-             "not yet with heat conduction in the total-Lagrangian scheme (its conduction list has no images): "
-             "model the whole body");
     if (axisymmetric && wall.kind == WallKind::Repulsive)
       w.fail("kind", "\"repulsive\"", "axisymmetric scenes take ghost or symmetry walls");
     // Revolved into 3D, a wall is a plane normal to the axis (y = const); the axis plane

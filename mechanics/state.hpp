@@ -51,6 +51,11 @@ struct ReferenceConfiguration {
   /// Per image (ghost row n + g) of a symmetry plane: the linear part R of its mirror map
   /// (a product of reflections I - 2 n n^T); its parent and planes are MechanicsState::ghost_*.
   Array<Mat<D>> ghost_reflection;
+  /// The images of the reference sums: ghost rows [n, n + images), fixed at t = 0. A coupled
+  /// scene's conduction list appends, after them, the images of the particles that have
+  /// come within a support of a plane since (append_current_images); the mechanics never
+  /// reads those.
+  int images = 0;
   // Contact between bodies (total_lagrangian_contact): pairs of different bodies in the
   // current configuration, kept with a Verlet skin.
   std::vector<int> contact_pairs;            ///< (j, k) flattened, j < k, bodies differ, within reach at the build

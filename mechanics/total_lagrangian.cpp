@@ -24,6 +24,53 @@ Vec<D> reflect(const Vec<D>& x, const Wall<D>& w) {
   return x - 2.0 * (x - w.point).dot(w.normal) * w.normal;
 }
 
+/// The images of particle k in the symmetry planes `near` (wall indices, at most three):
+/// one through each plane, each pair and the triple (a model's edges and corners), appended
+/// to the ghost bookkeeping with the linear part R of each mirror map.
+template <int D>
+void push_images(MechanicsState<D>& s, int k, const std::vector<int>& near) {
+  if (near.size() > 3)
+    throw std::runtime_error("total Lagrangian: a particle lies within a kernel support of " +
+                             std::to_string(near.size()) + " symmetry planes; at most three (a corner) can mirror it");
+  for (unsigned mask = 1; mask < (1u << near.size()); ++mask) {
+    std::array<int, 3> through{-1, -1, -1};
+    Mat<D> reflection = Mat<D>::Identity();
+    int count = 0;
+    for (std::size_t i = 0; i < near.size(); ++i)
+      if (mask & (1u << i)) {
+        through[count++] = near[i];
+        const Vec<D>& nrm = s.walls[near[i]].normal;
+        reflection = (Mat<D>::Identity() - 2.0 * nrm * nrm.transpose()) * reflection;
+      }
+    s.ghost_parent.push_back(k);
+    s.ghost_wall.push_back(through[0]);
+    s.ghost_corner_walls.push_back({through[1], through[2]});
+    s.reference.ghost_reflection.push_back(reflection);
+  }
+}
+
+/// Image g's position: its parent's x mirrored through its planes.
+template <int D>
+Vec<D> image_of(const MechanicsState<D>& s, int g, const Vec<D>& x) {
+  Vec<D> image = reflect<D>(x, s.walls[s.ghost_wall[g]]);
+  for (int w : s.ghost_corner_walls[g])
+    if (w >= 0) image = reflect<D>(image, s.walls[w]);
+  return image;
+}
+
+/// The symmetry planes (the ghost walls of a total-Lagrangian scene; the parser refuses rigid ones).
+template <int D>
+std::vector<int> symmetry_planes(const MechanicsState<D>& s) {
+  std::vector<int> planes;
+  for (int w = 0; w < static_cast<int>(s.walls.size()); ++w)
+    if (s.walls[w].kind == WallKind::Ghost) {
+      if (!s.walls[w].symmetry)
+        throw std::logic_error("total Lagrangian: only symmetry planes mirror a total-Lagrangian body");
+      planes.push_back(w);
+    }
+  return planes;
+}
+
 }  // namespace
 
 template <int D>
@@ -41,13 +88,7 @@ void build_reference_configuration(MechanicsState<D>& s) {
   // fixed partners in the reference sums (ghost rows n, n + 1, ...: a particle near two or
   // three planes also has its images through each pair and the triple, as at a model's
   // edges and corners). Their state is their parent's, mirrored, every step.
-  std::vector<int> planes;
-  for (int w = 0; w < static_cast<int>(s.walls.size()); ++w)
-    if (s.walls[w].kind == WallKind::Ghost) {
-      if (!s.walls[w].symmetry)
-        throw std::logic_error("build_reference_configuration: only symmetry planes mirror a total-Lagrangian body");
-      planes.push_back(w);
-    }
+  const std::vector<int> planes = symmetry_planes(s);
   s.ghost_parent.clear();
   s.ghost_wall.clear();
   s.ghost_corner_walls.clear();
@@ -58,25 +99,7 @@ void build_reference_configuration(MechanicsState<D>& s) {
       std::vector<int> near;
       for (int w : planes)
         if ((x0[k] - s.walls[w].point).dot(s.walls[w].normal) < support * h_max) near.push_back(w);
-      if (near.size() > 3)
-        throw std::runtime_error("total Lagrangian: a particle lies within a kernel support of " +
-                                 std::to_string(near.size()) +
-                                 " symmetry planes; at most three (a corner) can mirror it");
-      for (unsigned mask = 1; mask < (1u << near.size()); ++mask) {
-        std::array<int, 3> through{-1, -1, -1};
-        Mat<D> reflection = Mat<D>::Identity();
-        int count = 0;
-        for (std::size_t i = 0; i < near.size(); ++i)
-          if (mask & (1u << i)) {
-            through[count++] = near[i];
-            const Vec<D>& nrm = s.walls[near[i]].normal;
-            reflection = (Mat<D>::Identity() - 2.0 * nrm * nrm.transpose()) * reflection;
-          }
-        s.ghost_parent.push_back(k);
-        s.ghost_wall.push_back(through[0]);
-        s.ghost_corner_walls.push_back({through[1], through[2]});
-        ref.ghost_reflection.push_back(reflection);
-      }
+      push_images(s, k, near);
     }
   }
   const int ghosts = static_cast<int>(s.ghost_parent.size());
@@ -86,13 +109,11 @@ void build_reference_configuration(MechanicsState<D>& s) {
   auto& h = p.template get<Field::SmoothingLength>();
   auto& body = p.template get<Field::BodyId>();
   const auto& id = p.template get<Field::ParticleId>();
+  ref.images = ghosts;
+  s.force_rebuild = true;             // a current-position list (conduction) indexed the old ghost rows
   for (int g = 0; g < ghosts; ++g) {  // the reference state of the images
     const int k = s.ghost_parent[g], row = n + g;
-    Vec<D> image = x0[k];
-    image = reflect<D>(image, s.walls[s.ghost_wall[g]]);
-    for (int w : s.ghost_corner_walls[g])
-      if (w >= 0) image = reflect<D>(image, s.walls[w]);
-    x0[row] = image;
+    x0[row] = image_of(s, g, x0[k]);
     m[row] = m[k];
     h[row] = h[k];
     body[row] = body[k];
@@ -194,12 +215,68 @@ void refresh_reference_ghosts(MechanicsState<D>& s) {
   auto& v = p.template get<Field::Velocity>();
   for (int g = 0; g < ghosts; ++g) {
     const int k = s.ghost_parent[g], row = n + g;
-    Vec<D> image = reflect<D>(x[k], s.walls[s.ghost_wall[g]]);
-    for (int w : s.ghost_corner_walls[g])
-      if (w >= 0) image = reflect<D>(image, s.walls[w]);
-    x[row] = image;
+    x[row] = image_of(s, g, x[k]);
     v[row] = s.reference.ghost_reflection[g] * v[k];
   }
+}
+
+template <int D>
+void append_current_images(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  auto& ref = s.reference;
+  const int n = p.real_count(), images = ref.images;
+  s.ghost_parent.resize(images);
+  s.ghost_wall.resize(images);
+  s.ghost_corner_walls.resize(images);
+  ref.ghost_reflection.resize(images);
+  const std::vector<int> planes = symmetry_planes(s);
+  if (!planes.empty()) {
+    // The reference images by (parent, set of planes), a plane set as a bit mask of wall indices.
+    auto key = [&](int g) {
+      std::uint64_t mask = 1ull << s.ghost_wall[g];
+      for (int w : s.ghost_corner_walls[g])
+        if (w >= 0) mask |= 1ull << w;
+      return (static_cast<std::uint64_t>(s.ghost_parent[g]) << 32) | mask;
+    };
+    std::vector<std::uint64_t> held(images);
+    for (int g = 0; g < images; ++g) held[g] = key(g);
+    std::sort(held.begin(), held.end());
+    const auto& x = p.template get<Field::Position>();
+    const auto& h = p.template get<Field::SmoothingLength>();
+    const double support = kernel_support(s.options.kernel);
+    for (int k = 0; k < n; ++k) {
+      // Within reach of a real particle until the next build (the ghost walls' rule:
+      // support h_k plus the skin, walls.cpp).
+      std::vector<int> near;
+      for (int w : planes)
+        if ((x[k] - s.walls[w].point).dot(s.walls[w].normal) < support * h[k] + s.skin_distance) near.push_back(w);
+      if (near.empty()) continue;
+      const std::size_t first = s.ghost_parent.size();
+      push_images(s, k, near);
+      // Keep only the sets the reference images do not hold already.
+      std::size_t kept = first;
+      for (std::size_t g = first; g < s.ghost_parent.size(); ++g) {
+        if (std::binary_search(held.begin(), held.end(), key(static_cast<int>(g)))) continue;
+        s.ghost_parent[kept] = s.ghost_parent[g];
+        s.ghost_wall[kept] = s.ghost_wall[g];
+        s.ghost_corner_walls[kept] = s.ghost_corner_walls[g];
+        ref.ghost_reflection[kept] = ref.ghost_reflection[g];
+        ++kept;
+      }
+      s.ghost_parent.resize(kept);
+      s.ghost_wall.resize(kept);
+      s.ghost_corner_walls.resize(kept);
+      ref.ghost_reflection.resize(kept);
+    }
+  }
+  const int ghosts = static_cast<int>(s.ghost_parent.size());
+  p.resize(n, ghosts);  // keeps the real rows and the reference images
+  // The new rows: their parent's row (mass, h, body: what conduction reads through them),
+  // mirrored; x and v follow in refresh_reference_ghosts.
+  p.copy_rows(s.ghost_parent.data() + images, ghosts - images, n + images);
+  auto& x0 = p.template get<Field::ReferencePosition>();
+  for (int g = images; g < ghosts; ++g) x0[n + g] = image_of(s, g, x0[s.ghost_parent[g]]);
+  refresh_reference_ghosts(s);
 }
 
 namespace {
@@ -254,7 +331,7 @@ void total_lagrangian_deformation(MechanicsState<D>& s) {
     rho[j] = ref.density[j] / jac;
     step_length[j] = ref.smoothing_length[j] * smallest_stretch<D>(fj);
   }
-  for (int g = 0; g < p.ghost_count(); ++g) {  // an image's F: R F R^T
+  for (int g = 0; g < ref.images; ++g) {  // an image's F: R F R^T
     const Mat<D>& reflection = ref.ghost_reflection[g];
     F[n + g] = reflection * F[s.ghost_parent[g]] * reflection.transpose();
   }
@@ -411,7 +488,7 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
     A[j] = ref.volume[j] * piola * ref.shape_inverse[j].transpose();
   }
   // The images: A_g = R A_k R^T (P and M mirror alike), density and sound speed their parent's.
-  const int ghosts = p.ghost_count();
+  const int ghosts = ref.images;
   {
     auto& rho_rows = p.template get<Field::Density>();
     auto& c_rows = p.template get<Field::SoundSpeed>();
@@ -551,6 +628,7 @@ void current_configuration_kernels(MechanicsState<D>& s, bool restore) {
   template void total_lagrangian_contact<D>(MechanicsState<D>&);            \
   template void current_configuration_kernels<D>(MechanicsState<D>&, bool); \
   template void build_reference_configuration<D>(MechanicsState<D>&);       \
+  template void append_current_images<D>(MechanicsState<D>&);               \
   template void total_lagrangian_deformation<D>(MechanicsState<D>&);        \
   template void total_lagrangian_forces<D>(MechanicsState<D>&);
 THERMOSPH_INSTANTIATE(2)

@@ -43,11 +43,19 @@ void build_reference_configuration(MechanicsState<D>& s);
 template <int D>
 void total_lagrangian_deformation(MechanicsState<D>& s);
 
-/// Symmetry planes: each image row (ghost n + g) takes its parent's position and velocity,
-/// mirrored (x_g = the mirror point, v_g = R v_k). F, A, density and sound speed follow in
-/// the passes that compute them.
+/// Symmetry planes: each image row (ghost n + g, the reference images and any a conduction
+/// list appended) takes its parent's position and velocity, mirrored (x_g = the mirror point, v_g = R v_k). F, A,
+/// density and sound speed follow in the passes that compute them.
 template <int D>
 void refresh_reference_ghosts(MechanicsState<D>& s);
+
+/// The images a current-configuration list needs (the heat conduction of a coupled scene):
+/// the reference images, then those of every particle now within support h + skin of a
+/// symmetry plane through a set of planes the reference images do not hold (a particle
+/// pressed towards the plane since t = 0), as ghost rows after the reference ones, their
+/// x and v refreshed with them. The mechanics reads only the reference images.
+template <int D>
+void append_current_images(MechanicsState<D>& s);
 
 /// Momentum with the first Piola-Kirchhoff stress, artificial viscosity and hourglass
 /// control, on the reference pairs; the viscous and hourglass work into e.

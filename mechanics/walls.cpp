@@ -4,12 +4,18 @@
 
 #include "mechanics/passes.hpp"
 #include "mechanics/repulsive_law.hpp"
+#include "mechanics/total_lagrangian.hpp"
 #include "sph/parallel.hpp"
 
 namespace thermosph {
 
 template <int D>
 void refresh_ghosts(MechanicsState<D>& s) {
+  if (s.options.formulation ==
+      Formulation::TotalLagrangian) {  // images of symmetry planes only, their state the scheme's
+    refresh_reference_ghosts(s);
+    return;
+  }
   auto& p = s.particles;
   const int n = p.real_count();
   auto& x = p.template get<Field::Position>();
@@ -160,10 +166,14 @@ void build_ghosts_and_list(MechanicsState<D>& s) {
   // Ghost set: the mirror of a particle at distance d lies d behind the wall, so
   // it is within reach of a real particle (at distance >= 0) whenever
   // d < support h; with the skin the set stays valid until the next rebuild.
-  s.ghost_parent.clear();
-  s.ghost_wall.clear();
-  s.ghost_corner_walls.clear();
-  {
+  if (s.options.formulation == Formulation::TotalLagrangian) {
+    // Total Lagrangian (its conduction list): the reference images stay the first ghost
+    // rows, the current configuration's others follow them.
+    append_current_images(s);
+  } else {
+    s.ghost_parent.clear();
+    s.ghost_wall.clear();
+    s.ghost_corner_walls.clear();
     const auto& x = p.template get<Field::Position>();
     const int walls = static_cast<int>(s.walls.size());
     auto near = [&](const Wall<D>& wall, int j) {
@@ -216,8 +226,10 @@ void build_ghosts_and_list(MechanicsState<D>& s) {
     if (std::find(s.ghost_wall_sets.begin(), s.ghost_wall_sets.end(), set) == s.ghost_wall_sets.end())
       s.ghost_wall_sets.push_back(set);
   }
-  p.resize(n, static_cast<int>(s.ghost_parent.size()));
-  refresh_ghosts(s);
+  if (s.options.formulation != Formulation::TotalLagrangian) {
+    p.resize(n, static_cast<int>(s.ghost_parent.size()));
+    refresh_ghosts(s);
+  }
   const auto& x = p.template get<Field::Position>();
   build_neighbour_list<D>(x, n, s.search_radius, s.neighbours);
   s.position_at_build.assign(x.begin(), x.begin() + n);

@@ -323,7 +323,11 @@ with tempfile.TemporaryDirectory() as tmp:
                         ("taylor_42crmo4_thermal.toml", taylor_3d),
                         ("taylor_copper.toml", taylor_revolved_view),
                         ("two_bars_tl.toml", ["sph.resolution=0.5"]),
-                        ("bar_wall_thermal_tl.toml", ["sph.resolution=0.5", "coupling.interval=1e-6"])):
+                        ("bar_wall_thermal_tl.toml", ["sph.resolution=0.5", "coupling.interval=1e-6"]),
+                        # squeezed hard enough (700 m/s) that particles pressed towards the
+                        # symmetry plane hold conduction images of their own at step 30
+                        ("two_bars_thermal_tl.toml", ["sph.resolution=0.5", "coupling.conduction=\"on\"",
+                                                      "coupling.interval=0.25e-6", "body.0.velocity=[700.0, 0.0]"])):
         base = ["scene.end_time=4e-6", "output.interval=1e-6"] + extra
         def sets(lst):
             out = []

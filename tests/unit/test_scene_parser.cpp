@@ -475,13 +475,6 @@ TEST(SceneParser, TotalLagrangianRefusesWhatItDoesNotRun) {
   // Mirror walls are not reference neighbours: the wall's kind is named, at its line.
   expect_error(tl + "[[wall]]\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n", 23, "wall.0.kind",
                "repulsive walls and symmetry planes");
-  // Symmetry planes are its images, but not yet with conduction.
-  expect_error(replace(replace(tl, "end_time = 1e-6", "end_time = 1e-6\nphysics = \"thermomechanical\""),
-                       "tangent_modulus = 0.0068e9",
-                       "tangent_modulus = 0.0068e9\nconductivity = 167.0\n"
-                       "specific_heat = 896.0") +
-                   "[[wall]]\nkind = \"symmetry\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n",
-               -1, "wall.0.kind", "not yet with heat conduction");
   // The updated-Lagrangian remedies and options it replaces.
   expect_error(tl + "kernel_correction = true\n", 23, "mechanics.kernel_correction",
                "not used by the total-Lagrangian");

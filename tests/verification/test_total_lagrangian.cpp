@@ -471,6 +471,77 @@ TEST(TotalLagrangian, SymmetryPlanesMakeTheHalfAndTheQuarterMoveAsTheWhole) {
   EXPECT_LT(mismatch, 1e-12);
 }
 
+TEST(TotalLagrangian, SymmetryPlaneWithConductionMakesTheHalfHeatAsTheWhole) {
+  // A conducting block squeezed towards x = 0 (v = -400 m/s sin(pi x / L), plastic heating
+  // at the centre, a conductivity raised so that heat moves about two spacings in the run)
+  // against its half behind a symmetry plane. The conduction list works in the current
+  // configuration: the half's images are the mirrored parents, so its temperatures follow
+  // the whole's (CVODE takes the same steps: the norms are means over mirror pairs), and
+  // particles pressed towards the plane since t = 0 gain images the reference set lacks
+  // (measured: 8.8e-9 K of a 66 K rise; without the appended images 2.3e-2 K).
+  const std::string head = R"([scene]
+physics = "thermomechanical"
+end_time = 1e-5
+[thermal]
+solver = "cvode_pcg"
+relative_tolerance = 1e-10
+absolute_tolerance = 1e-10
+[mechanics]
+formulation = "total_lagrangian"
+)" + thermosph::testing::seed_aluminium_material() +
+                           "conductivity = 1.0e5\nspecific_heat = 896.0\ntaylor_quinney = 0.9\n";
+  thermosph::testing::CoupledSimulation whole(
+      head +
+      "[[body]]\nname = \"b\"\nmaterial = \"al\"\nmin = [-0.004, -0.001]\nsize = [0.008, 0.002]\ncells = [40, 10]\n");
+  thermosph::testing::CoupledSimulation half(
+      head +
+      "[[body]]\nname = \"b\"\nmaterial = \"al\"\nmin = [0.0, -0.001]\nsize = [0.004, 0.002]\ncells = [20, 10]\n" +
+      thermosph::testing::symmetry_wall("[0.0, 0.0]", "[1.0, 0.0]"));
+  auto squeeze = [](thermosph::testing::CoupledSimulation& sim) {
+    auto& v = sim.state.particles.get<Field::Velocity>();
+    const auto& x0 = sim.state.particles.get<Field::ReferencePosition>();
+    for (int j = 0; j < sim.state.particles.real_count(); ++j) v[j][0] = -400.0 * std::sin(M_PI * x0[j][0] / 0.008);
+    initialise_mechanics(sim.state);
+    sim.coupling->start();
+  };
+  squeeze(whole);
+  squeeze(half);
+  const int reference_images = half.state.reference.images;
+  for (int i = 0; i < 500; ++i) {
+    whole.step();
+    half.step();
+  }
+  ASSERT_NEAR(half.state.time, whole.state.time, 1e-15);
+  const auto& x0h = half.state.particles.get<Field::ReferencePosition>();
+  const auto& x0w = whole.state.particles.get<Field::ReferencePosition>();
+  const auto& th = half.state.particles.get<Field::Temperature>();
+  const auto& tw = whole.state.particles.get<Field::Temperature>();
+  const auto& wph = half.state.particles.get<Field::PlasticWork>();
+  double worst = 0.0, rise = 0.0, moved = 0.0;  // moved: the largest departure from adiabatic heating
+  for (int j = 0; j < half.state.particles.real_count(); ++j) {
+    int match = -1;
+    for (int k = 0; k < whole.state.particles.real_count() && match < 0; ++k)
+      if ((x0w[k] - x0h[j]).norm() < 1e-8) match = k;
+    ASSERT_GE(match, 0);
+    worst = std::max(worst, std::abs(th[j] - tw[match]));
+    rise = std::max(rise, th[j] - 293.15);
+    moved = std::max(moved, std::abs(th[j] - 293.15 - 0.9 * wph[j] / 896.0));
+  }
+  const HeatLedger lh = half.coupling->ledger();
+  const int appended = half.state.particles.ghost_count() - reference_images;
+  std::printf(
+      "TL half with conduction: |T half - T whole| %.2e K of a %.2f K rise (conduction moved up to %.2f K), "
+      "t = %.2f us, mismatch %.2e of 8 mm, %d reference images + %d appended, %ld intervals\n",
+      worst, rise, moved, 1e6 * half.state.time, worst_mismatch(half.state, whole.state, 0.008), reference_images, appended,
+      lh.conduction_intervals);
+  EXPECT_GT(rise, 1.0);
+  EXPECT_GT(moved, 0.1 * rise);  // conduction matters here
+  EXPECT_GT(appended, 0);        // the appended images were exercised
+  EXPECT_LT(worst, 1e-6 * rise);
+  EXPECT_LT(worst_mismatch(half.state, whole.state, 0.008), 1e-12);
+  EXPECT_NEAR(lh.thermal, lh.plastic_heat + lh.viscous_heat, 1e-6 * lh.thermal);  // the plane is insulated
+}
+
 TEST(TotalLagrangian, ImpactSpeedSweepOnAHeldFaceSurvivesAndTheSwitchCapturesTheShock) {
   // bar_wall_tl with its face held on a symmetry plane (the FE's second wall model) at 50
   // and 1000 m/s, 1200 particles, 10 us: both complete (no instability, every value
