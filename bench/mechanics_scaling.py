@@ -2,6 +2,7 @@
 """Cost per particle-step and memory per particle of the explicit mechanics against size.
 
     /usr/bin/python3 bench/mechanics_scaling.py [--resolutions 1,2,4,8,14.43] [--threads 1,2] [--case bar_wall]
+                                                [--bin PATH] [--name STEM]
 
 Runs build/bench/mechanics_passes on cases/CASE.toml (bar_wall; bar_wall_tl for the
 total-Lagrangian scheme, into mechanics_scaling_bar_wall_tl.{csv,md}) at each resolution (4800 particles
@@ -9,6 +10,8 @@ at 1; 14.43 gives about 1e6), one process per run (its peak RSS is its own, read
 /usr/bin/time), a few steps after the start of the impact, best block of 3, and writes
 bench/results/mechanics_scaling.{csv,md}. The ratio to the smallest size is the number the
 issue asks for: flat means the cost per particle-step does not grow with size.
+--bin runs another build's mechanics_passes (an A/B against it), --name writes
+bench/results/STEM.{csv,md} instead.
 """
 import csv
 import os
@@ -21,14 +24,24 @@ BIN = os.path.join(ROOT, "build", "bench", "mechanics_passes")
 OUT = os.path.join(ROOT, "bench", "results")
 
 
+FLAGS = ("--resolutions", "--threads", "--case", "--bin", "--name")
+
+
 def arg(name, default):
     return sys.argv[sys.argv.index(name) + 1] if name in sys.argv else default
 
 
+if "--help" in sys.argv or "-h" in sys.argv:
+    print(__doc__)
+    sys.exit(0)
+for i, a in enumerate(sys.argv[1:]):
+    if a.startswith("-") and a not in FLAGS:
+        sys.exit("mechanics_scaling.py: unknown option %s (--help lists them)" % a)
+BIN = arg("--bin", BIN)
 resolutions = [float(r) for r in arg("--resolutions", "1,2,4,8,14.43").split(",")]
 threads = [int(t) for t in arg("--threads", "1,2").split(",")]
 case = arg("--case", "bar_wall")
-stem = "mechanics_scaling" + ("" if case == "bar_wall" else "_" + case)
+stem = arg("--name", "mechanics_scaling" + ("" if case == "bar_wall" else "_" + case))
 rows = []
 for t in threads:
     for r in resolutions:

@@ -35,13 +35,12 @@ namespace {
 // the same terms weighted by the partner's mass:
 //   row j: -m_k v_jk (x) grad_j W_jk,  m_k v_jk . grad_j W_jk
 //   row k: -m_j v_jk (x) grad_j W_jk,  m_j v_jk . grad_j W_jk
-// Row j accumulates in registers, row k in the thread's buffer (as compute_forces).
+// Row j accumulates in registers, row k in the pass's RowAccumulator (as compute_forces).
 // InlineKernel: W and grad_j W_jk are computed here from r and written to the upper
 // entries only (the force pass reads those; complete_lower_entries fills the rest for
 // the consumers of the full list). Otherwise they come from evaluate_kernels.
-// Returns the threads that filled a buffer (the reduction reads that many).
 template <int D, bool InlineKernel, typename K>
-int velocity_gradient_pairs(MechanicsState<D>& s) {
+void velocity_gradient_pairs(MechanicsState<D>& s) {
   auto& p = s.particles;
   const auto& x = p.template get<Field::Position>();
   const auto& v = p.template get<Field::Velocity>();
@@ -65,20 +64,15 @@ int velocity_gradient_pairs(MechanicsState<D>& s) {
     kernel.lower_current = false;
   }
   constexpr int stride = D * D + 1;
-  const int threads = omp_get_max_threads();
-  std::vector<double>& buffer = s.scratch_buffer;
-  if (buffer.size() < static_cast<std::size_t>(threads) * n * stride)
-    buffer.resize(static_cast<std::size_t>(threads) * n * stride);
-  int team = 1;
+  RowAccumulator& sums = s.scratch_rows;
+  sums.prepare(n, stride, omp_get_max_threads());
 #pragma omp parallel
   {
-    if (omp_get_thread_num() == 0) team = omp_get_num_threads();
-    // Each thread clears its own buffer: no serial pass over all of them, and the
-    // buffer is then in the cache of the core that fills it.
-    double* mine = buffer.data() + static_cast<std::size_t>(omp_get_thread_num()) * n * stride;
-    std::fill(mine, mine + static_cast<std::size_t>(n) * stride, 0.0);
-#pragma omp for schedule(static)
-    for (int j = 0; j < n; ++j) {
+    // Each thread zeroes its own block of rows: then in the cache of the core that fills it.
+    const int t = omp_get_thread_num();
+    const RowAccumulator::Block block = sums.begin_block(t, omp_get_num_threads());
+    const auto mine = sums.view<stride>(t, block);
+    for (int j = block.begin; j < block.end; ++j) {
       // Plain scalar accumulators: an Eigen 2x2 accumulator here compiled (GCC 12,
       // AVX-512) to a store-forwarding stall that made this pass 3x slower.
       double acc[stride] = {};
@@ -137,17 +131,17 @@ int velocity_gradient_pairs(MechanicsState<D>& s) {
           for (int b = 0; b < D; ++b) acc[a * D + b] -= m_k * vjk[a] * gw[b];
         acc[D * D] += m_k * vg;
         if (k < n) {
-          double* out_k = mine + static_cast<std::size_t>(k) * stride;
+          double* out_k = mine.target(k);
           for (int a = 0; a < D; ++a)
             for (int b = 0; b < D; ++b) out_k[a * D + b] -= m_j * vjk[a] * gw[b];
           out_k[D * D] += m_j * vg;
         }
       }
-      double* row = mine + static_cast<std::size_t>(j) * stride;
+      double* row = mine.row(j);
       for (int i = 0; i < stride; ++i) row[i] += acc[i];
     }
   }
-  return team;
+  sums.add_overflow();
 }
 
 }  // namespace
@@ -163,22 +157,18 @@ void velocity_gradient(MechanicsState<D>& s) {
   const Array<Mat<D>>* corr = corrected ? &p.template get<Field::KernelCorrection>() : nullptr;
   // The corrected gradient needs the whole kernel cache first (evaluate_kernels); the
   // plain one evaluates the kernel inside the pair loop.
-  int threads = 1;
   with_kernel<D>(s.options.kernel, [&](auto k) {
     using K = decltype(k);
-    threads = corrected ? velocity_gradient_pairs<D, false, K>(s) : velocity_gradient_pairs<D, true, K>(s);
+    if (corrected)
+      velocity_gradient_pairs<D, false, K>(s);
+    else
+      velocity_gradient_pairs<D, true, K>(s);
   });
-  constexpr int stride = D * D + 1;
-  const std::vector<double>& buffer = s.scratch_buffer;
-  // Ordered reduction over the thread buffers (depends on the thread count only);
-  // a streaming loop: threaded only where it outweighs a fork (sph/parallel.hpp).
+  const RowAccumulator& sums = s.scratch_rows;
+  // A streaming loop: threaded only where it outweighs a fork (sph/parallel.hpp).
 #pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) {
-    double acc[stride] = {};
-    for (int t = 0; t < threads; ++t) {
-      const double* b = buffer.data() + (static_cast<std::size_t>(t) * n + j) * stride;
-      for (int i = 0; i < stride; ++i) acc[i] += b[i];
-    }
+    const double* acc = sums.row(j);
     Mat<D> l;
     for (int a = 0; a < D; ++a)
       for (int b = 0; b < D; ++b) l(a, b) = acc[a * D + b];

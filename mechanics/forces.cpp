@@ -8,6 +8,7 @@
 #include "mechanics/artificial_stress.hpp"
 #include "mechanics/passes.hpp"
 #include "sph/parallel.hpp"
+#include "sph/row_accumulator.hpp"
 
 namespace thermosph {
 
@@ -31,9 +32,8 @@ struct ForceInputs {
 // ghost pairs' wall power. The artificial
 // stress (AS: 0 off, 1 the usual exponent n = 4, 2 any other, by pow) and PerRow are
 // compile-time so the constant-viscosity, no-art-stress loop carries neither.
-// Returns the threads that filled a buffer (the reduction reads that many).
 template <int D, int AS, bool PerRow>
-int force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, std::vector<double>& buffer, int threads) {
+void force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, RowAccumulator& sums, int threads) {
   const int n = s.particles.real_count();
   const auto& list = s.neighbours;
   auto& power = s.particles.template get<Field::WallPower>();
@@ -43,16 +43,14 @@ int force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, std::vector<doub
   const std::size_t slab = static_cast<std::size_t>(longest) * (D + 2);
   std::vector<double>& pair_scratch = s.scratch_pairs;
   pair_scratch.resize(static_cast<std::size_t>(threads) * slab);
-  int team = 1;
+  sums.prepare(n, stride, threads);
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num();
-    if (t == 0) team = omp_get_num_threads();
-    double* mine = buffer.data() + static_cast<std::size_t>(t) * n * stride;
-    std::fill(mine, mine + static_cast<std::size_t>(n) * stride, 0.0);
+    const RowAccumulator::Block block = sums.begin_block(t, omp_get_num_threads());
+    const auto mine = sums.view<stride>(t, block);
     double* q_row = pair_scratch.data() + static_cast<std::size_t>(t) * slab;  // [D][longest], visc, art
-#pragma omp for schedule(static)
-    for (int j = 0; j < n; ++j) {
+    for (int j = block.begin; j < block.end; ++j) {
       // The row's entries within the support (PairKernel::active).
       const int begin = list.upper[j], len = in.active_end[j] - begin;
       double x_j[D], v_j[D], A_j[DD], R_j[DD];
@@ -161,13 +159,14 @@ int force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, std::vector<doub
         acc_visc += m_k * visc;
         acc_art += m_k * art;
       }
-      const double m_j = in.m[j];
+      const double m_j = m_[j];
       double wall_power = 0.0;
+      // The locals, not `in`: the overflow call (rare) would make every pointer in `in` reload.
       for (int i = 0; i < len; ++i) {
-        const int e = in.active[begin + i];
-        const int k = in.neighbours[e];
+        const int e = active_[begin + i];
+        const int k = neighbours_[e];
         if (k < n) {
-          double* out_k = mine + static_cast<std::size_t>(k) * stride;
+          double* out_k = mine.target(k);
           for (int a = 0; a < D; ++a) out_k[a] -= m_j * q_out[a][i];
           out_k[D] += m_j * visc_out[i];
           out_k[D + 1] += m_j * art_out[i];
@@ -177,18 +176,18 @@ int force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, std::vector<doub
           // m_j [v_j . m_k q + sigma_j : (m_k/rho_j^2)(v_k - v_j) (x) gw + heats],
           // with sigma_j / rho_j^2 = A_j (the velocity gradient skipped this pair when
           // it was out of contact: so does the internal-energy term).
-          const double stress_scale = in.contact[e] ? 1.0 : 0.0;
+          const double stress_scale = contact_[e] ? 1.0 : 0.0;
           double vp = 0.0, ie = 0.0;
           for (int a = 0; a < D; ++a) {
             vp += v_j[a] * q_out[a][i];
             double sg = 0.0;
-            for (int b = 0; b < D; ++b) sg += A_j[a + b * D] * in.grad_w[e * D + b];
-            ie -= (v_j[a] - in.v[k * D + a]) * sg;
+            for (int b = 0; b < D; ++b) sg += A_j[a + b * D] * grad_w_[e * D + b];
+            ie -= (v_j[a] - v_[k * D + a]) * sg;
           }
-          wall_power += m_j * in.m[k] * (vp + stress_scale * ie + visc_out[i] + art_out[i]);
+          wall_power += m_j * m_[k] * (vp + stress_scale * ie + visc_out[i] + art_out[i]);
         }
       }
-      double* row = mine + static_cast<std::size_t>(j) * stride;
+      double* row = mine.row(j);
       const double acc[3] = {acc_0, acc_1, acc_2};
       for (int a = 0; a < D; ++a) row[a] += acc[a];
       row[D] += acc_visc;
@@ -196,7 +195,7 @@ int force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, std::vector<doub
       power[j] = wall_power;
     }
   }
-  return team;
+  sums.add_overflow();
 }
 
 }  // namespace
@@ -274,36 +273,26 @@ void compute_forces(MechanicsState<D>& s) {
   in.as_onset = s.options.artificial_stress.onset == ArtificialStressOnset::Closer ? 1.0 : 0.0;
   const int as_mode = !use_as ? 0 : n_as == 4.0 ? 1 : 2;
 
-  // Half list with per-thread accumulation buffers: each pair (j, k > j) is
-  // computed once and its equal-and-opposite force applied to both particles, so
-  // momentum balance holds pair by pair. Thread t owns a private buffer; the
-  // buffers are summed in thread order, so the result depends only on the thread
-  // count, never on scheduling.
-  constexpr int stride = D + 2;
+  // Half list: each pair (j, k > j) is computed once and its equal-and-opposite force
+  // applied to both particles, so momentum balance holds pair by pair. The rows' sums
+  // (sph/row_accumulator.hpp) depend only on the thread count, never on scheduling.
   const int threads = omp_get_max_threads();
-  std::vector<double>& buffer = s.scratch_buffer;  // each thread clears its own (force_pairs)
-  if (buffer.size() < static_cast<std::size_t>(threads) * n * stride)
-    buffer.resize(static_cast<std::size_t>(threads) * n * stride);
-  int team = 1;
-  if (as_mode == 1)
-    team = per_row ? force_pairs<D, 1, true>(s, in, buffer, threads) : force_pairs<D, 1, false>(s, in, buffer, threads);
-  else if (as_mode == 2)
-    team = per_row ? force_pairs<D, 2, true>(s, in, buffer, threads) : force_pairs<D, 2, false>(s, in, buffer, threads);
-  else
-    team = per_row ? force_pairs<D, 0, true>(s, in, buffer, threads) : force_pairs<D, 0, false>(s, in, buffer, threads);
+  RowAccumulator& sums = s.scratch_rows;
+  auto pairs = per_row ? (as_mode == 1   ? force_pairs<D, 1, true>
+                          : as_mode == 2 ? force_pairs<D, 2, true>
+                                         : force_pairs<D, 0, true>)
+                       : (as_mode == 1   ? force_pairs<D, 1, false>
+                          : as_mode == 2 ? force_pairs<D, 2, false>
+                                         : force_pairs<D, 0, false>);
+  pairs(s, in, sums, threads);
 
-  // Ordered reduction over the thread buffers (a streaming loop, see sph/parallel.hpp).
+  // A streaming loop (sph/parallel.hpp).
   const double dt = s.dt;
 #pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) {
-    double acc[D] = {}, visc = 0.0, art = 0.0;
-    for (int t = 0; t < team; ++t) {
-      const double* b = buffer.data() + (static_cast<std::size_t>(t) * n + j) * stride;
-      for (int d = 0; d < D; ++d) acc[d] += b[d];
-      visc += b[D];
-      art += b[D + 1];
-    }
-    for (int d = 0; d < D; ++d) a[j][d] = acc[d];
+    const double* b = sums.row(j);
+    const double visc = b[D], art = b[D + 1];
+    for (int d = 0; d < D; ++d) a[j][d] = b[d];
     heat[j] = visc;
     e[j] += dt * (visc + art);
     wv[j] += dt * visc;

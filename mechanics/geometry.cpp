@@ -72,14 +72,15 @@ void axisymmetric_hoop_rate(MechanicsState<2>& s) {
   // v_r / r is even in r (a mirror ghost has both negated); r is floored at the axis band.
   // Half list, as the velocity gradient: each pair (j, k > j) once, from its upper entry
   // (current whatever pass evaluated the kernel), row j's sums in registers, row k's in
-  // the thread's buffer, then an ordered reduction (depends on the thread count only).
+  // the pass's RowAccumulator (reproducible for a thread count).
   // The full list read half its kernel values through the mirror index, scattered.
   const int threads = omp_get_max_threads();
   std::vector<double>& scratch = s.scratch_buffer;  // free between the pair passes
-  scratch.assign(2 * static_cast<std::size_t>(all) + 2 * static_cast<std::size_t>(threads) * n, 0.0);
+  scratch.assign(2 * static_cast<std::size_t>(all), 0.0);
   double* ratio = scratch.data();
   double* volume = ratio + all;
-  double* sums = volume + all;  // per thread, per row: sum V_k W_jk (v_r/r)_k, sum V_k W_jk
+  RowAccumulator& sums = s.scratch_rows;  // per row: sum V_k W_jk (v_r/r)_k, sum V_k W_jk
+  sums.prepare(n, 2, threads);
 #pragma omp parallel for schedule(static) if (all > streaming_parallel_min())
   for (int k = 0; k < all; ++k) {
     const double r = x[k][0];
@@ -90,9 +91,10 @@ void axisymmetric_hoop_rate(MechanicsState<2>& s) {
   const int* neighbours = list.neighbours.data();
 #pragma omp parallel num_threads(threads)
   {
-    double* mine = sums + 2 * static_cast<std::size_t>(omp_get_thread_num()) * n;
-#pragma omp for schedule(static)
-    for (int j = 0; j < n; ++j) {
+    const int t = omp_get_thread_num();
+    const RowAccumulator::Block block = sums.begin_block(t, omp_get_num_threads());
+    const auto mine = sums.view<2>(t, block);
+    for (int j = block.begin; j < block.end; ++j) {
       const double v_j = volume[j], vr_j = volume[j] * ratio[j];
       double sum = 0.0, weight = 0.0;
       for (int e = list.upper[j]; e < list.end(j); ++e) {
@@ -101,22 +103,22 @@ void axisymmetric_hoop_rate(MechanicsState<2>& s) {
         sum += volume[k] * w_jk * ratio[k];
         weight += volume[k] * w_jk;
         if (k < n) {
-          mine[2 * k] += vr_j * w_jk;
-          mine[2 * k + 1] += v_j * w_jk;
+          double* out_k = mine.target(k);
+          out_k[0] += vr_j * w_jk;
+          out_k[1] += v_j * w_jk;
         }
       }
-      mine[2 * j] += sum;
-      mine[2 * j + 1] += weight;
+      double* row = mine.row(j);
+      row[0] += sum;
+      row[1] += weight;
     }
   }
+  sums.add_overflow();
 #pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) {
     const double self = volume[j] * s.kernel.w_self[j];
-    double sum = self * ratio[j], weight = self;
-    for (int t = 0; t < threads; ++t) {
-      sum += sums[2 * (static_cast<std::size_t>(t) * n + j)];
-      weight += sums[2 * (static_cast<std::size_t>(t) * n + j) + 1];
-    }
+    const double* row = sums.row(j);
+    const double sum = self * ratio[j] + row[0], weight = self + row[1];
     hoop[j] = sum / weight;
     drho[j] -= rho[j] * hoop[j];
   }

@@ -11,6 +11,7 @@
 #include "sph/neighbour_list.hpp"
 #include "sph/pair_kernel.hpp"
 #include "sph/particle_store.hpp"
+#include "sph/row_accumulator.hpp"
 
 namespace thermosph {
 
@@ -109,7 +110,9 @@ struct MechanicsState {
   std::vector<unsigned char> contact_active;
   /// Per-row viscosity scale g_j of the force pass (real and ghost rows; forces.cpp).
   std::vector<double> scratch_viscosity_scale;
-  /// Per-thread accumulation buffers of the pair passes.
+  /// The per-row sums of the half-list pair passes (sph/row_accumulator.hpp).
+  RowAccumulator scratch_rows;
+  /// Work array of a pass that needs one between the pair passes (geometry.cpp).
   std::vector<double> scratch_buffer;
   /// Per-thread pair terms of one row of the force pass.
   std::vector<double> scratch_pairs;

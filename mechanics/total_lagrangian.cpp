@@ -353,18 +353,15 @@ struct PairInputs {
 //   + m_j m_k Pi_jk dW/dr(R) d / r                                    (viscosity; dW/dr < 0)
 //   - alpha E V0_j V0_k W_jk / R^2 (gamma . d / r) d / r               (hourglass)
 // and the heat of each side, 1/2 f . dv (the pair's work on the motion is -f . dv).
-// Returns the threads that filled a buffer.
 template <int D, bool Hourglass, bool PerRow>
-int tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, std::vector<double>& buffer,
-                   int threads) {
+void tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, RowAccumulator& sums, int threads) {
   constexpr int stride = D + 2, DD = D * D;
-  int team = 1;
+  sums.prepare(n, stride, threads);
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num();
-    if (t == 0) team = omp_get_num_threads();
-    double* mine = buffer.data() + static_cast<std::size_t>(t) * n * stride;
-    std::fill(mine, mine + static_cast<std::size_t>(n) * stride, 0.0);
+    const RowAccumulator::Block block = sums.begin_block(t, omp_get_num_threads());
+    const auto mine = sums.view<stride>(t, block);
     const double* __restrict x = in.x;
     const double* __restrict x0 = in.x0;
     const double* __restrict v = in.v;
@@ -373,9 +370,20 @@ int tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, st
     const double* __restrict grad_w = in.grad_w;
     const double* __restrict dw_dr = in.dw_dr;
     const int* __restrict neighbours = list.neighbours.data();
+    // Locals for every array the loop reads: through `in` (or `list`) each would reload
+    // after the accumulator's (rare, out-of-line) overflow call.
+    const double* __restrict volume = in.volume;
+    const double* __restrict mass = in.m;
+    const double* __restrict h0 = in.h0;
+    const double* __restrict sound = in.c;
+    const double* __restrict density = in.rho;
+    const double* __restrict visc_g = in.visc_g;
+    const double* __restrict hg_modulus = in.hg_modulus;
+    const double* __restrict w = in.w;
+    const int* __restrict upper = list.upper.data();
+    const int* __restrict offsets = list.offsets.data();
     const double alpha = in.alpha, beta = in.beta, eta2 = in.eta2;
-#pragma omp for schedule(static)
-    for (int j = 0; j < n; ++j) {
+    for (int j = block.begin; j < block.end; ++j) {
       double x_j[D], x0_j[D], v_j[D], A_j[DD], F_j[DD], acc[stride] = {};
       for (int a = 0; a < D; ++a) {
         x_j[a] = x[j * D + a];
@@ -386,11 +394,11 @@ int tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, st
         A_j[i] = A[j * DD + i];
         F_j[i] = Hourglass ? F[j * DD + i] : 0.0;
       }
-      const double vol_j = in.volume[j], m_j = in.m[j], h_j = in.h0[j], c_j = in.c[j], rho_j = in.rho[j];
-      const double g_j = PerRow ? in.visc_g[j] : 1.0, hg_j = Hourglass ? in.hg_modulus[j] : 0.0;
-      for (int e = list.upper[j]; e < list.end(j); ++e) {
+      const double vol_j = volume[j], m_j = mass[j], h_j = h0[j], c_j = sound[j], rho_j = density[j];
+      const double g_j = PerRow ? visc_g[j] : 1.0, hg_j = Hourglass ? hg_modulus[j] : 0.0;
+      for (int e = upper[j], row_end = offsets[j + 1]; e < row_end; ++e) {
         const int k = neighbours[e];
-        const double vol_k = in.volume[k];
+        const double vol_k = volume[k];
         double d[D], dv[D], f[D], r2 = 0.0, vd = 0.0;
         for (int a = 0; a < D; ++a) {
           d[a] = x[k * D + a] - x_j[a];
@@ -409,13 +417,13 @@ int tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, st
         // Pi = g_jk (beta mu - alpha cbar) mu / rhobar; with u = hbar min(vd, 0) and
         // den = r^2 + eta^2 hbar^2 the force factor m_j m_k Pi dW/dr / r takes one division:
         //   m_j m_k g_jk dW/dr u (beta u - alpha cbar den) / (den^2 rhobar r).
-        const double hbar = 0.5 * (h_j + in.h0[k]);
+        const double hbar = 0.5 * (h_j + h0[k]);
         const double u = hbar * std::min(vd, 0.0), den = r2 + eta2 * hbar * hbar;
-        const double g_jk = PerRow ? 0.5 * (g_j + in.visc_g[k]) : 1.0;
+        const double g_jk = PerRow ? 0.5 * (g_j + visc_g[k]) : 1.0;
         const double r = std::sqrt(r2);
-        const double inv = 1.0 / (den * den * 0.5 * (rho_j + in.rho[k]) * r);
+        const double inv = 1.0 / (den * den * 0.5 * (rho_j + density[k]) * r);
         const double visc =
-            m_j * in.m[k] * g_jk * dw_dr[e] * u * (beta * u - alpha * 0.5 * (c_j + in.c[k]) * den) * inv;
+            m_j * mass[k] * g_jk * dw_dr[e] * u * (beta * u - alpha * 0.5 * (c_j + sound[k]) * den) * inv;
         double hg = 0.0;
         if constexpr (Hourglass) {
           // gamma = (F_j + F_k)/2 (X_k - X_j) - d, projected on d / r.
@@ -430,7 +438,7 @@ int tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, st
             const double dx0 = x0[k * D + a] - x0_j[a];
             r0sq += dx0 * dx0;
           }
-          hg = -0.5 * (hg_j + in.hg_modulus[k]) * vol_j * vol_k * in.w[e] * proj / (r0sq * r2);
+          hg = -0.5 * (hg_j + hg_modulus[k]) * vol_j * vol_k * w[e] * proj / (r0sq * r2);
         }
         double visc_heat = 0.0, hg_heat = 0.0;
         for (int a = 0; a < D; ++a) {
@@ -442,17 +450,17 @@ int tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, st
         acc[D] += 0.5 * visc_heat;
         acc[D + 1] += 0.5 * hg_heat;
         if (k < n) {  // an image's reaction goes to its symmetry plane
-          double* out_k = mine + static_cast<std::size_t>(k) * stride;
+          double* out_k = mine.target(k);
           for (int a = 0; a < D; ++a) out_k[a] -= f[a];
           out_k[D] += 0.5 * visc_heat;
           out_k[D + 1] += 0.5 * hg_heat;
         }
       }
-      double* row = mine + static_cast<std::size_t>(j) * stride;
+      double* row = mine.row(j);
       for (int i = 0; i < stride; ++i) row[i] += acc[i];
     }
   }
-  return team;
+  sums.add_overflow();
 }
 
 }  // namespace
@@ -517,13 +525,10 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
     for (int g = 0; g < ghosts; ++g) visc_g[n + g] = visc_g[s.ghost_parent[g]];  // both invariant under a mirror
   }
   // Half list: each reference pair (j, k > j) once, its force added to j and subtracted
-  // from k (momentum exact pair by pair); row j in registers, row k in the thread's
-  // buffer, the buffers summed in thread order (reproducible for a thread count).
-  constexpr int stride = D + 2;  // force (D), viscous heating, hourglass heating
+  // from k (momentum exact pair by pair); row j in registers, row k in the pass's
+  // RowAccumulator (reproducible for a thread count).
   const int threads = omp_get_max_threads();
-  std::vector<double>& buffer = s.scratch_buffer;
-  if (buffer.size() < static_cast<std::size_t>(threads) * n * stride)
-    buffer.resize(static_cast<std::size_t>(threads) * n * stride);
+  RowAccumulator& sums = s.scratch_rows;
   PairInputs<D> in{x.data()->data(),
                    x0.data()->data(),
                    v.data()->data(),
@@ -543,18 +548,13 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
                    beta,
                    eta2};
   const bool hourglass = s.options.total_lagrangian.hourglass > 0.0;
-  const int team = hourglass ? (per_row ? tl_force_pairs<D, true, true>(list, n, in, buffer, threads)
-                                        : tl_force_pairs<D, true, false>(list, n, in, buffer, threads))
-                             : (per_row ? tl_force_pairs<D, false, true>(list, n, in, buffer, threads)
-                                        : tl_force_pairs<D, false, false>(list, n, in, buffer, threads));
+  auto pairs = hourglass ? (per_row ? tl_force_pairs<D, true, true> : tl_force_pairs<D, true, false>)
+                         : (per_row ? tl_force_pairs<D, false, true> : tl_force_pairs<D, false, false>);
+  pairs(list, n, in, sums, threads);
   const double dt = s.dt;
 #pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) {
-    double acc[stride] = {};
-    for (int t = 0; t < team; ++t) {
-      const double* b = buffer.data() + (static_cast<std::size_t>(t) * n + j) * stride;
-      for (int i = 0; i < stride; ++i) acc[i] += b[i];
-    }
+    const double* acc = sums.row(j);
     const double mj = m[j], visc_heat = acc[D], hg_heat = acc[D + 1];
     for (int d = 0; d < D; ++d) a[j][d] = acc[d] / mj;
     heat[j] = visc_heat / mj;
