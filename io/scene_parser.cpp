@@ -960,11 +960,13 @@ Scene read_scene(const toml::table& doc, Source& src) {
       wall.kind = WallKind::Ghost;
     else if (kind == "repulsive")
       wall.kind = WallKind::Repulsive;
+    else if (kind == "kinematic")
+      wall.kind = WallKind::Kinematic;
     else if (kind == "symmetry") {
       wall.kind = WallKind::Ghost;
       wall.symmetry = true;
     } else
-      w.fail("kind", '"' + kind + '"', "expected one of: ghost, repulsive, symmetry");
+      w.fail("kind", '"' + kind + '"', "expected one of: ghost, repulsive, kinematic, symmetry");
     const auto pt = w.vec("point", std::nullopt, "m", nv);
     const auto nr = w.vec("normal", std::nullopt, "unit vector into the material", nv);
     const double len = std::hypot(nr[0], nr[1], nr[2]);
@@ -973,6 +975,8 @@ Scene read_scene(const toml::table& doc, Source& src) {
     wall.normal = Vec<3>(nr[0] / len, nr[1] / len, nr[2] / len);
     wall.slip = kind == "symmetry" ? true : w.boolean("slip", true);
     if (kind == "symmetry" && w.has("slip")) w.fail("slip", "", "a symmetry plane is always free-slip; remove the key");
+    if (kind == "kinematic" && !wall.slip)
+      w.fail("slip", "false", "a kinematic wall is frictionless (it constrains the normal velocity only)");
     wall.strength = w.non_negative("strength", 0.0, "m^2/s^2, 0 = (0.1 c)^2");
     wall.range = w.non_negative("range", 0.0, "m, 0 = half the particle spacing");
     if (wall.kind != WallKind::Repulsive && (w.has("strength") || w.has("range")))
@@ -986,10 +990,11 @@ Scene read_scene(const toml::table& doc, Source& src) {
              "(or leave it out: the axis is added as one)");
     if (sc.mechanics.formulation == Formulation::TotalLagrangian && kind == "ghost")
       w.fail("kind", "\"ghost\"",
-             "the total-Lagrangian scheme takes repulsive walls and symmetry planes (a rigid wall's mirror "
-             "particles would hold the body to it): kind = \"repulsive\" or \"symmetry\"");
+             "the total-Lagrangian scheme takes kinematic and repulsive walls and symmetry planes (a rigid "
+             "wall's mirror particles would hold the body to it): kind = \"kinematic\", \"repulsive\" or "
+             "\"symmetry\"");
     if (axisymmetric && wall.kind == WallKind::Repulsive)
-      w.fail("kind", "\"repulsive\"", "axisymmetric scenes take ghost or symmetry walls");
+      w.fail("kind", "\"repulsive\"", "axisymmetric scenes take ghost, kinematic or symmetry walls");
     // Revolved into 3D, a wall is a plane normal to the axis (y = const); the axis plane
     // itself is not a wall in 3D.
     if (sc.revolved && !on_axis && !(std::abs(std::abs(wall.normal[1]) - 1.0) <= 1e-12))

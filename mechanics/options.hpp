@@ -120,8 +120,9 @@ struct MechanicsOptions {
 };
 
 enum class WallKind {
-  Ghost,     ///< mirror (ghost) particles, Randles & Libersky (1996)
-  Repulsive  ///< Monaghan (1994) Lennard-Jones boundary force
+  Ghost,      ///< mirror (ghost) particles, Randles & Libersky (1996)
+  Repulsive,  ///< Monaghan (1994) Lennard-Jones boundary force
+  Kinematic   ///< a unilateral velocity constraint, frictionless (kinematic_walls)
 };
 
 /// A rigid, stationary, planar wall: the half-space (x - point).normal < 0 is solid.

@@ -94,6 +94,25 @@ void artificial_heat_flux(MechanicsState<D>& s);
 template <int D>
 void repulsive_walls(MechanicsState<D>& s);
 
+/// Kinematic walls: a rigid, frictionless, unilateral constraint. With d_j = (x_j - p) . n
+/// the particle's distance from the plane and c_j = |diag(dp) n| / 2 half its body's
+/// spacing along the normal (a lattice body's boundary lies half a spacing beyond its
+/// particles):
+/// - capture (on v^{n+1/2}, before the drift): the normal velocity is raised to
+///     u_j >= min((c_j - d_j) / dt, 0),
+///   so that no particle comes nearer than c_j (one already nearer is held where it is,
+///   never pushed out); the tangential velocity is kept (free slip). The kinetic energy
+///   this removes, 1/2 m (|v'|^2 - |v|^2), is the wall's work (an inelastic capture of
+///   the arriving particle: O(dp) of the impact energy, as a node's in an FE contact).
+///   With XSPH the transport velocity is constrained alike.
+/// - reaction (on a^{n+1}, after the forces): a held particle (d_j <= c_j) loses the
+///   normal component of its acceleration into the wall, the wall's reaction; at rest on
+///   the wall (v_n = 0) it does no work. It leaves as soon as its stress pulls it away.
+template <int D>
+void kinematic_wall_capture(MechanicsState<D>& s);
+template <int D>
+void kinematic_wall_reactions(MechanicsState<D>& s);
+
 /// The default strength D of Monaghan's repulsive law, (0.1 c)^2 with c the fastest
 /// material's longitudinal speed at rho0, m^2/s^2: the repulsive walls' and the
 /// total-Lagrangian contact's.

@@ -73,6 +73,28 @@ MechanicsStep<D> viscosity_switch_step() {
           update_viscosity_switch<D>};
 }
 
+/// Kinematic walls (both formulations): the capture between the first half kick and the
+/// drift, the reaction after the last force pass.
+template <int D>
+MechanicsStep<D> kinematic_capture_step(bool xsph) {
+  using F = Field;
+  std::vector<F> reads{F::Position, F::Velocity, F::Mass, F::BodyId}, writes{F::Velocity};
+  if (xsph) {
+    reads.push_back(F::XsphVelocity);
+    writes.push_back(F::XsphVelocity);
+  }
+  return {"kinematic walls: capture, no particle nearer than half its spacing (v_n^{n+1/2} >= (c - d)/dt)", reads,
+          writes, kinematic_wall_capture<D>};
+}
+template <int D>
+MechanicsStep<D> kinematic_reaction_step() {
+  using F = Field;
+  return {"kinematic walls: reaction, a held particle's normal acceleration into the wall removed",
+          {F::Position, F::Acceleration, F::BodyId},
+          {F::Acceleration},
+          kinematic_wall_reactions<D>};
+}
+
 /// The constitutive update, the same in both formulations (it sees L and rho only).
 template <int D>
 MechanicsStep<D> stress_step(const MechanicsState<D>& s) {
@@ -97,13 +119,15 @@ template <int D>
 std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
   using F = Field;
   std::vector<MechanicsStep<D>> plan;
-  bool repulsive = false;
+  bool repulsive = false, kinematic = false;
   for (const auto& w : s.walls) {
     if (w.kind == WallKind::Ghost && !w.symmetry)
       throw std::logic_error("total_lagrangian_plan: rigid ghost walls are not part of the total-Lagrangian scheme");
     repulsive |= w.kind == WallKind::Repulsive;
+    kinematic |= w.kind == WallKind::Kinematic;
   }
   plan.push_back({"half kick (v^n -> v^{n+1/2})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
+  if (kinematic) plan.push_back(kinematic_capture_step<D>(false));
   plan.push_back({"drift (x^n -> x^{n+1})", {F::Position, F::Velocity}, {F::Position}, drift<D>});
   plan.push_back({"total Lagrangian: F, L = Fdot F^-1, rho = rho0 / det F (reference pairs)",
                   {F::Position, F::Velocity},
@@ -133,6 +157,7 @@ std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
     plan.push_back({"repulsive walls (Monaghan 1994)", {F::Position}, {F::Acceleration}, repulsive_walls<D>});
     plan.push_back({"wall work", {F::Position, F::Mass, F::WallPower}, {}, account_wall_work<D>});
   }
+  if (kinematic) plan.push_back(kinematic_reaction_step<D>());
   plan.push_back({"half kick (v^{n+1/2} -> v^{n+1})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
   plan.push_back({"time step (CFL on h0 x smallest stretch of F + acceleration)",
                   {F::Velocity, F::Acceleration, F::SoundSpeed},
@@ -154,13 +179,18 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
   if (s.options.formulation == Formulation::TotalLagrangian) return total_lagrangian_plan(s);
   std::vector<MechanicsStep<D>> plan;
   const auto& o = s.options;
-  bool ghost_walls = false, repulsive = false;
-  for (const auto& w : s.walls) (w.kind == WallKind::Ghost ? ghost_walls : repulsive) = true;
+  bool ghost_walls = false, repulsive = false, kinematic = false;
+  for (const auto& w : s.walls) {
+    ghost_walls |= w.kind == WallKind::Ghost;
+    repulsive |= w.kind == WallKind::Repulsive;
+    kinematic |= w.kind == WallKind::Kinematic;
+  }
 
   plan.push_back({"half kick (v^n -> v^{n+1/2})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
   if (o.xsph_epsilon > 0.0)
     plan.push_back(
         {"XSPH transport velocity", {F::Velocity, F::Mass, F::Density}, {F::XsphVelocity}, xsph_velocity<D>});
+  if (kinematic) plan.push_back(kinematic_capture_step<D>(o.xsph_epsilon > 0.0));
   plan.push_back({"drift (x^n -> x^{n+1})",
                   {F::Position, o.xsph_epsilon > 0.0 ? F::XsphVelocity : F::Velocity},
                   {F::Position},
@@ -237,6 +267,7 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
                        F::Acceleration, F::WallPower},
                       {F::Acceleration, F::WallPower},
                       axisymmetric_hoop_forces});
+  if (kinematic) plan.push_back(kinematic_reaction_step<D>());
   if (ghost_walls || repulsive)
     plan.push_back({"wall work", {F::Position, F::Mass, F::WallPower}, {}, account_wall_work<D>});
   plan.push_back({"half kick (v^{n+1/2} -> v^{n+1})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
@@ -284,14 +315,18 @@ void initialise_mechanics(MechanicsState<D>& s) {
     std::fill(alpha.begin(), alpha.begin() + n, s.options.viscosity.alpha_min);
   }
   s.dt = 0.0;
-  bool repulsive = false;
-  for (const auto& w : s.walls) repulsive |= w.kind == WallKind::Repulsive;
+  bool repulsive = false, kinematic = false;
+  for (const auto& w : s.walls) {
+    repulsive |= w.kind == WallKind::Repulsive;
+    kinematic |= w.kind == WallKind::Kinematic;
+  }
   if (s.options.formulation == Formulation::TotalLagrangian) {
     build_reference_configuration(s);
     total_lagrangian_deformation(s);
     total_lagrangian_forces(s);
     if (s.bodies.size() > 1) total_lagrangian_contact(s);
     if (repulsive) repulsive_walls(s);
+    if (kinematic) kinematic_wall_reactions(s);
     compute_time_step(s);
     s.energy.repulsive_wall_energy = repulsive_wall_energy(s);
     const EnergyReport e0 = energy_report(s);
@@ -311,6 +346,7 @@ void initialise_mechanics(MechanicsState<D>& s) {
   if (repulsive) repulsive_walls(s);
   if constexpr (D == 2)
     if (axisymmetric) axisymmetric_hoop_forces(s);
+  if (kinematic) kinematic_wall_reactions(s);
   compute_time_step(s);
   s.energy.repulsive_wall_energy = repulsive_wall_energy(s);
   const EnergyReport e0 = energy_report(s);

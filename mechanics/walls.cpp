@@ -2,6 +2,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "mechanics/geometry.hpp"
 #include "mechanics/passes.hpp"
 #include "mechanics/repulsive_law.hpp"
 #include "mechanics/total_lagrangian.hpp"
@@ -294,6 +295,71 @@ double repulsive_wall_energy(const MechanicsState<D>& s) {
   return total;
 }
 
+namespace {
+
+/// Per body, c = |diag(dp) n| / 2: half its spacing along the wall's normal.
+template <int D>
+std::vector<double> kinematic_reach(const MechanicsState<D>& s, const Wall<D>& w) {
+  std::vector<double> reach(s.bodies.size());
+  for (std::size_t b = 0; b < s.bodies.size(); ++b) reach[b] = 0.5 * s.bodies[b].spacing.cwiseProduct(w.normal).norm();
+  return reach;
+}
+
+/// A particle the wall holds: within round-off of its reach (where the capture put it) or nearer.
+inline bool held(double d, double reach) { return d <= reach * (1.0 + 1e-9); }
+
+}  // namespace
+
+template <int D>
+void kinematic_wall_capture(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  const int n = p.real_count();
+  const auto& x = p.template get<Field::Position>();
+  auto& v = p.template get<Field::Velocity>();
+  Array<Vec<D>>* transport = s.options.xsph_epsilon > 0.0 ? &p.template get<Field::XsphVelocity>() : nullptr;
+  const auto& m = conserved_mass(s);  // the rings' in an axisymmetric state
+  const auto& body = p.template get<Field::BodyId>();
+  const double dt = s.dt;
+  double work = 0.0;
+  for (const Wall<D>& w : s.walls) {
+    if (w.kind != WallKind::Kinematic) continue;
+    const std::vector<double> reach = kinematic_reach(s, w);
+    // Serial, in row order: the work is a sum (reproducible), and the loop is cheap.
+    for (int j = 0; j < n; ++j) {
+      const double d = (x[j] - w.point).dot(w.normal);
+      const double least = std::min((reach[body[j]] - d) / dt, 0.0);  // the lowest normal velocity allowed
+      const double u = v[j].dot(w.normal);
+      if (u < least) {
+        const Vec<D> before = v[j];
+        v[j] += (least - u) * w.normal;
+        work += 0.5 * m[j] * (v[j].squaredNorm() - before.squaredNorm());
+      }
+      if (transport) {
+        const double ut = (*transport)[j].dot(w.normal);
+        if (ut < least) (*transport)[j] += (least - ut) * w.normal;
+      }
+    }
+  }
+  s.energy.wall_work += work;
+}
+
+template <int D>
+void kinematic_wall_reactions(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  const int n = p.real_count();
+  const auto& x = p.template get<Field::Position>();
+  auto& a = p.template get<Field::Acceleration>();
+  const auto& body = p.template get<Field::BodyId>();
+  for (const Wall<D>& w : s.walls) {
+    if (w.kind != WallKind::Kinematic) continue;
+    const std::vector<double> reach = kinematic_reach(s, w);
+    for (int j = 0; j < n; ++j) {
+      const double an = a[j].dot(w.normal);
+      if (an < 0.0 && held((x[j] - w.point).dot(w.normal), reach[body[j]])) a[j] -= an * w.normal;
+    }
+  }
+}
+
 template <int D>
 void account_wall_work(MechanicsState<D>& s) {
   // Ghost walls: their power, summed over the step. Repulsive walls are conservative:
@@ -315,6 +381,8 @@ void account_wall_work(MechanicsState<D>& s) {
   template void repulsive_walls<D>(MechanicsState<D>&);                    \
   template double repulsive_wall_energy<D>(const MechanicsState<D>&);      \
   template double default_repulsive_strength<D>(const MechanicsState<D>&); \
+  template void kinematic_wall_capture<D>(MechanicsState<D>&);             \
+  template void kinematic_wall_reactions<D>(MechanicsState<D>&);           \
   template void account_wall_work<D>(MechanicsState<D>&);
 THERMOSPH_INSTANTIATE(2)
 THERMOSPH_INSTANTIATE(3)

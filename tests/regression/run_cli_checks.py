@@ -323,6 +323,7 @@ with tempfile.TemporaryDirectory() as tmp:
                         ("taylor_42crmo4_thermal.toml", taylor_3d),
                         ("taylor_copper.toml", taylor_revolved_view),
                         ("two_bars_tl.toml", ["sph.resolution=0.5"]),
+                        ("bar_wall_tl.toml", ["sph.resolution=0.5", "wall.0.kind=\"kinematic\""]),
                         ("bar_wall_thermal_tl.toml", ["sph.resolution=0.5", "coupling.interval=1e-6"]),
                         # squeezed hard enough (700 m/s) that particles pressed towards the
                         # symmetry plane hold conduction images of their own at step 30

@@ -277,7 +277,7 @@ TEST(SceneParser, AxisymmetricScenesNameWhatTheyRefuse) {
   expect_error(axi + "[[wall]]\nkind = \"ghost\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n", 22, "wall.0.kind",
                "must be kind = \"symmetry\"");
   expect_error(axi + "[[wall]]\nkind = \"repulsive\"\npoint = [0.0, -0.001]\nnormal = [0.0, 1.0]\n", 22, "wall.0.kind",
-               "ghost or symmetry walls");
+               "ghost, kinematic or symmetry walls");
   // The axis is added as a symmetry plane unless the scene has one.
   const Scene s = parse_scene(axi, "case.toml");
   ASSERT_EQ(s.walls.size(), 1u);
@@ -470,11 +470,23 @@ TEST(SceneParser, RevolvedViewIsForAxisymmetricScenesWithVtkOutput) {
   expect_error(rz, -1, "output.revolved_copies", "3600", {"output.revolved_copies=5000"});
 }
 
+TEST(SceneParser, KinematicWallsAreFrictionlessConstraints) {
+  const std::string wall = "[[wall]]\nkind = \"kinematic\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n";
+  const Scene sc = parse_scene(good + wall, "case.toml");
+  ASSERT_EQ(sc.walls.size(), 1u);
+  EXPECT_EQ(sc.walls[0].kind, WallKind::Kinematic);
+  EXPECT_TRUE(sc.walls[0].slip);
+  expect_error(good + wall + "slip = false\n", -1, "wall.0.slip", "frictionless");
+  expect_error(good + wall + "strength = 1.0\n", -1, "wall.0.strength", "only a repulsive wall");
+  expect_error(good + "[[wall]]\nkind = \"sticky\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n", -1, "wall.0.kind",
+               "ghost, repulsive, kinematic, symmetry");
+}
+
 TEST(SceneParser, TotalLagrangianRefusesWhatItDoesNotRun) {
   const std::string tl = good + "\n[mechanics]\nformulation = \"total_lagrangian\"\n";  // formulation on line 22
   // Mirror walls are not reference neighbours: the wall's kind is named, at its line.
   expect_error(tl + "[[wall]]\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n", 23, "wall.0.kind",
-               "repulsive walls and symmetry planes");
+               "kinematic and repulsive walls and symmetry planes");
   // The updated-Lagrangian remedies and options it replaces.
   expect_error(tl + "kernel_correction = true\n", 23, "mechanics.kernel_correction",
                "not used by the total-Lagrangian");

@@ -20,10 +20,13 @@ namespace {
 constexpr double kBarSpeed = 5351.0;  // sqrt(E / (rho (1 - nu^2))), plane strain, m/s
 constexpr double kLength = 0.010;     // the test bar (test_support.hpp: 10 mm x 2 mm, 50 x 10)
 
-/// The test bar in the total-Lagrangian scheme, on a repulsive wall at x = 0 or free.
-std::string tl_bar(double speed, const std::string& extra, bool wall, const std::string& mechanics = "") {
+/// The test bar in the total-Lagrangian scheme, on a wall at x = 0 (repulsive unless
+/// `kind` says otherwise) or free.
+std::string tl_bar(double speed, const std::string& extra, bool wall, const std::string& mechanics = "",
+                   const std::string& kind = "repulsive") {
   const std::string head = "[mechanics]\nformulation = \"total_lagrangian\"\n" + mechanics + "\n";
-  const std::string repulsive = wall ? "[[wall]]\nkind = \"repulsive\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n" : "";
+  const std::string repulsive =
+      wall ? "[[wall]]\nkind = \"" + kind + "\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n" : "";
   return thermosph::testing::bar_on_wall(speed, thermosph::testing::elastic_material(), head + extra + repulsive,
                                          /*wall=*/false);
 }
@@ -180,11 +183,13 @@ struct Impact {
   double contact = 0.0, worst_drift = 0.0, kinetic_after = 0.0;
 };
 
-// 50 m/s onto the repulsive wall, no viscosity; in contact while the wall pushes.
-Impact impact(const std::string& mechanics) {
-  Simulation sim(tl_bar(-50.0, "[mechanics.artificial_viscosity]\nalpha = 0.0\nbeta = 0.0\n", true, mechanics));
+// 50 m/s onto the wall (repulsive or kinematic), no viscosity; in contact while the wall
+// pushes: the repulsive wall particles nearer than its r0, the kinematic wall those it
+// holds at half a spacing (0.1 mm).
+Impact impact(const std::string& mechanics, const std::string& kind = "repulsive") {
+  Simulation sim(tl_bar(-50.0, "[mechanics.artificial_viscosity]\nalpha = 0.0\nbeta = 0.0\n", true, mechanics, kind));
   const auto& x = sim.state.particles.get<Field::Position>();
-  const double range = sim.state.walls[0].range;  // the wall pushes particles nearer than r0
+  const double range = kind == "repulsive" ? sim.state.walls[0].range : 0.5 * kLength / 50 * (1.0 + 1e-9);
   const int n = sim.state.particles.real_count();
   double start = -1.0, end = -1.0;
   Impact r;
@@ -219,6 +224,62 @@ TEST(TotalLagrangian, ElasticImpactOnAWallLastsTwoLengthsOverTheBarSpeedAndRebou
   EXPECT_GT(coarse.kinetic_after, 0.95);
   EXPECT_LT(coarse.worst_drift, 1e-3);
   EXPECT_LT(fine.worst_drift, 0.5 * coarse.worst_drift);
+}
+
+TEST(TotalLagrangian, ElasticImpactOnAKinematicWallLastsTwoLengthsOverTheBarSpeed) {
+  // The kinematic wall (a unilateral velocity constraint, no spring): the face stops where
+  // it meets the wall and leaves when its stress pulls it away, so the contact time is the
+  // bar's own 2L/c, not the repulsive wall's (a spring in series with the bar). What the
+  // capture of the face layer takes (its kinetic energy, 1/50 of the impact's here) is the
+  // wall's work, so the balance closes. Measured: 3.806 us against 2L/c 3.738 (+1.8%; the
+  // repulsive wall 3.92, +4.9%), at cfl 0.1 3.818; 93.7% of the energy leaves as kinetic
+  // (2% taken by the capture); worst drift 7.5e-4, at cfl 0.1 1.3e-4.
+  const Impact coarse = impact("", "kinematic"), fine = impact("cfl = 0.1", "kinematic"), spring = impact("");
+  const double exact = 2.0 * kLength / kBarSpeed;
+  std::printf(
+      "TL kinematic wall: contact %.3f us (cfl 0.1: %.3f; repulsive %.3f) against 2L/c %.3f, kinetic after %.3f, "
+      "drift %.2e / %.2e\n",
+      1e6 * coarse.contact, 1e6 * fine.contact, 1e6 * spring.contact, 1e6 * exact, coarse.kinetic_after,
+      coarse.worst_drift, fine.worst_drift);
+  EXPECT_NEAR(coarse.contact / exact, 1.0, 0.03);
+  EXPECT_NEAR(fine.contact / exact, 1.0, 0.03);
+  EXPECT_LT(coarse.contact, spring.contact - 0.02 * exact);
+  EXPECT_GT(coarse.kinetic_after, 0.9);
+  EXPECT_LT(coarse.worst_drift, 1e-3);
+  EXPECT_LT(fine.worst_drift, 0.5 * coarse.worst_drift);
+}
+
+TEST(KinematicWall, NoParticleCrossesItAt1000MetresPerSecondInEitherScheme) {
+  // bar_wall and bar_wall_tl on a kinematic wall at 1000 m/s (where the repulsive wall is
+  // broken through), 1200 particles, 5 us: no particle comes nearer the wall than half a
+  // spacing at any step, every value stays finite, the balance closes (the capture's loss
+  // is the wall's work). Measured at 4800 particles, bar_wall_tl, 10 us: 50 / 200 / 500 /
+  // 1000 m/s all complete, drift 0.03-0.13%, viscous share 0.03 / 0.17 / 0.53 / 1.37%,
+  // the capture 0.9-1.0% of the impact energy.
+  for (const char* name : {"bar_wall", "bar_wall_tl"}) {
+    std::string text = read_file_text(std::string(THERMOSPH_CASES_DIR) + "/" + name + ".toml");
+    const std::string kind =
+        text.find("kind = \"repulsive\"") != std::string::npos ? "kind = \"repulsive\"" : "kind = \"ghost\"";
+    text.replace(text.find(kind), kind.size(), "kind = \"kinematic\"");
+    Simulation sim(text, {"sph.resolution=0.5", "body.0.velocity=[-1000.0, 0.0]"});
+    const double half_spacing = 0.5 * sim.state.bodies[0].spacing[0];
+    const auto& x = sim.state.particles.get<Field::Position>();
+    double nearest = 1.0, worst_drift = 0.0;
+    EXPECT_NO_THROW(while (sim.state.time < 5e-6) {
+      sim.step();
+      for (int j = 0; j < sim.state.particles.real_count(); ++j) nearest = std::min(nearest, x[j][0]);
+      worst_drift = std::max(worst_drift, std::abs(energy_report(sim.state).drift));
+    }) << name;
+    for (int j = 0; j < sim.state.particles.real_count(); ++j) ASSERT_TRUE(x[j].allFinite());
+    const double capture = -sim.state.energy.wall_work / sim.state.energy.initial_total;
+    std::printf("%s on a kinematic wall at 1000 m/s: nearest %.6f of half a spacing, drift %.2e, capture %.4f\n", name,
+                nearest / half_spacing, worst_drift, capture);
+    EXPECT_GE(nearest, half_spacing * (1.0 - 1e-9)) << name;
+    EXPECT_LT(worst_drift, 2e-2) << name;  // measured 8.2e-3 (bar_wall), 2.5e-3 (bar_wall_tl)
+    // The face column (1 of 60) is stopped whole: at least its kinetic energy (measured 0.0195, 0.0198).
+    EXPECT_GT(capture, 1.0 / 60.0) << name;
+    EXPECT_LT(capture, 0.05) << name;
+  }
 }
 
 namespace {
@@ -532,8 +593,8 @@ formulation = "total_lagrangian"
   std::printf(
       "TL half with conduction: |T half - T whole| %.2e K of a %.2f K rise (conduction moved up to %.2f K), "
       "t = %.2f us, mismatch %.2e of 8 mm, %d reference images + %d appended, %ld intervals\n",
-      worst, rise, moved, 1e6 * half.state.time, worst_mismatch(half.state, whole.state, 0.008), reference_images, appended,
-      lh.conduction_intervals);
+      worst, rise, moved, 1e6 * half.state.time, worst_mismatch(half.state, whole.state, 0.008), reference_images,
+      appended, lh.conduction_intervals);
   EXPECT_GT(rise, 1.0);
   EXPECT_GT(moved, 0.1 * rise);  // conduction matters here
   EXPECT_GT(appended, 0);        // the appended images were exercised
