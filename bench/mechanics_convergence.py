@@ -80,6 +80,10 @@ VARIANTS = {
     # (the switch held at its ceiling: floor 1; the case's alpha_min refuses switch = "constant").
     "tl": [],
     "tl_constant": [VISCOSITY + "alpha_min=1.0"],
+    # both schemes on the kinematic wall (a frictionless unilateral constraint, session 18) instead of
+    # the case's own wall (bar_wall: its first wall, the ghost wall; bar_wall_tl: the repulsive one)
+    "tl_kinematic": ['wall.0.kind="kinematic"'],
+    "default_kinematic": DEFAULT + ['wall.0.kind="kinematic"'],
     # the elastic case's own settings (switch, no floor, no artificial stress), and with the constant form
     "elastic_case": [],
     "elastic_constant": [VISCOSITY + "switch=constant"],

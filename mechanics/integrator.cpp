@@ -1,6 +1,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 #include "mechanics/passes.hpp"
 #include "sph/errors.hpp"
@@ -79,7 +80,10 @@ void compute_time_step(MechanicsState<D>& s) {
   const double* vd = v.data()->data();
   const double* ad = a.data()->data();
   // Total Lagrangian: h stays h0 (in X); the step takes h0 times F's smallest stretch.
-  const double* hd = s.reference.built ? s.reference.step_length.data() : h.data();
+  const bool total_lagrangian = s.options.formulation == Formulation::TotalLagrangian;
+  if (total_lagrangian && static_cast<int>(s.reference.step_length.size()) < n)
+    throw std::logic_error("compute_time_step: the total-Lagrangian reference is not built");
+  const double* hd = total_lagrangian ? s.reference.step_length.data() : h.data();
   const double* cd = c.data();
   const auto local = [=](int j) {
     double v2 = 0.0, a2 = 0.0;

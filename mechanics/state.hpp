@@ -67,7 +67,6 @@ struct ReferenceConfiguration {
   /// Per row: h0 times the smallest singular value of F, the length of the CFL condition
   /// (compute_time_step): a pair compressed to r = s R is s times closer in time too.
   std::vector<double> step_length;
-  bool built = false;
 };
 
 template <int D>

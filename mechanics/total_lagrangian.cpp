@@ -203,7 +203,6 @@ void build_reference_configuration(MechanicsState<D>& s) {
     ref.contact_strength = default_repulsive_strength(s);
   }
   refresh_reference_ghosts(s);
-  ref.built = true;
 }
 
 template <int D>
