@@ -131,12 +131,15 @@ void force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, RowAccumulator&
             fn = std::pow(f, as_exponent);
           }
           fn = std::max(fn - as_onset, 0.0);
-          for (int a = 0; a < D; ++a) {
-            double sum = 0.0;
-            for (int b = 0; b < D; ++b) sum += (R_j[a + b * D] + R_[k * DD + a + b * D]) * gw[b];
-            tg[a] += fn * sum;
-            as_power += vjk[a] * fn * sum;  // v_jk . f^n (R_j + R_k) grad W
-          }
+          // Only the weighted pairs (onset 1: most pairs are not nearer than dp; with
+          // fn = 0 the terms add exact zeros, so the branch changes no bit).
+          if (fn > 0.0)
+            for (int a = 0; a < D; ++a) {
+              double sum = 0.0;
+              for (int b = 0; b < D; ++b) sum += (R_j[a + b * D] + R_[k * DD + a + b * D]) * gw[b];
+              tg[a] += fn * sum;
+              as_power += vjk[a] * fn * sum;  // v_jk . f^n (R_j + R_k) grad W
+            }
         }
         // Unilateral contact: an inter-body or wall pair that is not in contact (flag
         // set by the velocity-gradient pass) exchanges no stress, only viscosity while closing.
