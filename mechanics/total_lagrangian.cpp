@@ -230,7 +230,9 @@ void append_current_images(MechanicsState<D>& s) {
   ref.ghost_reflection.resize(images);
   const std::vector<int> planes = symmetry_planes(s);
   if (!planes.empty()) {
-    // The reference images by (parent, set of planes), a plane set as a bit mask of wall indices.
+    // The reference images by (parent, set of planes), a plane set as a bit mask of wall
+    // indices (in the key's low 32 bits).
+    if (s.walls.size() > 32) throw std::logic_error("append_current_images: more than 32 walls");
     auto key = [&](int g) {
       std::uint64_t mask = 1ull << s.ghost_wall[g];
       for (int w : s.ghost_corner_walls[g])

@@ -12,8 +12,8 @@ namespace thermosph {
 
 template <int D>
 void refresh_ghosts(MechanicsState<D>& s) {
-  if (s.options.formulation ==
-      Formulation::TotalLagrangian) {  // images of symmetry planes only, their state the scheme's
+  // Total Lagrangian: images of symmetry planes only, their state the scheme's.
+  if (s.options.formulation == Formulation::TotalLagrangian) {
     refresh_reference_ghosts(s);
     return;
   }
