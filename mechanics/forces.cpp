@@ -27,9 +27,9 @@ struct ForceInputs {
 };
 
 // The half-list force loop. Each row j is done in two loops: the first computes the
-// pair terms of every entry (j, k) with no branch and no store but to the row's
-// scratch; the second applies them to the k rows (the thread's buffer) and takes the
-// ghost pairs' wall power. The artificial
+// pair terms of every entry (j, k) with no store but to the row's scratch (one
+// branch: the artificial stress's zero weights); the second applies them to the k rows
+// (the pass's RowAccumulator) and takes the ghost pairs' wall power. The artificial
 // stress (AS: 0 off, 1 the usual exponent n = 4, 2 any other, by pow) and PerRow are
 // compile-time so the constant-viscosity, no-art-stress loop carries neither.
 template <int D, int AS, bool PerRow>

@@ -1,9 +1,10 @@
 #pragma once
 // The per-step passes of the explicit solver. Each is a loop over particles (and
 // their neighbours) with OpenMP. The pair passes walk the half list (each pair once)
-// and accumulate the k side into per-thread buffers reduced in thread order; every
-// global sum is taken serially in particle order. A run is reproducible for a fixed
-// thread count.
+// and accumulate the k side through a RowAccumulator (sph/row_accumulator.hpp: each
+// thread's own block of rows directly, later blocks' rows through an overflow list
+// added in thread order); every global sum is taken serially in particle order. A run
+// is reproducible for a fixed thread count.
 #include "mechanics/state.hpp"
 
 namespace thermosph {
