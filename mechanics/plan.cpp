@@ -73,6 +73,14 @@ MechanicsStep<D> viscosity_switch_step() {
           update_viscosity_switch<D>};
 }
 
+/// Whether the scene has a wall of this kind.
+template <int D>
+bool has_wall(const MechanicsState<D>& s, WallKind kind) {
+  for (const auto& w : s.walls)
+    if (w.kind == kind) return true;
+  return false;
+}
+
 /// Kinematic walls (both formulations): the capture between the first half kick and the
 /// drift, the reaction after the last force pass.
 template <int D>
@@ -119,13 +127,10 @@ template <int D>
 std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
   using F = Field;
   std::vector<MechanicsStep<D>> plan;
-  bool repulsive = false, kinematic = false;
-  for (const auto& w : s.walls) {
+  for (const auto& w : s.walls)
     if (w.kind == WallKind::Ghost && !w.symmetry)
       throw std::logic_error("total_lagrangian_plan: rigid ghost walls are not part of the total-Lagrangian scheme");
-    repulsive |= w.kind == WallKind::Repulsive;
-    kinematic |= w.kind == WallKind::Kinematic;
-  }
+  const bool repulsive = has_wall(s, WallKind::Repulsive), kinematic = has_wall(s, WallKind::Kinematic);
   plan.push_back({"half kick (v^n -> v^{n+1/2})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
   if (kinematic) plan.push_back(kinematic_capture_step<D>(false));
   plan.push_back({"drift (x^n -> x^{n+1})", {F::Position, F::Velocity}, {F::Position}, drift<D>});
@@ -135,19 +140,16 @@ std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
                   total_lagrangian_deformation<D>});
   if (s.options.viscosity.switched()) plan.push_back(viscosity_switch_step<D>());
   plan.push_back(stress_step(s));
-  plan.push_back(
-      {std::string("total Lagrangian: momentum (first Piola-Kirchhoff) + artificial viscosity") +
-           (s.options.total_lagrangian.hourglass > 0.0 ? " + hourglass control (Ganzenmueller 2015)" : ""),
-       s.options.viscosity.switched()
-           ? std::vector<F>{F::Position, F::Velocity, F::Mass, F::Density, F::SoundSpeed, F::Pressure,
-                            F::DeviatoricStress, F::DeformationGradient, F::ViscosityAlpha}
-           : std::vector<F>{F::Position, F::Velocity, F::Mass, F::Density, F::SoundSpeed, F::Pressure,
-                            F::DeviatoricStress, F::DeformationGradient},
-       s.options.total_lagrangian.hourglass > 0.0
-           ? std::vector<F>{F::Acceleration, F::ViscousHeatingRate, F::ViscousWork, F::HourglassWork, F::InternalEnergy,
-                            F::WallPower}
-           : std::vector<F>{F::Acceleration, F::ViscousHeatingRate, F::ViscousWork, F::InternalEnergy, F::WallPower},
-       total_lagrangian_forces<D>});
+  const bool hourglass = s.options.total_lagrangian.hourglass > 0.0;
+  std::vector<F> force_reads{F::Position,         F::Velocity,           F::Mass,
+                             F::Density,          F::SoundSpeed,         F::Pressure,
+                             F::DeviatoricStress, F::DeformationGradient};
+  if (s.options.viscosity.switched()) force_reads.push_back(F::ViscosityAlpha);
+  std::vector<F> force_writes{F::Acceleration, F::ViscousHeatingRate, F::ViscousWork, F::InternalEnergy, F::WallPower};
+  if (hourglass) force_writes.push_back(F::HourglassWork);
+  plan.push_back({std::string("total Lagrangian: momentum (first Piola-Kirchhoff) + artificial viscosity") +
+                      (hourglass ? " + hourglass control (Ganzenmueller 2015)" : ""),
+                  force_reads, force_writes, total_lagrangian_forces<D>});
   if (s.bodies.size() > 1)
     plan.push_back({"contact between bodies (repulsive pairs, frictionless)",
                     {F::Position, F::Mass, F::BodyId},
@@ -179,12 +181,8 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
   if (s.options.formulation == Formulation::TotalLagrangian) return total_lagrangian_plan(s);
   std::vector<MechanicsStep<D>> plan;
   const auto& o = s.options;
-  bool ghost_walls = false, repulsive = false, kinematic = false;
-  for (const auto& w : s.walls) {
-    ghost_walls |= w.kind == WallKind::Ghost;
-    repulsive |= w.kind == WallKind::Repulsive;
-    kinematic |= w.kind == WallKind::Kinematic;
-  }
+  const bool ghost_walls = has_wall(s, WallKind::Ghost), repulsive = has_wall(s, WallKind::Repulsive),
+             kinematic = has_wall(s, WallKind::Kinematic);
 
   plan.push_back({"half kick (v^n -> v^{n+1/2})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
   if (o.xsph_epsilon > 0.0)
@@ -315,11 +313,7 @@ void initialise_mechanics(MechanicsState<D>& s) {
     std::fill(alpha.begin(), alpha.begin() + n, s.options.viscosity.alpha_min);
   }
   s.dt = 0.0;
-  bool repulsive = false, kinematic = false;
-  for (const auto& w : s.walls) {
-    repulsive |= w.kind == WallKind::Repulsive;
-    kinematic |= w.kind == WallKind::Kinematic;
-  }
+  const bool repulsive = has_wall(s, WallKind::Repulsive), kinematic = has_wall(s, WallKind::Kinematic);
   if (s.options.formulation == Formulation::TotalLagrangian) {
     build_reference_configuration(s);
     total_lagrangian_deformation(s);

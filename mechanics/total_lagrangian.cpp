@@ -18,17 +18,22 @@ namespace thermosph {
 
 namespace {
 
-/// x mirrored in the plane (point, unit normal): x - 2 ((x - point) . n) n.
-template <int D>
-Vec<D> reflect(const Vec<D>& x, const Wall<D>& w) {
-  return x - 2.0 * (x - w.point).dot(w.normal) * w.normal;
+/// An image's key: its parent (high 32 bits) and its set of planes as a bit mask of wall
+/// indices (low 32 bits; the scene has at most 32 walls, checked by the callers' planes).
+inline std::uint64_t image_key(int parent, const std::array<int, 3>& through) {
+  std::uint64_t mask = 0;
+  for (int w : through)
+    if (w >= 0) mask |= 1ull << w;
+  return (static_cast<std::uint64_t>(parent) << 32) | mask;
 }
 
 /// The images of particle k in the symmetry planes `near` (wall indices, at most three):
 /// one through each plane, each pair and the triple (a model's edges and corners), appended
-/// to the ghost bookkeeping with the linear part R of each mirror map.
+/// to the ghost bookkeeping with the linear part R of each mirror map; those whose key is
+/// in `held` (sorted; may be null) are left out.
 template <int D>
-void push_images(MechanicsState<D>& s, int k, const std::vector<int>& near) {
+void push_images(MechanicsState<D>& s, int k, const std::vector<int>& near,
+                 const std::vector<std::uint64_t>* held = nullptr) {
   if (near.size() > 3)
     throw std::runtime_error("total Lagrangian: a particle lies within a kernel support of " +
                              std::to_string(near.size()) + " symmetry planes; at most three (a corner) can mirror it");
@@ -42,6 +47,7 @@ void push_images(MechanicsState<D>& s, int k, const std::vector<int>& near) {
         const Vec<D>& nrm = s.walls[near[i]].normal;
         reflection = (Mat<D>::Identity() - 2.0 * nrm * nrm.transpose()) * reflection;
       }
+    if (held && std::binary_search(held->begin(), held->end(), image_key(k, through))) continue;
     s.ghost_parent.push_back(k);
     s.ghost_wall.push_back(through[0]);
     s.ghost_corner_walls.push_back({through[1], through[2]});
@@ -52,15 +58,17 @@ void push_images(MechanicsState<D>& s, int k, const std::vector<int>& near) {
 /// Image g's position: its parent's x mirrored through its planes.
 template <int D>
 Vec<D> image_of(const MechanicsState<D>& s, int g, const Vec<D>& x) {
-  Vec<D> image = reflect<D>(x, s.walls[s.ghost_wall[g]]);
+  const Wall<D>& first = s.walls[s.ghost_wall[g]];
+  Vec<D> image = mirror_in_plane<D>(x, first.point, first.normal);
   for (int w : s.ghost_corner_walls[g])
-    if (w >= 0) image = reflect<D>(image, s.walls[w]);
+    if (w >= 0) image = mirror_in_plane<D>(image, s.walls[w].point, s.walls[w].normal);
   return image;
 }
 
 /// The symmetry planes (the ghost walls of a total-Lagrangian scene; the parser refuses rigid ones).
 template <int D>
 std::vector<int> symmetry_planes(const MechanicsState<D>& s) {
+  if (s.walls.size() > 32) throw std::logic_error("total Lagrangian: more than 32 walls (image_key)");
   std::vector<int> planes;
   for (int w = 0; w < static_cast<int>(s.walls.size()); ++w)
     if (s.walls[w].kind == WallKind::Ghost) {
@@ -78,7 +86,7 @@ void build_reference_configuration(MechanicsState<D>& s) {
   auto& p = s.particles;
   auto& ref = s.reference;
   const int n = p.real_count();
-  const double support = with_kernel<D>(s.options.kernel, [](auto k) { return decltype(k)::support; });
+  const double support = kernel_support(s.options.kernel);
   double h_max = 0.0;
   {
     const auto& h = p.template get<Field::SmoothingLength>();
@@ -230,17 +238,10 @@ void append_current_images(MechanicsState<D>& s) {
   ref.ghost_reflection.resize(images);
   const std::vector<int> planes = symmetry_planes(s);
   if (!planes.empty()) {
-    // The reference images by (parent, set of planes), a plane set as a bit mask of wall
-    // indices (in the key's low 32 bits).
-    if (s.walls.size() > 32) throw std::logic_error("append_current_images: more than 32 walls");
-    auto key = [&](int g) {
-      std::uint64_t mask = 1ull << s.ghost_wall[g];
-      for (int w : s.ghost_corner_walls[g])
-        if (w >= 0) mask |= 1ull << w;
-      return (static_cast<std::uint64_t>(s.ghost_parent[g]) << 32) | mask;
-    };
+    // The reference images by (parent, set of planes): a set they hold is not added again.
     std::vector<std::uint64_t> held(images);
-    for (int g = 0; g < images; ++g) held[g] = key(g);
+    for (int g = 0; g < images; ++g)
+      held[g] = image_key(s.ghost_parent[g], {s.ghost_wall[g], s.ghost_corner_walls[g][0], s.ghost_corner_walls[g][1]});
     std::sort(held.begin(), held.end());
     const auto& x = p.template get<Field::Position>();
     const auto& h = p.template get<Field::SmoothingLength>();
@@ -251,23 +252,7 @@ void append_current_images(MechanicsState<D>& s) {
       std::vector<int> near;
       for (int w : planes)
         if ((x[k] - s.walls[w].point).dot(s.walls[w].normal) < support * h[k] + s.skin_distance) near.push_back(w);
-      if (near.empty()) continue;
-      const std::size_t first = s.ghost_parent.size();
-      push_images(s, k, near);
-      // Keep only the sets the reference images do not hold already.
-      std::size_t kept = first;
-      for (std::size_t g = first; g < s.ghost_parent.size(); ++g) {
-        if (std::binary_search(held.begin(), held.end(), key(static_cast<int>(g)))) continue;
-        s.ghost_parent[kept] = s.ghost_parent[g];
-        s.ghost_wall[kept] = s.ghost_wall[g];
-        s.ghost_corner_walls[kept] = s.ghost_corner_walls[g];
-        ref.ghost_reflection[kept] = ref.ghost_reflection[g];
-        ++kept;
-      }
-      s.ghost_parent.resize(kept);
-      s.ghost_wall.resize(kept);
-      s.ghost_corner_walls.resize(kept);
-      ref.ghost_reflection.resize(kept);
+      if (!near.empty()) push_images(s, k, near, &held);
     }
   }
   const int ghosts = static_cast<int>(s.ghost_parent.size());

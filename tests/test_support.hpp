@@ -91,6 +91,20 @@ std::pair<double, double> kinetic_and_elastic_energy(const MechanicsState<D>& s)
   return {kinetic, elastic};
 }
 
+/// An aluminium `[[material]]` named "al" (rho 2700, E 68.9 GPa, nu 0.33) with the given
+/// yield stress and tangent modulus (Pa).
+inline std::string aluminium(const std::string& yield_stress, const std::string& tangent_modulus) {
+  return "\n[[material]]\nname = \"al\"\ndensity = 2700.0\nyoungs_modulus = 68.9e9\npoisson_ratio = 0.33\n"
+         "yield_stress = " +
+         yield_stress + "\ntangent_modulus = " + tangent_modulus + "\n";
+}
+
+/// An elastic aluminium-like material block (yield far above any stress reached).
+inline std::string elastic_material() { return aluminium("1.0e12", "0.0"); }
+
+/// The seed's bar_wall aluminium (Table 2): elastic-plastic, nearly perfectly plastic.
+inline std::string seed_aluminium_material() { return aluminium("0.117e9", "0.0068e9"); }
+
 // The seed's case-3.2 aluminium with thermal data; `extra` keys are appended to
 // the material (e.g. expansion), `scene_extra` to the file; `wall` is the rigid wall at
 // x = 0 (a ghost wall by default).
@@ -108,16 +122,8 @@ end_time = 1e-5
 solver = "cvode_pcg"
 relative_tolerance = 1e-8
 absolute_tolerance = 1e-8
-[[material]]
-name = "al"
-density = 2700.0
-youngs_modulus = 68.9e9
-poisson_ratio = 0.33
-yield_stress = 0.117e9
-tangent_modulus = 0.0068e9
-specific_heat = 896.0
-taylor_quinney = 0.9
-)" + (adiabatic ? "" : "conductivity = 167.0\n") +
+)" + seed_aluminium_material() +
+         "specific_heat = 896.0\ntaylor_quinney = 0.9\n" + (adiabatic ? "" : "conductivity = 167.0\n") +
          material_extra +
          R"(
 [[body]]
@@ -134,20 +140,6 @@ temperature = 293.15
 )" + wall +
          scene_extra;
 }
-
-/// An aluminium `[[material]]` named "al" (rho 2700, E 68.9 GPa, nu 0.33) with the given
-/// yield stress and tangent modulus (Pa).
-inline std::string aluminium(const std::string& yield_stress, const std::string& tangent_modulus) {
-  return "\n[[material]]\nname = \"al\"\ndensity = 2700.0\nyoungs_modulus = 68.9e9\npoisson_ratio = 0.33\n"
-         "yield_stress = " +
-         yield_stress + "\ntangent_modulus = " + tangent_modulus + "\n";
-}
-
-/// An elastic aluminium-like material block (yield far above any stress reached).
-inline std::string elastic_material() { return aluminium("1.0e12", "0.0"); }
-
-/// The seed's bar_wall aluminium (Table 2): elastic-plastic, nearly perfectly plastic.
-inline std::string seed_aluminium_material() { return aluminium("0.117e9", "0.0068e9"); }
 
 /// The head of a steel cooling scene: `geometry`, `physics` ("thermomechanical" or
 /// "thermal"), PCG at rtol 1e-6, and the steel "steel" (rho 7800, k 50 W/m/K,

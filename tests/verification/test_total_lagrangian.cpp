@@ -444,19 +444,26 @@ normal = [1.0, 0.0, 0.0]
 
 namespace {
 
+/// The row of `whole` whose particle started where row j of `part` did (within `tolerance`
+/// m), or -1.
+template <int D>
+int matching_row(const MechanicsState<D>& part, const MechanicsState<D>& whole, int j, double tolerance) {
+  const auto& x0p = part.particles.template get<Field::ReferencePosition>();
+  const auto& x0w = whole.particles.template get<Field::ReferencePosition>();
+  for (int k = 0; k < whole.particles.real_count(); ++k)
+    if ((x0w[k] - x0p[j]).norm() < tolerance) return k;
+  return -1;
+}
+
 /// The largest distance between each particle of `part` and the particle of `whole` that
 /// started at the same place, relative to `scale`.
 template <int D>
 double worst_mismatch(const MechanicsState<D>& part, const MechanicsState<D>& whole, double scale) {
-  const auto& x0p = part.particles.template get<Field::ReferencePosition>();
-  const auto& x0w = whole.particles.template get<Field::ReferencePosition>();
   const auto& xp = part.particles.template get<Field::Position>();
   const auto& xw = whole.particles.template get<Field::Position>();
   double worst = 0.0;
   for (int j = 0; j < part.particles.real_count(); ++j) {
-    int match = -1;
-    for (int k = 0; k < whole.particles.real_count() && match < 0; ++k)
-      if ((x0w[k] - x0p[j]).norm() < 1e-3 * scale) match = k;
+    const int match = matching_row(part, whole, j, 1e-3 * scale);
     if (match < 0) return 1e300;
     worst = std::max(worst, (xp[j] - xw[match]).norm() / scale);
   }
@@ -573,16 +580,12 @@ formulation = "total_lagrangian"
     half.step();
   }
   ASSERT_NEAR(half.state.time, whole.state.time, 1e-15);
-  const auto& x0h = half.state.particles.get<Field::ReferencePosition>();
-  const auto& x0w = whole.state.particles.get<Field::ReferencePosition>();
   const auto& th = half.state.particles.get<Field::Temperature>();
   const auto& tw = whole.state.particles.get<Field::Temperature>();
   const auto& wph = half.state.particles.get<Field::PlasticWork>();
   double worst = 0.0, rise = 0.0, moved = 0.0;  // moved: the largest departure from adiabatic heating
   for (int j = 0; j < half.state.particles.real_count(); ++j) {
-    int match = -1;
-    for (int k = 0; k < whole.state.particles.real_count() && match < 0; ++k)
-      if ((x0w[k] - x0h[j]).norm() < 1e-8) match = k;
+    const int match = matching_row(half.state, whole.state, j, 1e-8);
     ASSERT_GE(match, 0);
     worst = std::max(worst, std::abs(th[j] - tw[match]));
     rise = std::max(rise, th[j] - 293.15);
