@@ -125,14 +125,24 @@ void check_health(MechanicsState<D>& s) {
     std::vector<double> rho0_of_body(s.bodies.size());
     for (std::size_t b = 0; b < s.bodies.size(); ++b) rho0_of_body[b] = s.materials[s.bodies[b].material].density;
     const double* rho0 = rho0_of_body.data();
-#pragma omp simd reduction(+ : poison, outside)
-    for (int j = 0; j < n; ++j) {
+    const auto scan = [&](int j, double& poison_sum, int& outside_count) {
       double sum = rho[j] + pr[j];
       for (int a = 0; a < D; ++a) sum += x[j][a] + v[j][a];
       for (int i = 0; i < 9; ++i) sum += S[j].data()[i];
-      poison += 0.0 * sum;
+      poison_sum += 0.0 * sum;
       const double ref = rho0[body[j]];
-      outside += (rho[j] > ratio * ref) | (rho[j] * ratio < ref);
+      outside_count += (rho[j] > ratio * ref) | (rho[j] * ratio < ref);
+    };
+    // Threaded with the partition of every other pass: read by one thread, the other
+    // thread's rows (their stress above all) went to its cache as shared lines, and that
+    // thread's next stress update then waited on the invalidations (bar_wall, 2 threads:
+    // the stress update 23 -> 11 ns per particle-step, the scan 3.9 -> 2.1 ns).
+    if (n > streaming_parallel_min()) {
+#pragma omp parallel for simd schedule(static) reduction(+ : poison, outside)
+      for (int j = 0; j < n; ++j) scan(j, poison, outside);
+    } else {
+#pragma omp simd reduction(+ : poison, outside)
+      for (int j = 0; j < n; ++j) scan(j, poison, outside);
     }
     if (poison == 0.0 && outside == 0 && s.dt >= s.options.dt_floor) return;
   }

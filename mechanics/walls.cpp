@@ -92,9 +92,9 @@ bool neighbour_list_holds(const MechanicsState<D>& s) {
   const int walls = std::min(static_cast<int>(s.walls.size()), kMaxWalls);
   const double reach = s.search_radius - s.skin_distance;  // support h_max at the build (h is fixed)
   double dt2 = 0.0, all2 = 0.0, near2[kMaxWalls] = {};
-#pragma omp parallel for schedule(static) reduction(max    \
-                                                    : dt2) \
-    reduction(max                                          \
+#pragma omp parallel for schedule(static) reduction(max          \
+                                                    : dt2, all2) \
+    reduction(max                                                \
               : near2[:kMaxWalls]) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) {
     const Vec<D> d = x[j] - s.position_at_build[j];
