@@ -1,5 +1,6 @@
 #include "sph/pair_kernel.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace thermosph {
@@ -7,22 +8,32 @@ namespace thermosph {
 template <int D, typename K>
 void evaluate_row_kernel(const double* x_j, double h_j, const int* neighbours, const double* x, const double* h,
                          int begin, int end, double* w, double* grad_w) {
-  // Vectorises (gathers of x_k, h_k; sqrt and division in vector units). Rows are
-  // short (~13 upper entries in 2D): 4 lanes beat 8 (12% on this pass, measured).
-#pragma omp simd simdlen(4)
-  for (int e = begin; e < end; ++e) {
-    const int k = neighbours[e];
-    double r[D], r2 = 0.0;
-    for (int a = 0; a < D; ++a) {
-      r[a] = x_j[a] - x[static_cast<std::size_t>(k) * D + a];
-      r2 += r[a] * r[a];
+  // In chunks: the partners' values first, gathered by scalar loads into unit-stride
+  // local arrays, then the kernel on those in full-width vectors. Vectorised over the
+  // neighbour indices directly, GCC 12 built each vector of 4 from two 2-lane halves
+  // with scalar inserts; gathered first, the kernel loop is 4% faster (bar_wall, the
+  // kernel + velocity-gradient pass, 1 thread: 111-113 against 116-118 ns). Not the same
+  // bits: the lanes contract r^2 into FMAs differently (bar_wall's summary moves by 1e-14).
+  constexpr int chunk = 32;
+  alignas(64) double r[D][chunk], hbar[chunk];
+  for (int e0 = begin; e0 < end; e0 += chunk) {
+    const int len = std::min(chunk, end - e0);
+    for (int i = 0; i < len; ++i) {
+      const int k = neighbours[e0 + i];
+      for (int a = 0; a < D; ++a) r[a][i] = x_j[a] - x[static_cast<std::size_t>(k) * D + a];
+      hbar[i] = 0.5 * (h_j + h[k]);
     }
-    const double dist = std::sqrt(r2);
-    double wv, dw;
-    kernel_w_and_dw_dr<K>(dist, 0.5 * (h_j + h[k]), wv, dw);
-    const double f = r2 > 0.0 ? dw / dist : 0.0;
-    w[e] = wv;
-    for (int a = 0; a < D; ++a) grad_w[static_cast<std::size_t>(e) * D + a] = r[a] * f;
+#pragma omp simd
+    for (int i = 0; i < len; ++i) {
+      double r2 = 0.0;
+      for (int a = 0; a < D; ++a) r2 += r[a][i] * r[a][i];
+      const double dist = std::sqrt(r2);
+      double wv, dw;
+      kernel_w_and_dw_dr<K>(dist, hbar[i], wv, dw);
+      const double f = r2 > 0.0 ? dw / dist : 0.0;
+      w[e0 + i] = wv;
+      for (int a = 0; a < D; ++a) grad_w[static_cast<std::size_t>(e0 + i) * D + a] = r[a][i] * f;
+    }
   }
 }
 
