@@ -13,3 +13,6 @@ target_include_directories(amg_cycle PRIVATE ${PROJECT_SOURCE_DIR})
 
 add_executable(mechanics_passes mechanics_passes.cpp)
 target_link_libraries(mechanics_passes PRIVATE thermosph_runner)
+
+add_executable(core_sharing core_sharing.cpp)
+target_link_libraries(core_sharing PRIVATE OpenMP::OpenMP_CXX)
