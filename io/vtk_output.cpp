@@ -16,6 +16,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <numbers>
 #include <sstream>
@@ -179,11 +180,27 @@ vtkNew<vtkUnstructuredGrid> revolved(vtkUnstructuredGrid* rz, int copies) {
   return grid;
 }
 
+/// VTK's own threads off (its Sequential backend) unless VTK_SMP_BACKEND_IN_USE says
+/// otherwise: a snapshot is a few ms of work, and after each one VTK's TBB workers
+/// spin in sched_yield for a while on the cores the OpenMP threads compute on (perf,
+/// bar_wall writing every 0.1 us: one TBB thread 12% of all samples; 2.29-2.35 s
+/// with the Sequential backend against 2.46-2.47 s).
+/// (VTK 9.1's vtkSMPTools.h does not compile as C++20, so its SetBackend is out of
+/// reach: VTK reads the variable when its SMP layer first starts, after this.)
+void keep_vtk_sequential() {
+  static const bool once = [] { return ::setenv("VTK_SMP_BACKEND_IN_USE", "Sequential", 0) == 0; }();
+  (void)once;
+}
+
 /// Write `grid` to dir/name atomically (a failed or truncated file is never renamed into place).
 void write_grid(vtkUnstructuredGrid* grid, const std::string& dir, const std::string& name) {
-  const std::string path = dir + "/" + name, tmp = path + ".tmp";
+  keep_vtk_sequential();
+  const std::string path = dir + "/" + name;
   vtkNew<vtkXMLUnstructuredGridWriter> writer;
-  writer->SetFileName(tmp.c_str());
+  // Into memory, then one checked write (write_file_atomic): to a file VTK's writer
+  // issues hundreds of small writes and seeks per snapshot (perf: write, writev and
+  // llseek system calls about a fifth of an output-heavy run's master thread).
+  writer->WriteToOutputStringOn();
   writer->SetInputData(grid);
   // Appended raw data (no base64): inline binary data is base64-encoded by VTK a few
   // bytes per stream write, which with LZ4 was most of a snapshot's cost (perf: base64
@@ -194,17 +211,16 @@ void write_grid(vtkUnstructuredGrid* grid, const std::string& dir, const std::st
   // LZ4: snapshot writes sit on the time loop; LZ4 is several times faster than
   // zlib for a similar ratio on these arrays, and ParaView reads it natively.
   writer->SetCompressorTypeToLZ4();
-  // VTK can report success for a file it truncated (a full disk): check its error
-  // code too, and never rename a failed file into place.
+  // Check VTK's error code as well as its return; the bytes then go through
+  // write_file_atomic, which checks every call (a full disk) and never renames a short
+  // file into place.
   const int ok = writer->Write();
   const unsigned long code = writer->GetErrorCode();
-  if (ok != 1 || code != vtkErrorCode::NoError) {
-    std::remove(tmp.c_str());
+  if (ok != 1 || code != vtkErrorCode::NoError)
     throw std::runtime_error(
-        "cannot write " + tmp + ": " +
+        "cannot write " + path + ": " +
         (code != vtkErrorCode::NoError ? vtkErrorCode::GetStringFromErrorCode(code) : "the VTK writer failed"));
-  }
-  commit_file(tmp, path);
+  write_file_atomic(path, writer->GetOutputString());
 }
 
 }  // namespace
