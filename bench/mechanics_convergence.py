@@ -83,6 +83,13 @@ VARIANTS = {
     # both schemes on the kinematic wall (a frictionless unilateral constraint, session 18) instead of
     # the case's own wall (bar_wall: its first wall, the ghost wall; bar_wall_tl: the repulsive one)
     "tl_kinematic": ['wall.0.kind="kinematic"'],
+    # the face held on a symmetry plane (mirror images: frictionless, and it holds tension),
+    # the FE reference's second wall model (bench/fe_reference); results/tl_walls.md
+    "tl_symmetry": ['wall.0.kind="symmetry"'],
+    # The held-face cases (cases/<case>_tl_held.toml: bar_wall_tl with its wall a symmetry plane,
+    # two_bars_tl as its half behind the contact plane; h = 1.1 spacings), as shipped and with h = 1.3
+    "held": [],
+    "held_h13": ["sph.h_factor=1.3"],
     "default_kinematic": DEFAULT + ['wall.0.kind="kinematic"'],
     # the elastic case's own settings (switch, no floor, no artificial stress), and with the constant form
     "elastic_case": [],
@@ -97,7 +104,8 @@ def run(case, variant, resolution, threads):
         # Output off, but for the cases with an FE strain profile the last state (an
         # interval past the end: the first and the final snapshot only).
         output = ["output.vtk=true", "output.interval=1"] if case in DISTANCES else ["output.vtk=false"]
-        scene = case + ("_tl" if variant.startswith("tl") else "") + ".toml"
+        suffix = "_tl" if variant.startswith("tl") else "_tl_held" if variant.startswith("held") else ""
+        scene = case + suffix + ".toml"
         args = [EXE, "run", os.path.join(ROOT, "cases", scene), "--out", d, "-q", "--threads",
                 str(threads), "--set", "sph.resolution=%g" % resolution]
         for o in output:

@@ -4,10 +4,12 @@
 // elastic bar's wave speed (its free ringing and its contact time on a wall).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
 #include "io/atomic_file.hpp"
+#include "mechanics/body_shape.hpp"
 #include "mechanics/passes.hpp"
 #include "mechanics/total_lagrangian.hpp"
 #include "test_support.hpp"
@@ -634,4 +636,38 @@ TEST(TotalLagrangian, ImpactSpeedSweepOnAHeldFaceSurvivesAndTheSwitchCapturesThe
     EXPECT_LT(worst_drift, 1e-2);
   }
   EXPECT_GT(viscous[1], 5.0 * viscous[0]);
+}
+
+TEST(TotalLagrangian, HeldFaceIsResolvedAtTheSeedResolution) {
+  // cases/bar_wall_tl_held.toml (the face held on a symmetry plane, h = 1.1 spacings) at
+  // 1200 and 4800 particles to 35 us: the face width and the length move by less than
+  // 0.2% and 0.05% between them (measured 0.02% and 0.002%; at 19 200 and 76 800
+  // particles 8.706 / 8.699 mm against 8.710 at 4800, bench/results/tl_held_bar_wall.md).
+  // On bar_wall_tl's repulsive wall, which leaves the face particles a truncated
+  // neighbourhood, the same two runs differ by 0.8% in width (8.462 / 8.530 mm): this
+  // bound fails there. The peak strain at 4800 sits in the band of the finer runs and the
+  // FE's held face (0.311-0.316; FE 0.298).
+  const std::string text = read_file_text(std::string(THERMOSPH_CASES_DIR) + "/bar_wall_tl_held.toml");
+  BodyShape shape[2];
+  double peak[2] = {0.0, 0.0};
+  int i = 0;
+  for (const char* resolution : {"sph.resolution=0.5", "sph.resolution=1"}) {
+    Simulation sim(text, {resolution});
+    while (sim.state.time < 35e-6 * (1.0 - 1e-12)) {
+      if (sim.state.time + sim.state.dt > 35e-6) sim.state.dt = 35e-6 - sim.state.time;
+      sim.step();
+    }
+    shape[i] = measure_body(sim.state, 0);
+    const auto& eps = sim.state.particles.get<Field::EffectivePlasticStrain>();
+    peak[i] = *std::max_element(eps.begin(), eps.begin() + sim.state.particles.real_count());
+    ++i;
+  }
+  std::printf(
+      "held face, 1200 / 4800 particles: outline width %.4f / %.4f mm, length %.4f / %.4f mm, peak %.4f / %.4f\n",
+      1e3 * shape[0].outline_face_width, 1e3 * shape[1].outline_face_width, 1e3 * shape[0].outline_length,
+      1e3 * shape[1].outline_length, peak[0], peak[1]);
+  EXPECT_NEAR(shape[0].outline_face_width / shape[1].outline_face_width, 1.0, 2e-3);
+  EXPECT_NEAR(shape[0].outline_length / shape[1].outline_length, 1.0, 5e-4);
+  EXPECT_GT(peak[1], 0.29);
+  EXPECT_LT(peak[1], 0.33);
 }
