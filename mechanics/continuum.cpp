@@ -96,15 +96,22 @@ void velocity_gradient_pairs(MechanicsState<D>& s) {
       // pair term here and in the force pass is exactly zero for them.
       if constexpr (InlineKernel)
         kernel.active_end[j] = compact_supported_entries(kernel.w.data(), row_begin, row_end, kernel.active.data());
-      const int* active = kernel.active.data();
       const int active_end = kernel.active_end[j];
+      // The arrays through restrict locals: read through the vectors, every pointer was
+      // loaded again after each store to row k's sums (perf annotate: the load of m's data
+      // pointer the hottest instruction of the pass).
+      const int* __restrict active = kernel.active.data();
+      const int* __restrict neighbours = list.neighbours.data();
+      const double* __restrict v_ = v.data()->data();
+      const double* __restrict m_ = m.data();
+      const double* __restrict grad_w = kernel.grad_w.data()->data();
       for (int i = row_begin; i < active_end; ++i) {
         const int e = active[i];
-        const int k = list.neighbours[e];
+        const int k = neighbours[e];
         double vjk[D], gw[D];
         for (int a = 0; a < D; ++a) {
-          vjk[a] = v_j[a] - v[k][a];
-          gw[a] = kernel.grad_w[e][a];
+          vjk[a] = v_j[a] - v_[k * D + a];
+          gw[a] = grad_w[e * D + a];
         }
         const bool contact_pair = k < n ? unilateral && body[k] != body[j] : !s.walls[s.ghost_wall[k - n]].symmetry;
         if (contact_pair) {
@@ -126,7 +133,7 @@ void velocity_gradient_pairs(MechanicsState<D>& s) {
         }
         double vg = 0.0;
         for (int a = 0; a < D; ++a) vg += vjk[a] * gw[a];
-        const double m_k = m[k];
+        const double m_k = m_[k];
         for (int a = 0; a < D; ++a)
           for (int b = 0; b < D; ++b) acc[a * D + b] -= m_k * vjk[a] * gw[b];
         acc[D * D] += m_k * vg;
