@@ -198,8 +198,8 @@ void write_grid(vtkUnstructuredGrid* grid, const std::string& dir, const std::st
   const std::string path = dir + "/" + name;
   vtkNew<vtkXMLUnstructuredGridWriter> writer;
   // Into memory, then one checked write (write_file_atomic): to a file VTK's writer
-  // issues hundreds of small writes and seeks per snapshot (perf: write, writev and
-  // llseek system calls about a fifth of an output-heavy run's master thread).
+  // issues hundreds of small writes and seeks per snapshot (perf: the system calls they
+  // make about a fifth of all samples of bar_wall writing every 0.1 us).
   writer->WriteToOutputStringOn();
   writer->SetInputData(grid);
   // Appended raw data (no base64): inline binary data is base64-encoded by VTK a few
