@@ -13,6 +13,9 @@
 
 namespace thermosph {
 
+namespace {
+
+/// Rename `tmp` onto `path` (POSIX rename is atomic). Throws std::runtime_error.
 void commit_file(const std::string& tmp, const std::string& path) {
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const int err = errno;
@@ -20,6 +23,8 @@ void commit_file(const std::string& tmp, const std::string& path) {
     throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + std::strerror(err));
   }
 }
+
+}  // namespace
 
 void write_file_atomic(const std::string& path, const std::string& content) {
   const std::string tmp = path + ".tmp";

@@ -8,9 +8,6 @@ namespace thermosph {
 /// Write `content` to `path` atomically (temp file + rename). Throws std::runtime_error.
 void write_file_atomic(const std::string& path, const std::string& content);
 
-/// Rename `tmp` onto `path` (POSIX rename is atomic). Throws std::runtime_error.
-void commit_file(const std::string& tmp, const std::string& path);
-
 /// A run owns its folder's output files from its start: remove the tables and the
 /// summary a previous run left in `dir` (and their temporaries), so an interrupted
 /// rerun never leaves an old "completed" summary beside its new series. Nothing else.

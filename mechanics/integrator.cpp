@@ -137,6 +137,9 @@ void check_health(MechanicsState<D>& s) {
     // thread's rows (their stress above all) went to its cache as shared lines, and that
     // thread's next stress update then waited on the invalidations (bar_wall, 2 threads:
     // the stress update 23 -> 11 ns per particle-step, the scan 3.9 -> 2.1 ns).
+    // Two loops, not one with if (parallel : ...): that still enters the OpenMP runtime
+    // for a team of one (measured: the time step 1.1 -> 2.7-3.6 ns per particle-step on
+    // 1 thread, this scan 2.9 -> 3.3-3.5).
     if (n > streaming_parallel_min()) {
 #pragma omp parallel for simd schedule(static) reduction(+ : poison, outside)
       for (int j = 0; j < n; ++j) scan(j, poison, outside);

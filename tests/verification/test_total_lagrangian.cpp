@@ -643,10 +643,10 @@ TEST(TotalLagrangian, HeldFaceIsResolvedAtTheSeedResolution) {
   // 1200 and 4800 particles to 35 us: the face width and the length move by less than
   // 0.2% and 0.05% between them (measured 0.02% and 0.002%; at 19 200 and 76 800
   // particles 8.706 / 8.699 mm against 8.710 at 4800, bench/results/tl_held_bar_wall.md).
-  // On bar_wall_tl's repulsive wall, which leaves the face particles a truncated
-  // neighbourhood, the same two runs differ by 0.8% in width (8.462 / 8.530 mm): this
-  // bound fails there. The peak strain at 4800 sits in the band of the finer runs and the
-  // FE's held face (0.311-0.316; FE 0.298).
+  // On bar_wall_tl's repulsive wall (h = 1.3), which leaves the face particles a truncated
+  // neighbourhood, the two resolutions differ by 0.8% in width (8.462 / 8.530 mm,
+  // bench/results/tl_walls.md): this bound would fail there. The peak strain at 4800 sits in the band of the finer runs
+  // and the FE's held face (0.311-0.316; FE 0.298).
   const std::string text = read_file_text(std::string(THERMOSPH_CASES_DIR) + "/bar_wall_tl_held.toml");
   BodyShape shape[2];
   double peak[2] = {0.0, 0.0};
