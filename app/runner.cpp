@@ -655,6 +655,19 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
         {whole_body ? "peak_force_N" : "peak_force_N_per_m", peak_wall_force},
         {"definition", "wall force dP/dt above 1% of its peak"}};
   }
+  // A total-Lagrangian rigid ghost wall: when its images let the bodies go (lift-off).
+  if (const auto& mirror = state.reference.mirror; !mirror.particle.empty()) {
+    int engaged = 0;
+    for (auto e : mirror.engaged) engaged += e;
+    summary["mirror_contact"] = {
+        {"contacts", mirror.particle.size()},
+        {"engaged_at_end", engaged},
+        {"releases", mirror.releases},
+        {"engagements", mirror.engagements},
+        {"last_release_s",
+         mirror.last_release_time >= 0.0 ? nlohmann::json(mirror.last_release_time) : nlohmann::json()},
+        {"definition", "a body lets go of the wall when its images' net push turns into a pull while it moves away"}};
+  }
   nlohmann::json timing = nlohmann::json::array();
   for (std::size_t i = 0; i < plan.size(); ++i)
     timing.push_back({{"step", plan[i].name}, {"seconds", step_seconds[i]}});

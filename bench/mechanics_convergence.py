@@ -4,7 +4,7 @@ variant, each measured against its own Richardson extrapolation, and error again
 wall time.
 
   /usr/bin/python3 bench/mechanics_convergence.py [--cases bar_wall,two_bars,bar_wall_elastic]
-        [--variants seed,switch01,...] [--resolutions 0.5,1,2,4] [--threads 2]
+        [--variants seed,switch01,... (default: seed,switch01,switch03; the elastic case its own two)] [--resolutions 0.5,1,2,4] [--threads 2]
 
 Writes bench/results/NAME.{jsonl,md,png} (--name, default mechanics_convergence). One run per (case, variant,
 resolution): `thermosph run CASE --set sph.resolution=R <variant's --set>` with output
@@ -90,6 +90,10 @@ VARIANTS = {
     # two_bars_tl as its half behind the contact plane; h = 1.1 spacings), as shipped and with h = 1.3
     "held": [],
     "held_h13": ["sph.h_factor=1.3"],
+    # The rigid ghost wall of the total-Lagrangian scheme (cases/<case>_tl_ghost.toml: mirror images
+    # while the wall pushes, let go at lift-off; two_bars as its half on the contact plane; h = 1.1)
+    "ghost": [],
+    "ghost_h13": ["sph.h_factor=1.3"],
     "default_kinematic": DEFAULT + ['wall.0.kind="kinematic"'],
     # the elastic case's own settings (switch, no floor, no artificial stress), and with the constant form
     "elastic_case": [],
@@ -104,7 +108,8 @@ def run(case, variant, resolution, threads):
         # Output off, but for the cases with an FE strain profile the last state (an
         # interval past the end: the first and the final snapshot only).
         output = ["output.vtk=true", "output.interval=1"] if case in DISTANCES else ["output.vtk=false"]
-        suffix = "_tl" if variant.startswith("tl") else "_tl_held" if variant.startswith("held") else ""
+        suffix = ("_tl" if variant.startswith("tl") else "_tl_held" if variant.startswith("held") else
+                  "_tl_ghost" if variant.startswith("ghost") else "")
         scene = case + suffix + ".toml"
         args = [EXE, "run", os.path.join(ROOT, "cases", scene), "--out", d, "-q", "--threads",
                 str(threads), "--set", "sph.resolution=%g" % resolution]
@@ -149,7 +154,8 @@ def richardson(values):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--cases", default="bar_wall,two_bars,bar_wall_elastic")
-    ap.add_argument("--variants", default="seed,switch01,switch03")
+    ap.add_argument("--variants", default=None,
+                    help="default: seed,switch01,switch03 (bar_wall_elastic: elastic_case,elastic_constant)")
     ap.add_argument("--resolutions", default="0.5,1,2,4")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--rows", help="re-report from existing jsonl files (comma-separated) instead of running")
@@ -167,7 +173,11 @@ def main():
     else:
         with open(os.path.join(OUT, a.name + ".jsonl"), "w") as log:
             for case in a.cases.split(","):
-                variants = ["elastic_case", "elastic_constant"] if case == "bar_wall_elastic" else a.variants.split(",")
+                if a.variants:
+                    variants = a.variants.split(",")
+                else:
+                    variants = (["elastic_case", "elastic_constant"] if case == "bar_wall_elastic" else
+                                ["seed", "switch01", "switch03"])
                 for variant in variants:
                     for res in resolutions:
                         row = run(case, variant, res, a.threads)

@@ -161,6 +161,16 @@ void write_checkpoint(const std::string& path, const std::string& fingerprint, c
   // The unilateral-contact flags of the last step (per list entry; the list is
   // rebuilt in the same order), read by conduction between bodies.
   o.bytes(s.contact_active.data(), s.contact_active.size());
+  // A total-Lagrangian rigid ghost wall's contacts (the entries follow from X alone).
+  const auto& mirror = s.reference.mirror;
+  o.put<std::uint64_t>(mirror.particle.size());
+  o.bytes(mirror.engaged.data(), mirror.engaged.size());
+  o.bytes(mirror.engage_distance.data(), mirror.engage_distance.size() * sizeof(double));
+  o.bytes(mirror.push.data(), mirror.push.size() * sizeof(double));
+  o.bytes(mirror.f_offset.data(), mirror.f_offset.size() * sizeof(Mat<D>));
+  o.put(mirror.releases);
+  o.put(mirror.engagements);
+  o.put(mirror.last_release_time);
   // Every allocated field, real rows.
   int fields = 0;
   for (int f = 0; f < static_cast<int>(Field::Count); ++f) fields += p.has(static_cast<Field>(f));
@@ -244,6 +254,13 @@ void read_checkpoint(const std::string& path, const std::string& fingerprint, Ru
   s.position_at_build.resize(total_lagrangian && !coupling ? 0 : n);
   in.bytes_into(s.position_at_build.data(), s.position_at_build.size() * sizeof(Vec<D>));
   const std::string contact = in.text();
+  const auto mirror_entries = in.get<std::uint64_t>();
+  const std::string mirror_engaged = in.text();
+  const std::string mirror_distance = in.text();
+  const std::string mirror_push = in.text();
+  const std::string mirror_offset = in.text();
+  const long mirror_releases = in.get<long>(), mirror_engagements = in.get<long>();
+  const double mirror_last_release = in.get<double>();
   p.resize(n, 0);
   const int fields = in.get<int>();
   for (int i = 0; i < fields; ++i) {
@@ -261,6 +278,23 @@ void read_checkpoint(const std::string& path, const std::string& fingerprint, Ru
     // restored fields, and the next step recomputes them before any use. A coupled scene's
     // conduction list is rebuilt exactly as it was built (as the updated-Lagrangian one).
     build_reference_configuration(s);
+    auto& mirror = s.reference.mirror;
+    if (mirror_entries != mirror.particle.size() || mirror_engaged.size() != mirror_entries ||
+        mirror_distance.size() != mirror_entries * sizeof(double) ||
+        mirror_push.size() != mirror_entries * sizeof(double) ||
+        mirror_offset.size() != mirror.f_offset.size() * sizeof(Mat<D>))
+      in.damaged("its rigid ghost wall contacts differ from the scene's (" + std::to_string(mirror.particle.size()) +
+                 " entries, " + std::to_string(mirror_entries) + " saved)");
+    if (mirror_entries > 0) {
+      mirror.engaged.assign(mirror_engaged.begin(), mirror_engaged.end());
+      std::memcpy(mirror.engage_distance.data(), mirror_distance.data(), mirror_distance.size());
+      std::memcpy(mirror.push.data(), mirror_push.data(), mirror_push.size());
+      std::memcpy(static_cast<void*>(mirror.f_offset.data()), mirror_offset.data(), mirror_offset.size());
+      mirror.releases = mirror_releases;
+      mirror.engagements = mirror_engagements;
+      mirror.last_release_time = mirror_last_release;
+      apply_mirror_engagement(s);
+    }
     if (coupling) current_configuration_kernels(s, /*restore=*/true);
     if (coupling) coupling->restore(in.template get<typename ThermalCoupling<D>::Snapshot>());
     return;

@@ -121,19 +121,24 @@ MechanicsStep<D> stress_step(const MechanicsState<D>& s) {
 }
 
 /// The total-Lagrangian step (mechanics/total_lagrangian.hpp): no neighbour search, no
-/// kernel evaluation, no artificial stress; rigid walls by force (the parser refuses their
-/// ghosts), symmetry planes by fixed images (refreshed in the deformation pass).
+/// kernel evaluation, no artificial stress; rigid walls by force, or by images released
+/// under tension (update_mirror_contacts); symmetry planes by fixed images (refreshed in
+/// the deformation pass).
 template <int D>
 std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
   using F = Field;
   std::vector<MechanicsStep<D>> plan;
-  for (const auto& w : s.walls)
-    if (w.kind == WallKind::Ghost && !w.symmetry)
-      throw std::logic_error("total_lagrangian_plan: rigid ghost walls are not part of the total-Lagrangian scheme");
+  bool rigid_mirror = false;
+  for (const auto& w : s.walls) rigid_mirror |= w.kind == WallKind::Ghost && !w.symmetry;
   const bool repulsive = has_wall(s, WallKind::Repulsive), kinematic = has_wall(s, WallKind::Kinematic);
   plan.push_back({"half kick (v^n -> v^{n+1/2})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
   if (kinematic) plan.push_back(kinematic_capture_step<D>(false));
   plan.push_back({"drift (x^n -> x^{n+1})", {F::Position, F::Velocity}, {F::Position}, drift<D>});
+  if (rigid_mirror)
+    plan.push_back({"rigid ghost walls: release images that pull, engage on return (unilateral mirror)",
+                    {F::Position, F::Mass},
+                    {F::Mass},
+                    update_mirror_contacts<D>});
   plan.push_back({"total Lagrangian: F, L = Fdot F^-1, rho = rho0 / det F (reference pairs)",
                   {F::Position, F::Velocity},
                   {F::DeformationGradient, F::VelocityGradient, F::Density},

@@ -57,6 +57,50 @@ struct ReferenceConfiguration {
   /// come within a support of a plane since (append_current_images); the mechanics never
   /// reads those.
   int images = 0;
+  /// Per image: its entry in `mirror` (its parent's contact with its rigid wall), -1 for
+  /// an image through symmetry planes only.
+  std::vector<int> image_contact;
+  /// Rigid walls met through mirror images (kind "ghost"; update_mirror_contacts): one
+  /// contact per particle with images through such a wall, SoA.
+  struct MirrorContacts {
+    std::vector<int> particle;  ///< its real row
+    std::vector<int> wall;      ///< the wall's index
+    /// The face contact it follows (itself for a face contact: a particle that touches
+    /// the wall; update_mirror_contacts).
+    std::vector<int> leader;
+    /// Its (body, wall) group: a body lets go of a wall as a whole (update_mirror_contacts).
+    std::vector<int> group;
+    int group_count = 0;
+    /// 1: its images are partners (the wall pushes it); 0: released, the wall lets it go.
+    std::vector<std::uint8_t> engaged;
+    /// A released particle engages again when it comes back to this distance from the
+    /// plane (where the wall last held it; its reference distance before any release), m.
+    std::vector<double> engage_distance;
+    /// The images' normal push on the particle at the last force pass (stress part), N
+    /// (per unit depth in 2D); below zero the wall pulls and the particle is released.
+    std::vector<double> push;
+    /// The reference pairs (j, image) of a rigid wall: a pair is a partner while both
+    /// particle j and the image's parent are engaged; off, its kernel values are zero.
+    struct Pairs {
+      std::vector<int> entry;          ///< its list entry
+      std::vector<int> row_contact;    ///< row j's contact (-1: none; then the image's decides)
+      std::vector<int> image_contact;  ///< the image parent's contact
+      Array<Vec<D>> grad_w;            ///< its kernel values at t = 0, to restore
+      std::vector<double> w, dw_dr;
+    } pairs;
+    /// The rows that hold such a pair: their shape matrices follow the engaged set
+    /// (recomputed when it changes).
+    std::vector<int> rows;
+    /// Per real row (allocated with the contacts): what F adds to its estimate. A release
+    /// or an engagement changes a row's partners and with them its estimate of F (one
+    /// sided at a free face, by 3% in F_nn at bar_wall's lift-off: a 2 GPa pressure jump);
+    /// the difference of the two estimates at that instant is kept, so F stays continuous
+    /// and moves on with the new estimate's increments (exact for every affine motion).
+    Array<Mat<D>> f_offset;
+    double last_release_time = -1.0;  ///< s, -1: none yet
+    long releases = 0;                ///< releases so far (a face contact let go)
+    long engagements = 0;             ///< re-engagements so far (a released face contact back on the wall)
+  } mirror;
   // Contact between bodies (total_lagrangian_contact): pairs of different bodies in the
   // current configuration, kept with a Verlet skin.
   std::vector<int> contact_pairs;            ///< (j, k) flattened, j < k, bodies differ, within reach at the build

@@ -12,6 +12,7 @@
 
 #include "mechanics/passes.hpp"
 #include "mechanics/repulsive_law.hpp"
+#include "sph/errors.hpp"
 #include "sph/parallel.hpp"
 
 namespace thermosph {
@@ -65,18 +66,150 @@ Vec<D> image_of(const MechanicsState<D>& s, int g, const Vec<D>& x) {
   return image;
 }
 
-/// The symmetry planes (the ghost walls of a total-Lagrangian scene; the parser refuses rigid ones).
+/// The planes that mirror a total-Lagrangian body: its symmetry planes and, with
+/// `rigid`, its rigid ghost walls (unilateral mirrors, update_mirror_contacts).
 template <int D>
-std::vector<int> symmetry_planes(const MechanicsState<D>& s) {
+std::vector<int> mirror_planes(const MechanicsState<D>& s, bool rigid) {
   if (s.walls.size() > 32) throw std::logic_error("total Lagrangian: more than 32 walls (image_key)");
   std::vector<int> planes;
   for (int w = 0; w < static_cast<int>(s.walls.size()); ++w)
-    if (s.walls[w].kind == WallKind::Ghost) {
-      if (!s.walls[w].symmetry)
-        throw std::logic_error("total Lagrangian: only symmetry planes mirror a total-Lagrangian body");
-      planes.push_back(w);
-    }
+    if (s.walls[w].kind == WallKind::Ghost && (rigid || s.walls[w].symmetry)) planes.push_back(w);
   return planes;
+}
+
+/// Row j's sum over its partners of V0_k (y_k - y_j) (x) grad_j W_jk at positions y (a pair
+/// switched off has grad W = 0): at X the shape matrix M_j, at x the deformation
+/// gradient's estimate times M_j (total_lagrangian_deformation's sum).
+template <int D>
+Mat<D> partner_sum(const ReferenceConfiguration<D>& ref, const Array<Vec<D>>& y, int j) {
+  Mat<D> sum = Mat<D>::Zero();
+  for (int e = ref.list.begin(j); e < ref.list.end(j); ++e) {
+    const int k = ref.list.neighbours[e];
+    sum.noalias() += (ref.volume[k] * (y[k] - y[j])) * ref.grad_w[e].transpose();
+  }
+  return sum;
+}
+
+/// The rigid ghost walls' bookkeeping at the build: each image's contact entry (the
+/// parent's with the one rigid wall among its planes), one entry per (particle, wall),
+/// every entry engaged, the rows that hold such an image. Throws naming the particle if
+/// an image mirrors through two rigid walls, and naming the body if one lies behind a
+/// rigid wall or near it without touching it.
+template <int D>
+void build_mirror_contacts(MechanicsState<D>& s) {
+  auto& ref = s.reference;
+  auto& mc = ref.mirror;
+  const auto& p = s.particles;
+  const int n = p.real_count(), images = ref.images;
+  const auto& x0 = p.template get<Field::ReferencePosition>();
+  const auto& id = p.template get<Field::ParticleId>();
+  const auto& body = p.template get<Field::BodyId>();
+  mc = {};
+  ref.image_contact.assign(images, -1);
+  std::vector<int> entry_of(static_cast<std::size_t>(n) * s.walls.size(), -1);
+  std::vector<int> group_of(s.bodies.size() * s.walls.size(), -1);
+  for (int g = 0; g < images; ++g) {
+    const int k = s.ghost_parent[g];
+    int rigid = -1;
+    for (int w : {s.ghost_wall[g], s.ghost_corner_walls[g][0], s.ghost_corner_walls[g][1]}) {
+      if (w < 0 || s.walls[w].symmetry) continue;
+      if (rigid >= 0)
+        throw std::runtime_error("total Lagrangian: particle id " + std::to_string(id[k]) +
+                                 " lies within a kernel support of two rigid ghost walls ('" + s.walls[rigid].name +
+                                 "', '" + s.walls[w].name +
+                                 "'); a particle meets at most one (use a symmetry plane "
+                                 "or a repulsive or kinematic wall for the other)");
+      rigid = w;
+    }
+    if (rigid < 0) continue;
+    int& entry = entry_of[static_cast<std::size_t>(k) * s.walls.size() + rigid];
+    if (entry < 0) {
+      entry = static_cast<int>(mc.particle.size());
+      const Wall<D>& wall = s.walls[rigid];
+      mc.particle.push_back(k);
+      mc.wall.push_back(rigid);
+      int& group = group_of[body[k] * s.walls.size() + rigid];
+      if (group < 0) group = mc.group_count++;
+      mc.group.push_back(group);
+      mc.engaged.push_back(1);
+      mc.engage_distance.push_back((x0[k] - wall.point).dot(wall.normal));
+      mc.push.push_back(0.0);
+    }
+    ref.image_contact[g] = entry;
+  }
+  // A body near a rigid ghost wall must touch it: its images are reference partners, so
+  // a gap would be read as material (the images stand where the body would be).
+  for (int w = 0; w < static_cast<int>(s.walls.size()); ++w) {
+    const Wall<D>& wall = s.walls[w];
+    if (wall.kind != WallKind::Ghost || wall.symmetry) continue;
+    std::vector<double> nearest(s.bodies.size(), 1e300);
+    std::vector<bool> mirrored(s.bodies.size(), false);
+    for (int j = 0; j < n; ++j) nearest[body[j]] = std::min(nearest[body[j]], (x0[j] - wall.point).dot(wall.normal));
+    for (std::size_t c = 0; c < mc.particle.size(); ++c)
+      if (mc.wall[c] == w) mirrored[body[mc.particle[c]]] = true;
+    for (std::size_t b = 0; b < s.bodies.size(); ++b) {
+      const double half = 0.5 * s.bodies[b].spacing.maxCoeff();
+      if (nearest[b] < 0.0 || (mirrored[b] && nearest[b] > 1.05 * half)) {
+        std::ostringstream msg;
+        msg << "total Lagrangian: body '" << s.bodies[b].name << "' has particles " << nearest[b]
+            << " m from rigid ghost wall '" << wall.name
+            << "'; a body near the wall must touch it (its face on the plane: the nearest particles half a "
+               "spacing, "
+            << half << " m, in front of it), the wall's images being partners from t = 0";
+        throw std::runtime_error(msg.str());
+      }
+    }
+  }
+  // The face contacts (within half a spacing along the normal of their body's nearest
+  // layer: the particles that touch the wall) decide; each deeper one follows the face
+  // contact of its group nearest to it in X (its column on a lattice): a deeper particle
+  // never touches the wall, and left to itself it was re-engaged by a vibration after the
+  // lift-off and held there with no partner left (measured on the elastic test bar).
+  {
+    std::vector<double> nearest(s.bodies.size(), 1e300);
+    for (std::size_t c = 0; c < mc.particle.size(); ++c) {
+      const int b = body[mc.particle[c]];
+      nearest[b] = std::min(nearest[b], mc.engage_distance[c]);
+    }
+    std::vector<int> faces;
+    for (std::size_t c = 0; c < mc.particle.size(); ++c) {
+      const Vec<D>& nrm = s.walls[mc.wall[c]].normal;
+      const int b = body[mc.particle[c]];
+      const double spacing_n = s.bodies[b].spacing.cwiseProduct(nrm.cwiseAbs()).sum();
+      if (mc.engage_distance[c] < nearest[b] + 0.5 * spacing_n) faces.push_back(static_cast<int>(c));
+    }
+    mc.leader.resize(mc.particle.size());
+    for (std::size_t c = 0; c < mc.particle.size(); ++c) {
+      double best = 1e300;
+      for (int f : faces) {
+        if (mc.group[f] != mc.group[c]) continue;
+        const double d = (x0[mc.particle[f]] - x0[mc.particle[c]]).squaredNorm();
+        if (d < best) {
+          best = d;
+          mc.leader[c] = f;
+        }
+      }
+    }
+  }
+  std::vector<int> contact_of_row(n, -1);
+  for (std::size_t c = 0; c < mc.particle.size(); ++c) contact_of_row[mc.particle[c]] = static_cast<int>(c);
+  auto& pairs = mc.pairs;
+  for (int j = 0; j < n; ++j) {
+    bool listed = false;
+    for (int e = ref.list.begin(j); e < ref.list.end(j); ++e) {
+      const int k = ref.list.neighbours[e];
+      if (k < n || ref.image_contact[k - n] < 0) continue;
+      pairs.entry.push_back(e);
+      pairs.row_contact.push_back(contact_of_row[j]);
+      pairs.image_contact.push_back(ref.image_contact[k - n]);
+      pairs.grad_w.push_back(ref.grad_w[e]);
+      pairs.w.push_back(ref.w[e]);
+      pairs.dw_dr.push_back(ref.dw_dr[e]);
+      listed = true;
+    }
+    if (listed) mc.rows.push_back(j);
+  }
+  if (!mc.particle.empty()) mc.f_offset.assign(n, Mat<D>::Zero());
 }
 
 }  // namespace
@@ -96,7 +229,7 @@ void build_reference_configuration(MechanicsState<D>& s) {
   // fixed partners in the reference sums (ghost rows n, n + 1, ...: a particle near two or
   // three planes also has its images through each pair and the triple, as at a model's
   // edges and corners). Their state is their parent's, mirrored, every step.
-  const std::vector<int> planes = symmetry_planes(s);
+  const std::vector<int> planes = mirror_planes(s, /*rigid=*/true);
   s.ghost_parent.clear();
   s.ghost_wall.clear();
   s.ghost_corner_walls.clear();
@@ -168,11 +301,9 @@ void build_reference_configuration(MechanicsState<D>& s) {
   ref.shape_inverse.resize(n);
   ref.piola_weighted.resize(all_rows);
   ref.step_length.assign(ref.smoothing_length.begin(), ref.smoothing_length.begin() + n);
-  int singular = -1;
   with_kernel<D>(s.options.kernel, [&](auto k) {
     using K = decltype(k);
-    for (int j = 0; j < n; ++j) {
-      Mat<D> shape = Mat<D>::Zero();
+    for (int j = 0; j < n; ++j)
       for (int e = list.begin(j); e < list.end(j); ++e) {
         const int q = list.neighbours[e];
         const Vec<D> r = x0[j] - x0[q];
@@ -180,14 +311,17 @@ void build_reference_configuration(MechanicsState<D>& s) {
         ref.w[e] = K::w(dist, hbar);
         ref.dw_dr[e] = K::dw_dr(dist, hbar);
         ref.grad_w[e] = (ref.dw_dr[e] / dist) * r;
-        shape -= ref.volume[q] * r * ref.grad_w[e].transpose();  // (X_k - X_j) (x) grad_j W_jk
       }
-      // A full lattice gives M = I; a free surface about 1/2 along its normal. A row with
-      // fewer than D independent neighbour directions has no deformation gradient.
-      if (!(std::abs(shape.determinant()) > 1e-3) && singular < 0) singular = j;
-      ref.shape_inverse[j] = shape.inverse();
-    }
   });
+  build_mirror_contacts(s);
+  int singular = -1;
+  for (int j = 0; j < n; ++j) {
+    const Mat<D> shape = partner_sum(ref, x0, j);
+    // A full lattice gives M = I; a free surface about 1/2 along its normal. A row with
+    // fewer than D independent neighbour directions has no deformation gradient.
+    if (!(std::abs(shape.determinant()) > 1e-3) && singular < 0) singular = j;
+    ref.shape_inverse[j] = shape.inverse();
+  }
   if (singular >= 0) {
     std::ostringstream msg;
     msg << "total Lagrangian: particle id " << id[singular] << " (body '" << s.bodies[body[singular]].name
@@ -236,7 +370,7 @@ void append_current_images(MechanicsState<D>& s) {
   s.ghost_wall.resize(images);
   s.ghost_corner_walls.resize(images);
   ref.ghost_reflection.resize(images);
-  const std::vector<int> planes = symmetry_planes(s);
+  const std::vector<int> planes = mirror_planes(s, /*rigid=*/false);
   if (!planes.empty()) {
     // The reference images by (parent, set of planes): a set they hold is not added again.
     std::vector<std::uint64_t> held(images);
@@ -297,6 +431,7 @@ void total_lagrangian_deformation(MechanicsState<D>& s) {
   auto& rho = p.template get<Field::Density>();
   auto& step_length = s.reference.step_length;
   refresh_reference_ghosts(s);  // the images' x and v (after the drift)
+  const Mat<D>* offset = ref.mirror.f_offset.empty() ? nullptr : ref.mirror.f_offset.data();
 #pragma omp parallel for schedule(static) if (n > local_update_parallel_min())
   for (int j = 0; j < n; ++j) {
     Mat<D> f_sum = Mat<D>::Zero(), g_sum = Mat<D>::Zero();
@@ -307,7 +442,7 @@ void total_lagrangian_deformation(MechanicsState<D>& s) {
       f_sum.noalias() += (vk * (x[k] - x[j])) * g.transpose();
       g_sum.noalias() += (vk * (v[k] - v[j])) * g.transpose();
     }
-    const Mat<D> fj = f_sum * ref.shape_inverse[j];
+    const Mat<D> fj = offset ? Mat<D>(f_sum * ref.shape_inverse[j] + offset[j]) : Mat<D>(f_sum * ref.shape_inverse[j]);
     const Mat<D> fdot = g_sum * ref.shape_inverse[j];
     F[j] = fj;
     const double jac = fj.determinant();
@@ -449,7 +584,140 @@ void tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, R
   sums.add_overflow();
 }
 
+/// Rigid ghost walls: the normal push of each contact's images on its particle, the
+/// stress part of the pair forces (the viscosity, dissipative, left out), from this
+/// pass's A (A_j = V0_j P_j M_j^{-T}; a pair switched off has grad W = 0):
+///   push_j = n . sum over j's images k through the contact's wall of (V0_k A_j + V0_j A_k) grad_j W_jk,
+/// positive when the wall pushes (n points into the material).
+template <int D>
+void mirror_push(MechanicsState<D>& s) {
+  auto& ref = s.reference;
+  auto& mc = ref.mirror;
+  const int n = s.particles.real_count();
+  const auto& A = ref.piola_weighted;
+  for (std::size_t c = 0; c < mc.particle.size(); ++c) {
+    const int j = mc.particle[c];
+    Vec<D> force = Vec<D>::Zero();
+    for (int e = ref.list.begin(j); e < ref.list.end(j); ++e) {
+      const int k = ref.list.neighbours[e];
+      if (k < n) continue;
+      const int through = ref.image_contact[k - n];
+      if (through < 0 || mc.wall[through] != mc.wall[c]) continue;
+      force += (ref.volume[k] * A[j] + ref.volume[j] * A[k]) * ref.grad_w[e];
+    }
+    mc.push[c] = force.dot(s.walls[mc.wall[c]].normal);
+  }
+}
+
 }  // namespace
+
+template <int D>
+void apply_mirror_engagement(MechanicsState<D>& s) {
+  auto& ref = s.reference;
+  const auto& mc = ref.mirror;
+  const auto& pairs = mc.pairs;
+  const auto& x0 = s.particles.template get<Field::ReferencePosition>();
+  for (std::size_t i = 0; i < pairs.entry.size(); ++i) {
+    const int e = pairs.entry[i], row = pairs.row_contact[i];
+    const bool on = mc.engaged[pairs.image_contact[i]] && (row < 0 || mc.engaged[row]);
+    ref.grad_w[e] = on ? pairs.grad_w[i] : Vec<D>::Zero();
+    ref.w[e] = on ? pairs.w[i] : 0.0;
+    ref.dw_dr[e] = on ? pairs.dw_dr[i] : 0.0;
+  }
+  // The rows that hold such a pair: their shape matrices over the partners they have now
+  // (first-order consistent either way). A face row without its images keeps its
+  // free-surface neighbourhood (det M about 1/2): never singular.
+  for (int j : mc.rows) ref.shape_inverse[j] = partner_sum(ref, x0, j).inverse();
+}
+
+template <int D>
+void update_mirror_contacts(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  auto& mc = s.reference.mirror;
+  if (mc.particle.empty()) return;
+  const int n = p.real_count();
+  const auto& x = p.template get<Field::Position>();
+  // A body lets go of the wall when the wall's net push on it (its contacts' pushes
+  // summed) has turned into a pull while the body moves away from the wall (its momentum
+  // along the normal positive): lift-off. A push that changes sign locally, or while the
+  // body still presses on (the impact's first microseconds), holds the face: released
+  // particle by particle, the face chattered on and off the wall and the run went
+  // unstable (bar_wall_tl_ghost at 4800 particles: 5.8 us, measured).
+  const int groups = mc.group_count;
+  std::vector<double> pull(groups, 0.0);
+  std::vector<std::uint8_t> held(groups, 0);
+  for (std::size_t c = 0; c < mc.particle.size(); ++c)
+    if (mc.engaged[c]) {
+      pull[mc.group[c]] -= mc.push[c];
+      held[mc.group[c]] = 1;
+    }
+  std::vector<std::uint8_t> release(groups, 0);
+  bool any = false;
+  for (int g = 0; g < groups; ++g) any |= (release[g] = held[g] && pull[g] > 0.0);
+  if (any) {  // is the body moving away?
+    const auto& v = p.template get<Field::Velocity>();
+    const auto& m = p.template get<Field::Mass>();
+    const auto& body = p.template get<Field::BodyId>();
+    std::vector<double> momentum(groups, 0.0);
+    std::vector<int> group_of(s.bodies.size() * s.walls.size(), -1);
+    for (std::size_t c = 0; c < mc.particle.size(); ++c)
+      group_of[body[mc.particle[c]] * s.walls.size() + mc.wall[c]] = mc.group[c];
+    for (int j = 0; j < n; ++j)
+      for (std::size_t w = 0; w < s.walls.size(); ++w) {
+        const int g = group_of[body[j] * s.walls.size() + w];
+        if (g >= 0 && release[g]) momentum[g] += m[j] * v[j].dot(s.walls[w].normal);
+      }
+    for (int g = 0; g < groups; ++g) release[g] = release[g] && momentum[g] > 0.0;
+  }
+  bool changed = false;
+  for (std::size_t c = 0; c < mc.particle.size(); ++c) {
+    if (mc.leader[c] != static_cast<int>(c)) continue;  // a deeper contact follows its face contact (below)
+    const Wall<D>& wall = s.walls[mc.wall[c]];
+    const double distance = (x[mc.particle[c]] - wall.point).dot(wall.normal);
+    if (mc.engaged[c] && release[mc.group[c]]) {  // let go; remember where the wall held it
+      mc.engaged[c] = 0;
+      mc.engage_distance[c] = distance;
+      mc.last_release_time = s.time;
+      ++mc.releases;
+      changed = true;
+    } else if (!mc.engaged[c] && distance <= mc.engage_distance[c]) {  // back where the wall held it
+      mc.engaged[c] = 1;
+      ++mc.engagements;
+      changed = true;
+    }
+  }
+  for (std::size_t c = 0; c < mc.particle.size(); ++c) mc.engaged[c] = mc.engaged[mc.leader[c]];
+  if (changed) {
+    // F continuous across the change of partners: the old estimate minus the new one, at
+    // the positions of this step (the images' refreshed first), joins the offset.
+    refresh_reference_ghosts(s);
+    std::vector<Mat<D>> before(mc.rows.size());
+    for (std::size_t i = 0; i < mc.rows.size(); ++i)
+      before[i] = partner_sum(s.reference, x, mc.rows[i]) * s.reference.shape_inverse[mc.rows[i]];
+    apply_mirror_engagement(s);
+    for (std::size_t i = 0; i < mc.rows.size(); ++i)
+      mc.f_offset[mc.rows[i]] +=
+          before[i] - partner_sum(s.reference, x, mc.rows[i]) * s.reference.shape_inverse[mc.rows[i]];
+  }
+  // Only the particles within a support of a rigid ghost wall at t = 0 have images: any
+  // other that reaches the plane has gone through it.
+  const auto& id = p.template get<Field::ParticleId>();
+  for (int w = 0; w < static_cast<int>(s.walls.size()); ++w) {
+    const Wall<D>& wall = s.walls[w];
+    if (wall.kind != WallKind::Ghost || wall.symmetry) continue;
+    int crossed = -1;
+    for (int j = 0; j < n && crossed < 0; ++j)
+      if ((x[j] - wall.point).dot(wall.normal) < 0.0) crossed = j;
+    if (crossed >= 0) {
+      std::ostringstream msg;
+      msg << "particle id " << id[crossed] << " went through rigid ghost wall '" << wall.name << "' at step " << s.step
+          << ", t = " << s.time
+          << " s: in the total-Lagrangian scheme the wall meets only the particles within a kernel support of it "
+             "at t = 0 (and holds those); a body that reaches it elsewhere needs a repulsive or kinematic wall";
+      throw InstabilityError(msg.str(), s.step, s.time, id[crossed]);
+    }
+  }
+}
 
 template <int D>
 void total_lagrangian_forces(MechanicsState<D>& s) {
@@ -537,6 +805,7 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
   auto pairs = hourglass ? (per_row ? tl_force_pairs<D, true, true> : tl_force_pairs<D, true, false>)
                          : (per_row ? tl_force_pairs<D, false, true> : tl_force_pairs<D, false, false>);
   pairs(list, n, in, sums, threads);
+  if (!ref.mirror.particle.empty()) mirror_push(s);
   const double dt = s.dt;
 #pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
   for (int j = 0; j < n; ++j) {
@@ -616,7 +885,9 @@ void current_configuration_kernels(MechanicsState<D>& s, bool restore) {
   template void build_reference_configuration<D>(MechanicsState<D>&);       \
   template void append_current_images<D>(MechanicsState<D>&);               \
   template void total_lagrangian_deformation<D>(MechanicsState<D>&);        \
-  template void total_lagrangian_forces<D>(MechanicsState<D>&);
+  template void total_lagrangian_forces<D>(MechanicsState<D>&);             \
+  template void update_mirror_contacts<D>(MechanicsState<D>&);              \
+  template void apply_mirror_engagement<D>(MechanicsState<D>&);
 THERMOSPH_INSTANTIATE(2)
 THERMOSPH_INSTANTIATE(3)
 #undef THERMOSPH_INSTANTIATE

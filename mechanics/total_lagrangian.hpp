@@ -57,6 +57,29 @@ void refresh_reference_ghosts(MechanicsState<D>& s);
 template <int D>
 void append_current_images(MechanicsState<D>& s);
 
+/// Rigid ghost walls (kind "ghost"): a unilateral mirror. The wall's images are reference
+/// partners of the particles within a support of it at t = 0 (as a symmetry plane's: the
+/// face held on the plane with a whole kernel neighbourhood) while the wall pushes. A body
+/// lets go of the wall (lift-off) when the images' net push on it turns into a pull while
+/// the body moves away from the wall:
+///   sum over the body's contacts j of push_j < 0  and  sum over the body of m_j v_j . n > 0,
+/// push_j = n . (the stress part of the pair forces of j's images on j, MirrorContacts::push,
+/// from the last force pass). A released particle engages again when it comes back to
+/// where the wall last held it. A pair (j, image) is a partner while both j and the image's
+/// parent are engaged (off, its kernel values are zero); the shape matrices of the rows
+/// that hold such pairs are recomputed, and F is kept continuous across the change
+/// (MirrorContacts::f_offset). The release is body-wide: a face that lifts off in part while
+/// the body presses on elsewhere (an oblique impact, a Taylor bar's face centre) stays
+/// held. Before the deformation pass (after the drift). Throws InstabilityError naming the
+/// particle if one without images reaches the plane.
+template <int D>
+void update_mirror_contacts(MechanicsState<D>& s);
+
+/// The image pairs' kernel values and the shape matrices for MirrorContacts::engaged as it
+/// stands (update_mirror_contacts; a checkpoint's restore, which restores the offsets).
+template <int D>
+void apply_mirror_engagement(MechanicsState<D>& s);
+
 /// Momentum with the first Piola-Kirchhoff stress, artificial viscosity and hourglass
 /// control, on the reference pairs; the viscous and hourglass work into e.
 template <int D>

@@ -328,16 +328,25 @@ with tempfile.TemporaryDirectory() as tmp:
                         # squeezed hard enough (700 m/s) that particles pressed towards the
                         # symmetry plane hold conduction images of their own at step 30
                         ("two_bars_thermal_tl.toml", ["sph.resolution=0.5", "coupling.conduction=\"on\"",
-                                                      "coupling.interval=0.25e-6", "body.0.velocity=[700.0, 0.0]"])):
+                                                      "coupling.interval=0.25e-6", "body.0.velocity=[700.0, 0.0]"]),
+                        # a short elastic bar (6.25 mm, 300 particles) whose rigid ghost wall lets it
+                        # go at about 2.4 us (step ~56): stopped before the release (step 30, the
+                        # restart runs across it) and after it (step 70, the released state restored)
+                        ("bar_wall_elastic_tl_ghost.toml", ["sph.resolution=0.5", "body.0.size=[6.25e-3, 7.5e-3]",
+                                                            "body.0.cells=[30, 40]"]),
+                        ("bar_wall_elastic_tl_ghost.toml", ["sph.resolution=0.5", "body.0.size=[6.25e-3, 7.5e-3]",
+                                                            "body.0.cells=[30, 40]", "STOP=70"])):
+        stop = next((int(x[5:]) for x in extra if x.startswith("STOP=")), 30)
+        extra = [x for x in extra if not x.startswith("STOP=")]
         base = ["scene.end_time=4e-6", "output.interval=1e-6"] + extra
         def sets(lst):
             out = []
             for x in lst:
                 out += ["--set", x]
             return out
-        ref, cont = os.path.join(tmp, "ref_" + case), os.path.join(tmp, "cont_" + case)
+        ref, cont = os.path.join(tmp, "ref_%d_%s" % (stop, case)), os.path.join(tmp, "cont_%d_%s" % (stop, case))
         run(["run", os.path.join(cases, case), "--out", ref, "-q"] + sets(base))
-        r1 = run(["run", os.path.join(cases, case), "--out", cont, "-q"] + sets(base + ["scene.max_steps=30"]))
+        r1 = run(["run", os.path.join(cases, case), "--out", cont, "-q"] + sets(base + ["scene.max_steps=%d" % stop]))
         has_ckpt = os.path.exists(os.path.join(cont, "checkpoint.bin"))
         r2 = run(["run", os.path.join(cases, case), "--out", cont, "-q", "--restart"] + sets(base))
         compared = ["history.csv", "energy.csv", "particles.pvd", "particles_00004.vtu"]
@@ -347,8 +356,14 @@ with tempfile.TemporaryDirectory() as tmp:
                    open(os.path.join(ref, f), "rb").read() == open(os.path.join(cont, f), "rb").read()
                    for f in compared)
         check(r1.returncode == 5 and has_ckpt and r2.returncode == 0 and same,
-              "%s stopped at step 30 and restarted matches the uninterrupted run bit for bit (exit %d, %d)"
-              % (case, r1.returncode, r2.returncode))
+              "%s stopped at step %d and restarted matches the uninterrupted run bit for bit (exit %d, %d)"
+              % (case, stop, r1.returncode, r2.returncode))
+        if case.endswith("_tl_ghost.toml"):  # the window holds the release (before it, or restored after it)
+            s = json.load(open(os.path.join(ref, "summary.json")))
+            m = s.get("mirror_contact") or {}
+            check(m.get("engaged_at_end") == 0 and m.get("last_release_s") is not None
+                  and 1.5e-6 < m["last_release_s"] < 3.5e-6,
+                  "%s: the wall let the short bar go at %s s (stop at step %d)" % (case, m.get("last_release_s"), stop))
         r3 = run(["run", os.path.join(cases, case), "--out", cont, "-q", "--restart"]
                  + sets(base + ["material.0.density=2800"]))
         check(r3.returncode == 2 and "another scene" in r3.stderr, "a checkpoint of another scene is refused")

@@ -12,6 +12,7 @@
 #include "mechanics/body_shape.hpp"
 #include "mechanics/passes.hpp"
 #include "mechanics/total_lagrangian.hpp"
+#include "sph/errors.hpp"
 #include "test_support.hpp"
 
 using namespace thermosph;
@@ -670,4 +671,145 @@ TEST(TotalLagrangian, HeldFaceIsResolvedAtTheSeedResolution) {
   EXPECT_NEAR(shape[0].outline_length / shape[1].outline_length, 1.0, 5e-4);
   EXPECT_GT(peak[1], 0.29);
   EXPECT_LT(peak[1], 0.33);
+}
+
+namespace {
+
+/// A shipped case run to `end` s (the last step shortened to land on it).
+Simulation run_case_to(const std::string& file, const std::vector<std::string>& sets, double end) {
+  Simulation sim(read_file_text(std::string(THERMOSPH_CASES_DIR) + "/" + file), sets);
+  while (sim.state.time < end * (1.0 - 1e-12)) {
+    if (sim.state.time + sim.state.dt > end) sim.state.dt = end - sim.state.time;
+    sim.step();
+  }
+  return sim;
+}
+
+int engaged_contacts(const MechanicsState<2>& s) {
+  int on = 0;
+  for (auto e : s.reference.mirror.engaged) on += e;
+  return on;
+}
+
+}  // namespace
+
+TEST(RigidGhostWall, HoldsTheFaceExactlyAsTheSymmetryPlaneUntilLiftOff) {
+  // bar_wall_tl_ghost and bar_wall_tl_held differ only in the wall's kind: while the wall
+  // pushes, the rigid ghost wall's images are the symmetry plane's, so the two runs are
+  // the same bit for bit (1200 particles, 20 us: no release yet; the bar lifts off at
+  // about 27 us).
+  Simulation ghost = run_case_to("bar_wall_tl_ghost.toml", {"sph.resolution=0.5"}, 20e-6);
+  Simulation held = run_case_to("bar_wall_tl_held.toml", {"sph.resolution=0.5"}, 20e-6);
+  ASSERT_EQ(ghost.state.step, held.state.step);
+  EXPECT_EQ(ghost.state.reference.mirror.releases, 0);
+  EXPECT_EQ(engaged_contacts(ghost.state), static_cast<int>(ghost.state.reference.mirror.particle.size()));
+  EXPECT_GT(ghost.state.reference.mirror.particle.size(), 0u);
+  const auto& xg = ghost.state.particles.get<Field::Position>();
+  const auto& xh = held.state.particles.get<Field::Position>();
+  double worst = 0.0;
+  for (int j = 0; j < ghost.state.particles.real_count(); ++j) worst = std::max(worst, (xg[j] - xh[j]).norm());
+  EXPECT_EQ(worst, 0.0);
+}
+
+TEST(RigidGhostWall, ElasticImpactLastsTwoLengthsOverTheBarSpeedAndTheBarLeaves) {
+  // The 10 x 2 mm elastic test bar at 50 m/s, no viscosity: the images hold the face
+  // while the wall pushes and let the bar go when their net push turns into a pull as it
+  // moves away: at 2L/c (3.738 us) in 1D theory, later in a bar of finite width (its
+  // release front disperses). Measured: released at +3.1% (cfl 0.1: +3.0%; h 1.1: +3.3%),
+  // at twice the resolution +2.4%; never engaged again; 95.6% (95.1%) of the energy leaves
+  // as kinetic; worst drift 6.4e-4 (3.2e-4).
+  const double exact = 2.0 * kLength / kBarSpeed;
+  double error[2] = {0.0, 0.0};
+  int i = 0;
+  for (const char* resolution : {"1", "2"}) {
+    Simulation sim(tl_bar(-50.0, "[mechanics.artificial_viscosity]\nalpha = 0.0\nbeta = 0.0\n", true, "", "ghost"),
+                   {std::string("sph.resolution=") + resolution});
+    double worst_drift = 0.0;
+    while (sim.state.time < 1.5 * exact) {
+      sim.step();
+      worst_drift = std::max(worst_drift, std::abs(energy_report(sim.state).drift));
+    }
+    const auto& mirror = sim.state.reference.mirror;
+    const double kinetic_after = energy_report(sim.state).kinetic / sim.state.energy.initial_total;
+    error[i++] = mirror.last_release_time / exact - 1.0;
+    std::printf(
+        "TL rigid ghost wall, resolution %s: released at %.3f us against 2L/c %.3f, %ld releases, "
+        "%ld engagements, kinetic after %.3f, drift %.2e\n",
+        resolution, 1e6 * mirror.last_release_time, 1e6 * exact, mirror.releases, mirror.engagements, kinetic_after,
+        worst_drift);
+    EXPECT_GT(mirror.last_release_time, exact) << resolution;
+    EXPECT_LT(mirror.last_release_time, 1.04 * exact) << resolution;
+    EXPECT_EQ(engaged_contacts(sim.state), 0) << resolution;
+    EXPECT_EQ(mirror.engagements, 0) << resolution;
+    EXPECT_GT(kinetic_after, 0.9) << resolution;
+    EXPECT_LT(worst_drift, 1e-3) << resolution;
+  }
+  EXPECT_LT(error[1], error[0]);  // nearer 2L/c at the finer resolution
+}
+
+TEST(RigidGhostWall, BarWallIsResolvedAtTheSeedResolutionAndLiftsOff) {
+  // cases/bar_wall_tl_ghost.toml at 1200 and 4800 particles to 35 us: the face held as on
+  // the symmetry plane until the bar lifts off (the updated-Lagrangian ghost wall's contact
+  // ends at 26.2 us), then free. Against the FE's frictionless contact model
+  // (bench/fe_reference, its finest mesh: length 24.418 mm, converged to 0.001 mm; face
+  // 8.711 mm): measured 24.414 / 24.415 mm and 8.7150 / 8.7155 mm (widths within 0.01% of
+  // each other), the last release at 27.74 / 27.42 us, the peak strain 0.311 at 4800.
+  BodyShape shape[2];
+  double release[2] = {0.0, 0.0}, peak = 0.0;
+  int i = 0;
+  for (const char* resolution : {"sph.resolution=0.5", "sph.resolution=1"}) {
+    Simulation sim = run_case_to("bar_wall_tl_ghost.toml", {resolution}, 35e-6);
+    shape[i] = measure_body(sim.state, 0);
+    release[i] = sim.state.reference.mirror.last_release_time;
+    EXPECT_EQ(engaged_contacts(sim.state), 0) << resolution;
+    const auto& eps = sim.state.particles.get<Field::EffectivePlasticStrain>();
+    peak = *std::max_element(eps.begin(), eps.begin() + sim.state.particles.real_count());
+    EXPECT_LT(std::abs(energy_report(sim.state).drift), 2e-3) << resolution;
+    ++i;
+  }
+  std::printf(
+      "rigid ghost wall, 1200 / 4800 particles: outline width %.4f / %.4f mm, length %.4f / %.4f mm, "
+      "released at %.2f / %.2f us, peak %.4f at 4800\n",
+      1e3 * shape[0].outline_face_width, 1e3 * shape[1].outline_face_width, 1e3 * shape[0].outline_length,
+      1e3 * shape[1].outline_length, 1e6 * release[0], 1e6 * release[1], peak);
+  EXPECT_NEAR(shape[0].outline_face_width / shape[1].outline_face_width, 1.0, 2e-3);
+  for (const BodyShape& s : shape) {
+    EXPECT_NEAR(s.outline_length / 24.418e-3, 1.0, 1e-3);
+    EXPECT_NEAR(s.outline_face_width / 8.711e-3, 1.0, 5e-3);
+  }
+  for (double t : release) {
+    EXPECT_GT(t, 25e-6);
+    EXPECT_LT(t, 29.5e-6);
+  }
+  EXPECT_GT(peak, 0.29);
+  EXPECT_LT(peak, 0.33);
+}
+
+TEST(RigidGhostWall, RefusesWhatItCannotModel) {
+  // A body near the wall but not on it: its images would read the gap as material.
+  const std::string bar = tl_bar(-50.0, "", true, "", "ghost");
+  const std::string gap = [&] {
+    std::string text = bar;
+    const std::string on = "min = [0.0, -0.001]";
+    text.replace(text.find(on), on.size(), "min = [0.0001, -0.001]");
+    return text;
+  }();
+  try {
+    Simulation sim(gap);
+    FAIL() << "a body a gap away from a rigid ghost wall was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("must touch it"), std::string::npos) << e.what();
+  }
+  // A body beyond the images' reach that runs into the wall: stopped, naming the particle.
+  const std::string block =
+      "[[body]]\nname = \"block\"\nmaterial = \"al\"\nmin = [0.003, 0.002]\nsize = [0.001, 0.001]\n"
+      "cells = [5, 5]\nvelocity = [-1000.0, 0.0]\n";
+  Simulation sim(bar + block);
+  try {
+    while (sim.state.time < 1e-5) sim.step();
+    FAIL() << "a particle went through the rigid ghost wall unnoticed";
+  } catch (const InstabilityError& e) {
+    EXPECT_NE(std::string(e.what()).find("went through rigid ghost wall"), std::string::npos) << e.what();
+    EXPECT_GT(e.particle_id, 0);
+  }
 }
