@@ -989,15 +989,9 @@ Scene read_scene(const toml::table& doc, Source& src) {
              "a wall on the axis (x = 0, normal [1, 0]) of an axisymmetric scene must be kind = \"symmetry\" "
              "(or leave it out: the axis is added as one)");
     // The total-Lagrangian ghost wall is a unilateral mirror (update_mirror_contacts): its
-    // images slip by construction, and a coupled scene's conduction does not take them yet.
-    if (sc.mechanics.formulation == Formulation::TotalLagrangian && kind == "ghost") {
-      if (!wall.slip)
-        w.fail("slip", "false", "a total-Lagrangian ghost wall is frictionless (its images mirror the velocity)");
-      if (sc.physics == Physics::ThermoMechanical)
-        w.fail("kind", "\"ghost\"",
-               "a thermo-mechanical total-Lagrangian scene takes kinematic and repulsive walls and symmetry "
-               "planes (the conduction does not take a ghost wall's released images yet)");
-    }
+    // images slip by construction.
+    if (sc.mechanics.formulation == Formulation::TotalLagrangian && kind == "ghost" && !wall.slip)
+      w.fail("slip", "false", "a total-Lagrangian ghost wall is frictionless (its images mirror the velocity)");
     if (axisymmetric && wall.kind == WallKind::Repulsive)
       w.fail("kind", "\"repulsive\"", "axisymmetric scenes take ghost, kinematic or symmetry walls");
     // Revolved into 3D, a wall is a plane normal to the axis (y = const); the axis plane

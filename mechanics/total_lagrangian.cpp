@@ -225,7 +225,7 @@ void build_reference_configuration(MechanicsState<D>& s) {
     const auto& h = p.template get<Field::SmoothingLength>();
     for (int j = 0; j < n; ++j) h_max = std::max(h_max, h[j]);
   }
-  // Symmetry planes: the mirror images of the particles within a support of a plane are
+  // Symmetry planes and rigid ghost walls: the mirror images of the particles within a support of a plane are
   // fixed partners in the reference sums (ghost rows n, n + 1, ...: a particle near two or
   // three planes also has its images through each pair and the triple, as at a model's
   // edges and corners). Their state is their parent's, mirrored, every step.
@@ -370,7 +370,9 @@ void append_current_images(MechanicsState<D>& s) {
   s.ghost_wall.resize(images);
   s.ghost_corner_walls.resize(images);
   ref.ghost_reflection.resize(images);
-  const std::vector<int> planes = mirror_planes(s, /*rigid=*/false);
+  // Every mirror plane: a rigid ghost wall, insulated as a symmetry plane is, whether its
+  // images push or not (a released body's face is a free, adiabatic surface).
+  const std::vector<int> planes = mirror_planes(s, /*rigid=*/true);
   if (!planes.empty()) {
     // The reference images by (parent, set of planes): a set they hold is not added again.
     std::vector<std::uint64_t> held(images);

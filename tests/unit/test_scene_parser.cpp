@@ -485,13 +485,10 @@ TEST(SceneParser, KinematicWallsAreFrictionlessConstraints) {
 TEST(SceneParser, TotalLagrangianRefusesWhatItDoesNotRun) {
   const std::string tl = good + "\n[mechanics]\nformulation = \"total_lagrangian\"\n";  // formulation on line 22
   // Its rigid ghost wall (a unilateral mirror, mechanics/total_lagrangian.hpp) slips by
-  // construction, and a coupled scene's conduction does not take its images yet.
+  // construction; in a coupled scene it is an insulated mirror, as the symmetry planes.
   const std::string ghost = "[[wall]]\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n";
   EXPECT_EQ(parse_scene(tl + ghost, "case.toml").walls.at(0).kind, WallKind::Ghost);
   expect_error(tl + ghost + "slip = false\n", -1, "wall.0.slip", "frictionless");
-  expect_error(
-      tl + ghost, -1, "wall.0.kind", "kinematic and repulsive walls and symmetry planes",
-      {"scene.physics=\"thermomechanical\"", "material.0.conductivity=200.0", "material.0.specific_heat=900.0"});
   // The updated-Lagrangian remedies and options it replaces.
   expect_error(tl + "kernel_correction = true\n", 23, "mechanics.kernel_correction",
                "not used by the total-Lagrangian");

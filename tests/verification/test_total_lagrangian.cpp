@@ -813,3 +813,30 @@ TEST(RigidGhostWall, RefusesWhatItCannotModel) {
     EXPECT_GT(e.particle_id, 0);
   }
 }
+
+TEST(RigidGhostWall, CoupledBarLiftsOffWithTheWallInsulatedAndItsLedgerClosed) {
+  // cases/bar_wall_thermal_tl.toml (the rigid ghost wall, conduction on) at 1200 particles
+  // to 35 us, past the lift-off: the images carry their parents' temperatures, so the
+  // wall is insulated whether it holds the face or not and conduction conserves the heat;
+  // the ledger kinetic + elastic + thermal + cold work closes. Measured: released at
+  // 27.78 us, thermal 563.6322 = plastic 563.1491 + viscous 0.4831 J/m, the ledger 635.0
+  // of 632.8 J/m (+0.35%: the hypoelastic stress rate is not an elastic potential, as in
+  // the repulsive-wall test above).
+  thermosph::testing::CoupledSimulation sim(
+      read_file_text(std::string(THERMOSPH_CASES_DIR) + "/bar_wall_thermal_tl.toml"), {"sph.resolution=0.5"});
+  ASSERT_TRUE(sim.coupling->conducting());
+  sim.run_until(35e-6);
+  const auto [kinetic, elastic] = thermosph::testing::kinetic_and_elastic_energy(sim.state);
+  const HeatLedger l = sim.coupling->ledger();
+  const double initial = sim.state.energy.initial_total;
+  const double balance = kinetic + elastic + l.thermal + l.cold_work - sim.state.energy.wall_work;
+  std::printf(
+      "TL ghost wall, coupled: released at %.2f us, thermal %.4f = plastic %.4f + viscous %.4f, "
+      "ledger %.3f of %.3f\n",
+      1e6 * sim.state.reference.mirror.last_release_time, l.thermal, l.plastic_heat, l.viscous_heat, balance, initial);
+  EXPECT_EQ(engaged_contacts(sim.state), 0);
+  EXPECT_GT(sim.state.reference.mirror.last_release_time, 25e-6);
+  EXPECT_NEAR(l.thermal, l.plastic_heat + l.viscous_heat, 1e-6 * l.thermal);
+  EXPECT_NEAR(balance, initial, 0.01 * initial);
+  EXPECT_GT(l.thermal, 0.5 * initial);
+}
