@@ -289,6 +289,19 @@ namespace {
 
 // The seed's case-3.2 aluminium with thermal data (testing::coupled_bar) at 100 m/s onto
 // the repulsive wall, total-Lagrangian, switch with no floor; conduction on unless `adiabatic`.
+/// A coupled run's ledger: kinetic + elastic (from the stress) + thermal + cold work -
+/// wall work, to be the initial energy.
+struct Ledger {
+  double kinetic, elastic, balance, initial;
+  HeatLedger heat;
+};
+Ledger ledger_of(const thermosph::testing::CoupledSimulation& sim) {
+  const auto [kinetic, elastic] = thermosph::testing::kinetic_and_elastic_energy(sim.state);
+  const HeatLedger l = sim.coupling->ledger();
+  return {kinetic, elastic, kinetic + elastic + l.thermal + l.cold_work - sim.state.energy.wall_work,
+          sim.state.energy.initial_total, l};
+}
+
 std::string tl_coupled_bar(bool adiabatic) {
   return thermosph::testing::coupled_bar(
       -100.0, "",
@@ -321,10 +334,7 @@ TEST(TotalLagrangian, CoupledImpactHeatsByTaylorQuinneyAndItsLedgerCloses) {
   thermosph::testing::CoupledSimulation sim(tl_coupled_bar(false));
   ASSERT_TRUE(sim.coupling->conducting());
   sim.run_until(1e-5);
-  const auto [kinetic, elastic] = thermosph::testing::kinetic_and_elastic_energy(sim.state);
-  const HeatLedger l = sim.coupling->ledger();
-  const double initial = sim.state.energy.initial_total;
-  const double balance = kinetic + elastic + l.thermal + l.cold_work - sim.state.energy.wall_work;
+  const auto [kinetic, elastic, balance, initial, l] = ledger_of(sim);
   std::printf("TL coupled ledger: kinetic %.3f + elastic %.3f + thermal %.3f + cold %.3f - wall %.3g = %.3f of %.3f\n",
               kinetic, elastic, l.thermal, l.cold_work, sim.state.energy.wall_work, balance, initial);
   EXPECT_GT(l.conduction_intervals, 5);
@@ -826,10 +836,7 @@ TEST(RigidGhostWall, CoupledBarLiftsOffWithTheWallInsulatedAndItsLedgerClosed) {
       read_file_text(std::string(THERMOSPH_CASES_DIR) + "/bar_wall_thermal_tl.toml"), {"sph.resolution=0.5"});
   ASSERT_TRUE(sim.coupling->conducting());
   sim.run_until(35e-6);
-  const auto [kinetic, elastic] = thermosph::testing::kinetic_and_elastic_energy(sim.state);
-  const HeatLedger l = sim.coupling->ledger();
-  const double initial = sim.state.energy.initial_total;
-  const double balance = kinetic + elastic + l.thermal + l.cold_work - sim.state.energy.wall_work;
+  const auto [kinetic, elastic, balance, initial, l] = ledger_of(sim);
   std::printf(
       "TL ghost wall, coupled: released at %.2f us, thermal %.4f = plastic %.4f + viscous %.4f, "
       "ledger %.3f of %.3f\n",
