@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Benchmarks and studies of the seed cases (never part of ctest).
 
-usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick] [--resolution-only] [--pysph-only] [--speed-only] [--tl]  -> bench/results/*.csv
+usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick] [--resolution-only] [--pysph-only] [--speed-only] [--tl | --ghost]  -> bench/results/*.csv
 
 - speed: both seed cases on 1 and 2 threads, OMP wait policy thermosph's default
   (passive) and active, best and median of 3,
@@ -12,7 +12,8 @@ usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick] [--resolution-on
 - --pysph: the PySPH 1.0b1 peer (../shared/peers/pysph_wall.py, j2 model, serial)
   on the same machine in the same session, for a side-by-side speed ratio; with --tl
   against cases/bar_wall_tl.toml (the total-Lagrangian scheme) instead of bar_wall,
-  into pysph_side_by_side_tl.csv.
+  into pysph_side_by_side_tl.csv; with --ghost against cases/bar_wall_tl_ghost.toml (its
+  rigid ghost wall), into pysph_side_by_side_tl_ghost.csv.
 """
 import csv
 import json
@@ -25,7 +26,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXE = os.path.join(ROOT, "build", "app", "thermosph")
 OUT = os.path.join(ROOT, "bench", "results")
-FLAGS = {"--pysph", "--quick", "--resolution-only", "--pysph-only", "--speed-only", "--tl"}
+FLAGS = {"--pysph", "--quick", "--resolution-only", "--pysph-only", "--speed-only", "--tl", "--ghost"}
 if "-h" in sys.argv[1:] or "--help" in sys.argv[1:]:
     print(__doc__)
     sys.exit(0)
@@ -120,7 +121,7 @@ if "--pysph" in sys.argv or "--pysph-only" in sys.argv:
     # like for like: PySPH runs with --disable-output, so thermosph writes no VTK here
     # (history/energy tables are still written); best of 3
     same = ["scene.end_time=" + tf, "output.vtk=false"]
-    case = "bar_wall_tl" if "--tl" in sys.argv else "bar_wall"
+    case = "bar_wall_tl_ghost" if "--ghost" in sys.argv else "bar_wall_tl" if "--tl" in sys.argv else "bar_wall"
     ours = min((run_case(case, 1, "default", sets=same) for _ in range(3)), key=lambda r: r["wall_time_s"])
     ours2 = min((run_case(case, 2, "default", sets=same) for _ in range(3)), key=lambda r: r["wall_time_s"])
     row = dict(pysph_particles=5017, pysph_steps=steps, pysph_s=round(secs, 2), pysph_particle_steps_per_s=round(ps),
@@ -130,8 +131,7 @@ if "--pysph" in sys.argv or "--pysph-only" in sys.argv:
                thermosph_2threads_particle_steps_per_s=round(ours2["particle_steps_per_second"]),
                ratio_2threads_vs_pysph_serial=round(ours2["particle_steps_per_second"] / ps, 1))
     print(row, flush=True)
-    with open(os.path.join(OUT, "pysph_side_by_side" + ("_tl" if case == "bar_wall_tl" else "") + ".csv"), "w",
-              newline="") as f:
+    with open(os.path.join(OUT, "pysph_side_by_side" + case[len("bar_wall"):] + ".csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=row.keys())
         w.writeheader()
         w.writerow(row)

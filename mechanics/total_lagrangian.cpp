@@ -843,8 +843,9 @@ void total_lagrangian_contact(MechanicsState<D>& s) {
     for (int j = 0; j < n; ++j)
       for (int e = all.upper[j]; e < all.end(j); ++e) {
         const int k = all.neighbours[e];
+        if (k >= n || body[k] == body[j]) continue;  // bodies meet as real particles (an image is a plane's)
         const double reach = ref.contact_half_spacing[j] + ref.contact_half_spacing[k] + ref.contact_skin;
-        if (k < n && body[k] != body[j] && (x[k] - x[j]).squaredNorm() < reach * reach) {
+        if ((x[k] - x[j]).squaredNorm() < reach * reach) {
           ref.contact_pairs.push_back(j);
           ref.contact_pairs.push_back(k);
         }
