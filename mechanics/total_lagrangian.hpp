@@ -31,7 +31,8 @@
 namespace thermosph {
 
 /// Build the reference configuration from ReferencePosition, Mass, SmoothingLength and the
-/// materials' rho0: the images in the symmetry planes (ghost rows), pairs within the kernel
+/// materials' rho0: the images in the symmetry planes and rigid ghost walls (ghost rows; the
+/// walls' contacts, update_mirror_contacts), pairs within the kernel
 /// support of the same body, their kernel values, the shape matrices' inverses. Throws
 /// std::runtime_error naming the particle if a shape matrix is singular (too few
 /// neighbours, e.g. a body one particle thick) or a particle is near more than 3 planes.
