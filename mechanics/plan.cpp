@@ -135,9 +135,9 @@ std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
   if (kinematic) plan.push_back(kinematic_capture_step<D>(false));
   plan.push_back({"drift (x^n -> x^{n+1})", {F::Position, F::Velocity}, {F::Position}, drift<D>});
   if (rigid_mirror)
-    plan.push_back({"rigid ghost walls: release images that pull, engage on return (unilateral mirror)",
-                    {F::Position, F::Mass},
-                    {F::Mass},
+    plan.push_back({"rigid ghost walls: a body lets go at lift-off, engages on return (unilateral mirror)",
+                    {F::Position, F::Velocity, F::Mass, F::BodyId},
+                    {},  // the reference pairs' kernel values, shape matrices and F offsets
                     update_mirror_contacts<D>});
   plan.push_back({"total Lagrangian: F, L = Fdot F^-1, rho = rho0 / det F (reference pairs)",
                   {F::Position, F::Velocity},

@@ -73,11 +73,12 @@ struct ReferenceConfiguration {
     int group_count = 0;
     /// 1: its images are partners (the wall pushes it); 0: released, the wall lets it go.
     std::vector<std::uint8_t> engaged;
-    /// A released particle engages again when it comes back to this distance from the
+    /// A released face contact engages again when it comes back to this distance from the
     /// plane (where the wall last held it; its reference distance before any release), m.
     std::vector<double> engage_distance;
     /// The images' normal push on the particle at the last force pass (stress part), N
-    /// (per unit depth in 2D); below zero the wall pulls and the particle is released.
+    /// (per unit depth in 2D); summed over a body's engaged contacts, below zero (with the
+    /// body moving away) the body is released.
     std::vector<double> push;
     /// The reference pairs (j, image) of a rigid wall: a pair is a partner while both
     /// particle j and the image's parent are engaged; off, its kernel values are zero.
