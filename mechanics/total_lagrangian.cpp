@@ -770,10 +770,11 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
   // the switch (f_j Balsara's factor or 1), f_j without; the pair takes (g_j + g_k)/2.
   const bool switched = av.switched(), per_row = switched || av.balsara;
   std::vector<double>& visc_g = s.scratch_viscosity_scale;
-  visc_g.assign(per_row ? n + ghosts : 0, 1.0);
+  visc_g.resize(per_row ? n + ghosts : 0);  // every row written below
   if (per_row) {
     const auto& grad = p.template get<Field::VelocityGradient>();
     const std::vector<double>* alpha_j = switched ? &p.template get<Field::ViscosityAlpha>() : nullptr;
+#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
     for (int j = 0; j < n; ++j) {
       const double f = av.balsara ? balsara_factor<D>(grad[j], c[j], ref.smoothing_length[j]) : 1.0;
       visc_g[j] = switched ? f * (*alpha_j)[j] / alpha : f;
