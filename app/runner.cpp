@@ -666,7 +666,12 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
         {"engagements", mirror.engagements},
         {"last_release_s",
          mirror.last_release_time >= 0.0 ? nlohmann::json(mirror.last_release_time) : nlohmann::json()},
-        {"definition", "a body lets go of the wall when its images' net push turns into a pull while it moves away"}};
+        {"definition",
+         std::any_of(state.walls.begin(), state.walls.end(), [](const auto& w) { return w.local_release; })
+             ? "release = local: a face column lets go where its images' push turns into a pull "
+               "while it moves away"
+             : "a body lets go of the wall when its images' net push turns into a pull while it moves "
+               "away"}};
   }
   nlohmann::json timing = nlohmann::json::array();
   for (std::size_t i = 0; i < plan.size(); ++i)

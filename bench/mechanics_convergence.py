@@ -94,6 +94,8 @@ VARIANTS = {
     # while the wall pushes, let go at lift-off; two_bars as its half on the contact plane; h = 1.1)
     "ghost": [],
     "ghost_h13": ["sph.h_factor=1.3"],
+    # the face let go column by column where its push turns into a pull (release = "local")
+    "ghost_local": ['wall.0.release="local"'],
     "default_kinematic": DEFAULT + ['wall.0.kind="kinematic"'],
     # the elastic case's own settings (switch, no floor, no artificial stress), and with the constant form
     "elastic_case": [],

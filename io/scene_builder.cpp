@@ -31,6 +31,7 @@ std::vector<Wall<D>> scene_walls(const Scene& scene) {
     v.name = w.name;
     v.kind = w.kind;
     v.symmetry = w.symmetry;
+    v.local_release = w.local_release;
     v.slip = w.slip;
     v.strength = w.strength;
     v.range = w.range;

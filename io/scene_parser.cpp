@@ -990,8 +990,14 @@ Scene read_scene(const toml::table& doc, Source& src) {
              "(or leave it out: the axis is added as one)");
     // The total-Lagrangian ghost wall is a unilateral mirror (update_mirror_contacts): its
     // images slip by construction.
-    if (sc.mechanics.formulation == Formulation::TotalLagrangian && kind == "ghost" && !wall.slip)
+    const bool tl_ghost = sc.mechanics.formulation == Formulation::TotalLagrangian && kind == "ghost";
+    if (tl_ghost && !wall.slip)
       w.fail("slip", "false", "a total-Lagrangian ghost wall is frictionless (its images mirror the velocity)");
+    // How it lets go: the body as a whole at lift-off ("body"), or each column of the face
+    // where its push turns into a pull while it moves away ("local").
+    if (w.has("release") && !tl_ghost)
+      w.fail("release", "", "only a total-Lagrangian ghost wall takes release (\"body\" or \"local\")");
+    wall.local_release = tl_ghost && w.choice<bool>("release", false, {{"body", false}, {"local", true}});
     if (axisymmetric && wall.kind == WallKind::Repulsive)
       w.fail("kind", "\"repulsive\"", "axisymmetric scenes take ghost, kinematic or symmetry walls");
     // Revolved into 3D, a wall is a plane normal to the axis (y = const); the axis plane

@@ -134,6 +134,9 @@ struct Wall {
   WallKind kind = WallKind::Ghost;
   bool slip = true;       ///< free slip (mirror velocity) or no slip (reverse velocity)
   bool symmetry = false;  ///< symmetry plane: the mirror holds tension; a rigid wall only pushes
+  /// Total-Lagrangian ghost wall: the face lets go column by column (release = "local")
+  /// instead of the body as a whole (update_mirror_contacts).
+  bool local_release = false;
   double strength = 0.0;  ///< repulsive: D of the LJ force, m^2/s^2 (0: (0.1 c)^2)
   double range = 0.0;     ///< repulsive: r0, m (0: half the particle spacing)
 };

@@ -639,12 +639,14 @@ void update_mirror_contacts(MechanicsState<D>& s) {
   if (mc.particle.empty()) return;
   const int n = p.real_count();
   const auto& x = p.template get<Field::Position>();
-  // A body lets go of the wall when the wall's net push on it (its contacts' pushes
-  // summed) has turned into a pull while the body moves away from the wall (its momentum
-  // along the normal positive): lift-off. A push that changes sign locally, or while the
-  // body still presses on (the impact's first microseconds), holds the face: released
-  // particle by particle, the face chattered on and off the wall and the run went
-  // unstable (bar_wall_tl_ghost at 4800 particles: 5.8 us, measured).
+  // release = "body" (the default): a body lets go of the wall when the wall's net push on
+  // it (its contacts' pushes summed) has turned into a pull while the body moves away from
+  // the wall (its momentum along the normal positive): lift-off. A push that changes sign
+  // locally, or while the body still presses on (the impact's first microseconds), holds
+  // the face: the held face until lift-off. (Released particle by particle before F was
+  // kept continuous, the face chattered on and off the wall and bar_wall_tl_ghost went
+  // unstable at 5.8 us; with the offsets, release = "local" below is stable.)
+  const auto& v = p.template get<Field::Velocity>();
   const int groups = mc.group_count;
   std::vector<double> pull(groups, 0.0);
   std::vector<std::uint8_t> held(groups, 0);
@@ -657,7 +659,6 @@ void update_mirror_contacts(MechanicsState<D>& s) {
   bool any = false;
   for (int g = 0; g < groups; ++g) any |= (release[g] = held[g] && pull[g] > 0.0);
   if (any) {  // is the body moving away?
-    const auto& v = p.template get<Field::Velocity>();
     const auto& m = p.template get<Field::Mass>();
     const auto& body = p.template get<Field::BodyId>();
     std::vector<double> momentum(groups, 0.0);
@@ -671,12 +672,20 @@ void update_mirror_contacts(MechanicsState<D>& s) {
       }
     for (int g = 0; g < groups; ++g) release[g] = release[g] && momentum[g] > 0.0;
   }
+  // release = "local": a face contact lets go when its column's push (its own and its
+  // followers') is a pull while it moves away from the wall.
+  auto column_pulls = [&](std::size_t c) {
+    double push = 0.0;
+    for (std::size_t q = 0; q < mc.particle.size(); ++q)
+      if (mc.leader[q] == static_cast<int>(c)) push += mc.push[q];
+    return push < 0.0 && v[mc.particle[c]].dot(s.walls[mc.wall[c]].normal) > 0.0;
+  };
   bool changed = false;
   for (std::size_t c = 0; c < mc.particle.size(); ++c) {
     if (mc.leader[c] != static_cast<int>(c)) continue;  // a deeper contact follows its face contact (below)
     const Wall<D>& wall = s.walls[mc.wall[c]];
     const double distance = (x[mc.particle[c]] - wall.point).dot(wall.normal);
-    if (mc.engaged[c] && release[mc.group[c]]) {  // let go; remember where the wall held it
+    if (mc.engaged[c] && (wall.local_release ? column_pulls(c) : release[mc.group[c]])) {  // let go; remember where
       mc.engaged[c] = 0;
       mc.engage_distance[c] = distance;
       mc.last_release_time = s.time;

@@ -69,10 +69,11 @@ void append_current_images(MechanicsState<D>& s);
 /// where the wall last held it. A pair (j, image) is a partner while both j and the image's
 /// parent are engaged (off, its kernel values are zero); the shape matrices of the rows
 /// that hold such pairs are recomputed, and F is kept continuous across the change
-/// (MirrorContacts::f_offset). The release is body-wide: a face that lifts off in part while
-/// the body presses on elsewhere (an oblique impact, a Taylor bar's face centre) stays
-/// held. Before the deformation pass (after the drift). Throws InstabilityError naming the
-/// particle if one without images reaches the plane.
+/// (MirrorContacts::f_offset). With the wall's release = "local" each face contact lets go
+/// on its own: when its column's push (its own and that of the deeper contacts following
+/// it) is a pull while it moves away from the wall (v_j . n > 0), so a face may part in
+/// places while the body presses elsewhere. Before the deformation pass (after the drift).
+/// Throws InstabilityError naming the particle if one without images reaches the plane.
 template <int D>
 void update_mirror_contacts(MechanicsState<D>& s);
 

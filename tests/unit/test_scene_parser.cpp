@@ -489,6 +489,12 @@ TEST(SceneParser, TotalLagrangianRefusesWhatItDoesNotRun) {
   const std::string ghost = "[[wall]]\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n";
   EXPECT_EQ(parse_scene(tl + ghost, "case.toml").walls.at(0).kind, WallKind::Ghost);
   expect_error(tl + ghost + "slip = false\n", -1, "wall.0.slip", "frictionless");
+  // How it lets go: the body at lift-off (the default) or the face column by column.
+  EXPECT_FALSE(parse_scene(tl + ghost, "case.toml").walls.at(0).local_release);
+  EXPECT_TRUE(parse_scene(tl + ghost + "release = \"local\"\n", "case.toml").walls.at(0).local_release);
+  expect_error(tl + ghost + "release = \"sometimes\"\n", -1, "wall.0.release", "body");
+  expect_error(good + "[[wall]]\nkind = \"repulsive\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\nrelease = \"local\"\n",
+               -1, "wall.0.release", "only a total-Lagrangian ghost wall");
   // The updated-Lagrangian remedies and options it replaces.
   expect_error(tl + "kernel_correction = true\n", 23, "mechanics.kernel_correction",
                "not used by the total-Lagrangian");

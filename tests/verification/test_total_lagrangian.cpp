@@ -795,6 +795,36 @@ TEST(RigidGhostWall, BarWallIsResolvedAtTheSeedResolutionAndLiftsOff) {
   EXPECT_LT(peak, 0.33);
 }
 
+TEST(RigidGhostWall, LocalReleaseLetsTheFacePartInPlacesAndStaysStable) {
+  // release = "local": each column of the face lets go where its push turns into a pull
+  // while it moves away, and engages again where it was let go. In bar_wall the face
+  // parts in places in the impact transient (the held face's images pull at 1.3-2.2 us)
+  // and comes back, as the FE's contact model lets it; the plastic peak rises towards
+  // that model's (FE contact 0.317 / 0.339 / 0.352 on its three meshes, held face 0.264 /
+  // 0.285 / 0.293). Measured at 1200 / 4800 particles: 34 / 80 releases, 14 / 40
+  // engagements, all released at the end; 24.414 / 24.413 mm, 8.728 / 8.732 mm, peak 0.309
+  // / 0.350 (the body-wide release 0.291 / 0.311); drift 7.7e-4 / 3.4e-4.
+  double peak[2] = {0.0, 0.0};
+  int i = 0;
+  for (const char* resolution : {"sph.resolution=0.5", "sph.resolution=1"}) {
+    Simulation sim = run_case_to("bar_wall_tl_ghost.toml", {resolution, "wall.0.release=\"local\""}, 35e-6);
+    const auto& mirror = sim.state.reference.mirror;
+    const BodyShape shape = measure_body(sim.state, 0);
+    const auto& eps = sim.state.particles.get<Field::EffectivePlasticStrain>();
+    peak[i++] = *std::max_element(eps.begin(), eps.begin() + sim.state.particles.real_count());
+    std::printf("local release, %s: %ld releases, %ld engagements, length %.4f mm, width %.4f mm, peak %.4f\n",
+                resolution, mirror.releases, mirror.engagements, 1e3 * shape.outline_length,
+                1e3 * shape.outline_face_width, peak[i - 1]);
+    EXPECT_GT(mirror.engagements, 0) << resolution;  // parted in places and came back
+    EXPECT_EQ(engaged_contacts(sim.state), 0) << resolution;
+    EXPECT_LT(std::abs(energy_report(sim.state).drift), 2e-3) << resolution;
+    EXPECT_NEAR(shape.outline_length / 24.418e-3, 1.0, 1e-3) << resolution;
+    EXPECT_NEAR(shape.outline_face_width / 8.711e-3, 1.0, 5e-3) << resolution;
+  }
+  EXPECT_GT(peak[1], 0.33);  // the contact model's band, above the held face's 0.31
+  EXPECT_LT(peak[1], 0.37);
+}
+
 TEST(RigidGhostWall, RefusesWhatItCannotModel) {
   // A body near the wall but not on it: its images would read the gap as material.
   const std::string bar = tl_bar(-50.0, "", true, "", "ghost");
