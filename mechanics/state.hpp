@@ -70,7 +70,7 @@ struct ReferenceConfiguration {
     std::vector<int> leader;
     /// Its (body, wall) group: a body lets go of a wall as a whole (update_mirror_contacts).
     std::vector<int> group;
-    int group_count = 0;
+    std::vector<int> group_body, group_wall;  ///< per group: its body and its wall
     /// 1: its images are partners (the wall pushes it); 0: released, the wall lets it go.
     std::vector<std::uint8_t> engaged;
     /// A released face contact engages again when it comes back to this distance from the

@@ -66,14 +66,14 @@ Vec<D> image_of(const MechanicsState<D>& s, int g, const Vec<D>& x) {
   return image;
 }
 
-/// The planes that mirror a total-Lagrangian body: its symmetry planes and, with
-/// `rigid`, its rigid ghost walls (unilateral mirrors, update_mirror_contacts).
+/// The planes that mirror a total-Lagrangian body: its symmetry planes and its rigid ghost
+/// walls (unilateral mirrors, update_mirror_contacts).
 template <int D>
-std::vector<int> mirror_planes(const MechanicsState<D>& s, bool rigid) {
+std::vector<int> mirror_planes(const MechanicsState<D>& s) {
   if (s.walls.size() > 32) throw std::logic_error("total Lagrangian: more than 32 walls (image_key)");
   std::vector<int> planes;
   for (int w = 0; w < static_cast<int>(s.walls.size()); ++w)
-    if (s.walls[w].kind == WallKind::Ghost && (rigid || s.walls[w].symmetry)) planes.push_back(w);
+    if (s.walls[w].kind == WallKind::Ghost) planes.push_back(w);
   return planes;
 }
 
@@ -129,7 +129,11 @@ void build_mirror_contacts(MechanicsState<D>& s) {
       mc.particle.push_back(k);
       mc.wall.push_back(rigid);
       int& group = group_of[body[k] * s.walls.size() + rigid];
-      if (group < 0) group = mc.group_count++;
+      if (group < 0) {
+        group = static_cast<int>(mc.group_body.size());
+        mc.group_body.push_back(body[k]);
+        mc.group_wall.push_back(rigid);
+      }
       mc.group.push_back(group);
       mc.engaged.push_back(1);
       mc.engage_distance.push_back((x0[k] - wall.point).dot(wall.normal));
@@ -229,7 +233,7 @@ void build_reference_configuration(MechanicsState<D>& s) {
   // fixed partners in the reference sums (ghost rows n, n + 1, ...: a particle near two or
   // three planes also has its images through each pair and the triple, as at a model's
   // edges and corners). Their state is their parent's, mirrored, every step.
-  const std::vector<int> planes = mirror_planes(s, /*rigid=*/true);
+  const std::vector<int> planes = mirror_planes(s);
   s.ghost_parent.clear();
   s.ghost_wall.clear();
   s.ghost_corner_walls.clear();
@@ -372,7 +376,7 @@ void append_current_images(MechanicsState<D>& s) {
   ref.ghost_reflection.resize(images);
   // Every mirror plane: a rigid ghost wall, insulated as a symmetry plane is, whether its
   // images push or not (a released body's face is a free, adiabatic surface).
-  const std::vector<int> planes = mirror_planes(s, /*rigid=*/true);
+  const std::vector<int> planes = mirror_planes(s);
   if (!planes.empty()) {
     // The reference images by (parent, set of planes): a set they hold is not added again.
     std::vector<std::uint64_t> held(images);
@@ -647,7 +651,7 @@ void update_mirror_contacts(MechanicsState<D>& s) {
   // kept continuous, the face chattered on and off the wall and bar_wall_tl_ghost went
   // unstable at 5.8 us; with the offsets, release = "local" below is stable.)
   const auto& v = p.template get<Field::Velocity>();
-  const int groups = mc.group_count;
+  const int groups = static_cast<int>(mc.group_body.size());
   std::vector<double> pull(groups, 0.0);
   std::vector<std::uint8_t> held(groups, 0);
   for (std::size_t c = 0; c < mc.particle.size(); ++c)
@@ -658,27 +662,20 @@ void update_mirror_contacts(MechanicsState<D>& s) {
   std::vector<std::uint8_t> release(groups, 0);
   bool any = false;
   for (int g = 0; g < groups; ++g) any |= (release[g] = held[g] && pull[g] > 0.0);
-  if (any) {  // is the body moving away?
+  if (any) {  // is the body moving away? (its momentum, one pass over the particles)
     const auto& m = p.template get<Field::Mass>();
     const auto& body = p.template get<Field::BodyId>();
-    std::vector<double> momentum(groups, 0.0);
-    std::vector<int> group_of(s.bodies.size() * s.walls.size(), -1);
-    for (std::size_t c = 0; c < mc.particle.size(); ++c)
-      group_of[body[mc.particle[c]] * s.walls.size() + mc.wall[c]] = mc.group[c];
-    for (int j = 0; j < n; ++j)
-      for (std::size_t w = 0; w < s.walls.size(); ++w) {
-        const int g = group_of[body[j] * s.walls.size() + w];
-        if (g >= 0 && release[g]) momentum[g] += m[j] * v[j].dot(s.walls[w].normal);
-      }
-    for (int g = 0; g < groups; ++g) release[g] = release[g] && momentum[g] > 0.0;
+    std::vector<Vec<D>> momentum(s.bodies.size(), Vec<D>::Zero());
+    for (int j = 0; j < n; ++j) momentum[body[j]] += m[j] * v[j];
+    for (int g = 0; g < groups; ++g)
+      release[g] = release[g] && momentum[mc.group_body[g]].dot(s.walls[mc.group_wall[g]].normal) > 0.0;
   }
   // release = "local": a face contact lets go when its column's push (its own and its
-  // followers') is a pull while it moves away from the wall.
+  // followers', summed onto the leader in one pass) is a pull while it moves away.
+  std::vector<double> column(mc.particle.size(), 0.0);
+  for (std::size_t q = 0; q < mc.particle.size(); ++q) column[mc.leader[q]] += mc.push[q];
   auto column_pulls = [&](std::size_t c) {
-    double push = 0.0;
-    for (std::size_t q = 0; q < mc.particle.size(); ++q)
-      if (mc.leader[q] == static_cast<int>(c)) push += mc.push[q];
-    return push < 0.0 && v[mc.particle[c]].dot(s.walls[mc.wall[c]].normal) > 0.0;
+    return column[c] < 0.0 && v[mc.particle[c]].dot(s.walls[mc.wall[c]].normal) > 0.0;
   };
   bool changed = false;
   for (std::size_t c = 0; c < mc.particle.size(); ++c) {

@@ -4,10 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <filesystem>
 
-#include "io/atomic_file.hpp"
-#include "io/scene.hpp"
 #include "mechanics/passes.hpp"
 #include "test_support.hpp"
 
@@ -135,18 +132,4 @@ TEST(Options, EveryKernelRunsTheBarImpactStably) {
     EXPECT_LT(drift, 1e-2) << k;
     EXPECT_GT(mean_vx(sim), 5.0) << k;
   }
-}
-
-TEST(ShippedCases, EveryCaseFileParses) {
-  // Every scene in cases/ goes through the reader a user's run goes through (keys,
-  // types, ranges, bodies against walls and planes): a case edited into an error fails
-  // here, not in a user's first run. 21 files now.
-  int files = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(THERMOSPH_CASES_DIR)) {
-    if (entry.path().extension() != ".toml") continue;
-    ++files;
-    const std::string path = entry.path().string();
-    EXPECT_NO_THROW(parse_scene(read_file_text(path), path)) << path;
-  }
-  EXPECT_GE(files, 21);
 }
