@@ -81,7 +81,7 @@ VARIANTS = {
     "tl": [],
     "tl_constant": [VISCOSITY + "alpha_min=1.0"],
     # both schemes on the kinematic wall (a frictionless unilateral constraint, session 18) instead of
-    # the case's own wall (bar_wall: its first wall, the ghost wall; bar_wall_tl: the repulsive one)
+    # the case's own wall (bar_wall_ul: its first wall, the ghost wall; bar_wall_tl: the repulsive one)
     "tl_kinematic": ['wall.0.kind="kinematic"'],
     # the face held on a symmetry plane (mirror images: frictionless, and it holds tension),
     # the FE reference's second wall model (bench/fe_reference); results/tl_walls.md
@@ -90,7 +90,7 @@ VARIANTS = {
     # two_bars_tl as its half behind the contact plane; h = 1.1 spacings), as shipped and with h = 1.3
     "held": [],
     "held_h13": ["sph.h_factor=1.3"],
-    # The rigid ghost wall of the total-Lagrangian scheme (cases/<case>_tl_ghost.toml: mirror images
+    # The rigid ghost wall of the total-Lagrangian scheme (cases/<case>.toml as shipped: mirror images
     # while the wall pushes, let go at lift-off; two_bars as its half on the contact plane; h = 1.1)
     "ghost": [],
     "ghost_h13": ["sph.h_factor=1.3"],
@@ -110,8 +110,10 @@ def run(case, variant, resolution, threads):
         # Output off, but for the cases with an FE strain profile the last state (an
         # interval past the end: the first and the final snapshot only).
         output = ["output.vtk=true", "output.interval=1"] if case in DISTANCES else ["output.vtk=false"]
+        # The shipped cases (cases/<case>.toml) are the total-Lagrangian ghost-wall ones since
+        # session 21; the updated-Lagrangian files are cases/<case>_ul.toml.
         suffix = ("_tl" if variant.startswith("tl") else "_tl_held" if variant.startswith("held") else
-                  "_tl_ghost" if variant.startswith("ghost") else "")
+                  "" if variant.startswith("ghost") else "_ul")
         scene = case + suffix + ".toml"
         args = [EXE, "run", os.path.join(ROOT, "cases", scene), "--out", d, "-q", "--threads",
                 str(threads), "--set", "sph.resolution=%g" % resolution]

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Benchmarks and studies of the seed cases (never part of ctest).
 
-usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick] [--resolution-only] [--pysph-only] [--speed-only] [--tl | --ghost]  -> bench/results/*.csv
+usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick] [--resolution-only] [--pysph-only] [--speed-only] [--tl | --ul]  -> bench/results/*.csv
 
 - speed: both seed cases on 1 and 2 threads, OMP wait policy thermosph's default
   (passive) and active, best and median of 3,
@@ -10,10 +10,12 @@ usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick] [--resolution-on
 - resolution: bar_wall at 1200, 4800, 19200 particles (final length, face width,
   corner displacement, max effective plastic strain);
 - --pysph: the PySPH 1.0b1 peer (../shared/peers/pysph_wall.py, j2 model, serial)
-  on the same machine in the same session, for a side-by-side speed ratio; with --tl
-  against cases/bar_wall_tl.toml (the total-Lagrangian scheme) instead of bar_wall,
-  into pysph_side_by_side_tl.csv; with --ghost against cases/bar_wall_tl_ghost.toml (its
-  rigid ghost wall), into pysph_side_by_side_tl_ghost.csv.
+  on the same machine in the same session, for a side-by-side speed ratio against
+  cases/bar_wall.toml as shipped (the total-Lagrangian scheme on its rigid ghost wall
+  since session 21; pysph_side_by_side.csv); with --tl against cases/bar_wall_tl.toml
+  (its repulsive wall; pysph_side_by_side_tl.csv), with --ul against cases/bar_wall_ul.toml
+  (the updated-Lagrangian scheme; pysph_side_by_side_ul.csv). The files up to session 20:
+  pysph_side_by_side.csv was the updated-Lagrangian bar_wall, _tl_ghost.csv the ghost wall.
 """
 import csv
 import json
@@ -26,7 +28,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXE = os.path.join(ROOT, "build", "app", "thermosph")
 OUT = os.path.join(ROOT, "bench", "results")
-FLAGS = {"--pysph", "--quick", "--resolution-only", "--pysph-only", "--speed-only", "--tl", "--ghost"}
+FLAGS = {"--pysph", "--quick", "--resolution-only", "--pysph-only", "--speed-only", "--tl", "--ul"}
 if "-h" in sys.argv[1:] or "--help" in sys.argv[1:]:
     print(__doc__)
     sys.exit(0)
@@ -121,7 +123,7 @@ if "--pysph" in sys.argv or "--pysph-only" in sys.argv:
     # like for like: PySPH runs with --disable-output, so thermosph writes no VTK here
     # (history/energy tables are still written); best of 3
     same = ["scene.end_time=" + tf, "output.vtk=false"]
-    case = "bar_wall_tl_ghost" if "--ghost" in sys.argv else "bar_wall_tl" if "--tl" in sys.argv else "bar_wall"
+    case = "bar_wall_ul" if "--ul" in sys.argv else "bar_wall_tl" if "--tl" in sys.argv else "bar_wall"
     ours = min((run_case(case, 1, "default", sets=same) for _ in range(3)), key=lambda r: r["wall_time_s"])
     ours2 = min((run_case(case, 2, "default", sets=same) for _ in range(3)), key=lambda r: r["wall_time_s"])
     row = dict(pysph_particles=5017, pysph_steps=steps, pysph_s=round(secs, 2), pysph_particle_steps_per_s=round(ps),

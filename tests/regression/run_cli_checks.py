@@ -32,7 +32,7 @@ def run(args):
 with tempfile.TemporaryDirectory() as tmp:
     # 1. bad input
     bad = os.path.join(tmp, "bad.toml")
-    with open(os.path.join(cases, "bar_wall.toml")) as f:
+    with open(os.path.join(cases, "bar_wall_ul.toml")) as f:
         text = f.read()
     with open(bad, "w") as f:
         f.write(text.replace("poisson_ratio = 0.33", "poisson_ratio = 0.55"))
@@ -43,12 +43,12 @@ with tempfile.TemporaryDirectory() as tmp:
     check(("bad.toml:%d" % line) in r.stderr and "poisson_ratio" in r.stderr and "0.5" in r.stderr,
           "message names file:line, key and range: " + r.stderr.strip())
     check(not os.path.exists(out), "no output folder for a bad scene")
-    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "--set", "sph.kernal=gaussian"])
+    r = run(["run", os.path.join(cases, "bar_wall_ul.toml"), "--out", out, "--set", "sph.kernal=gaussian"])
     check(r.returncode == 2 and "sph.kernal" in r.stderr and "unknown key" in r.stderr, "unknown --set key exits 2")
 
     # 2. instability: a density-collapse bound no impact can satisfy
     out = os.path.join(tmp, "unstable")
-    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q",
+    r = run(["run", os.path.join(cases, "bar_wall_ul.toml"), "--out", out, "-q",
              "--set", "mechanics.max_density_ratio=1.002", "--set", "output.interval=0.2e-6"])
     check(r.returncode == 3, "instability exits 3 (got %d)" % r.returncode)
     check("step" in r.stderr and "t = " in r.stderr and "particle id" in r.stderr, "names step, time, particle: " + r.stderr.strip()[:200])
@@ -59,14 +59,14 @@ with tempfile.TemporaryDirectory() as tmp:
     check(s["status"] == "unstable", "summary says unstable")
 
     # dt below the floor: also exit 3, naming the particle that limits the step
-    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", os.path.join(tmp, "floor"), "-q",
+    r = run(["run", os.path.join(cases, "bar_wall_ul.toml"), "--out", os.path.join(tmp, "floor"), "-q",
              "--set", "mechanics.dt_floor=1.0"])
     check(r.returncode == 3 and "fell below the floor" in r.stderr and "limited by particle id" in r.stderr,
           "dt floor exits 3 and names the limiting particle: " + r.stderr.strip()[:160])
 
     # energy balance past its limit: exit 3 with the drift, the step and the fastest particle
     out = os.path.join(tmp, "drift")
-    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q",
+    r = run(["run", os.path.join(cases, "bar_wall_ul.toml"), "--out", out, "-q",
              "--set", "mechanics.max_energy_drift=1e-9", "--set", "output.interval=0.2e-6"])
     check(r.returncode == 3 and "energy balance drifted" in r.stderr and "particle id" in r.stderr,
           "energy drift exits 3 and names the particle: " + r.stderr.strip()[:200])
@@ -77,7 +77,7 @@ with tempfile.TemporaryDirectory() as tmp:
     # the elastic impact case: the switch keeps the viscous loss under 1% of the impact
     # energy (measured 0.46%); the wall force lasts about 2L/c = 9.34 us (measured 10.9 us)
     out = os.path.join(tmp, "elastic")
-    r = run(["run", os.path.join(cases, "bar_wall_elastic.toml"), "--out", out, "-q", "--set", "output.vtk=false"])
+    r = run(["run", os.path.join(cases, "bar_wall_elastic_ul.toml"), "--out", out, "-q", "--set", "output.vtk=false"])
     check(r.returncode == 0, "bar_wall_elastic runs")
     s = json.load(open(os.path.join(out, "summary.json")))
     e = s["energy_J_per_m"]
@@ -91,7 +91,7 @@ with tempfile.TemporaryDirectory() as tmp:
 
     # 3. small bar_wall against the stored observables
     out = os.path.join(tmp, "bw")
-    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q",
+    r = run(["run", os.path.join(cases, "bar_wall_ul.toml"), "--out", out, "-q",
              "--set", "sph.resolution=0.5", "--set", "scene.end_time=10e-6", "--set", "output.vtk=false"])
     check(r.returncode == 0, "bar_wall r=0.5 runs")
     s = json.load(open(os.path.join(out, "summary.json")))
@@ -110,7 +110,7 @@ with tempfile.TemporaryDirectory() as tmp:
 
     # 4. reproducible for a fixed thread count
     out2 = os.path.join(tmp, "bw2")
-    run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out2, "-q", "--set", "sph.resolution=0.5",
+    run(["run", os.path.join(cases, "bar_wall_ul.toml"), "--out", out2, "-q", "--set", "sph.resolution=0.5",
          "--set", "scene.end_time=10e-6", "--set", "output.vtk=false"])
     e1 = open(os.path.join(out, "energy.csv")).read()
     e2 = open(os.path.join(out2, "energy.csv")).read()
@@ -118,9 +118,9 @@ with tempfile.TemporaryDirectory() as tmp:
 
     # a rerun into the same folder with fewer snapshots leaves no stale ones
     out3 = os.path.join(tmp, "rerun")
-    run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out3, "-q", "--set", "sph.resolution=0.5",
+    run(["run", os.path.join(cases, "bar_wall_ul.toml"), "--out", out3, "-q", "--set", "sph.resolution=0.5",
          "--set", "scene.end_time=4e-6"])
-    run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out3, "-q", "--set", "sph.resolution=0.5",
+    run(["run", os.path.join(cases, "bar_wall_ul.toml"), "--out", out3, "-q", "--set", "sph.resolution=0.5",
          "--set", "scene.end_time=2e-6"])
     vtus = sorted(f for f in os.listdir(out3) if f.endswith(".vtu"))
     pvd = open(os.path.join(out3, "particles.pvd")).read()
@@ -220,7 +220,7 @@ with tempfile.TemporaryDirectory() as tmp:
     r = run(["run", os.path.join(cases, "impact_then_cooling.toml"), "--out", os.path.join(tmp, "off"), "-q",
              "--set", "coupling.conduction=\"off\""])
     check(r.returncode == 2 and "cooling phase" in r.stderr, "conduction off with a cooling phase exits 2: " + r.stderr.strip()[:160])
-    r = run(["run", os.path.join(cases, "bar_wall_thermal.toml"), "--out", os.path.join(tmp, "slope"), "-q",
+    r = run(["run", os.path.join(cases, "bar_wall_thermal_ul.toml"), "--out", os.path.join(tmp, "slope"), "-q",
              "--set", "material.0.specific_heat_slope=-0.004"])
     check(r.returncode == 2 and "specific_heat_slope" in r.stderr, "c(T) vanishing below the solidus exits 2: " + r.stderr.strip()[:160])
 
@@ -244,7 +244,7 @@ with tempfile.TemporaryDirectory() as tmp:
     ]
     for sets, key in hostile:
         out = os.path.join(tmp, "hostile")
-        args = ["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q"]
+        args = ["run", os.path.join(cases, "bar_wall_ul.toml"), "--out", out, "-q"]
         for x in sets:
             args += ["--set", x]
         try:
@@ -253,11 +253,11 @@ with tempfile.TemporaryDirectory() as tmp:
             check(ok, "--set %s exits 2 naming %s, no folder (got %d: %s)" % (" ".join(sets), key, r.returncode, r.stderr.strip()[:120]))
         except subprocess.TimeoutExpired:
             check(False, "--set %s returns (it hung)" % " ".join(sets))
-    more = [("bar_wall.toml", ["material.0.youngs_modulus=1e300"], "youngs_modulus"),
+    more = [("bar_wall_ul.toml", ["material.0.youngs_modulus=1e300"], "youngs_modulus"),
             ("heat_plate.toml", ["body.0.velocity=[1,0]"], "velocity"),
             ("heat_plate.toml", ["mechanics.cfl=0.2"], "mechanics"),
             ("heat_plate.toml", ["material.0.conductivity_slope=-0.005"], "conductivity_slope"),
-            ("bar_wall.toml", ["material.0.reference_temperature=500"], "reference_temperature")]
+            ("bar_wall_ul.toml", ["material.0.reference_temperature=500"], "reference_temperature")]
     for case, sets, key in more:
         out = os.path.join(tmp, "hostile2")
         args = ["run", os.path.join(cases, case), "--out", out, "-q"]
@@ -271,19 +271,19 @@ with tempfile.TemporaryDirectory() as tmp:
     with open(os.path.join(tmp, "rerun", "history.csv")) as f:
         rows = f.read().splitlines()
     check(len(rows) > 2 and rows[-1].split(",")[0] != rows[-2].split(",")[0], "the last history row is written once")
-    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", os.path.join(tmp, "thr"), "--threads", "100000"])
+    r = run(["run", os.path.join(cases, "bar_wall_ul.toml"), "--out", os.path.join(tmp, "thr"), "--threads", "100000"])
     check(r.returncode == 2 and "--threads" in r.stderr, "--threads 100000 exits 2 with a message")
     # a rerun with output.vtk = false leaves no old series or index behind, nor an old summary
     out = os.path.join(tmp, "rerun")
-    run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q", "--set", "scene.end_time=1e-6"])
-    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "--set", "scene.end_time=1e-6",
+    run(["run", os.path.join(cases, "bar_wall_ul.toml"), "--out", out, "-q", "--set", "scene.end_time=1e-6"])
+    r = run(["run", os.path.join(cases, "bar_wall_ul.toml"), "--out", out, "--set", "scene.end_time=1e-6",
              "--set", "output.vtk=false"])
     files = os.listdir(out)
     check(not any(f.startswith("particles") for f in files) and "ParaView" not in r.stdout,
           "a rerun without VTK output leaves no old .vtu/.pvd and names none: " + " ".join(sorted(files)))
 
     # exit codes of their own: 5 stopped at max_steps, 4 the heat solver gave up
-    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", os.path.join(tmp, "maxs"), "-q",
+    r = run(["run", os.path.join(cases, "bar_wall_ul.toml"), "--out", os.path.join(tmp, "maxs"), "-q",
              "--set", "scene.max_steps=10"])
     check(r.returncode == 5 and "max_steps" in r.stderr, "max_steps reached exits 5 (got %d)" % r.returncode)
     r = run(["run", os.path.join(cases, "heat_plate.toml"), "--out", os.path.join(tmp, "cv"), "-q",
@@ -298,7 +298,7 @@ with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "sig%d" % code)
         # 2 ms of simulated time: far longer than the 1.5 s wait on any machine (the
         # shipped 35 us takes about 1.3 s here since cfl 0.6, and the signal must land mid-run).
-        p = subprocess.Popen([exe, "run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q",
+        p = subprocess.Popen([exe, "run", os.path.join(cases, "bar_wall_ul.toml"), "--out", out, "-q",
                               "--set", "scene.end_time=2e-3"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         time.sleep(1.5)
@@ -318,23 +318,23 @@ with tempfile.TemporaryDirectory() as tmp:
     # The (r, z) Taylor bar with its revolved ParaView view: that series too.
     taylor_3d = ["scene.geometry=3d", "sph.resolution=0.2", "coupling.conduction=\"on\""]
     taylor_revolved_view = ["sph.resolution=0.25", "output.revolved_copies=6"]
-    for case, extra in (("bar_wall.toml", []),
-                        ("bar_wall_thermal.toml", ["sph.resolution=0.5", "coupling.conduction=\"on\""]),
+    for case, extra in (("bar_wall_ul.toml", []),
+                        ("bar_wall_thermal_ul.toml", ["sph.resolution=0.5", "coupling.conduction=\"on\""]),
                         ("taylor_42crmo4_thermal.toml", taylor_3d),
                         ("taylor_copper.toml", taylor_revolved_view),
                         ("two_bars_tl.toml", ["sph.resolution=0.5"]),
                         ("bar_wall_tl.toml", ["sph.resolution=0.5", "wall.0.kind=\"kinematic\""]),
-                        ("bar_wall_thermal_tl.toml", ["sph.resolution=0.5", "coupling.interval=1e-6"]),
+                        ("bar_wall_thermal.toml", ["sph.resolution=0.5", "coupling.interval=1e-6"]),
                         # squeezed hard enough (700 m/s) that particles pressed towards the
                         # symmetry plane hold conduction images of their own at step 30
-                        ("two_bars_thermal_tl.toml", ["sph.resolution=0.5", "coupling.conduction=\"on\"",
+                        ("two_bars_thermal.toml", ["sph.resolution=0.5", "coupling.conduction=\"on\"",
                                                       "coupling.interval=0.25e-6", "body.0.velocity=[700.0, 0.0]"]),
                         # a short elastic bar (6.25 mm, 300 particles) whose rigid ghost wall lets it
                         # go at about 2.4 us (step ~56): stopped before the release (step 30, the
                         # restart runs across it) and after it (step 70, the released state restored)
-                        ("bar_wall_elastic_tl_ghost.toml", ["sph.resolution=0.5", "body.0.size=[6.25e-3, 7.5e-3]",
+                        ("bar_wall_elastic.toml", ["sph.resolution=0.5", "body.0.size=[6.25e-3, 7.5e-3]",
                                                             "body.0.cells=[30, 40]"]),
-                        ("bar_wall_elastic_tl_ghost.toml", ["sph.resolution=0.5", "body.0.size=[6.25e-3, 7.5e-3]",
+                        ("bar_wall_elastic.toml", ["sph.resolution=0.5", "body.0.size=[6.25e-3, 7.5e-3]",
                                                             "body.0.cells=[30, 40]", "STOP=70"])):
         stop = next((int(x[5:]) for x in extra if x.startswith("STOP=")), 30)
         extra = [x for x in extra if not x.startswith("STOP=")]
@@ -358,7 +358,7 @@ with tempfile.TemporaryDirectory() as tmp:
         check(r1.returncode == 5 and has_ckpt and r2.returncode == 0 and same,
               "%s stopped at step %d and restarted matches the uninterrupted run bit for bit (exit %d, %d)"
               % (case, stop, r1.returncode, r2.returncode))
-        if case.endswith("_tl_ghost.toml"):  # the window holds the release (before it, or restored after it)
+        if case == "bar_wall_elastic.toml":  # the rigid ghost wall: the window holds the release (before it, or restored after it)
             s = json.load(open(os.path.join(ref, "summary.json")))
             m = s.get("mirror_contact") or {}
             check(m.get("engaged_at_end") == 0 and m.get("last_release_s") is not None
@@ -420,7 +420,7 @@ with tempfile.TemporaryDirectory() as tmp:
              "--set", "output.checkpoint_interval=50"])
     check(r.returncode == 2 and "written by thermosph 9" in r.stderr, "a checkpoint of another version is refused: "
           + r.stderr.strip()[:140])
-    r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", os.path.join(tmp, "nockpt"), "-q", "--restart"])
+    r = run(["run", os.path.join(cases, "bar_wall_ul.toml"), "--out", os.path.join(tmp, "nockpt"), "-q", "--restart"])
     check(r.returncode == 2 and "checkpoint" in r.stderr, "--restart without a checkpoint exits 2")
     check(os.path.exists(os.path.join(tmp, "sig130", "checkpoint.bin")), "SIGINT wrote a checkpoint")
 
@@ -432,7 +432,7 @@ with tempfile.TemporaryDirectory() as tmp:
     if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1500k", "tmpfs", small], capture_output=True).returncode == 0:
         try:
             out = os.path.join(small, "r")
-            r = run(["run", os.path.join(cases, "bar_wall.toml"), "--out", out, "-q",
+            r = run(["run", os.path.join(cases, "bar_wall_ul.toml"), "--out", out, "-q",
                      "--set", "output.interval=1e-6", "--set", "scene.end_time=20e-6"])
             files = os.listdir(out)
             # the reason as VTK names it: its OutOfDiskSpaceError, or the system's ENOSPC

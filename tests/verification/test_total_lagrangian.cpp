@@ -253,13 +253,13 @@ TEST(TotalLagrangian, ElasticImpactOnAKinematicWallLastsTwoLengthsOverTheBarSpee
 }
 
 TEST(KinematicWall, NoParticleCrossesItAt1000MetresPerSecondInEitherScheme) {
-  // bar_wall and bar_wall_tl on a kinematic wall at 1000 m/s (where the repulsive wall is
+  // bar_wall_ul and bar_wall_tl on a kinematic wall at 1000 m/s (where the repulsive wall is
   // broken through), 1200 particles, 5 us: no particle comes nearer the wall than half a
   // spacing at any step, every value stays finite, the balance closes (the capture's loss
   // is the wall's work). Measured at 4800 particles, bar_wall_tl, 10 us: 50 / 200 / 500 /
   // 1000 m/s all complete, drift 0.03-0.13%, viscous share 0.03 / 0.17 / 0.53 / 1.37%,
   // the capture 0.9-1.0% of the impact energy.
-  for (const char* name : {"bar_wall", "bar_wall_tl"}) {
+  for (const char* name : {"bar_wall_ul", "bar_wall_tl"}) {
     std::string text = read_file_text(std::string(THERMOSPH_CASES_DIR) + "/" + name + ".toml");
     const std::string kind =
         text.find("kind = \"repulsive\"") != std::string::npos ? "kind = \"repulsive\"" : "kind = \"ghost\"";
@@ -704,11 +704,11 @@ int engaged_contacts(const MechanicsState<2>& s) {
 }  // namespace
 
 TEST(RigidGhostWall, HoldsTheFaceExactlyAsTheSymmetryPlaneUntilLiftOff) {
-  // bar_wall_tl_ghost and bar_wall_tl_held differ only in the wall's kind: while the wall
+  // bar_wall (the rigid ghost wall) and bar_wall_tl_held differ only in the wall's kind: while the wall
   // pushes, the rigid ghost wall's images are the symmetry plane's, so the two runs are
   // the same bit for bit (1200 particles, 20 us: no release yet; the bar lifts off at
   // about 27 us).
-  Simulation ghost = run_case_to("bar_wall_tl_ghost.toml", {"sph.resolution=0.5"}, 20e-6);
+  Simulation ghost = run_case_to("bar_wall.toml", {"sph.resolution=0.5"}, 20e-6);
   Simulation held = run_case_to("bar_wall_tl_held.toml", {"sph.resolution=0.5"}, 20e-6);
   ASSERT_EQ(ghost.state.step, held.state.step);
   EXPECT_EQ(ghost.state.reference.mirror.releases, 0);
@@ -758,7 +758,7 @@ TEST(RigidGhostWall, ElasticImpactLastsTwoLengthsOverTheBarSpeedAndTheBarLeaves)
 }
 
 TEST(RigidGhostWall, BarWallIsResolvedAtTheSeedResolutionAndLiftsOff) {
-  // cases/bar_wall_tl_ghost.toml at 1200 and 4800 particles to 35 us: the face held as on
+  // cases/bar_wall.toml at 1200 and 4800 particles to 35 us: the face held as on
   // the symmetry plane until the bar lifts off (the updated-Lagrangian ghost wall's contact
   // ends at 26.2 us), then free. Against the FE's frictionless contact model
   // (bench/fe_reference, its finest mesh: length 24.418 mm, converged to 0.001 mm; face
@@ -768,7 +768,7 @@ TEST(RigidGhostWall, BarWallIsResolvedAtTheSeedResolutionAndLiftsOff) {
   double release[2] = {0.0, 0.0}, peak = 0.0;
   int i = 0;
   for (const char* resolution : {"sph.resolution=0.5", "sph.resolution=1"}) {
-    Simulation sim = run_case_to("bar_wall_tl_ghost.toml", {resolution}, 35e-6);
+    Simulation sim = run_case_to("bar_wall.toml", {resolution}, 35e-6);
     shape[i] = measure_body(sim.state, 0);
     release[i] = sim.state.reference.mirror.last_release_time;
     EXPECT_EQ(engaged_contacts(sim.state), 0) << resolution;
@@ -807,7 +807,7 @@ TEST(RigidGhostWall, LocalReleaseLetsTheFacePartInPlacesAndStaysStable) {
   double peak[2] = {0.0, 0.0};
   int i = 0;
   for (const char* resolution : {"sph.resolution=0.5", "sph.resolution=1"}) {
-    Simulation sim = run_case_to("bar_wall_tl_ghost.toml", {resolution, "wall.0.release=\"local\""}, 35e-6);
+    Simulation sim = run_case_to("bar_wall.toml", {resolution, "wall.0.release=\"local\""}, 35e-6);
     const auto& mirror = sim.state.reference.mirror;
     const BodyShape shape = measure_body(sim.state, 0);
     const auto& eps = sim.state.particles.get<Field::EffectivePlasticStrain>();
@@ -855,7 +855,7 @@ TEST(RigidGhostWall, RefusesWhatItCannotModel) {
 }
 
 TEST(RigidGhostWall, CoupledBarLiftsOffWithTheWallInsulatedAndItsLedgerClosed) {
-  // cases/bar_wall_thermal_tl.toml (the rigid ghost wall, conduction on) at 1200 particles
+  // cases/bar_wall_thermal.toml (the rigid ghost wall, conduction on) at 1200 particles
   // to 35 us, past the lift-off: the images carry their parents' temperatures, so the
   // wall is insulated whether it holds the face or not and conduction conserves the heat;
   // the ledger kinetic + elastic + thermal + cold work closes. Measured: released at
@@ -863,7 +863,7 @@ TEST(RigidGhostWall, CoupledBarLiftsOffWithTheWallInsulatedAndItsLedgerClosed) {
   // of 632.8 J/m (+0.35%: the hypoelastic stress rate is not an elastic potential, as in
   // the repulsive-wall test above).
   thermosph::testing::CoupledSimulation sim(
-      read_file_text(std::string(THERMOSPH_CASES_DIR) + "/bar_wall_thermal_tl.toml"), {"sph.resolution=0.5"});
+      read_file_text(std::string(THERMOSPH_CASES_DIR) + "/bar_wall_thermal.toml"), {"sph.resolution=0.5"});
   ASSERT_TRUE(sim.coupling->conducting());
   sim.run_until(35e-6);
   const auto [kinetic, elastic, balance, initial, l] = ledger_of(sim);
