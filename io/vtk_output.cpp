@@ -4,6 +4,7 @@
 #include <vtkCellType.h>
 #include <vtkDoubleArray.h>
 #include <vtkErrorCode.h>
+#include <vtkIdTypeArray.h>
 #include <vtkIntArray.h>
 #include <vtkNew.h>
 #include <vtkPointData.h>
@@ -87,25 +88,32 @@ vtkNew<vtkDoubleArray> make_array(const char* name, int components, vtkIdType n)
   return a;
 }
 
+// The arrays are filled through their raw buffers (GetPointer after SetNumberOfTuples):
+// VTK's per-tuple SetTuple / SetValue / InsertNextCell are virtual calls per value
+// (perf of bar_wall writing every 0.1 us: SetTuple alone 0.8% of the run).
+
 template <int D, Field F>
 void add_scalar(const ParticleStore<D>& p, vtkPointData* pd) {
   if (!p.has(F)) return;
   const auto& v = p.template get<F>();
   auto a = make_array(field_info(F).vtk_name.data(), 1, p.real_count());
-  for (int j = 0; j < p.real_count(); ++j) a->SetValue(j, v[j]);
+  std::copy(v.begin(), v.begin() + p.real_count(), a->GetPointer(0));
   pd->AddArray(a);
+}
+
+/// A D-vector field as VTK's 3-vectors (z = 0 in 2D).
+template <int D>
+void fill_vectors(const Array<Vec<D>>& v, int n, double* out) {
+  for (int j = 0; j < n; ++j) {
+    for (int d = 0; d < 3; ++d) out[3 * j + d] = d < D ? v[j][d] : 0.0;
+  }
 }
 
 template <int D, Field F>
 void add_vector(const ParticleStore<D>& p, vtkPointData* pd) {
   if (!p.has(F)) return;
-  const auto& v = p.template get<F>();
   auto a = make_array(field_info(F).vtk_name.data(), 3, p.real_count());
-  for (int j = 0; j < p.real_count(); ++j) {
-    double t[3] = {0, 0, 0};
-    for (int d = 0; d < D; ++d) t[d] = v[j][d];
-    a->SetTuple(j, t);
-  }
+  fill_vectors<D>(p.template get<F>(), p.real_count(), a->GetPointer(0));
   pd->AddArray(a);
 }
 
@@ -116,8 +124,25 @@ void add_integer(const ParticleStore<D>& p, vtkPointData* pd) {
   vtkNew<vtkIntArray> a;
   a->SetName(field_info(F).vtk_name.data());
   a->SetNumberOfTuples(p.real_count());
-  for (int j = 0; j < p.real_count(); ++j) a->SetValue(j, v[j]);
+  std::copy(v.begin(), v.begin() + p.real_count(), a->GetPointer(0));
   pd->AddArray(a);
+}
+
+/// n vertex cells, one per point: offsets 0..n, connectivity 0..n-1.
+vtkNew<vtkCellArray> vertex_cells(vtkIdType n) {
+  vtkNew<vtkIdTypeArray> offsets, connectivity;
+  offsets->SetNumberOfTuples(n + 1);
+  connectivity->SetNumberOfTuples(n);
+  vtkIdType* o = offsets->GetPointer(0);
+  vtkIdType* c = connectivity->GetPointer(0);
+  for (vtkIdType j = 0; j < n; ++j) {
+    o[j] = j;
+    c[j] = j;
+  }
+  o[n] = n;
+  vtkNew<vtkCellArray> cells;
+  cells->SetData(offsets, connectivity);
+  return cells;
 }
 
 /// The (r, z) grid revolved about the y axis, `copies` points per ring (see the header):
@@ -141,9 +166,7 @@ vtkNew<vtkUnstructuredGrid> revolved(vtkUnstructuredGrid* rz, int copies) {
       points->SetPoint(k * n + j, q[0] * c[k], q[1], q[0] * s[k]);
     }
   grid->SetPoints(points);
-  vtkNew<vtkCellArray> cells;
-  for (vtkIdType j = 0; j < total; ++j) cells->InsertNextCell(1, &j);
-  grid->SetCells(VTK_VERTEX, cells);
+  grid->SetCells(VTK_VERTEX, vertex_cells(total));
   vtkPointData* from = rz->GetPointData();
   for (int a = 0; a < from->GetNumberOfArrays(); ++a) {
     vtkDataArray* in = from->GetArray(a);
@@ -233,15 +256,9 @@ void VtkSeries::write(const ParticleStore<D>& p, double time) {
   points->SetDataTypeToDouble();
   points->SetNumberOfPoints(n);
   const auto& x = p.template get<Field::Position>();
-  for (int j = 0; j < n; ++j) {
-    double t[3] = {0, 0, 0};
-    for (int d = 0; d < D; ++d) t[d] = x[j][d];
-    points->SetPoint(j, t);
-  }
+  fill_vectors<D>(x, n, vtkDoubleArray::SafeDownCast(points->GetData())->GetPointer(0));
   grid->SetPoints(points);
-  vtkNew<vtkCellArray> cells;
-  for (vtkIdType j = 0; j < n; ++j) cells->InsertNextCell(1, &j);
-  grid->SetCells(VTK_VERTEX, cells);
+  grid->SetCells(VTK_VERTEX, vertex_cells(n));
 
   vtkPointData* pd = grid->GetPointData();
   add_vector<D, Field::Velocity>(p, pd);
@@ -266,23 +283,23 @@ void VtkSeries::write(const ParticleStore<D>& p, double time) {
   if (p.has(Field::ReferencePosition)) {
     const auto& x0 = p.template get<Field::ReferencePosition>();
     auto a = make_array("displacement", 3, n);
-    for (int j = 0; j < n; ++j) {
-      double t[3] = {0, 0, 0};
-      for (int d = 0; d < D; ++d) t[d] = x[j][d] - x0[j][d];
-      a->SetTuple(j, t);
-    }
+    double* u = a->GetPointer(0);
+    for (int j = 0; j < n; ++j)
+      for (int d = 0; d < 3; ++d) u[3 * j + d] = d < D ? x[j][d] - x0[j][d] : 0.0;
     pd->AddArray(a);
   }
   if (p.has(Field::DeformationGradient)) {  // total Lagrangian: F as a 3x3 tensor (F_zz = 1 in 2D) and J = det F
     const auto& F = p.template get<Field::DeformationGradient>();
     auto f = make_array("deformation_gradient", 9, n);
     auto jac = make_array("jacobian", 1, n);
+    double* fr = f->GetPointer(0);
+    double* jr = jac->GetPointer(0);
     for (int j = 0; j < n; ++j) {
-      double t[9] = {0, 0, 0, 0, 0, 0, 0, 0, 1};
+      double* t = fr + 9 * j;
+      for (int i = 0; i < 9; ++i) t[i] = i == 8 ? 1.0 : 0.0;
       for (int a = 0; a < D; ++a)
         for (int b = 0; b < D; ++b) t[3 * a + b] = F[j](a, b);
-      f->SetTuple(j, t);
-      jac->SetValue(j, F[j].determinant());
+      jr[j] = F[j].determinant();
     }
     pd->AddArray(f);
     pd->AddArray(jac);
@@ -292,13 +309,13 @@ void VtkSeries::write(const ParticleStore<D>& p, double time) {
     const auto& pr = p.template get<Field::Pressure>();
     auto stress = make_array("stress", 9, n);
     auto vm = make_array("von_mises_stress", 1, n);
+    double* sr = stress->GetPointer(0);
+    double* vr = vm->GetPointer(0);
     for (int j = 0; j < n; ++j) {
       const Mat3 sigma = S[j] - pr[j] * Mat3::Identity();
-      double t[9];
       for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b) t[3 * a + b] = sigma(a, b);
-      stress->SetTuple(j, t);
-      vm->SetValue(j, von_mises(S[j]));
+        for (int b = 0; b < 3; ++b) sr[9 * j + 3 * a + b] = sigma(a, b);
+      vr[j] = von_mises(S[j]);
     }
     pd->AddArray(stress);
     pd->AddArray(vm);
