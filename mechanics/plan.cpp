@@ -83,21 +83,25 @@ bool has_wall(const MechanicsState<D>& s, WallKind kind) {
 
 /// Kinematic walls (both formulations): the capture between the first half kick and the
 /// drift, the reaction after the last force pass.
+/// `backstop_only`: the scene has no kinematic wall, only rigid ghost walls holding the
+/// particles that are not their contacts (the step's name says so).
 template <int D>
-MechanicsStep<D> kinematic_capture_step(bool xsph) {
+MechanicsStep<D> kinematic_capture_step(bool xsph, bool backstop_only = false) {
   using F = Field;
   std::vector<F> reads{F::Position, F::Velocity, F::Mass, F::BodyId}, writes{F::Velocity};
   if (xsph) {
     reads.push_back(F::XsphVelocity);
     writes.push_back(F::XsphVelocity);
   }
-  return {"kinematic walls: capture, no particle nearer than half its spacing (v_n^{n+1/2} >= (c - d)/dt)", reads,
-          writes, kinematic_wall_capture<D>};
+  return {std::string(backstop_only ? "rigid ghost walls' backstop (particles without images)" : "kinematic walls") +
+              ": capture, no particle nearer than half its spacing (v_n^{n+1/2} >= (c - d)/dt)",
+          reads, writes, kinematic_wall_capture<D>};
 }
 template <int D>
-MechanicsStep<D> kinematic_reaction_step() {
+MechanicsStep<D> kinematic_reaction_step(bool backstop_only = false) {
   using F = Field;
-  return {"kinematic walls: reaction, a held particle's normal acceleration into the wall removed",
+  return {std::string(backstop_only ? "rigid ghost walls' backstop" : "kinematic walls") +
+              ": reaction, a held particle's normal acceleration into the wall removed",
           {F::Position, F::Acceleration, F::BodyId},
           {F::Acceleration},
           kinematic_wall_reactions<D>};
@@ -132,7 +136,9 @@ std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
   for (const auto& w : s.walls) rigid_mirror |= w.kind == WallKind::Ghost && !w.symmetry;
   const bool repulsive = has_wall(s, WallKind::Repulsive), kinematic = has_wall(s, WallKind::Kinematic);
   plan.push_back({"half kick (v^n -> v^{n+1/2})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
-  if (kinematic) plan.push_back(kinematic_capture_step<D>(false));
+  // A rigid ghost wall holds the particles that are not its contacts as a kinematic wall
+  // does (their backstop, walls.cpp: kinematic_hold).
+  if (kinematic || rigid_mirror) plan.push_back(kinematic_capture_step<D>(false, !kinematic));
   plan.push_back({"drift (x^n -> x^{n+1})", {F::Position, F::Velocity}, {F::Position}, drift<D>});
   if (rigid_mirror)
     plan.push_back({"rigid ghost walls: a body lets go at lift-off, engages on return (unilateral mirror)",
@@ -164,7 +170,7 @@ std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
     plan.push_back({"repulsive walls (Monaghan 1994)", {F::Position}, {F::Acceleration}, repulsive_walls<D>});
     plan.push_back({"wall work", {F::Position, F::Mass, F::WallPower}, {}, account_wall_work<D>});
   }
-  if (kinematic) plan.push_back(kinematic_reaction_step<D>());
+  if (kinematic || rigid_mirror) plan.push_back(kinematic_reaction_step<D>(!kinematic));
   plan.push_back({"half kick (v^{n+1/2} -> v^{n+1})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
   plan.push_back({"time step (CFL on h0 x smallest stretch of F + acceleration)",
                   {F::Velocity, F::Acceleration, F::SoundSpeed},
@@ -325,7 +331,7 @@ void initialise_mechanics(MechanicsState<D>& s) {
     total_lagrangian_forces(s);
     if (s.bodies.size() > 1) total_lagrangian_contact(s);
     if (repulsive) repulsive_walls(s);
-    if (kinematic) kinematic_wall_reactions(s);
+    kinematic_wall_reactions(s);  // kinematic walls and the rigid ghost walls' backstop (none: nothing)
     compute_time_step(s);
     s.energy.repulsive_wall_energy = repulsive_wall_energy(s);
     const EnergyReport e0 = energy_report(s);

@@ -98,6 +98,9 @@ struct ReferenceConfiguration {
     /// the difference of the two estimates at that instant is kept, so F stays continuous
     /// and moves on with the new estimate's increments (exact for every affine motion).
     Array<Mat<D>> f_offset;
+    /// Per real row (allocated with the contacts): the wall it is a contact of, -1 for
+    /// none. The others are held off the wall by a kinematic backstop (walls.cpp).
+    std::vector<int> wall_of_row;
     double last_release_time = -1.0;  ///< s, -1: none yet
     long releases = 0;                ///< releases so far (a face contact let go)
     long engagements = 0;             ///< re-engagements so far (a released face contact back on the wall)

@@ -213,7 +213,11 @@ void build_mirror_contacts(MechanicsState<D>& s) {
     }
     if (listed) mc.rows.push_back(j);
   }
-  if (!mc.particle.empty()) mc.f_offset.assign(n, Mat<D>::Zero());
+  if (!mc.particle.empty()) {
+    mc.f_offset.assign(n, Mat<D>::Zero());
+    mc.wall_of_row.assign(n, -1);
+    for (std::size_t c = 0; c < mc.particle.size(); ++c) mc.wall_of_row[mc.particle[c]] = mc.wall[c];
+  }
 }
 
 }  // namespace
@@ -707,8 +711,9 @@ void update_mirror_contacts(MechanicsState<D>& s) {
       mc.f_offset[mc.rows[i]] +=
           before[i] - partner_sum(s.reference, x, mc.rows[i]) * s.reference.shape_inverse[mc.rows[i]];
   }
-  // Only the particles within a support of a rigid ghost wall at t = 0 have images: any
-  // other that reaches the plane has gone through it.
+  // Only the particles within a support of a rigid ghost wall at t = 0 have images; the
+  // others are held at half a spacing by the backstop (walls.cpp), so a particle that
+  // reaches the plane has gone through it (faster than a step can stop it).
   const auto& id = p.template get<Field::ParticleId>();
   for (int w = 0; w < static_cast<int>(s.walls.size()); ++w) {
     const Wall<D>& wall = s.walls[w];
@@ -721,7 +726,8 @@ void update_mirror_contacts(MechanicsState<D>& s) {
       msg << "particle id " << id[crossed] << " went through rigid ghost wall '" << wall.name << "' at step " << s.step
           << ", t = " << s.time
           << " s: in the total-Lagrangian scheme the wall meets only the particles within a kernel support of it "
-             "at t = 0 (and holds those); a body that reaches it elsewhere needs a repulsive or kinematic wall";
+             "at t = 0 (and holds those); the others are held at half a spacing, which this particle passed "
+             "within one step";
       throw InstabilityError(msg.str(), s.step, s.time, id[crossed]);
     }
   }

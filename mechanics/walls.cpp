@@ -308,6 +308,30 @@ std::vector<double> kinematic_reach(const MechanicsState<D>& s, const Wall<D>& w
 /// A particle the wall holds: within round-off of its reach (where the capture put it) or nearer.
 inline bool held(double d, double reach) { return d <= reach * (1.0 + 1e-9); }
 
+/// Which particles wall w holds by the kinematic constraint: a kinematic wall every one;
+/// a rigid ghost wall of the total-Lagrangian scheme those that are not its contacts
+/// (its images meet only the particles within a kernel support of it at t = 0: a body
+/// that folds onto the wall elsewhere, the rim of a bar at 1000 m/s, is held off it as
+/// by a kinematic wall, its backstop); other walls none.
+template <int D>
+struct KinematicHold {
+  bool any = false;
+  const int* wall_of_row = nullptr;  // the rigid ghost wall's contacts: skipped
+  int wall = -1;
+  bool operator()(int j) const { return wall_of_row == nullptr || wall_of_row[j] != wall; }
+};
+
+template <int D>
+KinematicHold<D> kinematic_hold(const MechanicsState<D>& s, int w) {
+  const Wall<D>& wall = s.walls[w];
+  if (wall.kind == WallKind::Kinematic) return {true, nullptr, w};
+  const bool rigid_ghost =
+      wall.kind == WallKind::Ghost && !wall.symmetry && s.options.formulation == Formulation::TotalLagrangian;
+  if (!rigid_ghost) return {};
+  const auto& rows = s.reference.mirror.wall_of_row;
+  return {true, rows.empty() ? nullptr : rows.data(), w};
+}
+
 }  // namespace
 
 template <int D>
@@ -321,11 +345,14 @@ void kinematic_wall_capture(MechanicsState<D>& s) {
   const auto& body = p.template get<Field::BodyId>();
   const double dt = s.dt;
   double work = 0.0;
-  for (const Wall<D>& w : s.walls) {
-    if (w.kind != WallKind::Kinematic) continue;
+  for (int wi = 0; wi < static_cast<int>(s.walls.size()); ++wi) {
+    const Wall<D>& w = s.walls[wi];
+    const KinematicHold<D> holds = kinematic_hold(s, wi);
+    if (!holds.any) continue;
     const std::vector<double> reach = kinematic_reach(s, w);
     // Serial, in row order: the work is a sum (reproducible), and the loop is cheap.
     for (int j = 0; j < n; ++j) {
+      if (!holds(j)) continue;
       const double d = (x[j] - w.point).dot(w.normal);
       const double least = std::min((reach[body[j]] - d) / dt, 0.0);  // the lowest normal velocity allowed
       const double u = v[j].dot(w.normal);
@@ -350,12 +377,14 @@ void kinematic_wall_reactions(MechanicsState<D>& s) {
   const auto& x = p.template get<Field::Position>();
   auto& a = p.template get<Field::Acceleration>();
   const auto& body = p.template get<Field::BodyId>();
-  for (const Wall<D>& w : s.walls) {
-    if (w.kind != WallKind::Kinematic) continue;
+  for (int wi = 0; wi < static_cast<int>(s.walls.size()); ++wi) {
+    const Wall<D>& w = s.walls[wi];
+    const KinematicHold<D> holds = kinematic_hold(s, wi);
+    if (!holds.any) continue;
     const std::vector<double> reach = kinematic_reach(s, w);
     for (int j = 0; j < n; ++j) {
       const double an = a[j].dot(w.normal);
-      if (an < 0.0 && held((x[j] - w.point).dot(w.normal), reach[body[j]])) a[j] -= an * w.normal;
+      if (an < 0.0 && holds(j) && held((x[j] - w.point).dot(w.normal), reach[body[j]])) a[j] -= an * w.normal;
     }
   }
 }

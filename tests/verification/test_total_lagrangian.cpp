@@ -840,18 +840,70 @@ TEST(RigidGhostWall, RefusesWhatItCannotModel) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("must touch it"), std::string::npos) << e.what();
   }
-  // A body beyond the images' reach that runs into the wall: stopped, naming the particle.
+}
+
+TEST(RigidGhostWall, HoldsWhatHasNoImagesOffTheWallAsAKinematicWall) {
+  // A body beyond the images' reach at t = 0 runs into the wall at 1000 m/s: the backstop
+  // holds each of its particles at half a spacing, as a kinematic wall would (the capture
+  // takes their normal velocity; its work goes to the wall's), and the bar's contacts stay
+  // the images'. Before the backstop the run stopped when the block's first particle
+  // crossed the plane. Measured: nearest 1.000000000 half spacings, the capture -270 J/m
+  // of the 1417 J/m of kinetic energy.
+  const std::string bar = tl_bar(-50.0, "", true, "", "ghost");
   const std::string block =
       "[[body]]\nname = \"block\"\nmaterial = \"al\"\nmin = [0.003, 0.002]\nsize = [0.001, 0.001]\n"
       "cells = [5, 5]\nvelocity = [-1000.0, 0.0]\n";
   Simulation sim(bar + block);
-  try {
-    while (sim.state.time < 1e-5) sim.step();
-    FAIL() << "a particle went through the rigid ghost wall unnoticed";
-  } catch (const InstabilityError& e) {
-    EXPECT_NE(std::string(e.what()).find("went through rigid ghost wall"), std::string::npos) << e.what();
-    EXPECT_GT(e.particle_id, 0);
+  const auto& x = sim.state.particles.get<Field::Position>();
+  const auto& body = sim.state.particles.get<Field::BodyId>();
+  const double half_spacing = 0.5 * sim.state.bodies[1].spacing[0];
+  const double kinetic0 = energy_report(sim.state).kinetic;
+  double nearest = 1.0;
+  ASSERT_NO_THROW(while (sim.state.time < 1e-5) {
+    sim.step();
+    for (int j = 0; j < sim.state.particles.real_count(); ++j)
+      if (body[j] == 1) nearest = std::min(nearest, x[j][0]);
+  });
+  std::printf("block on the rigid ghost wall's backstop: nearest %.9f of half a spacing, wall work %.4g J/m of %.4g\n",
+              nearest / half_spacing, sim.state.energy.wall_work, kinetic0);
+  EXPECT_GE(nearest, half_spacing * (1.0 - 1e-9));
+  EXPECT_LT(nearest, half_spacing * 1.01);     // it did arrive: the block's face is held there
+  EXPECT_LT(sim.state.energy.wall_work, 0.0);  // the capture is inelastic
+  EXPECT_LT(std::abs(energy_report(sim.state).drift), 2e-2);
+}
+
+TEST(RigidGhostWall, ShippedBarWallAt1000MetresPerSecondCompletesWithTheShockCaptured) {
+  // cases/bar_wall.toml at 1000 m/s (20x the seed's), 1200 particles, 10 us: the rim folds
+  // onto the wall beyond the images' reach (before the backstop: stopped at 6.1 us, at 4800
+  // particles, a rim particle through the plane). It completes, every value finite, no
+  // particle across the plane, and the viscosity switch (no floor) opens in the shock:
+  // its peak against the seed's 50 m/s (measured 0.201 against 0.010; nearest to the
+  // plane 0.023 / 0.39 spacings, an image-held face particle; drift 2.8e-3 / 7.7e-4; the
+  // backstop's capture 34 J/m of 2.5e5 at 1000 m/s).
+  double alpha_peak[2] = {0.0, 0.0};
+  int i = 0;
+  for (const char* speed : {"body.0.velocity=[-50.0, 0.0]", "body.0.velocity=[-1000.0, 0.0]"}) {
+    Simulation sim(read_file_text(std::string(THERMOSPH_CASES_DIR) + "/bar_wall.toml"), {"sph.resolution=0.5", speed});
+    const auto& x = sim.state.particles.get<Field::Position>();
+    const auto& alpha = sim.state.particles.get<Field::ViscosityAlpha>();
+    const int n = sim.state.particles.real_count();
+    double nearest = 1.0, worst_drift = 0.0;
+    ASSERT_NO_THROW(while (sim.state.time < 10e-6) {
+      sim.step();
+      for (int j = 0; j < n; ++j) {
+        nearest = std::min(nearest, x[j][0]);
+        alpha_peak[i] = std::max(alpha_peak[i], alpha[j]);
+      }
+      worst_drift = std::max(worst_drift, std::abs(energy_report(sim.state).drift));
+    }) << speed;
+    for (int j = 0; j < n; ++j) ASSERT_TRUE(x[j].allFinite()) << speed;
+    std::printf("bar_wall, %s: nearest %.4g dp, drift %.2e, alpha peak %.3f, wall work %.4g J/m\n", speed,
+                nearest / sim.state.bodies[0].spacing[0], worst_drift, alpha_peak[i], sim.state.energy.wall_work);
+    EXPECT_GT(nearest, 0.0) << speed;
+    EXPECT_LT(worst_drift, 1e-2) << speed;
+    ++i;
   }
+  EXPECT_GT(alpha_peak[1], 10.0 * alpha_peak[0]);
 }
 
 TEST(RigidGhostWall, CoupledBarLiftsOffWithTheWallInsulatedAndItsLedgerClosed) {
@@ -862,8 +914,8 @@ TEST(RigidGhostWall, CoupledBarLiftsOffWithTheWallInsulatedAndItsLedgerClosed) {
   // 27.78 us, thermal 563.6322 = plastic 563.1491 + viscous 0.4831 J/m, the ledger 635.0
   // of 632.8 J/m (+0.35%: the hypoelastic stress rate is not an elastic potential, as in
   // the repulsive-wall test above).
-  thermosph::testing::CoupledSimulation sim(
-      read_file_text(std::string(THERMOSPH_CASES_DIR) + "/bar_wall_thermal.toml"), {"sph.resolution=0.5"});
+  thermosph::testing::CoupledSimulation sim(read_file_text(std::string(THERMOSPH_CASES_DIR) + "/bar_wall_thermal.toml"),
+                                            {"sph.resolution=0.5"});
   ASSERT_TRUE(sim.coupling->conducting());
   sim.run_until(35e-6);
   const auto [kinetic, elastic, balance, initial, l] = ledger_of(sim);
