@@ -711,9 +711,9 @@ void update_mirror_contacts(MechanicsState<D>& s) {
       mc.f_offset[mc.rows[i]] +=
           before[i] - partner_sum(s.reference, x, mc.rows[i]) * s.reference.shape_inverse[mc.rows[i]];
   }
-  // Only the particles within a support of a rigid ghost wall at t = 0 have images; the
-  // others are held at half a spacing by the backstop (walls.cpp), so a particle that
-  // reaches the plane has gone through it (faster than a step can stop it).
+  // The wall holds its contacts by their images and every other particle at half a
+  // spacing (the backstop, walls.cpp): a particle on the far side of the plane went
+  // through it within one step.
   const auto& id = p.template get<Field::ParticleId>();
   for (int w = 0; w < static_cast<int>(s.walls.size()); ++w) {
     const Wall<D>& wall = s.walls[w];
@@ -725,9 +725,9 @@ void update_mirror_contacts(MechanicsState<D>& s) {
       std::ostringstream msg;
       msg << "particle id " << id[crossed] << " went through rigid ghost wall '" << wall.name << "' at step " << s.step
           << ", t = " << s.time
-          << " s: in the total-Lagrangian scheme the wall meets only the particles within a kernel support of it "
-             "at t = 0 (and holds those); the others are held at half a spacing, which this particle passed "
-             "within one step";
+          << " s: the wall holds the particles within a kernel support of it at t = 0 by their images and "
+             "every other at half a spacing, and this one went through it within one step (too fast an impact "
+             "for the time step?)";
       throw InstabilityError(msg.str(), s.step, s.time, id[crossed]);
     }
   }

@@ -313,7 +313,6 @@ inline bool held(double d, double reach) { return d <= reach * (1.0 + 1e-9); }
 /// (its images meet only the particles within a kernel support of it at t = 0: a body
 /// that folds onto the wall elsewhere, the rim of a bar at 1000 m/s, is held off it as
 /// by a kinematic wall, its backstop); other walls none.
-template <int D>
 struct KinematicHold {
   bool any = false;
   const int* wall_of_row = nullptr;  // the rigid ghost wall's contacts: skipped
@@ -322,7 +321,7 @@ struct KinematicHold {
 };
 
 template <int D>
-KinematicHold<D> kinematic_hold(const MechanicsState<D>& s, int w) {
+KinematicHold kinematic_hold(const MechanicsState<D>& s, int w) {
   const Wall<D>& wall = s.walls[w];
   if (wall.kind == WallKind::Kinematic) return {true, nullptr, w};
   const bool rigid_ghost =
@@ -347,7 +346,7 @@ void kinematic_wall_capture(MechanicsState<D>& s) {
   double work = 0.0;
   for (int wi = 0; wi < static_cast<int>(s.walls.size()); ++wi) {
     const Wall<D>& w = s.walls[wi];
-    const KinematicHold<D> holds = kinematic_hold(s, wi);
+    const KinematicHold holds = kinematic_hold(s, wi);
     if (!holds.any) continue;
     const std::vector<double> reach = kinematic_reach(s, w);
     // Serial, in row order: the work is a sum (reproducible), and the loop is cheap.
@@ -379,7 +378,7 @@ void kinematic_wall_reactions(MechanicsState<D>& s) {
   const auto& body = p.template get<Field::BodyId>();
   for (int wi = 0; wi < static_cast<int>(s.walls.size()); ++wi) {
     const Wall<D>& w = s.walls[wi];
-    const KinematicHold<D> holds = kinematic_hold(s, wi);
+    const KinematicHold holds = kinematic_hold(s, wi);
     if (!holds.any) continue;
     const std::vector<double> reach = kinematic_reach(s, w);
     for (int j = 0; j < n; ++j) {
