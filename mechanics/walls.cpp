@@ -331,6 +331,61 @@ KinematicHold kinematic_hold(const MechanicsState<D>& s, int w) {
   return {true, rows.empty() ? nullptr : rows.data(), w};
 }
 
+/// How many particles wall w may act on this step (at least every one it acts on): for
+/// the capture those whose normal velocity (or transport velocity) is below the least
+/// allowed, for the reaction those it holds. A branch-free scan on the other passes' partition:
+/// the rigid ghost walls' backstop acts on no particle in almost every step, and the
+/// serial loops below (serial: the capture's work is a sum in row order) read every row
+/// the other thread wrote (bar_wall: the two loops 5% of a step before the scan).
+template <int D>
+int wall_acts_on(const MechanicsState<D>& s, const Wall<D>& w, const KinematicHold& holds,
+                 const std::vector<double>& reach, bool capture) {
+  const auto& p = s.particles;
+  const int n = p.real_count();
+  const double* x = p.template get<Field::Position>().data()->data();
+  const double* v =
+      (capture ? p.template get<Field::Velocity>() : p.template get<Field::Acceleration>()).data()->data();
+  const double* transport =
+      capture && s.options.xsph_epsilon > 0.0 ? p.template get<Field::XsphVelocity>().data()->data() : nullptr;
+  const int* body = p.template get<Field::BodyId>().data();
+  const int* wall_of_row = holds.wall_of_row;
+  const int wall = holds.wall;
+  const double* r = reach.data();
+  const double dt = s.dt;
+  double nrm[D], plane = 0.0;
+  for (int a = 0; a < D; ++a) {
+    nrm[a] = w.normal[a];
+    plane += w.point[a] * w.normal[a];
+  }
+  const auto acts = [=](int j) -> int {
+    double d = -plane, u = 0.0, ut = 0.0;
+    for (int a = 0; a < D; ++a) {
+      d += x[j * D + a] * nrm[a];
+      u += v[j * D + a] * nrm[a];
+      if (transport) ut += transport[j * D + a] * nrm[a];
+    }
+    const bool mine = wall_of_row == nullptr || wall_of_row[j] != wall;
+    // Conservative by a margin far above the round-off of this d against the loops' own
+    // (a false alarm runs the serial loop, which decides exactly): 1e-6 of the speed that
+    // crosses the reach in one step, 1e-6 of the reach.
+    const double reach_j = r[body[j]];
+    if (capture) {
+      const double least = std::min((reach_j - d) / dt, 0.0) + 1e-6 * reach_j / dt;
+      return mine & ((u < least) | (transport != nullptr && ut < least));
+    }
+    return mine & (d <= reach_j * (1.0 + 1e-6));
+  };
+  int count = 0;
+  if (n > streaming_parallel_min()) {
+#pragma omp parallel for simd schedule(static) reduction(+ : count)
+    for (int j = 0; j < n; ++j) count += acts(j);
+  } else {
+#pragma omp simd reduction(+ : count)
+    for (int j = 0; j < n; ++j) count += acts(j);
+  }
+  return count;
+}
+
 }  // namespace
 
 template <int D>
@@ -349,7 +404,8 @@ void kinematic_wall_capture(MechanicsState<D>& s) {
     const KinematicHold holds = kinematic_hold(s, wi);
     if (!holds.any) continue;
     const std::vector<double> reach = kinematic_reach(s, w);
-    // Serial, in row order: the work is a sum (reproducible), and the loop is cheap.
+    if (wall_acts_on(s, w, holds, reach, true) == 0) continue;
+    // Serial, in row order: the work is a sum (reproducible).
     for (int j = 0; j < n; ++j) {
       if (!holds(j)) continue;
       const double d = (x[j] - w.point).dot(w.normal);
@@ -381,6 +437,7 @@ void kinematic_wall_reactions(MechanicsState<D>& s) {
     const KinematicHold holds = kinematic_hold(s, wi);
     if (!holds.any) continue;
     const std::vector<double> reach = kinematic_reach(s, w);
+    if (wall_acts_on(s, w, holds, reach, false) == 0) continue;
     for (int j = 0; j < n; ++j) {
       const double an = a[j].dot(w.normal);
       if (an < 0.0 && holds(j) && held((x[j] - w.point).dot(w.normal), reach[body[j]])) a[j] -= an * w.normal;
