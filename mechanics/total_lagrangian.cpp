@@ -514,6 +514,15 @@ void tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, R
     const int* __restrict upper = list.upper.data();
     const int* __restrict offsets = list.offsets.data();
     const double alpha = in.alpha, beta = in.beta, eta2 = in.eta2;
+    // Each row's viscosity factors first, in a loop of their own that vectorises (it
+    // stores nothing but this buffer; its square root and division sat on the pair loop's
+    // longest latency chain, perf), then the pair loop proper with its stores to the
+    // partners' rows. Four lanes: the half list's rows are about 8 entries long in 2D, and
+    // with GCC's 8-lane gathers the split gained nothing (1 thread, pinned A/B: 78.6-81.9
+    // against 77.2-80.0 ns per particle-step); with 4, 72.5-76.4 against 77.0-82.4, and in
+    // full bar_wall runs (2 threads) this pass 0.402-0.407 s against 0.439-0.440. The same
+    // bytes out (IEEE square root and division in either form).
+    std::vector<double> visc_of_entry;
     for (int j = block.begin; j < block.end; ++j) {
       double x_j[D], x0_j[D], v_j[D], A_j[DD], F_j[DD], acc[stride] = {};
       for (int a = 0; a < D; ++a) {
@@ -527,15 +536,37 @@ void tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, R
       }
       const double vol_j = volume[j], m_j = mass[j], h_j = h0[j], c_j = sound[j], rho_j = density[j];
       const double g_j = PerRow ? visc_g[j] : 1.0, hg_j = Hourglass ? hg_modulus[j] : 0.0;
-      for (int e = upper[j], row_end = offsets[j + 1]; e < row_end; ++e) {
+      const int row_begin = upper[j], row_length = offsets[j + 1] - row_begin;
+      if (static_cast<int>(visc_of_entry.size()) < row_length) visc_of_entry.resize(row_length);
+      double* __restrict visc_row = visc_of_entry.data();
+      // Viscosity on closing pairs: mu = hbar min(v_jk . r_jk, 0) / (r^2 + eta^2 hbar^2),
+      // Pi = g_jk (beta mu - alpha cbar) mu / rhobar; with u = hbar min(vd, 0) and
+      // den = r^2 + eta^2 hbar^2 the force factor m_j m_k Pi dW/dr / r takes one division:
+      //   m_j m_k g_jk dW/dr u (beta u - alpha cbar den) / (den^2 rhobar r).
+#pragma omp simd simdlen(4)
+      for (int i = 0; i < row_length; ++i) {
+        const int e = row_begin + i, k = neighbours[e];
+        double r2 = 0.0, vd = 0.0;
+        for (int a = 0; a < D; ++a) {
+          const double d = x[k * D + a] - x_j[a], dv = v[k * D + a] - v_j[a];
+          r2 += d * d;
+          vd += dv * d;
+        }
+        const double hbar = 0.5 * (h_j + h0[k]);
+        const double u = hbar * std::min(vd, 0.0), den = r2 + eta2 * hbar * hbar;
+        const double g_jk = PerRow ? 0.5 * (g_j + visc_g[k]) : 1.0;
+        const double r = std::sqrt(r2);
+        const double inv = 1.0 / (den * den * 0.5 * (rho_j + density[k]) * r);
+        visc_row[i] = m_j * mass[k] * g_jk * dw_dr[e] * u * (beta * u - alpha * 0.5 * (c_j + sound[k]) * den) * inv;
+      }
+      for (int e = row_begin, row_end = offsets[j + 1]; e < row_end; ++e) {
         const int k = neighbours[e];
         const double vol_k = volume[k];
-        double d[D], dv[D], f[D], r2 = 0.0, vd = 0.0;
+        double d[D], dv[D], f[D], r2 = 0.0;
         for (int a = 0; a < D; ++a) {
           d[a] = x[k * D + a] - x_j[a];
           dv[a] = v[k * D + a] - v_j[a];
           r2 += d[a] * d[a];
-          vd += dv[a] * d[a];
         }
         // Stress (Eigen's column-major D x D: element (a, b) at a + b D).
         for (int a = 0; a < D; ++a) {
@@ -544,17 +575,7 @@ void tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, R
             sum += (vol_k * A_j[a + b * D] + vol_j * A[k * DD + a + b * D]) * grad_w[e * D + b];
           f[a] = sum;
         }
-        // Viscosity on closing pairs: mu = hbar min(v_jk . r_jk, 0) / (r^2 + eta^2 hbar^2),
-        // Pi = g_jk (beta mu - alpha cbar) mu / rhobar; with u = hbar min(vd, 0) and
-        // den = r^2 + eta^2 hbar^2 the force factor m_j m_k Pi dW/dr / r takes one division:
-        //   m_j m_k g_jk dW/dr u (beta u - alpha cbar den) / (den^2 rhobar r).
-        const double hbar = 0.5 * (h_j + h0[k]);
-        const double u = hbar * std::min(vd, 0.0), den = r2 + eta2 * hbar * hbar;
-        const double g_jk = PerRow ? 0.5 * (g_j + visc_g[k]) : 1.0;
-        const double r = std::sqrt(r2);
-        const double inv = 1.0 / (den * den * 0.5 * (rho_j + density[k]) * r);
-        const double visc =
-            m_j * mass[k] * g_jk * dw_dr[e] * u * (beta * u - alpha * 0.5 * (c_j + sound[k]) * den) * inv;
+        const double visc = visc_row[e - row_begin];
         double hg = 0.0;
         if constexpr (Hourglass) {
           // gamma = (F_j + F_k)/2 (X_k - X_j) - d, projected on d / r.
