@@ -153,6 +153,12 @@ struct MechanicsState {
   double dt = 0.0;
   long step = 0;
 
+  /// Whether the next step's kinematic capture may act (walls.cpp): set by the reaction
+  /// pass, which proves otherwise when every particle its walls hold is farther from its
+  /// reach than the next step can carry it. Derived, not checkpointed: true until a
+  /// reaction pass has run (the capture then scans, and decides the same).
+  bool kinematic_capture_armed = true;
+
   /// Unilateral contact: per neighbour entry, 1 if the inter-body pair is in contact.
   std::vector<unsigned char> contact_active;
   /// Per-row viscosity scale g_j of the force pass (real and ghost rows; forces.cpp).

@@ -386,10 +386,55 @@ int wall_acts_on(const MechanicsState<D>& s, const Wall<D>& w, const KinematicHo
   return count;
 }
 
+/// Whether wall w's capture may act in the next step: some particle it holds is nearer
+/// its reach than the next step can carry it. The step (compute_time_step) bounds each
+/// particle's next displacement: dt <= cfl h_j / (c_j + |v_j|) and dt^2 |a_j| <= cfl_a^2 h_j,
+/// so |v_j + dt/2 a_j| dt <= (cfl + cfl_a^2 / 2) h_j (h_j: its step length, h0 times F's
+/// smallest stretch in the total-Lagrangian scheme). With XSPH the transport velocity is not
+/// bounded so: always armed.
+template <int D>
+bool capture_may_act(const MechanicsState<D>& s, const Wall<D>& w, const KinematicHold& holds,
+                     const std::vector<double>& reach) {
+  if (s.options.xsph_epsilon > 0.0) return true;
+  const auto& p = s.particles;
+  const int n = p.real_count();
+  const bool total_lagrangian = s.options.formulation == Formulation::TotalLagrangian;
+  if (total_lagrangian && static_cast<int>(s.reference.step_length.size()) < n) return true;
+  const double* x = p.template get<Field::Position>().data()->data();
+  const double* h = total_lagrangian ? s.reference.step_length.data() : p.template get<Field::SmoothingLength>().data();
+  const int* body = p.template get<Field::BodyId>().data();
+  const int* wall_of_row = holds.wall_of_row;
+  const int wall = holds.wall;
+  const double* r = reach.data();
+  // 1% above the bound: the round-off of d and of the step are far below it.
+  const double carry = 1.01 * (s.options.cfl + 0.5 * s.options.cfl_acceleration * s.options.cfl_acceleration);
+  double nrm[D], plane = 0.0;
+  for (int a = 0; a < D; ++a) {
+    nrm[a] = w.normal[a];
+    plane += w.point[a] * w.normal[a];
+  }
+  const auto near = [=](int j) -> int {
+    double d = -plane;
+    for (int a = 0; a < D; ++a) d += x[j * D + a] * nrm[a];
+    const bool mine = wall_of_row == nullptr || wall_of_row[j] != wall;
+    return mine & (d - r[body[j]] < carry * h[j]);
+  };
+  int count = 0;
+  if (n > streaming_parallel_min()) {
+#pragma omp parallel for simd schedule(static) reduction(+ : count)
+    for (int j = 0; j < n; ++j) count += near(j);
+  } else {
+#pragma omp simd reduction(+ : count)
+    for (int j = 0; j < n; ++j) count += near(j);
+  }
+  return count > 0;
+}
+
 }  // namespace
 
 template <int D>
 void kinematic_wall_capture(MechanicsState<D>& s) {
+  if (!s.kinematic_capture_armed) return;  // the last reaction pass proved nothing can be captured
   auto& p = s.particles;
   const int n = p.real_count();
   const auto& x = p.template get<Field::Position>();
@@ -432,17 +477,24 @@ void kinematic_wall_reactions(MechanicsState<D>& s) {
   const auto& x = p.template get<Field::Position>();
   auto& a = p.template get<Field::Acceleration>();
   const auto& body = p.template get<Field::BodyId>();
+  bool armed = false;
   for (int wi = 0; wi < static_cast<int>(s.walls.size()); ++wi) {
     const Wall<D>& w = s.walls[wi];
     const KinematicHold holds = kinematic_hold(s, wi);
     if (!holds.any) continue;
     const std::vector<double> reach = kinematic_reach(s, w);
-    if (wall_acts_on(s, w, holds, reach, false) == 0) continue;
+    // The next step's capture on the positions this step ends with (the drift comes after
+    // it). A particle held is near (its gap below 1e-9 of its reach), so with none near
+    // there is no reaction either: one scan in the common case.
+    const bool near = capture_may_act(s, w, holds, reach);
+    armed = armed || near;
+    if (!near || wall_acts_on(s, w, holds, reach, false) == 0) continue;
     for (int j = 0; j < n; ++j) {
       const double an = a[j].dot(w.normal);
       if (an < 0.0 && holds(j) && held((x[j] - w.point).dot(w.normal), reach[body[j]])) a[j] -= an * w.normal;
     }
   }
+  s.kinematic_capture_armed = armed;
 }
 
 template <int D>
