@@ -331,6 +331,21 @@ KinematicHold kinematic_hold(const MechanicsState<D>& s, int w) {
   return {true, rows.empty() ? nullptr : rows.data(), w};
 }
 
+/// How many rows j < n have `is(j)` = 1: threaded on the other passes' partition above
+/// the streaming threshold, a simd loop below it (as the health check's scan).
+template <class Predicate>
+int count_rows(int n, const Predicate& is) {
+  int count = 0;
+  if (n > streaming_parallel_min()) {
+#pragma omp parallel for simd schedule(static) reduction(+ : count)
+    for (int j = 0; j < n; ++j) count += is(j);
+  } else {
+#pragma omp simd reduction(+ : count)
+    for (int j = 0; j < n; ++j) count += is(j);
+  }
+  return count;
+}
+
 /// How many particles wall w may act on this step (at least every one it acts on): for
 /// the capture those whose normal velocity (or transport velocity) is below the least
 /// allowed, for the reaction those it holds. A branch-free scan on the other passes' partition:
@@ -375,15 +390,7 @@ int wall_acts_on(const MechanicsState<D>& s, const Wall<D>& w, const KinematicHo
     }
     return mine & (d <= reach_j * (1.0 + 1e-6));
   };
-  int count = 0;
-  if (n > streaming_parallel_min()) {
-#pragma omp parallel for simd schedule(static) reduction(+ : count)
-    for (int j = 0; j < n; ++j) count += acts(j);
-  } else {
-#pragma omp simd reduction(+ : count)
-    for (int j = 0; j < n; ++j) count += acts(j);
-  }
-  return count;
+  return count_rows(n, acts);
 }
 
 /// Whether wall w's capture may act in the next step: some particle it holds is nearer
@@ -419,15 +426,7 @@ bool capture_may_act(const MechanicsState<D>& s, const Wall<D>& w, const Kinemat
     const bool mine = wall_of_row == nullptr || wall_of_row[j] != wall;
     return mine & (d - r[body[j]] < carry * h[j]);
   };
-  int count = 0;
-  if (n > streaming_parallel_min()) {
-#pragma omp parallel for simd schedule(static) reduction(+ : count)
-    for (int j = 0; j < n; ++j) count += near(j);
-  } else {
-#pragma omp simd reduction(+ : count)
-    for (int j = 0; j < n; ++j) count += near(j);
-  }
-  return count > 0;
+  return count_rows(n, near) > 0;
 }
 
 }  // namespace
