@@ -318,26 +318,25 @@ with tempfile.TemporaryDirectory() as tmp:
     # The (r, z) Taylor bar with its revolved ParaView view: that series too.
     taylor_3d = ["scene.geometry=3d", "sph.resolution=0.2", "coupling.conduction=\"on\""]
     taylor_revolved_view = ["sph.resolution=0.25", "output.revolved_copies=6"]
-    for case, extra in (("bar_wall_ul.toml", []),
-                        ("bar_wall_thermal_ul.toml", ["sph.resolution=0.5", "coupling.conduction=\"on\""]),
-                        ("taylor_42crmo4_thermal.toml", taylor_3d),
-                        ("taylor_copper.toml", taylor_revolved_view),
-                        ("two_bars_tl.toml", ["sph.resolution=0.5"]),
-                        ("bar_wall_tl.toml", ["sph.resolution=0.5", "wall.0.kind=\"kinematic\""]),
-                        ("bar_wall_thermal.toml", ["sph.resolution=0.5", "coupling.interval=1e-6"]),
-                        # squeezed hard enough (700 m/s) that particles pressed towards the
-                        # symmetry plane hold conduction images of their own at step 30
-                        ("two_bars_thermal.toml", ["sph.resolution=0.5", "coupling.conduction=\"on\"",
-                                                      "coupling.interval=0.25e-6", "body.0.velocity=[700.0, 0.0]"]),
-                        # a short elastic bar (6.25 mm, 300 particles) whose rigid ghost wall lets it
-                        # go at about 2.4 us (step ~56): stopped before the release (step 30, the
-                        # restart runs across it) and after it (step 70, the released state restored)
-                        ("bar_wall_elastic.toml", ["sph.resolution=0.5", "body.0.size=[6.25e-3, 7.5e-3]",
-                                                            "body.0.cells=[30, 40]"]),
-                        ("bar_wall_elastic.toml", ["sph.resolution=0.5", "body.0.size=[6.25e-3, 7.5e-3]",
-                                                            "body.0.cells=[30, 40]", "STOP=70"])):
-        stop = next((int(x[5:]) for x in extra if x.startswith("STOP=")), 30)
-        extra = [x for x in extra if not x.startswith("STOP=")]
+    # (case, settings, the step it stops at before the restart)
+    short_elastic = ["sph.resolution=0.5", "body.0.size=[6.25e-3, 7.5e-3]", "body.0.cells=[30, 40]"]
+    for case, extra, stop in (("bar_wall_ul.toml", [], 30),
+                              ("bar_wall_thermal_ul.toml", ["sph.resolution=0.5", "coupling.conduction=\"on\""], 30),
+                              ("taylor_42crmo4_thermal.toml", taylor_3d, 30),
+                              ("taylor_copper.toml", taylor_revolved_view, 30),
+                              ("two_bars_tl.toml", ["sph.resolution=0.5"], 30),
+                              ("bar_wall_tl.toml", ["sph.resolution=0.5", "wall.0.kind=\"kinematic\""], 30),
+                              ("bar_wall_thermal.toml", ["sph.resolution=0.5", "coupling.interval=1e-6"], 30),
+                              # squeezed hard enough (700 m/s) that particles pressed towards the
+                              # symmetry plane hold conduction images of their own at step 30
+                              ("two_bars_thermal.toml", ["sph.resolution=0.5", "coupling.conduction=\"on\"",
+                                                         "coupling.interval=0.25e-6", "body.0.velocity=[700.0, 0.0]"],
+                               30),
+                              # a short elastic bar (6.25 mm, 300 particles) whose rigid ghost wall lets
+                              # it go at about 2.4 us (step ~56): stopped before the release (step 30, the
+                              # restart runs across it) and after it (step 70, the released state restored)
+                              ("bar_wall_elastic.toml", short_elastic, 30),
+                              ("bar_wall_elastic.toml", short_elastic, 70)):
         base = ["scene.end_time=4e-6", "output.interval=1e-6"] + extra
         def sets(lst):
             out = []
