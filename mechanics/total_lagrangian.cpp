@@ -562,11 +562,10 @@ void tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, R
       for (int e = row_begin, row_end = offsets[j + 1]; e < row_end; ++e) {
         const int k = neighbours[e];
         const double vol_k = volume[k];
-        double d[D], dv[D], f[D], r2 = 0.0;
+        double d[D], dv[D], f[D];
         for (int a = 0; a < D; ++a) {
           d[a] = x[k * D + a] - x_j[a];
           dv[a] = v[k * D + a] - v_j[a];
-          r2 += d[a] * d[a];
         }
         // Stress (Eigen's column-major D x D: element (a, b) at a + b D).
         for (int a = 0; a < D; ++a) {
@@ -579,7 +578,8 @@ void tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, R
         double hg = 0.0;
         if constexpr (Hourglass) {
           // gamma = (F_j + F_k)/2 (X_k - X_j) - d, projected on d / r.
-          double proj = 0.0, r0sq = 0.0;
+          double proj = 0.0, r0sq = 0.0, r2 = 0.0;
+          for (int a = 0; a < D; ++a) r2 += d[a] * d[a];
           for (int a = 0; a < D; ++a) {
             double predicted = 0.0;
             for (int b = 0; b < D; ++b) {
@@ -697,8 +697,10 @@ void update_mirror_contacts(MechanicsState<D>& s) {
   }
   // release = "local": a face contact lets go when its column's push (its own and its
   // followers', summed onto the leader in one pass) is a pull while it moves away.
-  std::vector<double> column(mc.particle.size(), 0.0);
-  for (std::size_t q = 0; q < mc.particle.size(); ++q) column[mc.leader[q]] += mc.push[q];
+  const bool any_local = std::any_of(s.walls.begin(), s.walls.end(), [](const Wall<D>& w) { return w.local_release; });
+  std::vector<double> column(any_local ? mc.particle.size() : 0, 0.0);
+  if (any_local)
+    for (std::size_t q = 0; q < mc.particle.size(); ++q) column[mc.leader[q]] += mc.push[q];
   auto column_pulls = [&](std::size_t c) {
     return column[c] < 0.0 && v[mc.particle[c]].dot(s.walls[mc.wall[c]].normal) > 0.0;
   };

@@ -73,7 +73,9 @@ void append_current_images(MechanicsState<D>& s);
 /// on its own: when its column's push (its own and that of the deeper contacts following
 /// it) is a pull while it moves away from the wall (v_j . n > 0), so a face may part in
 /// places while the body presses elsewhere. Before the deformation pass (after the drift).
-/// Throws InstabilityError naming the particle if one without images reaches the plane.
+/// A particle that is not a contact is held at half a spacing by the wall's backstop
+/// (walls.cpp, the kinematic capture and reaction); throws InstabilityError naming the
+/// particle if one is found beyond the plane all the same.
 template <int D>
 void update_mirror_contacts(MechanicsState<D>& s);
 

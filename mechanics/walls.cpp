@@ -346,62 +346,65 @@ int count_rows(int n, const Predicate& is) {
   return count;
 }
 
-/// How many particles wall w may act on this step (at least every one it acts on): for
-/// the capture those whose normal velocity (or transport velocity) is below the least
-/// allowed, for the reaction those it holds. A branch-free scan on the other passes' partition:
-/// the rigid ghost walls' backstop acts on no particle in almost every step, and the
-/// serial loops below (serial: the capture's work is a sum in row order) read every row
-/// the other thread wrote (bar_wall: the two loops 5% of a step before the scan).
+/// A wall's plane as raw numbers: the signed distance n . x - n . p of row j of a
+/// positions array (the scans below; the serial loops keep Eigen's (x - p) . n and decide
+/// exactly, so the scans are conservative by margins far above the round-off between the two).
 template <int D>
-int wall_acts_on(const MechanicsState<D>& s, const Wall<D>& w, const KinematicHold& holds,
-                 const std::vector<double>& reach, bool capture) {
+struct RawPlane {
+  double normal[D], offset = 0.0;
+  explicit RawPlane(const Wall<D>& w) {
+    for (int a = 0; a < D; ++a) {
+      normal[a] = w.normal[a];
+      offset += w.point[a] * w.normal[a];
+    }
+  }
+  double distance(const double* x, int j) const {
+    double d = -offset;
+    for (int a = 0; a < D; ++a) d += x[j * D + a] * normal[a];
+    return d;
+  }
+  double along(const double* v, int j) const {
+    double u = 0.0;
+    for (int a = 0; a < D; ++a) u += v[j * D + a] * normal[a];
+    return u;
+  }
+};
+
+/// How many particles wall w's capture may move this step (at least every one it moves):
+/// those whose normal velocity (or transport velocity) is below the least allowed, within
+/// 1e-6 of the speed that crosses the reach in one step. A branch-free scan on the other
+/// passes' partition, so that a step where nothing is captured skips the serial loop
+/// (serial: the capture's work is a sum in row order), which reads every row the other
+/// thread wrote.
+template <int D>
+int capture_count(const MechanicsState<D>& s, const Wall<D>& w, const KinematicHold& holds,
+                  const std::vector<double>& reach) {
   const auto& p = s.particles;
-  const int n = p.real_count();
   const double* x = p.template get<Field::Position>().data()->data();
-  const double* v =
-      (capture ? p.template get<Field::Velocity>() : p.template get<Field::Acceleration>()).data()->data();
+  const double* v = p.template get<Field::Velocity>().data()->data();
   const double* transport =
-      capture && s.options.xsph_epsilon > 0.0 ? p.template get<Field::XsphVelocity>().data()->data() : nullptr;
+      s.options.xsph_epsilon > 0.0 ? p.template get<Field::XsphVelocity>().data()->data() : nullptr;
   const int* body = p.template get<Field::BodyId>().data();
-  const int* wall_of_row = holds.wall_of_row;
-  const int wall = holds.wall;
   const double* r = reach.data();
   const double dt = s.dt;
-  double nrm[D], plane = 0.0;
-  for (int a = 0; a < D; ++a) {
-    nrm[a] = w.normal[a];
-    plane += w.point[a] * w.normal[a];
-  }
-  const auto acts = [=](int j) -> int {
-    double d = -plane, u = 0.0, ut = 0.0;
-    for (int a = 0; a < D; ++a) {
-      d += x[j * D + a] * nrm[a];
-      u += v[j * D + a] * nrm[a];
-      if (transport) ut += transport[j * D + a] * nrm[a];
-    }
-    const bool mine = wall_of_row == nullptr || wall_of_row[j] != wall;
-    // Conservative by a margin far above the round-off of this d against the loops' own
-    // (a false alarm runs the serial loop, which decides exactly): 1e-6 of the speed that
-    // crosses the reach in one step, 1e-6 of the reach.
+  const RawPlane<D> plane(w);
+  return count_rows(p.real_count(), [=](int j) -> int {
     const double reach_j = r[body[j]];
-    if (capture) {
-      const double least = std::min((reach_j - d) / dt, 0.0) + 1e-6 * reach_j / dt;
-      return mine & ((u < least) | (transport != nullptr && ut < least));
-    }
-    return mine & (d <= reach_j * (1.0 + 1e-6));
-  };
-  return count_rows(n, acts);
+    const double least = std::min((reach_j - plane.distance(x, j)) / dt, 0.0) + 1e-6 * reach_j / dt;
+    return holds(j) & ((plane.along(v, j) < least) | (transport != nullptr && plane.along(transport, j) < least));
+  });
 }
 
-/// Whether wall w's capture may act in the next step: some particle it holds is nearer
-/// its reach than the next step can carry it. The step (compute_time_step) bounds each
-/// particle's next displacement: dt <= cfl h_j / (c_j + |v_j|) and dt^2 |a_j| <= cfl_a^2 h_j,
-/// so |v_j + dt/2 a_j| dt <= (cfl + cfl_a^2 / 2) h_j (h_j: its step length, h0 times F's
-/// smallest stretch in the total-Lagrangian scheme). With XSPH the transport velocity is not
-/// bounded so: always armed.
+/// Whether some particle wall w holds is nearer its reach than the next step can carry it
+/// (then the next capture may act, and this step's reaction may: a held particle is within
+/// 1e-9 of its reach). The step (compute_time_step) bounds each particle's next displacement:
+/// dt <= cfl h_j / (c_j + |v_j|) and dt^2 |a_j| <= cfl_a^2 h_j, so |v_j + dt/2 a_j| dt <=
+/// (cfl + cfl_a^2 / 2) h_j (h_j: its step length, h0 times F's smallest stretch in the
+/// total-Lagrangian scheme); 1% is added. With XSPH the transport velocity is not bounded so:
+/// always near.
 template <int D>
-bool capture_may_act(const MechanicsState<D>& s, const Wall<D>& w, const KinematicHold& holds,
-                     const std::vector<double>& reach) {
+bool any_near(const MechanicsState<D>& s, const Wall<D>& w, const KinematicHold& holds,
+              const std::vector<double>& reach) {
   if (s.options.xsph_epsilon > 0.0) return true;
   const auto& p = s.particles;
   const int n = p.real_count();
@@ -410,23 +413,10 @@ bool capture_may_act(const MechanicsState<D>& s, const Wall<D>& w, const Kinemat
   const double* x = p.template get<Field::Position>().data()->data();
   const double* h = total_lagrangian ? s.reference.step_length.data() : p.template get<Field::SmoothingLength>().data();
   const int* body = p.template get<Field::BodyId>().data();
-  const int* wall_of_row = holds.wall_of_row;
-  const int wall = holds.wall;
   const double* r = reach.data();
-  // 1% above the bound: the round-off of d and of the step are far below it.
   const double carry = 1.01 * (s.options.cfl + 0.5 * s.options.cfl_acceleration * s.options.cfl_acceleration);
-  double nrm[D], plane = 0.0;
-  for (int a = 0; a < D; ++a) {
-    nrm[a] = w.normal[a];
-    plane += w.point[a] * w.normal[a];
-  }
-  const auto near = [=](int j) -> int {
-    double d = -plane;
-    for (int a = 0; a < D; ++a) d += x[j * D + a] * nrm[a];
-    const bool mine = wall_of_row == nullptr || wall_of_row[j] != wall;
-    return mine & (d - r[body[j]] < carry * h[j]);
-  };
-  return count_rows(n, near) > 0;
+  const RawPlane<D> plane(w);
+  return count_rows(n, [=](int j) -> int { return holds(j) & (plane.distance(x, j) - r[body[j]] < carry * h[j]); }) > 0;
 }
 
 }  // namespace
@@ -448,7 +438,7 @@ void kinematic_wall_capture(MechanicsState<D>& s) {
     const KinematicHold holds = kinematic_hold(s, wi);
     if (!holds.any) continue;
     const std::vector<double> reach = kinematic_reach(s, w);
-    if (wall_acts_on(s, w, holds, reach, true) == 0) continue;
+    if (capture_count(s, w, holds, reach) == 0) continue;
     // Serial, in row order: the work is a sum (reproducible).
     for (int j = 0; j < n; ++j) {
       if (!holds(j)) continue;
@@ -482,12 +472,11 @@ void kinematic_wall_reactions(MechanicsState<D>& s) {
     const KinematicHold holds = kinematic_hold(s, wi);
     if (!holds.any) continue;
     const std::vector<double> reach = kinematic_reach(s, w);
-    // The next step's capture on the positions this step ends with (the drift comes after
-    // it). A particle held is near (its gap below 1e-9 of its reach), so with none near
-    // there is no reaction either: one scan in the common case.
-    const bool near = capture_may_act(s, w, holds, reach);
+    // One scan: it arms the next step's capture (on the positions this step ends with: the
+    // drift comes after the capture) and, with no particle near, no particle is held.
+    const bool near = any_near(s, w, holds, reach);
     armed = armed || near;
-    if (!near || wall_acts_on(s, w, holds, reach, false) == 0) continue;
+    if (!near) continue;
     for (int j = 0; j < n; ++j) {
       const double an = a[j].dot(w.normal);
       if (an < 0.0 && holds(j) && held((x[j] - w.point).dot(w.normal), reach[body[j]])) a[j] -= an * w.normal;
