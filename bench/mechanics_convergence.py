@@ -40,6 +40,9 @@ CLOSER = "mechanics.artificial_stress.onset=closer"    # only pairs nearer than 
 DEFAULT = [VISCOSITY + "switch=constant", CLOSER]  # written out: the runs say it (since session 15)
 # Session 14's default (the results named "default" up to 2026-12-15 morning): the switch, floor 0.2
 SWITCH02 = [VISCOSITY + "switch=morris_monaghan", VISCOSITY + "alpha_min=0.2", CLOSER]
+# The constant viscosity alpha = beta = 1 where a case sets the switch's floor (which
+# switch = "constant" refuses): the switch held at its ceiling, floor 1.
+AT_CEILING = [VISCOSITY + "alpha_min=1.0"]
 VARIANTS = {
     # the program's defaults (constant alpha = beta = 1, artificial stress 0.3 on closer pairs), as the cases ship
     "default": DEFAULT,
@@ -79,7 +82,7 @@ VARIANTS = {
     # its symmetric half, the switch with no floor), as shipped; and with the constant viscosity alpha = beta = 1
     # (the switch held at its ceiling: floor 1; the case's alpha_min refuses switch = "constant").
     "tl": [],
-    "tl_constant": [VISCOSITY + "alpha_min=1.0"],
+    "tl_constant": AT_CEILING,
     # both schemes on the kinematic wall (a frictionless unilateral constraint, session 18) instead of
     # the case's own wall (bar_wall_ul: its first wall, the ghost wall; bar_wall_tl: the repulsive one)
     "tl_kinematic": ['wall.0.kind="kinematic"'],
@@ -98,14 +101,13 @@ VARIANTS = {
     "ghost_local": ['wall.0.release="local"'],
     # the shipped cases with the constant viscosity (the switch held at its ceiling alpha = beta = 1)
     # and with the Wendland C2 kernel (session 21: the work-precision of the shipped scheme)
-    "ghost_constant": [VISCOSITY + "alpha_min=1.0"],
+    "ghost_constant": AT_CEILING,
     "ghost_wc2": ["sph.kernel=wendland_c2"],
     "ghost_wc4": ["sph.kernel=wendland_c4"],
     "default_kinematic": DEFAULT + ['wall.0.kind="kinematic"'],
     # the elastic case's own settings (switch, no floor, no artificial stress), and with the constant form
     "elastic_case": [],
-    # (the case sets alpha_min, which switch = "constant" refuses: the switch held at its ceiling alpha = 1)
-    "elastic_constant": [VISCOSITY + "alpha_min=1.0"],
+    "elastic_constant": AT_CEILING,
 }
 QUANTITIES = ["outline_length_m", "outline_face_width_m", "max_effective_plastic_strain", "viscous_fraction",
               "contact_s"]
