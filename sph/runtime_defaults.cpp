@@ -120,6 +120,17 @@ void apply_runtime_defaults(char** argv) {
     setenv("THERMOSPH_WAIT_POLICY", why.str().c_str(), 1);
     restart = true;
   }
+  // OpenBLAS (CHOLMOD's BLAS) starts its thread pool when the library loads, and each
+  // of its threads spins (sched_yield) for 2^28 cycles before it sleeps: 0.1-0.2 s of a
+  // core taken from the OpenMP threads at the start of every run, whether or not the
+  // scene calls BLAS (perf, bar_wall, 2 threads: that thread ran 0.1-0.25 s after the
+  // start, the main and worker threads' samples fell to 60-85% of their rate). 2^22
+  // cycles (~1.5 ms) ends the spin before the run starts and keeps the pool awake through
+  // a factorisation's stream of BLAS calls.
+  if (!std::getenv("OPENBLAS_THREAD_TIMEOUT") && !std::getenv("GOTO_THREAD_TIMEOUT")) {
+    setenv("OPENBLAS_THREAD_TIMEOUT", "22", 1);
+    restart = true;
+  }
   if (!std::getenv("GLIBC_TUNABLES")) {
     setenv("GLIBC_TUNABLES", "glibc.malloc.hugetlb=1", 1);
     restart = true;

@@ -10,7 +10,11 @@
 //                                 first touch of a large run's memory and its TLB misses
 //                                 cost less (heat_plate at 1M particles: 49.9 / 46.0 s
 //                                 against 57.0 / 60-61 s, the same result bit for bit)
-// Settings the user made (OMP_WAIT_POLICY, GOMP_SPINCOUNT, GLIBC_TUNABLES) are kept.
+//   OPENBLAS_THREAD_TIMEOUT=22    OpenBLAS's idle threads sleep after 2^22 cycles, not
+//                                 2^28: its pool no longer spins through the first
+//                                 0.1-0.2 s of every run on the OpenMP threads' cores
+// Settings the user made (OMP_WAIT_POLICY, GOMP_SPINCOUNT, OPENBLAS_THREAD_TIMEOUT,
+// GLIBC_TUNABLES) are kept.
 // The choice and why are in THERMOSPH_WAIT_POLICY (wait_policy_report()) for the plan
 // print and summary.json.
 #include <string>
