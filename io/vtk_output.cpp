@@ -5,6 +5,8 @@
 #include <vtkDoubleArray.h>
 #include <vtkErrorCode.h>
 #include <vtkIdTypeArray.h>
+#include <vtkInformation.h>
+#include <vtkInformationVector.h>
 #include <vtkIntArray.h>
 #include <vtkNew.h>
 #include <vtkPointData.h>
@@ -19,6 +21,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -215,9 +218,68 @@ void keep_vtk_sequential() {
   (void)once;
 }
 
+/// Give `a` the range VTK's XML writer records for it (RangeMin/RangeMax: the values'
+/// range for one component, that of the tuples' L2 norms for several), cached in the
+/// array's information where vtkDataArray::GetRange looks before it computes one.
+/// VTK's own computation starts its SMP layer per array, and that asks for
+/// std::thread::hardware_concurrency, which glibc answers by reading
+/// /sys/devices/system/cpu/online: perf of two_bars writing every 0.05 us, 8% of all
+/// samples in those reads, 10% in ComputeRange. The same values as VTK's (its order of
+/// operations: the squared norm summed over the components in order, then the square
+/// root of its least and greatest; the .vtu files are the same bytes). A value that is
+/// not a number leaves the range to VTK (it skips them).
+void cache_range(vtkDataArray* a) {
+  const vtkIdType tuples = a->GetNumberOfTuples();
+  const int components = a->GetNumberOfComponents();
+  if (tuples == 0) return;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  auto scan = [&](const auto* v) {
+    for (vtkIdType t = 0; t < tuples; ++t) {
+      double q;
+      if (components == 1) {
+        q = static_cast<double>(v[t]);
+      } else {
+        q = 0.0;
+        for (int c = 0; c < components; ++c) {
+          const double x = static_cast<double>(v[t * components + c]);
+          q += x * x;
+        }
+      }
+      if (std::isnan(q)) return false;
+      lo = std::min(lo, q);
+      hi = std::max(hi, q);
+    }
+    return true;
+  };
+  bool ok = false;
+  if (auto* d = vtkDoubleArray::SafeDownCast(a))
+    ok = scan(d->GetPointer(0));
+  else if (auto* i = vtkIntArray::SafeDownCast(a))
+    ok = scan(i->GetPointer(0));
+  if (!ok) return;
+  vtkInformation* info = a->GetInformation();
+  if (components == 1) {
+    vtkInformationVector* per_component = info->Get(vtkAbstractArray::PER_COMPONENT());
+    if (!per_component) {
+      vtkNew<vtkInformationVector> fresh;
+      info->Set(vtkAbstractArray::PER_COMPONENT(), fresh);
+      per_component = fresh;
+    }
+    per_component->SetNumberOfInformationObjects(1);
+    const double range[2] = {lo, hi};
+    per_component->GetInformationObject(0)->Set(vtkDataArray::COMPONENT_RANGE(), range, 2);
+  } else {
+    const double range[2] = {std::sqrt(lo), std::sqrt(hi)};
+    info->Set(vtkDataArray::L2_NORM_RANGE(), range, 2);
+  }
+}
+
 /// Write `grid` to dir/name atomically (a failed or truncated file is never renamed into place).
 void write_grid(vtkUnstructuredGrid* grid, const std::string& dir, const std::string& name) {
   keep_vtk_sequential();
+  cache_range(grid->GetPoints()->GetData());
+  vtkPointData* pd = grid->GetPointData();
+  for (int a = 0; a < pd->GetNumberOfArrays(); ++a) cache_range(pd->GetArray(a));
   const std::string path = dir + "/" + name;
   vtkNew<vtkXMLUnstructuredGridWriter> writer;
   // Into memory, then one checked write (write_file_atomic): to a file VTK's writer
