@@ -336,15 +336,29 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
       throw InstabilityError(msg.str(), state.step, state.time, id[fastest]);
     }
   };
+  // The tables and the ParaView index are files rewritten whole (atomically: a new file
+  // renamed over the old, which on ext4 also flushes it to disk). During the run they are
+  // rewritten with a snapshot at most once a second of wall time, and always at the end,
+  // a stop or a failure (flush_outputs): written after every snapshot they took 0.6 ms of
+  // each (perf, two_bars writing every 0.05 us: renames 6% of the run). Every snapshot
+  // file is complete when written; one not yet in the index is listed by the next flush.
+  const auto flush_period = std::chrono::seconds(1);
+  auto tables_written = Clock::now() - flush_period;
   auto flush_tables = [&] {
     write_file_atomic(opt.out_dir + "/history.csv", history.str());
     write_file_atomic(opt.out_dir + "/energy.csv", energy.str());
+    tables_written = Clock::now();
   };
+  auto flush_outputs = [&] {
+    vtk.flush();
+    flush_tables();
+  };
+  if (scene.output.vtk) vtk.set_index_interval(std::chrono::duration<double>(flush_period).count());
   double last_snapshot_time = 0.0;
   auto snapshot = [&] {
     if (scene.output.vtk) vtk.write(state.particles, state.time);
     last_snapshot_time = state.time;
-    flush_tables();
+    if (Clock::now() - tables_written >= flush_period) flush_tables();
   };
 
   std::vector<double> step_seconds(plan.size(), 0.0);
@@ -544,14 +558,14 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
     progress.update(state.time, state.step, true);
     record();
     if (state.time > last_snapshot_time * (1.0 + 1e-9)) snapshot();  // the end, unless just written
-    flush_tables();
+    flush_outputs();
   } catch (const InstabilityError& e) {
     progress.done();
     status = "unstable";
     message = e.what();
     std::cerr << "error: " << e.what() << "\n"
               << "the last good output is kept in " << opt.out_dir << " (" << vtk.snapshots() << " snapshots)\n";
-    flush_tables();
+    flush_outputs();
     exit_code = 3;
   } catch (const SolverError& e) {
     progress.done();
@@ -560,7 +574,7 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
     std::cerr << "error: " << e.what() << "\n"
               << "the last good output is kept in " << opt.out_dir << " (" << vtk.snapshots() << " snapshots)\n";
     try {
-      flush_tables();
+      flush_outputs();
     } catch (const std::exception&) {
     }
     exit_code = 4;
@@ -573,7 +587,7 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
     std::cerr << "error: at step " << state.step << ", t = " << state.time << " s: " << e.what() << "\n"
               << "the output written so far is kept in " << opt.out_dir << "\n";
     try {
-      flush_tables();
+      flush_outputs();
     } catch (const std::exception&) {
       // the same failure (e.g. a full disk) may stop this too; the message above stands
     }

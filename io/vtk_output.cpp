@@ -395,6 +395,10 @@ void VtkSeries::write(const ParticleStore<D>& p, double time) {
     }
   }
   entries_.emplace_back(time, name);
+  index_stale_ = true;
+  if (index_written_ &&
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - *index_written_).count() < index_interval_)
+    return;
   try {
     write_index();
   } catch (...) {
@@ -404,6 +408,10 @@ void VtkSeries::write(const ParticleStore<D>& p, double time) {
     if (revolved_copies_ > 0) std::remove((dir_ + "/" + revolved_name(name)).c_str());
     throw;
   }
+}
+
+void VtkSeries::flush() {
+  if (index_stale_) write_index();
 }
 
 void VtkSeries::write_index() {
@@ -420,6 +428,8 @@ void VtkSeries::write_index() {
   };
   write_file_atomic(pvd_, index(false));
   if (revolved_copies_ > 0) write_file_atomic(revolved_pvd_path(), index(true));
+  index_stale_ = false;
+  index_written_ = std::chrono::steady_clock::now();
 }
 
 template void VtkSeries::write<2>(const ParticleStore<2>&, double);

@@ -3,6 +3,8 @@
 // Read back through VTK's own reader and checked against the (r, z) snapshot: positions
 // on the ring's circle, v . e_r = v_r and v . e_theta = 0, the tensor's components in
 // (e_r, e_z, e_theta) the (r, z, theta) ones, its invariants unchanged.
+// The index on its schedule (set_index_interval, flush), and the ranges the writer
+// records (given to VTK, not computed by it) against the arrays read back.
 #include <gtest/gtest.h>
 #include <unistd.h>
 #include <vtkDataArray.h>
@@ -121,5 +123,76 @@ TEST(VtkOutput, RevolvedViewDrawsEachRingAroundTheAxisWithItsVectorsAndTensorsRo
   { VtkSeries again(dir.string(), "particles"); }
   EXPECT_FALSE(fs::exists(dir / "particles_revolved.pvd"));
   EXPECT_FALSE(fs::exists(dir / "particles_revolved_00000.vtu"));
+  fs::remove_all(dir);
+}
+
+TEST(VtkOutput, IndexWrittenOnItsScheduleListsEverySnapshotAfterFlushAndRangesAreTheArrays) {
+  Simulation sim(
+      "[scene]\nend_time = 1e-6\n"
+      "[[body]]\nname = \"bar\"\nmaterial = \"al\"\nmin = [0.0, 0.0]\nsize = [0.002, 0.004]\ncells = [4, 8]\n"
+      "velocity = [0.0, -10.0]\n" +
+      elastic_material());
+  auto& p = sim.state.particles;
+  auto& x = p.get<Field::Position>();
+  auto& v = p.get<Field::Velocity>();
+  auto& pr = p.get<Field::Pressure>();
+  for (int j = 0; j < p.real_count(); ++j) {
+    x[j] += Vec<2>(1e-6 * j, -2e-7 * (j % 5));  // a displacement that varies
+    v[j] = Vec<2>(3.0 - x[j][0] * 2e3, -10.0 + x[j][1] * 1e3);
+    pr[j] = 1e6 * std::sin(7.0 * j);
+  }
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("thermosph_vtk_index_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  auto listed = [&] {
+    const std::string index = read_text((dir / "particles.pvd").string());
+    int count = 0;
+    for (std::size_t at = index.find("<DataSet"); at != std::string::npos; at = index.find("<DataSet", at + 1)) ++count;
+    return count;
+  };
+  {
+    VtkSeries series(dir.string(), "particles");
+    series.set_index_interval(3600.0);
+    series.write(p, 0.0);  // the first index is written at once
+    EXPECT_EQ(listed(), 1);
+    series.write(p, 1e-6);
+    series.write(p, 2e-6);
+    EXPECT_EQ(listed(), 1);  // within the interval: not yet
+    EXPECT_TRUE(fs::exists(dir / "particles_00002.vtu"));
+    series.flush();
+    EXPECT_EQ(listed(), 3);
+    series.set_index_interval(0.0);
+    series.write(p, 3e-6);
+    EXPECT_EQ(listed(), 4);  // interval 0: after every snapshot
+  }
+  // The RangeMin / RangeMax the writer recorded (given to it, not computed by VTK) are
+  // those of the arrays as read back: the values' range for one component, the L2
+  // norms' for several.
+  const std::string text = read_text((dir / "particles_00003.vtu").string());
+  auto grid = read_grid((dir / "particles_00003.vtu").string());
+  int checked = 0;
+  for (const char* name : {"velocity", "pressure", "particle_id", "displacement"}) {
+    const std::string tag = std::string("Name=\"") + name + "\"";
+    const auto at = text.find(tag);
+    ASSERT_NE(at, std::string::npos) << name;
+    const auto lo_at = text.find("RangeMin=\"", at), hi_at = text.find("RangeMax=\"", at);
+    const double lo = std::stod(text.substr(lo_at + 10)), hi = std::stod(text.substr(hi_at + 10));
+    vtkDataArray* a = grid->GetPointData()->GetArray(name);
+    ASSERT_TRUE(a) << name;
+    double want_lo = 1e300, want_hi = -1e300;
+    for (vtkIdType t = 0; t < a->GetNumberOfTuples(); ++t) {
+      double q = 0.0;
+      for (int c = 0; c < a->GetNumberOfComponents(); ++c) q += a->GetComponent(t, c) * a->GetComponent(t, c);
+      q = a->GetNumberOfComponents() == 1 ? a->GetComponent(t, 0) : std::sqrt(q);
+      want_lo = std::min(want_lo, q);
+      want_hi = std::max(want_hi, q);
+    }
+    EXPECT_NEAR(lo, want_lo, 1e-9 * std::max(1.0, std::abs(want_lo))) << name;  // written with 11 digits
+    EXPECT_NEAR(hi, want_hi, 1e-9 * std::max(1.0, std::abs(want_hi))) << name;
+    EXPECT_LT(want_lo, want_hi) << name;  // a range that could be wrong
+    ++checked;
+  }
+  EXPECT_EQ(checked, 4);
   fs::remove_all(dir);
 }
