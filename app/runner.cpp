@@ -269,11 +269,21 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
     if (!anvil) return;
     const auto& v = state.particles.template get<Field::Velocity>();
     const auto& m = conserved_mass(state);
-    double momentum = 0.0, scale = 0.0;
-    for (int j = 0; j < state.particles.real_count(); ++j) {
-      momentum += m[j] * v[j].dot(anvil->normal);
-      scale += m[j] * v[j].norm();
-    }
+    const int n = state.particles.real_count();
+    const Vec<D> normal = anvil->normal;
+    // Every step, so: P . n in four interleaved partial sums (they vectorise; a fixed
+    // order, the same on any thread count), and sum m |v| (a square root per particle)
+    // only until the contact has started, the one thing it is for. Serial as one sum
+    // and with the scale every step this took 2% of bar_wall's run.
+    double part[4] = {0.0, 0.0, 0.0, 0.0};
+    int j = 0;
+    for (; j + 4 <= n; j += 4)
+      for (int l = 0; l < 4; ++l) part[l] += m[j + l] * v[j + l].dot(normal);
+    for (; j < n; ++j) part[0] += m[j] * v[j].dot(normal);
+    const double momentum = (part[0] + part[1]) + (part[2] + part[3]);
+    double scale = 0.0;
+    if (contact_start < 0.0)
+      for (int i = 0; i < n; ++i) scale += m[i] * v[i].norm();
     if (time_prev >= 0.0 && state.time > time_prev) {
       const double impulse = std::abs(momentum - momentum_prev);
       const double force = impulse / (state.time - time_prev);
