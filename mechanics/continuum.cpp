@@ -8,6 +8,7 @@
 #include "mechanics/passes.hpp"
 #include "sph/errors.hpp"
 #include "sph/parallel.hpp"
+#include "sph/thread_team.hpp"
 
 namespace thermosph {
 
@@ -327,7 +328,6 @@ void update_stress(MechanicsState<D>& s) {
   const double dt = s.dt;
   // No exception may leave an OpenMP region: a failed return mapping is recorded
   // (the first row in index order) and reported after the loop.
-  int failed_row = n;
   // Per material: does the strength (or the EOS) depend on temperature? Isothermal
   // bilinear materials take the closed-form return and the plain EOS, as before the
   // coupling existed, so mechanics-only scenes pay nothing for it.
@@ -344,64 +344,71 @@ void update_stress(MechanicsState<D>& s) {
   // The out-of-plane strain rate: 0 in plane strain, L_thth = v_r / r axisymmetric.
   const std::vector<double>* hoop = p.has(Field::HoopStrainRate) ? &p.template get<Field::HoopStrainRate>() : nullptr;
   for (std::size_t i = 0; i < s.materials.size(); ++i) plane[i] = plane_strain_constants(s.materials[i]);
-#pragma omp parallel for schedule(static) reduction(min : failed_row) if (n > local_update_parallel_min())
-  for (int j = 0; j < n; ++j) {
-    const int material = s.bodies[body[j]].material;
-    const Material& mat = s.materials[material];
-    if constexpr (D == 2) {
-      PlaneStrainPoint q{S[j](0, 0), S[j](1, 1), S[j](2, 2), S[j](0, 1), pressure[j], eps_p[j], e[j]};
-      PlaneStrainResult r;
-      const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
-      try {
-        r = plane_strain_update(q, grad[j](0, 0), grad[j](0, 1), grad[j](1, 0), grad[j](1, 1), hoop ? (*hoop)[j] : 0.0,
-                                rho[j], dt, mat, plane[material], thermal_strength[material], thermal_eos[material],
-                                t_j);
-      } catch (...) {
-        failed_row = std::min(failed_row, j);
-        continue;
-      }
-      S[j](0, 0) = q.sxx;
-      S[j](1, 1) = q.syy;
-      S[j](2, 2) = q.szz;
-      S[j](0, 1) = S[j](1, 0) = q.sxy;
-      pressure[j] = q.pressure;
-      eps_p[j] = q.plastic_strain;
-      e[j] = q.energy;
-      wp[j] += r.plastic_work_density / rho[j];
-      wp_rate[j] = r.plastic_work_density / (rho[j] * dt);
-      if (flow) (*flow)[j] = r.flow_stress;
-      c[j] = r.sound_speed;
-      continue;
-    }
-    const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
-    const Mat3 l = embed3<D>(grad[j]);  // plane strain: L_zz = 0, s_zz still evolves
-    const Mat3 d = 0.5 * (l + l.transpose());
-    const Mat3 sigma_old = S[j] - pressure[j] * Mat3::Identity();
+  // The first row whose return mapping failed (n: none), the least over the blocks.
+  const int failed_row = parallel_reduce<int>(
+      n, local_update_parallel_min(),
+      [&](int begin, int end) {
+        int failed = n;
+        for (int j = begin; j < end; ++j) {
+          const int material = s.bodies[body[j]].material;
+          const Material& mat = s.materials[material];
+          if constexpr (D == 2) {
+            PlaneStrainPoint q{S[j](0, 0), S[j](1, 1), S[j](2, 2), S[j](0, 1), pressure[j], eps_p[j], e[j]};
+            PlaneStrainResult r;
+            const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
+            try {
+              r = plane_strain_update(q, grad[j](0, 0), grad[j](0, 1), grad[j](1, 0), grad[j](1, 1),
+                                      hoop ? (*hoop)[j] : 0.0, rho[j], dt, mat, plane[material],
+                                      thermal_strength[material], thermal_eos[material], t_j);
+            } catch (...) {
+              failed = std::min(failed, j);
+              continue;
+            }
+            S[j](0, 0) = q.sxx;
+            S[j](1, 1) = q.syy;
+            S[j](2, 2) = q.szz;
+            S[j](0, 1) = S[j](1, 0) = q.sxy;
+            pressure[j] = q.pressure;
+            eps_p[j] = q.plastic_strain;
+            e[j] = q.energy;
+            wp[j] += r.plastic_work_density / rho[j];
+            wp_rate[j] = r.plastic_work_density / (rho[j] * dt);
+            if (flow) (*flow)[j] = r.flow_stress;
+            c[j] = r.sound_speed;
+            continue;
+          }
+          const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
+          const Mat3 l = embed3<D>(grad[j]);  // plane strain: L_zz = 0, s_zz still evolves
+          const Mat3 d = 0.5 * (l + l.transpose());
+          const Mat3 sigma_old = S[j] - pressure[j] * Mat3::Identity();
 
-    const Mat3 trial = jaumann_trial_stress(S[j], l, mat.shear_modulus(), dt);
-    ReturnMapping r;
-    if (!thermal_strength[material]) {
-      r = j2_radial_return(trial, eps_p[j], mat);
-    } else {
-      try {
-        r = radial_return(trial, eps_p[j], t_j, dt, mat);
-      } catch (...) {
-        failed_row = std::min(failed_row, j);
-        continue;
-      }
-    }
-    S[j] = r.deviatoric_stress;
-    eps_p[j] += r.plastic_strain_increment;
-    wp[j] += r.plastic_work_density / rho[j];
-    wp_rate[j] = r.plastic_work_density / (rho[j] * dt);
-    if (flow) (*flow)[j] = r.flow_stress;
+          const Mat3 trial = jaumann_trial_stress(S[j], l, mat.shear_modulus(), dt);
+          ReturnMapping r;
+          if (!thermal_strength[material]) {
+            r = j2_radial_return(trial, eps_p[j], mat);
+          } else {
+            try {
+              r = radial_return(trial, eps_p[j], t_j, dt, mat);
+            } catch (...) {
+              failed = std::min(failed, j);
+              continue;
+            }
+          }
+          S[j] = r.deviatoric_stress;
+          eps_p[j] += r.plastic_strain_increment;
+          wp[j] += r.plastic_work_density / rho[j];
+          wp_rate[j] = r.plastic_work_density / (rho[j] * dt);
+          if (flow) (*flow)[j] = r.flow_stress;
 
-    // The EOS sees the energy (and temperature) at the start of the step (explicit).
-    pressure[j] = thermal_eos[material] ? eos_pressure(mat, rho[j], e[j], t_j) : eos_pressure(mat, rho[j], e[j]);
-    const Mat3 sigma_new = S[j] - pressure[j] * Mat3::Identity();
-    e[j] += dt * (0.5 * (sigma_old + sigma_new)).cwiseProduct(d).sum() / rho[j];
-    c[j] = mat.longitudinal_speed(rho[j]);
-  }
+          // The EOS sees the energy (and temperature) at the start of the step (explicit).
+          pressure[j] = thermal_eos[material] ? eos_pressure(mat, rho[j], e[j], t_j) : eos_pressure(mat, rho[j], e[j]);
+          const Mat3 sigma_new = S[j] - pressure[j] * Mat3::Identity();
+          e[j] += dt * (0.5 * (sigma_old + sigma_new)).cwiseProduct(d).sum() / rho[j];
+          c[j] = mat.longitudinal_speed(rho[j]);
+        }
+        return failed;
+      },
+      [](int a, int b) { return std::min(a, b); });
   if (failed_row < n) {
     const int j = failed_row;
     const auto& id = p.template get<Field::ParticleId>();

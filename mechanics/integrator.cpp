@@ -6,6 +6,7 @@
 #include "mechanics/passes.hpp"
 #include "sph/errors.hpp"
 #include "sph/parallel.hpp"
+#include "sph/thread_team.hpp"
 
 namespace thermosph {
 
@@ -15,8 +16,9 @@ void half_kick(MechanicsState<D>& s) {
   const auto& a = s.particles.template get<Field::Acceleration>();
   const double half = 0.5 * s.dt;
   const int n = s.particles.real_count();
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
-  for (int j = 0; j < n; ++j) v[j] += half * a[j];
+  parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) v[j] += half * a[j];
+  });
 }
 
 template <int D>
@@ -48,8 +50,9 @@ void drift(MechanicsState<D>& s) {
   const auto& v = xsph ? s.particles.template get<Field::XsphVelocity>() : s.particles.template get<Field::Velocity>();
   const int n = s.particles.real_count();
   const double dt = s.dt;
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
-  for (int j = 0; j < n; ++j) x[j] += dt * v[j];
+  parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) x[j] += dt * v[j];
+  });
   s.time += dt;
   ++s.step;
 }
@@ -85,22 +88,24 @@ void compute_time_step(MechanicsState<D>& s) {
     throw std::logic_error("compute_time_step: the total-Lagrangian reference is not built");
   const double* hd = total_lagrangian ? s.reference.step_length.data() : h.data();
   const double* cd = c.data();
-  const auto local = [=](int j) {
-    double v2 = 0.0, a2 = 0.0;
-    for (int d = 0; d < D; ++d) {
-      v2 += vd[j * D + d] * vd[j * D + d];
-      a2 += ad[j * D + d] * ad[j * D + d];
+  // The block's pointers copied into the block function (captured by value): read
+  // through the enclosing frame, GCC ran this loop's scalar version (8.5 against 1.1 ns
+  // per particle-step on 1 thread).
+  const double dt = parallel_min(n, streaming_parallel_min(), [=](int begin, int end) {
+    const double *__restrict v_ = vd, *__restrict a_ = ad, *__restrict h_ = hd, *__restrict c_ = cd;
+    const StableStep stable = step;
+    double least = std::numeric_limits<double>::infinity();
+#pragma omp simd reduction(min : least)
+    for (int j = begin; j < end; ++j) {
+      double v2 = 0.0, a2 = 0.0;
+      for (int d = 0; d < D; ++d) {
+        v2 += v_[j * D + d] * v_[j * D + d];
+        a2 += a_[j * D + d] * a_[j * D + d];
+      }
+      least = std::min(least, stable(h_[j], c_[j], v2, a2));
     }
-    return step(hd[j], cd[j], v2, a2);
-  };
-  double dt = std::numeric_limits<double>::infinity();
-  if (n > streaming_parallel_min()) {
-#pragma omp parallel for simd schedule(static) reduction(min : dt)
-    for (int j = 0; j < n; ++j) dt = std::min(dt, local(j));
-  } else {
-#pragma omp simd reduction(min : dt)
-    for (int j = 0; j < n; ++j) dt = std::min(dt, local(j));
-  }
+    return least;
+  });
   s.dt = dt;  // min is order-independent: reproducible
 }
 
@@ -119,8 +124,6 @@ void check_health(MechanicsState<D>& s) {
   // finite value and NaN for inf or NaN, so the sum below is 0 only if all are finite;
   // with each density inside its bounds, nothing is wrong and the search is skipped.
   {
-    double poison = 0.0;
-    int outside = 0;
     const double ratio = s.options.max_density_ratio;
     std::vector<double> rho0_of_body(s.bodies.size());
     for (std::size_t b = 0; b < s.bodies.size(); ++b) rho0_of_body[b] = s.materials[s.bodies[b].material].density;
@@ -140,14 +143,15 @@ void check_health(MechanicsState<D>& s) {
     // Two loops, not one with if (parallel : ...): that still enters the OpenMP runtime
     // for a team of one (measured: the time step 1.1 -> 2.7-3.6 ns per particle-step on
     // 1 thread, this scan 2.9 -> 3.3-3.5).
-    if (n > streaming_parallel_min()) {
-#pragma omp parallel for simd schedule(static) reduction(+ : poison, outside)
-      for (int j = 0; j < n; ++j) scan(j, poison, outside);
-    } else {
+    // Each block says 0 when all its rows are sound, -1 when any is not; the least is the verdict.
+    const double verdict = parallel_min(n, streaming_parallel_min(), [&](int begin, int end) {
+      double poison = 0.0;
+      int outside = 0;
 #pragma omp simd reduction(+ : poison, outside)
-      for (int j = 0; j < n; ++j) scan(j, poison, outside);
-    }
-    if (poison == 0.0 && outside == 0 && s.dt >= s.options.dt_floor) return;
+      for (int j = begin; j < end; ++j) scan(j, poison, outside);
+      return poison == 0.0 && outside == 0 ? 0.0 : -1.0;
+    });
+    if (verdict == 0.0 && s.dt >= s.options.dt_floor) return;
   }
   int bad = -1;
   std::string reason;

@@ -2,8 +2,6 @@
 // Equations and sign conventions: mechanics/total_lagrangian.hpp.
 #include "mechanics/total_lagrangian.hpp"
 
-#include <omp.h>
-
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -14,6 +12,7 @@
 #include "mechanics/repulsive_law.hpp"
 #include "sph/errors.hpp"
 #include "sph/parallel.hpp"
+#include "sph/thread_team.hpp"
 
 namespace thermosph {
 
@@ -442,26 +441,28 @@ void total_lagrangian_deformation(MechanicsState<D>& s) {
   auto& step_length = s.reference.step_length;
   refresh_reference_ghosts(s);  // the images' x and v (after the drift)
   const Mat<D>* offset = ref.mirror.f_offset.empty() ? nullptr : ref.mirror.f_offset.data();
-#pragma omp parallel for schedule(static) if (n > local_update_parallel_min())
-  for (int j = 0; j < n; ++j) {
-    Mat<D> f_sum = Mat<D>::Zero(), g_sum = Mat<D>::Zero();
-    for (int e = list.begin(j); e < list.end(j); ++e) {
-      const int k = list.neighbours[e];
-      const double vk = ref.volume[k];
-      const Vec<D>& g = ref.grad_w[e];
-      f_sum.noalias() += (vk * (x[k] - x[j])) * g.transpose();
-      g_sum.noalias() += (vk * (v[k] - v[j])) * g.transpose();
+  parallel_blocks(n, local_update_parallel_min(), [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      Mat<D> f_sum = Mat<D>::Zero(), g_sum = Mat<D>::Zero();
+      for (int e = list.begin(j); e < list.end(j); ++e) {
+        const int k = list.neighbours[e];
+        const double vk = ref.volume[k];
+        const Vec<D>& g = ref.grad_w[e];
+        f_sum.noalias() += (vk * (x[k] - x[j])) * g.transpose();
+        g_sum.noalias() += (vk * (v[k] - v[j])) * g.transpose();
+      }
+      const Mat<D> fj =
+          offset ? Mat<D>(f_sum * ref.shape_inverse[j] + offset[j]) : Mat<D>(f_sum * ref.shape_inverse[j]);
+      const Mat<D> fdot = g_sum * ref.shape_inverse[j];
+      F[j] = fj;
+      const double jac = fj.determinant();
+      // det F <= 0 (a particle turned inside out) gives rho <= 0 or inf: check_health stops
+      // the run there with the particle; no inverse is taken of a singular F.
+      L[j] = jac > 0.0 ? Mat<D>(fdot * fj.inverse()) : Mat<D>::Zero();
+      rho[j] = ref.density[j] / jac;
+      step_length[j] = ref.smoothing_length[j] * smallest_stretch<D>(fj);
     }
-    const Mat<D> fj = offset ? Mat<D>(f_sum * ref.shape_inverse[j] + offset[j]) : Mat<D>(f_sum * ref.shape_inverse[j]);
-    const Mat<D> fdot = g_sum * ref.shape_inverse[j];
-    F[j] = fj;
-    const double jac = fj.determinant();
-    // det F <= 0 (a particle turned inside out) gives rho <= 0 or inf: check_health stops
-    // the run there with the particle; no inverse is taken of a singular F.
-    L[j] = jac > 0.0 ? Mat<D>(fdot * fj.inverse()) : Mat<D>::Zero();
-    rho[j] = ref.density[j] / jac;
-    step_length[j] = ref.smoothing_length[j] * smallest_stretch<D>(fj);
-  }
+  });
   for (int g = 0; g < ref.images; ++g) {  // an image's F: R F R^T
     const Mat<D>& reflection = ref.ghost_reflection[g];
     F[n + g] = reflection * F[s.ghost_parent[g]] * reflection.transpose();
@@ -485,13 +486,10 @@ struct PairInputs {
 //   - alpha E V0_j V0_k W_jk / R^2 (gamma . d / r) d / r               (hourglass)
 // and the heat of each side, 1/2 f . dv (the pair's work on the motion is -f . dv).
 template <int D, bool Hourglass, bool PerRow>
-void tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, RowAccumulator& sums, int threads) {
+void tl_force_block(const NeighbourList& list, int n, const PairInputs<D>& in, RowAccumulator& sums, int t, int team) {
   constexpr int stride = D + 2, DD = D * D;
-  sums.prepare(n, stride, threads);
-#pragma omp parallel num_threads(threads)
   {
-    const int t = omp_get_thread_num();
-    const RowAccumulator::Block block = sums.begin_block(t, omp_get_num_threads());
+    const RowAccumulator::Block block = sums.begin_block(t, team);
     const auto mine = sums.view<stride>(t, block);
     const double* __restrict x = in.x;
     const double* __restrict x0 = in.x0;
@@ -612,6 +610,12 @@ void tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, R
       for (int i = 0; i < stride; ++i) row[i] += acc[i];
     }
   }
+}
+
+template <int D, bool Hourglass, bool PerRow>
+void tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, RowAccumulator& sums, int threads) {
+  sums.prepare(n, D + 2, threads);
+  ThreadTeam::get().run([&](int t, int team) { tl_force_block<D, Hourglass, PerRow>(list, n, in, sums, t, team); });
   sums.add_overflow();
 }
 
@@ -779,13 +783,14 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
   auto& power = p.template get<Field::WallPower>();
   auto& A = ref.piola_weighted;
   // Per row: A_j = V0_j P_j M_j^{-T}, P_j = det F_j sigma_j F_j^{-T} (sigma in the D x D plane).
-#pragma omp parallel for schedule(static) if (n > local_update_parallel_min())
-  for (int j = 0; j < n; ++j) {
-    const Mat<D> sigma = S[j].template topLeftCorner<D, D>() - pressure[j] * Mat<D>::Identity();
-    const double jac = F[j].determinant();
-    const Mat<D> piola = jac > 0.0 ? Mat<D>(jac * sigma * F[j].inverse().transpose()) : Mat<D>::Zero();
-    A[j] = ref.volume[j] * piola * ref.shape_inverse[j].transpose();
-  }
+  parallel_blocks(n, local_update_parallel_min(), [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      const Mat<D> sigma = S[j].template topLeftCorner<D, D>() - pressure[j] * Mat<D>::Identity();
+      const double jac = F[j].determinant();
+      const Mat<D> piola = jac > 0.0 ? Mat<D>(jac * sigma * F[j].inverse().transpose()) : Mat<D>::Zero();
+      A[j] = ref.volume[j] * piola * ref.shape_inverse[j].transpose();
+    }
+  });
   // The images: A_g = R A_k R^T (P and M mirror alike), density and sound speed their parent's.
   const int ghosts = ref.images;
   {
@@ -809,17 +814,18 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
   if (per_row) {
     const auto& grad = p.template get<Field::VelocityGradient>();
     const std::vector<double>* alpha_j = switched ? &p.template get<Field::ViscosityAlpha>() : nullptr;
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
-    for (int j = 0; j < n; ++j) {
-      const double f = av.balsara ? balsara_factor<D>(grad[j], c[j], ref.smoothing_length[j]) : 1.0;
-      visc_g[j] = switched ? f * (*alpha_j)[j] / alpha : f;
-    }
+    parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
+      for (int j = begin; j < end; ++j) {
+        const double f = av.balsara ? balsara_factor<D>(grad[j], c[j], ref.smoothing_length[j]) : 1.0;
+        visc_g[j] = switched ? f * (*alpha_j)[j] / alpha : f;
+      }
+    });
     for (int g = 0; g < ghosts; ++g) visc_g[n + g] = visc_g[s.ghost_parent[g]];  // both invariant under a mirror
   }
   // Half list: each reference pair (j, k > j) once, its force added to j and subtracted
   // from k (momentum exact pair by pair); row j in registers, row k in the pass's
   // RowAccumulator (reproducible for a thread count).
-  const int threads = omp_get_max_threads();
+  const int threads = ThreadTeam::get().size();
   RowAccumulator& sums = s.scratch_rows;
   PairInputs<D> in{x.data()->data(),
                    x0.data()->data(),
@@ -845,17 +851,18 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
   pairs(list, n, in, sums, threads);
   if (!ref.mirror.particle.empty()) mirror_push(s);
   const double dt = s.dt;
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
-  for (int j = 0; j < n; ++j) {
-    const double* acc = sums.row(j);
-    const double mj = m[j], visc_heat = acc[D], hg_heat = acc[D + 1];
-    for (int d = 0; d < D; ++d) a[j][d] = acc[d] / mj;
-    heat[j] = visc_heat / mj;
-    e[j] += dt * (visc_heat + hg_heat) / mj;
-    wv[j] += dt * visc_heat / mj;
-    if (whg) whg[j] -= dt * hg_heat / mj;  // its work on the motion, taken from e (as the artificial stress's)
-    power[j] = 0.0;                        // the walls (repulsive) add theirs after this pass
-  }
+  parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      const double* acc = sums.row(j);
+      const double mj = m[j], visc_heat = acc[D], hg_heat = acc[D + 1];
+      for (int d = 0; d < D; ++d) a[j][d] = acc[d] / mj;
+      heat[j] = visc_heat / mj;
+      e[j] += dt * (visc_heat + hg_heat) / mj;
+      wv[j] += dt * visc_heat / mj;
+      if (whg) whg[j] -= dt * hg_heat / mj;  // its work on the motion, taken from e (as the artificial stress's)
+      power[j] = 0.0;                        // the walls (repulsive) add theirs after this pass
+    }
+  });
 }
 
 template <int D>

@@ -5,6 +5,7 @@
 
 #include "mechanics/passes.hpp"
 #include "sph/parallel.hpp"
+#include "sph/thread_team.hpp"
 
 namespace thermosph {
 
@@ -23,12 +24,13 @@ void update_viscosity_switch(MechanicsState<D>& s) {
   //   alpha' = (alpha + dt (alpha_min / tau + S alpha_max)) / (1 + dt (1/tau + S)),
   // stable for any dt and always inside [alpha_min, alpha_max] (a weighted mean of
   // alpha, alpha_min and alpha_max with non-negative weights).
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
-  for (int j = 0; j < n; ++j) {
-    const double source = std::max(-grad[j].trace(), 0.0);
-    const double inv_tau = av.decay * c[j] / h[j];
-    alpha[j] = (alpha[j] + dt * (alpha_min * inv_tau + source * alpha_max)) / (1.0 + dt * (inv_tau + source));
-  }
+  parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      const double source = std::max(-grad[j].trace(), 0.0);
+      const double inv_tau = av.decay * c[j] / h[j];
+      alpha[j] = (alpha[j] + dt * (alpha_min * inv_tau + source * alpha_max)) / (1.0 + dt * (inv_tau + source));
+    }
+  });
 }
 
 template <int D>

@@ -7,6 +7,7 @@
 #include "mechanics/repulsive_law.hpp"
 #include "mechanics/total_lagrangian.hpp"
 #include "sph/parallel.hpp"
+#include "sph/thread_team.hpp"
 
 namespace thermosph {
 
@@ -266,11 +267,12 @@ void repulsive_walls(MechanicsState<D>& s) {
   for (const Wall<D>& w : s.walls) {
     if (w.kind != WallKind::Repulsive) continue;
     const RepulsiveLaw law{w.range, w.strength};
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
-    for (int j = 0; j < n; ++j) {
-      const double d = (x[j] - w.point).dot(w.normal);
-      if (d < law.r0) a[j] += law.acceleration(d) * w.normal;
-    }
+    parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
+      for (int j = begin; j < end; ++j) {
+        const double d = (x[j] - w.point).dot(w.normal);
+        if (d < law.r0) a[j] += law.acceleration(d) * w.normal;
+      }
+    });
   }
 }
 
@@ -335,15 +337,15 @@ KinematicHold kinematic_hold(const MechanicsState<D>& s, int w) {
 /// the streaming threshold, a simd loop below it (as the health check's scan).
 template <class Predicate>
 int count_rows(int n, const Predicate& is) {
-  int count = 0;
-  if (n > streaming_parallel_min()) {
-#pragma omp parallel for simd schedule(static) reduction(+ : count)
-    for (int j = 0; j < n; ++j) count += is(j);
-  } else {
+  return parallel_reduce<int>(
+      n, streaming_parallel_min(),
+      [&](int begin, int end) {
+        int count = 0;
 #pragma omp simd reduction(+ : count)
-    for (int j = 0; j < n; ++j) count += is(j);
-  }
-  return count;
+        for (int j = begin; j < end; ++j) count += is(j);
+        return count;
+      },
+      [](int a, int b) { return a + b; });
 }
 
 /// A wall's plane as raw numbers: the signed distance n . x - n . p of row j of a
