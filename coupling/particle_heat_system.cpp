@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "mechanics/geometry.hpp"
+#include "sph/thread_team.hpp"
 
 namespace thermosph {
 
@@ -48,18 +49,19 @@ void ParticleHeatSystem<D>::refresh(const double* temperature) {
   boundary_.resize(n);
   complete_lower_entries(list, state_.kernel);
   // A_j = V_j |sum_k V_k grad_j W_jk|; a ghost's volume is its parent's.
-#pragma omp parallel for schedule(static)
-  for (int j = 0; j < n; ++j) {
-    Vec<D> g = Vec<D>::Zero();
-    for (int e = list.begin(j); e < list.end(j); ++e) {
-      const int k = list.neighbours[e];
-      const int q = k < n ? k : state_.ghost_parent[k - n];
-      g += (m[q] / rho[q]) * state_.kernel.grad_w[e];
+  parallel_blocks(n, 0, [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      Vec<D> g = Vec<D>::Zero();
+      for (int e = list.begin(j); e < list.end(j); ++e) {
+        const int k = list.neighbours[e];
+        const int q = k < n ? k : state_.ghost_parent[k - n];
+        g += (m[q] / rho[q]) * state_.kernel.grad_w[e];
+      }
+      // The smoothed indicator chi_h falls from 1 to 0 across a kernel width centred
+      // on the surface; particles sample only its inner half (1 -> 1/2), hence the 2.
+      area[j] = 2.0 * (m[j] / rho[j]) * g.norm();
     }
-    // The smoothed indicator chi_h falls from 1 to 0 across a kernel width centred
-    // on the surface; particles sample only its inner half (1 -> 1/2), hence the 2.
-    area[j] = 2.0 * (m[j] / rho[j]) * g.norm();
-  }
+  });
   for (int j = 0; j < n; ++j) {
     const SurfaceExchange<D>* c = exchange_at(x[j]);
     if (!c || area[j] <= 0.0) continue;

@@ -7,6 +7,7 @@
 #include "mechanics/geometry.hpp"
 #include "mechanics/total_lagrangian.hpp"
 #include "sph/errors.hpp"
+#include "sph/thread_team.hpp"
 
 namespace thermosph {
 
@@ -94,18 +95,23 @@ void ThermalCoupling<D>::heat_adiabatically(MechanicsState<D>& s) {
   // Health in the same pass (nothing throws inside it): a temperature must be finite
   // and inside the range where the linear c(T), k(T) laws stay positive; the first
   // bad row in index order is reported after the loop.
-  int bad = n;
-#pragma omp parallel for schedule(static) reduction(min : bad)
-  for (int j = 0; j < n; ++j) {
-    const int mat = s.bodies[body[j]].material;
-    // Taylor-Quinney: the fraction beta of the plastic work becomes heat; the rest
-    // stays as stored cold work. The viscous dissipation is all heat.
-    const double rate = s.materials[mat].taylor_quinney * wp_rate[j] + (viscous ? visc[j] : 0.0);
-    source[j] = rate;
-    const ThermalMaterial& thermal = system_->material_of(j);
-    t[j] = thermal.heated(t[j], dt * rate);
-    if (!std::isfinite(t[j]) || !thermal.valid_at(t[j])) bad = std::min(bad, j);
-  }
+  const int bad = parallel_reduce<int>(
+      n, 0,
+      [&](int begin, int end) {
+        int first = n;
+        for (int j = begin; j < end; ++j) {
+          const int mat = s.bodies[body[j]].material;
+          // Taylor-Quinney: the fraction beta of the plastic work becomes heat; the rest
+          // stays as stored cold work. The viscous dissipation is all heat.
+          const double rate = s.materials[mat].taylor_quinney * wp_rate[j] + (viscous ? visc[j] : 0.0);
+          source[j] = rate;
+          const ThermalMaterial& thermal = system_->material_of(j);
+          t[j] = thermal.heated(t[j], dt * rate);
+          if (!std::isfinite(t[j]) || !thermal.valid_at(t[j])) first = std::min(first, j);
+        }
+        return first;
+      },
+      [](int a, int b) { return std::min(a, b); });
   if (bad < n) {
     const auto& id = p.template get<Field::ParticleId>();
     std::ostringstream msg;

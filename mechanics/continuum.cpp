@@ -1,5 +1,4 @@
 // Kernel evaluation, velocity gradient, density and constitutive update.
-#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -66,12 +65,10 @@ void velocity_gradient_pairs(MechanicsState<D>& s) {
   }
   constexpr int stride = D * D + 1;
   RowAccumulator& sums = s.scratch_rows;
-  sums.prepare(n, stride, omp_get_max_threads());
-#pragma omp parallel
-  {
+  sums.prepare(n, stride, ThreadTeam::get().size());
+  ThreadTeam::get().run([&](int t, int team) {
     // Each thread zeroes its own block of rows: then in the cache of the core that fills it.
-    const int t = omp_get_thread_num();
-    const RowAccumulator::Block block = sums.begin_block(t, omp_get_num_threads());
+    const RowAccumulator::Block block = sums.begin_block(t, team);
     const auto mine = sums.view<stride>(t, block);
     for (int j = block.begin; j < block.end; ++j) {
       // Plain scalar accumulators: an Eigen 2x2 accumulator here compiled (GCC 12,
@@ -148,7 +145,7 @@ void velocity_gradient_pairs(MechanicsState<D>& s) {
       double* row = mine.row(j);
       for (int i = 0; i < stride; ++i) row[i] += acc[i];
     }
-  }
+  });
   sums.add_overflow();
 }
 
@@ -174,22 +171,23 @@ void velocity_gradient(MechanicsState<D>& s) {
   });
   const RowAccumulator& sums = s.scratch_rows;
   // A streaming loop: threaded only where it outweighs a fork (sph/parallel.hpp).
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
-  for (int j = 0; j < n; ++j) {
-    const double* acc = sums.row(j);
-    Mat<D> l;
-    for (int a = 0; a < D; ++a)
-      for (int b = 0; b < D; ++b) l(a, b) = acc[a * D + b];
-    // L_j = (1/rho_j) sum_k m_k (v_k - v_j) (x) grad_j W_jk: the weighting of eq 15,
-    // so that the stress power sigma:L/rho matches the momentum equation's work
-    // pair by pair, and tr L = -(drho/dt)/rho matches eq 13.
-    l /= rho[j];
-    grad[j] = corrected ? Mat<D>(l * (*corr)[j]) : l;
-    // Continuity (eq 13): with the corrected gradient, drho/dt = -rho tr L_corr, so
-    // the density follows the particles' true volume change (exact for a linear
-    // velocity field) instead of the lattice moment's reading of it.
-    drho[j] = corrected ? -rho[j] * grad[j].trace() : acc[D * D];
-  }
+  parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      const double* acc = sums.row(j);
+      Mat<D> l;
+      for (int a = 0; a < D; ++a)
+        for (int b = 0; b < D; ++b) l(a, b) = acc[a * D + b];
+      // L_j = (1/rho_j) sum_k m_k (v_k - v_j) (x) grad_j W_jk: the weighting of eq 15,
+      // so that the stress power sigma:L/rho matches the momentum equation's work
+      // pair by pair, and tr L = -(drho/dt)/rho matches eq 13.
+      l /= rho[j];
+      grad[j] = corrected ? Mat<D>(l * (*corr)[j]) : l;
+      // Continuity (eq 13): with the corrected gradient, drho/dt = -rho tr L_corr, so
+      // the density follows the particles' true volume change (exact for a linear
+      // velocity field) instead of the lattice moment's reading of it.
+      drho[j] = corrected ? -rho[j] * grad[j].trace() : acc[D * D];
+    }
+  });
 }
 
 template <int D>
@@ -198,8 +196,9 @@ void integrate_density(MechanicsState<D>& s) {
   const auto& drho = s.particles.template get<Field::DensityRate>();
   const int n = s.particles.real_count();
   const double dt = s.dt;
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
-  for (int j = 0; j < n; ++j) rho[j] += dt * drho[j];
+  parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) rho[j] += dt * drho[j];
+  });
 }
 
 template <int D>
@@ -210,12 +209,13 @@ void density_summation(MechanicsState<D>& s) {
   const auto& list = s.neighbours;
   const int n = p.real_count();
   complete_lower_entries(list, s.kernel);
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
-  for (int j = 0; j < n; ++j) {
-    double sum = m[j] * s.kernel.w_self[j];
-    for (int e = list.begin(j); e < list.end(j); ++e) sum += m[list.neighbours[e]] * s.kernel.w[e];
-    rho[j] = sum;
-  }
+  parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      double sum = m[j] * s.kernel.w_self[j];
+      for (int e = list.begin(j); e < list.end(j); ++e) sum += m[list.neighbours[e]] * s.kernel.w[e];
+      rho[j] = sum;
+    }
+  });
 }
 
 namespace {

@@ -1,6 +1,5 @@
 // Momentum equation, artificial viscosity, artificial stress, wall power,
 // artificial heat flux.
-#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -9,6 +8,7 @@
 #include "mechanics/passes.hpp"
 #include "sph/parallel.hpp"
 #include "sph/row_accumulator.hpp"
+#include "sph/thread_team.hpp"
 
 namespace thermosph {
 
@@ -44,10 +44,8 @@ void force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, RowAccumulator&
   std::vector<double>& pair_scratch = s.scratch_pairs;
   pair_scratch.resize(static_cast<std::size_t>(threads) * slab);
   sums.prepare(n, stride, threads);
-#pragma omp parallel num_threads(threads)
-  {
-    const int t = omp_get_thread_num();
-    const RowAccumulator::Block block = sums.begin_block(t, omp_get_num_threads());
+  ThreadTeam::get().run([&](int t, int team) {
+    const RowAccumulator::Block block = sums.begin_block(t, team);
     const auto mine = sums.view<stride>(t, block);
     double* q_row = pair_scratch.data() + static_cast<std::size_t>(t) * slab;  // [D][longest], visc, art
     for (int j = block.begin; j < block.end; ++j) {
@@ -197,7 +195,7 @@ void force_pairs(MechanicsState<D>& s, const ForceInputs<D>& in, RowAccumulator&
       row[D + 1] += acc_art;
       power[j] = wall_power;
     }
-  }
+  });
   sums.add_overflow();
 }
 
@@ -240,16 +238,17 @@ void compute_forces(MechanicsState<D>& s) {
   visc_g.resize(per_row ? all : 0);
 
   // Per-particle pre-pass (real and ghost rows): A = sigma/rho^2 in the D x D plane.
-#pragma omp parallel for schedule(static) if (all > local_update_parallel_min())
-  for (int j = 0; j < all; ++j) {
-    const Mat<D> sigma = S[j].template topLeftCorner<D, D>() - pressure[j] * Mat<D>::Identity();
-    A[j] = sigma / (rho[j] * rho[j]);
-    if (use_as) (*R)[j] = artificial_stress_of<D>(sigma, rho[j], eps_as);
-    if (per_row) {
-      const double f = balsara ? balsara_factor<D>(grad[j], c[j], h[j]) : 1.0;
-      visc_g[j] = switched ? f * ((*alpha_j)[j] * inv_alpha) : f;
+  parallel_blocks(all, local_update_parallel_min(), [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      const Mat<D> sigma = S[j].template topLeftCorner<D, D>() - pressure[j] * Mat<D>::Identity();
+      A[j] = sigma / (rho[j] * rho[j]);
+      if (use_as) (*R)[j] = artificial_stress_of<D>(sigma, rho[j], eps_as);
+      if (per_row) {
+        const double f = balsara ? balsara_factor<D>(grad[j], c[j], h[j]) : 1.0;
+        visc_g[j] = switched ? f * ((*alpha_j)[j] * inv_alpha) : f;
+      }
     }
-  }
+  });
 
   ForceInputs<D> in;
   in.x = p.template get<Field::Position>().data()->data();
@@ -279,7 +278,7 @@ void compute_forces(MechanicsState<D>& s) {
   // Half list: each pair (j, k > j) is computed once and its equal-and-opposite force
   // applied to both particles, so momentum balance holds pair by pair. The rows' sums
   // (sph/row_accumulator.hpp) depend only on the thread count, never on scheduling.
-  const int threads = omp_get_max_threads();
+  const int threads = ThreadTeam::get().size();
   RowAccumulator& sums = s.scratch_rows;
   auto pairs = per_row ? (as_mode == 1   ? force_pairs<D, 1, true>
                           : as_mode == 2 ? force_pairs<D, 2, true>
@@ -291,16 +290,17 @@ void compute_forces(MechanicsState<D>& s) {
 
   // A streaming loop (sph/parallel.hpp).
   const double dt = s.dt;
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
-  for (int j = 0; j < n; ++j) {
-    const double* b = sums.row(j);
-    const double visc = b[D], art = b[D + 1];
-    for (int d = 0; d < D; ++d) a[j][d] = b[d];
-    heat[j] = visc;
-    e[j] += dt * (visc + art);
-    wv[j] += dt * visc;
-    if (as_work) as_work[j] -= dt * art;  // the counterpart heats by -(its work on the motion)
-  }
+  parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      const double* b = sums.row(j);
+      const double visc = b[D], art = b[D + 1];
+      for (int d = 0; d < D; ++d) a[j][d] = b[d];
+      heat[j] = visc;
+      e[j] += dt * (visc + art);
+      wv[j] += dt * visc;
+      if (as_work) as_work[j] -= dt * art;  // the counterpart heats by -(its work on the motion)
+    }
+  });
 }
 
 template <int D>
@@ -321,18 +321,19 @@ void artificial_heat_flux(MechanicsState<D>& s) {
   std::vector<double> zeta(p.size()), rate(n);
   // Ghost rows carry their parent's velocity gradient (copied by refresh_ghosts).
   for (int j = 0; j < p.size(); ++j) zeta[j] = g1 * h[j] * c[j] + g2 * h[j] * h[j] * std::abs(grad[j].trace());
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
-  for (int j = 0; j < n; ++j) {
-    double r_sum = 0.0;
-    for (int e_ = list.begin(j); e_ < list.end(j); ++e_) {
-      const int k = list.neighbours[e_];
-      const Vec<D> r = x[j] - x[k];
-      const double hbar = 0.5 * (h[j] + h[k]);
-      r_sum += m[k] * (zeta[j] + zeta[k]) * (e[j] - e[k]) * r.dot(s.kernel.grad_w[e_]) /
-               (0.5 * (rho[j] + rho[k]) * (r.squaredNorm() + eta2 * hbar * hbar));
+  parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      double r_sum = 0.0;
+      for (int e_ = list.begin(j); e_ < list.end(j); ++e_) {
+        const int k = list.neighbours[e_];
+        const Vec<D> r = x[j] - x[k];
+        const double hbar = 0.5 * (h[j] + h[k]);
+        r_sum += m[k] * (zeta[j] + zeta[k]) * (e[j] - e[k]) * r.dot(s.kernel.grad_w[e_]) /
+                 (0.5 * (rho[j] + rho[k]) * (r.squaredNorm() + eta2 * hbar * hbar));
+      }
+      rate[j] = r_sum;
     }
-    rate[j] = r_sum;
-  }
+  });
   for (int j = 0; j < n; ++j) e[j] += s.dt * rate[j];
 }
 

@@ -1,6 +1,5 @@
 #include "mechanics/geometry.hpp"
 
-#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -8,6 +7,7 @@
 
 #include "sph/pair_kernel.hpp"
 #include "sph/parallel.hpp"
+#include "sph/thread_team.hpp"
 
 namespace thermosph {
 
@@ -47,8 +47,9 @@ void axisymmetric_planar_mass(MechanicsState<2>& s) {
   auto& m = p.get<Field::Mass>();
   const int n = p.real_count();
   const double two_pi = 2.0 * std::numbers::pi;
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
-  for (int j = 0; j < n; ++j) m[j] = ring[j] / (two_pi * axis_radius(x[j][0], h[j]));
+  parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) m[j] = ring[j] / (two_pi * axis_radius(x[j][0], h[j]));
+  });
 }
 
 void axisymmetric_hoop_rate(MechanicsState<2>& s) {
@@ -74,25 +75,24 @@ void axisymmetric_hoop_rate(MechanicsState<2>& s) {
   // (current whatever pass evaluated the kernel), row j's sums in registers, row k's in
   // the pass's RowAccumulator (reproducible for a thread count).
   // The full list read half its kernel values through the mirror index, scattered.
-  const int threads = omp_get_max_threads();
+  const int threads = ThreadTeam::get().size();
   std::vector<double>& scratch = s.scratch_buffer;  // free between the pair passes
   scratch.assign(2 * static_cast<std::size_t>(all), 0.0);
   double* ratio = scratch.data();
   double* volume = ratio + all;
   RowAccumulator& sums = s.scratch_rows;  // per row: sum V_k W_jk (v_r/r)_k, sum V_k W_jk
   sums.prepare(n, 2, threads);
-#pragma omp parallel for schedule(static) if (all > streaming_parallel_min())
-  for (int k = 0; k < all; ++k) {
-    const double r = x[k][0];
-    ratio[k] = (r < 0.0 ? -v[k][0] : v[k][0]) / axis_radius(std::abs(r), h[k]);
-    volume[k] = m[k] / rho[k];
-  }
+  parallel_blocks(all, streaming_parallel_min(), [&](int begin, int end) {
+    for (int k = begin; k < end; ++k) {
+      const double r = x[k][0];
+      ratio[k] = (r < 0.0 ? -v[k][0] : v[k][0]) / axis_radius(std::abs(r), h[k]);
+      volume[k] = m[k] / rho[k];
+    }
+  });
   const double* w = s.kernel.w.data();
   const int* neighbours = list.neighbours.data();
-#pragma omp parallel num_threads(threads)
-  {
-    const int t = omp_get_thread_num();
-    const RowAccumulator::Block block = sums.begin_block(t, omp_get_num_threads());
+  ThreadTeam::get().run([&](int t, int team) {
+    const RowAccumulator::Block block = sums.begin_block(t, team);
     const auto mine = sums.view<2>(t, block);
     for (int j = block.begin; j < block.end; ++j) {
       const double v_j = volume[j], vr_j = volume[j] * ratio[j];
@@ -112,16 +112,17 @@ void axisymmetric_hoop_rate(MechanicsState<2>& s) {
       row[0] += sum;
       row[1] += weight;
     }
-  }
+  });
   sums.add_overflow();
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
-  for (int j = 0; j < n; ++j) {
-    const double self = volume[j] * s.kernel.w_self[j];
-    const double* row = sums.row(j);
-    const double sum = self * ratio[j] + row[0], weight = self + row[1];
-    hoop[j] = sum / weight;
-    drho[j] -= rho[j] * hoop[j];
-  }
+  parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      const double self = volume[j] * s.kernel.w_self[j];
+      const double* row = sums.row(j);
+      const double sum = self * ratio[j] + row[0], weight = self + row[1];
+      hoop[j] = sum / weight;
+      drho[j] -= rho[j] * hoop[j];
+    }
+  });
 }
 
 void axisymmetric_hoop_forces(MechanicsState<2>& s) {
@@ -135,19 +136,20 @@ void axisymmetric_hoop_forces(MechanicsState<2>& s) {
   auto& a = p.get<Field::Acceleration>();
   auto& power = p.get<Field::WallPower>();
   const int n = p.real_count();
-#pragma omp parallel for schedule(static) if (n > streaming_parallel_min())
-  for (int j = 0; j < n; ++j) {
-    // rho a_r = d sigma_rr/dr + d sigma_rz/dz + (sigma_rr - sigma_thth)/r,
-    // rho a_z = d sigma_rz/dr + d sigma_zz/dz + sigma_rz/r: the planar force pass did
-    // the derivatives. The pressure cancels in sigma_rr - sigma_thth = S_rr - S_thth.
-    const double r = x[j][0];
-    if (r > kAxisBand * h[j]) {
-      const double scale = 1.0 / (rho[j] * r);
-      a[j][0] += (S[j](0, 0) - S[j](2, 2)) * scale;
-      a[j][1] += S[j](0, 1) * scale;
+  parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      // rho a_r = d sigma_rr/dr + d sigma_rz/dz + (sigma_rr - sigma_thth)/r,
+      // rho a_z = d sigma_rz/dr + d sigma_zz/dz + sigma_rz/r: the planar force pass did
+      // the derivatives. The pressure cancels in sigma_rr - sigma_thth = S_rr - S_thth.
+      const double r = x[j][0];
+      if (r > kAxisBand * h[j]) {
+        const double scale = 1.0 / (rho[j] * r);
+        a[j][0] += (S[j](0, 0) - S[j](2, 2)) * scale;
+        a[j][1] += S[j](0, 1) * scale;
+      }
+      power[j] *= ring[j] / m[j];  // planar (per m of ring) -> the whole ring: 2 pi r
     }
-    power[j] *= ring[j] / m[j];  // planar (per m of ring) -> the whole ring: 2 pi r
-  }
+  });
 }
 
 template const std::vector<double>& conserved_mass<2>(const MechanicsState<2>&);

@@ -32,15 +32,16 @@ void xsph_velocity(MechanicsState<D>& s) {
   const double eps = s.options.xsph_epsilon;
   const int n = p.real_count();
   complete_lower_entries(list, s.kernel);
-#pragma omp parallel for schedule(static)
-  for (int j = 0; j < n; ++j) {
-    Vec<D> corr = Vec<D>::Zero();
-    for (int e = list.begin(j); e < list.end(j); ++e) {
-      const int k = list.neighbours[e];
-      corr += (m[k] * s.kernel.w[e] / (0.5 * (rho[j] + rho[k]))) * (v[k] - v[j]);
+  parallel_blocks(n, 0, [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      Vec<D> corr = Vec<D>::Zero();
+      for (int e = list.begin(j); e < list.end(j); ++e) {
+        const int k = list.neighbours[e];
+        corr += (m[k] * s.kernel.w[e] / (0.5 * (rho[j] + rho[k]))) * (v[k] - v[j]);
+      }
+      vx[j] = v[j] + eps * corr;
     }
-    vx[j] = v[j] + eps * corr;
-  }
+  });
 }
 
 template <int D>
@@ -92,7 +93,7 @@ void compute_time_step(MechanicsState<D>& s) {
   // through the enclosing frame, GCC ran this loop's scalar version (8.5 against 1.1 ns
   // per particle-step on 1 thread).
   const double dt = parallel_min(n, streaming_parallel_min(), [=](int begin, int end) {
-    const double *__restrict v_ = vd, *__restrict a_ = ad, *__restrict h_ = hd, *__restrict c_ = cd;
+    const double* __restrict v_ = vd, * __restrict a_ = ad, * __restrict h_ = hd, * __restrict c_ = cd;
     const StableStep stable = step;
     double least = std::numeric_limits<double>::infinity();
 #pragma omp simd reduction(min : least)

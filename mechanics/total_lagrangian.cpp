@@ -520,7 +520,8 @@ void tl_force_block(const NeighbourList& list, int n, const PairInputs<D>& in, R
     // against 77.2-80.0 ns per particle-step); with 4, 72.5-76.4 against 77.0-82.4, and in
     // full bar_wall runs (2 threads) this pass 0.402-0.407 s against 0.439-0.440. The same
     // bytes out (IEEE square root and division in either form).
-    std::vector<double> visc_of_entry;
+    std::vector<double> visc_of_entry, pending_buffer;
+    std::vector<int> pending_row_buffer;
     for (int j = block.begin; j < block.end; ++j) {
       double x_j[D], x0_j[D], v_j[D], A_j[DD], F_j[DD], acc[stride] = {};
       for (int a = 0; a < D; ++a) {
@@ -535,8 +536,15 @@ void tl_force_block(const NeighbourList& list, int n, const PairInputs<D>& in, R
       const double vol_j = volume[j], m_j = mass[j], h_j = h0[j], c_j = sound[j], rho_j = density[j];
       const double g_j = PerRow ? visc_g[j] : 1.0, hg_j = Hourglass ? hg_modulus[j] : 0.0;
       const int row_begin = upper[j], row_length = offsets[j + 1] - row_begin;
-      if (static_cast<int>(visc_of_entry.size()) < row_length) visc_of_entry.resize(row_length);
+      if (static_cast<int>(visc_of_entry.size()) < row_length) {
+        visc_of_entry.resize(row_length);
+        pending_buffer.resize(static_cast<std::size_t>(row_length) * stride);
+        pending_row_buffer.resize(row_length);
+      }
       double* __restrict visc_row = visc_of_entry.data();
+      double* __restrict pending_terms = pending_buffer.data();
+      int* __restrict pending_rows = pending_row_buffer.data();
+      int pending = 0;
       // Viscosity on closing pairs: mu = hbar min(v_jk . r_jk, 0) / (r^2 + eta^2 hbar^2),
       // Pi = g_jk (beta mu - alpha cbar) mu / rhobar; with u = hbar min(vd, 0) and
       // den = r^2 + eta^2 hbar^2 the force factor m_j m_k Pi dW/dr / r takes one division:
@@ -600,7 +608,15 @@ void tl_force_block(const NeighbourList& list, int n, const PairInputs<D>& in, R
         acc[D] += 0.5 * visc_heat;
         acc[D + 1] += 0.5 * hg_heat;
         if (k < n) {  // an image's reaction goes to its symmetry plane
-          double* out_k = mine.target(k);
+          // A partner in a later thread's block: its terms wait in this row's list, and
+          // go to the accumulator's overflow after the row, in pair order (no call in
+          // this loop: around one, GCC kept the row's sums and x_j, A_j on the stack,
+          // 1 thread 83-85 against 74 ns per particle-step).
+          double* out_k = k < block.end ? mine.row(k) : pending_terms + stride * pending++;
+          if (k >= block.end) {
+            pending_rows[pending - 1] = k;
+            for (int i = 0; i < stride; ++i) out_k[i] = 0.0;
+          }
           for (int a = 0; a < D; ++a) out_k[a] -= f[a];
           out_k[D] += 0.5 * visc_heat;
           out_k[D + 1] += 0.5 * hg_heat;
@@ -608,6 +624,10 @@ void tl_force_block(const NeighbourList& list, int n, const PairInputs<D>& in, R
       }
       double* row = mine.row(j);
       for (int i = 0; i < stride; ++i) row[i] += acc[i];
+      for (int q = 0; q < pending; ++q) {  // 0 - f and 0 + h: the same values as in place
+        double* slot = mine.target(pending_rows[q]);
+        for (int i = 0; i < stride; ++i) slot[i] += pending_terms[stride * q + i];
+      }
     }
   }
 }

@@ -26,24 +26,25 @@ void refresh_ghosts(MechanicsState<D>& s) {
   auto& id = p.template get<Field::ParticleId>();
   const int ghosts = static_cast<int>(s.ghost_parent.size());
   p.copy_rows(s.ghost_parent.data(), ghosts, n);  // ghost rows are [n, n + ghosts)
-#pragma omp parallel for schedule(static) if (ghosts > streaming_parallel_min())
-  for (int i = 0; i < ghosts; ++i) {
-    const int g = n + i, j = s.ghost_parent[i];
-    // The mirror in one wall, then (corner ghost) the mirror of that in the others.
-    auto mirror = [&](const Wall<D>& w) {
-      const double d = (x[g] - w.point).dot(w.normal);
-      x[g] -= 2.0 * d * w.normal;
-      const Mat<D> reflect = Mat<D>::Identity() - 2.0 * w.normal * w.normal.transpose();
-      v[g] = w.slip ? Vec<D>(reflect * v[g]) : Vec<D>(-v[g]);
-      Mat3 r3 = Mat3::Identity();
-      r3.template topLeftCorner<D, D>() = reflect;
-      S[g] = r3 * S[g] * r3;
-    };
-    mirror(s.walls[s.ghost_wall[i]]);
-    for (int w : s.ghost_corner_walls[i])
-      if (w >= 0) mirror(s.walls[w]);
-    id[g] = -1 - id[j];  // ghosts are marked by negative ids
-  }
+  parallel_blocks(ghosts, streaming_parallel_min(), [&](int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      const int g = n + i, j = s.ghost_parent[i];
+      // The mirror in one wall, then (corner ghost) the mirror of that in the others.
+      auto mirror = [&](const Wall<D>& w) {
+        const double d = (x[g] - w.point).dot(w.normal);
+        x[g] -= 2.0 * d * w.normal;
+        const Mat<D> reflect = Mat<D>::Identity() - 2.0 * w.normal * w.normal.transpose();
+        v[g] = w.slip ? Vec<D>(reflect * v[g]) : Vec<D>(-v[g]);
+        Mat3 r3 = Mat3::Identity();
+        r3.template topLeftCorner<D, D>() = reflect;
+        S[g] = r3 * S[g] * r3;
+      };
+      mirror(s.walls[s.ghost_wall[i]]);
+      for (int w : s.ghost_corner_walls[i])
+        if (w >= 0) mirror(s.walls[w]);
+      id[g] = -1 - id[j];  // ghosts are marked by negative ids
+    }
+  });
 }
 
 namespace {
@@ -77,15 +78,37 @@ bool neighbour_list_holds(const MechanicsState<D>& s) {
     lo[a] = 1e300;
     hi[a] = -1e300;
   }
-#pragma omp parallel for schedule(static) reduction(min                     \
-                                                    : lo[:D]) reduction(max \
-                                                                        : hi[:D]) if (n > streaming_parallel_min())
-  for (int j = 0; j < n; ++j)
-    for (int a = 0; a < D; ++a) {
-      const double d = x[j][a] - s.position_at_build[j][a];
-      lo[a] = std::min(lo[a], d);
-      hi[a] = std::max(hi[a], d);
-    }
+  // The displacements' componentwise least and greatest since the build (exact: min, max).
+  struct Bounds {
+    double lo[D], hi[D];
+  };
+  const Bounds bounds = parallel_reduce<Bounds>(
+      n, streaming_parallel_min(),
+      [&](int begin, int end) {
+        Bounds b;
+        for (int a = 0; a < D; ++a) {
+          b.lo[a] = 1e300;
+          b.hi[a] = -1e300;
+        }
+        for (int j = begin; j < end; ++j)
+          for (int a = 0; a < D; ++a) {
+            const double d = x[j][a] - s.position_at_build[j][a];
+            b.lo[a] = std::min(b.lo[a], d);
+            b.hi[a] = std::max(b.hi[a], d);
+          }
+        return b;
+      },
+      [](Bounds a, const Bounds& b) {
+        for (int i = 0; i < D; ++i) {
+          a.lo[i] = std::min(a.lo[i], b.lo[i]);
+          a.hi[i] = std::max(a.hi[i], b.hi[i]);
+        }
+        return a;
+      });
+  for (int a = 0; a < D; ++a) {
+    lo[a] = bounds.lo[a];
+    hi[a] = bounds.hi[a];
+  }
   Vec<D> t;
   for (int a = 0; a < D; ++a) t[a] = 0.5 * (lo[a] + hi[a]);
   // D_t, and per ghost wall D_w.
@@ -93,18 +116,33 @@ bool neighbour_list_holds(const MechanicsState<D>& s) {
   const int walls = std::min(static_cast<int>(s.walls.size()), kMaxWalls);
   const double reach = s.search_radius - s.skin_distance;  // support h_max at the build (h is fixed)
   double dt2 = 0.0, all2 = 0.0, near2[kMaxWalls] = {};
-#pragma omp parallel for schedule(static) reduction(max          \
-                                                    : dt2, all2) \
-    reduction(max                                                \
-              : near2[:kMaxWalls]) if (n > streaming_parallel_min())
-  for (int j = 0; j < n; ++j) {
-    const Vec<D> d = x[j] - s.position_at_build[j];
-    dt2 = std::max(dt2, (d - t).squaredNorm());
-    all2 = std::max(all2, d.squaredNorm());
-    for (int w = 0; w < walls; ++w)
-      if (s.walls[w].kind == WallKind::Ghost && (x[j] - s.walls[w].point).dot(s.walls[w].normal) < reach)
-        near2[w] = std::max(near2[w], d.squaredNorm());
-  }
+  // The largest displacement from the mean translation, overall and per ghost wall (max: exact).
+  struct Reach {
+    double dt2, all2, near2[kMaxWalls];
+  };
+  const Reach reach_of = parallel_reduce<Reach>(
+      n, streaming_parallel_min(),
+      [&](int begin, int end) {
+        Reach r{0.0, 0.0, {}};
+        for (int j = begin; j < end; ++j) {
+          const Vec<D> d = x[j] - s.position_at_build[j];
+          r.dt2 = std::max(r.dt2, (d - t).squaredNorm());
+          r.all2 = std::max(r.all2, d.squaredNorm());
+          for (int w = 0; w < walls; ++w)
+            if (s.walls[w].kind == WallKind::Ghost && (x[j] - s.walls[w].point).dot(s.walls[w].normal) < reach)
+              r.near2[w] = std::max(r.near2[w], d.squaredNorm());
+        }
+        return r;
+      },
+      [&](Reach a, const Reach& b) {
+        a.dt2 = std::max(a.dt2, b.dt2);
+        a.all2 = std::max(a.all2, b.all2);
+        for (int w = 0; w < walls; ++w) a.near2[w] = std::max(a.near2[w], b.near2[w]);
+        return a;
+      });
+  dt2 = reach_of.dt2;
+  all2 = reach_of.all2;
+  for (int w = 0; w < walls; ++w) near2[w] = reach_of.near2[w];
   const double d_t = std::sqrt(dt2);
   if (!(2.0 * d_t < skin)) return false;
   auto holds = [&](const std::array<int, 3>& set) {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "sph/thread_team.hpp"
+
 namespace thermosph {
 
 template <int D, typename K>
@@ -51,13 +53,14 @@ void evaluate_pair_kernel(KernelKind kind, const Array<Vec<D>>& x, const std::ve
     out.support = K::support;
     // Half list: each pair (j, k > j) is evaluated once, then written to its mirror
     // entry (W symmetric, grad W antisymmetric, exactly).
-#pragma omp parallel for schedule(static)
-    for (int j = 0; j < rows; ++j) {
-      out.w_self[j] = K::w(0.0, h[j]);
-      evaluate_row_kernel<D, K>(x[j].data(), h[j], list.neighbours.data(), x.data()->data(), h.data(), list.upper[j],
-                                list.end(j), out.w.data(), out.grad_w.data()->data());
-      out.active_end[j] = compact_supported_entries(out.w.data(), list.upper[j], list.end(j), out.active.data());
-    }
+    parallel_blocks(rows, 0, [&](int begin, int end) {
+      for (int j = begin; j < end; ++j) {
+        out.w_self[j] = K::w(0.0, h[j]);
+        evaluate_row_kernel<D, K>(x[j].data(), h[j], list.neighbours.data(), x.data()->data(), h.data(), list.upper[j],
+                                  list.end(j), out.w.data(), out.grad_w.data()->data());
+        out.active_end[j] = compact_supported_entries(out.w.data(), list.upper[j], list.end(j), out.active.data());
+      }
+    });
   });
   out.lower_current = false;
   complete_lower_entries(list, out);
@@ -67,15 +70,16 @@ template <int D>
 void complete_lower_entries(const NeighbourList& list, PairKernel<D>& kernel) {
   if (kernel.lower_current) return;
   const int rows = list.rows();
-#pragma omp parallel for schedule(static)
-  for (int j = 0; j < rows; ++j)
-    for (int e = list.upper[j]; e < list.end(j); ++e) {
-      const int m = list.mirror[e];
-      if (m < 0) continue;
-      kernel.w[m] = kernel.w[e];
-      kernel.grad_w[m] = -kernel.grad_w[e];
-    }
-  kernel.lower_current = true;
+  parallel_blocks(rows, 0, [&](int begin, int end) {
+    for (int j = begin; j < end; ++j)
+      for (int e = list.upper[j]; e < list.end(j); ++e) {
+        const int m = list.mirror[e];
+        if (m < 0) continue;
+        kernel.w[m] = kernel.w[e];
+        kernel.grad_w[m] = -kernel.grad_w[e];
+      }
+    kernel.lower_current = true;
+  });
 }
 
 template <int D>
@@ -83,18 +87,19 @@ void kernel_gradient_correction(const Array<Vec<D>>& x, const std::vector<double
                                 const PairKernel<D>& kernel, Array<Mat<D>>& correction) {
   const int rows = list.rows();
   correction.resize(rows);
-#pragma omp parallel for schedule(static)
-  for (int j = 0; j < rows; ++j) {
-    Mat<D> m = Mat<D>::Zero();
-    for (int e = list.begin(j); e < list.end(j); ++e) {
-      const int k = list.neighbours[e];
-      m += volume[k] * kernel.grad_w[e] * (x[k] - x[j]).transpose();
+  parallel_blocks(rows, 0, [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      Mat<D> m = Mat<D>::Zero();
+      for (int e = list.begin(j); e < list.end(j); ++e) {
+        const int k = list.neighbours[e];
+        m += volume[k] * kernel.grad_w[e] * (x[k] - x[j]).transpose();
+      }
+      // For a full lattice neighbourhood M = I; a free surface halves the relevant
+      // eigenvalue. Below 1e-3 the inverse would amplify noise: leave uncorrected.
+      const double det = m.determinant();
+      correction[j] = std::abs(det) > 1e-3 ? Mat<D>(m.inverse()) : Mat<D>::Identity();
     }
-    // For a full lattice neighbourhood M = I; a free surface halves the relevant
-    // eigenvalue. Below 1e-3 the inverse would amplify noise: leave uncorrected.
-    const double det = m.determinant();
-    correction[j] = std::abs(det) > 1e-3 ? Mat<D>(m.inverse()) : Mat<D>::Identity();
-  }
+  });
 }
 
 #define THERMOSPH_ROW_KERNEL(D, K)                                                                                 \

@@ -93,25 +93,26 @@ WaitPolicy choose_wait_policy(int others_running, int threads, int cores) {
   // longer than the serial stretches inside a step, after which the thread sleeps
   // (through a snapshot's output, say). As fast as OMP_WAIT_POLICY=active here
   // (bar_wall 5.81-6.03 s against 5.89-5.99 s, alternated).
-  if (p.spin) {
-    p.variable = "GOMP_SPINCOUNT";
-    p.value = "20000";
-  } else {
-    p.variable = "OMP_WAIT_POLICY";
-    p.value = "passive";
-  }
+  // Since session 22 the per-step passes run on thermosph's own team (sph/thread_team.hpp),
+  // whose workers spin for THERMOSPH_TEAM_SPIN microseconds before they sleep; GNU
+  // OpenMP's threads (setup, neighbour builds, the heat solvers' large vectors) are made
+  // passive either way, so that the two never spin on the same cores (GNU OpenMP's 0.2 ms
+  // of spinning after each of its regions next to the team's: bar_wall_ul 1.03 -> 2.73 s).
+  p.variable = "THERMOSPH_TEAM_SPIN";
+  p.value = p.spin ? "200" : "0";
   return p;
 }
 
 void apply_runtime_defaults(char** argv) {
   if (std::getenv("THERMOSPH_RUNTIME_SET")) return;  // this is the restarted process
   bool restart = false;
-  if (!std::getenv("OMP_WAIT_POLICY") && !std::getenv("GOMP_SPINCOUNT")) {
+  if (!std::getenv("OMP_WAIT_POLICY") && !std::getenv("GOMP_SPINCOUNT") && !std::getenv("THERMOSPH_TEAM_SPIN")) {
     const int others = other_running_tasks(), threads = requested_threads(argv), cores = usable_cores();
     const WaitPolicy p = choose_wait_policy(others, threads, cores);
     setenv(p.variable.c_str(), p.value.c_str(), 1);
+    setenv("OMP_WAIT_POLICY", "passive", 1);
     std::ostringstream why;
-    why << (p.spin ? "spin" : "passive") << " (" << p.variable << "=" << p.value << "): ";
+    why << (p.spin ? "spin" : "passive") << " (" << p.variable << "=" << p.value << " us, OMP_WAIT_POLICY=passive): ";
     if (others < 0)
       why << "machine load unreadable";
     else
@@ -145,10 +146,18 @@ std::string wait_policy_report() {
   std::string s = "as set by the user:";
   if (const char* w = std::getenv("OMP_WAIT_POLICY")) s += std::string(" OMP_WAIT_POLICY=") + w;
   if (const char* c = std::getenv("GOMP_SPINCOUNT")) s += std::string(" GOMP_SPINCOUNT=") + c;
+  if (const char* t = std::getenv("THERMOSPH_TEAM_SPIN")) s += std::string(" THERMOSPH_TEAM_SPIN=") + t;
   return s == "as set by the user:" ? "GNU OpenMP default (spins, then sleeps)" : s;
 }
 
+double team_spin_microseconds() {
+  if (const char* t = std::getenv("THERMOSPH_TEAM_SPIN")) return std::max(0.0, std::strtod(t, nullptr));
+  return threads_spin_while_waiting() ? 200.0 : 0.0;  // GOMP_SPINCOUNT=20000's 0.2 ms
+}
+
 bool threads_spin_while_waiting() {
+  // The team's setting decides where there is one (the per-step passes run on the team).
+  if (const char* t = std::getenv("THERMOSPH_TEAM_SPIN")) return std::strtod(t, nullptr) > 0.0;
   // An explicit GOMP_SPINCOUNT decides, whatever the policy (libgomp reads it so);
   // strtod reads "infinite" / "infinity" as inf.
   if (const char* count = std::getenv("GOMP_SPINCOUNT")) return std::strtod(count, nullptr) > 0.0;

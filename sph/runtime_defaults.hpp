@@ -42,8 +42,14 @@ WaitPolicy choose_wait_policy(int others_running, int threads, int cores);
 /// "spin (GOMP_SPINCOUNT=20000): 0 other running tasks at start, 2 threads, 2 cores".
 std::string wait_policy_report();
 
-/// True when the OpenMP threads of this process spin while they wait: OMP_WAIT_POLICY
-/// active, GOMP_SPINCOUNT above zero, or neither set (GNU OpenMP's own default spins).
+/// True when the threads of the per-step passes spin while they wait:
+/// THERMOSPH_TEAM_SPIN above zero where it is set (the team, sph/thread_team.hpp);
+/// otherwise as GNU OpenMP's threads would: OMP_WAIT_POLICY active, GOMP_SPINCOUNT above
+/// zero, or neither set (GNU OpenMP's own default spins).
 bool threads_spin_while_waiting();
+
+/// How long the team's idle workers spin before they sleep (microseconds):
+/// THERMOSPH_TEAM_SPIN where set, else 200 if threads_spin_while_waiting(), else 0.
+double team_spin_microseconds();
 
 }  // namespace thermosph

@@ -9,12 +9,11 @@ namespace thermosph {
 
 namespace {
 
-// How long an idle worker spins before it sleeps: what GOMP_SPINCOUNT=20000 gives GNU
-// OpenMP's threads (0.2 ms, sph/runtime_defaults.cpp), longer than the serial stretches
-// inside a step, shorter than a snapshot's output. Zero where the policy says the
-// threads must not spin (a busy machine).
+// How long an idle worker spins before it sleeps (sph/runtime_defaults.hpp): 0.2 ms where
+// each thread has a core (longer than the serial stretches inside a step, shorter than a
+// snapshot's output), zero where the threads must not spin (a busy machine).
 std::chrono::microseconds spin_limit() {
-  return threads_spin_while_waiting() ? std::chrono::microseconds(200) : std::chrono::microseconds(0);
+  return std::chrono::microseconds(static_cast<long long>(team_spin_microseconds()));
 }
 
 }  // namespace

@@ -5,6 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "sph/thread_team.hpp"
+
 namespace thermosph {
 
 namespace {
@@ -86,61 +88,63 @@ void ConductionOperator<D>::assemble(const NeighbourList& list, const PairKernel
   };
   moment_.assign(n, 1.0);
   if (normalise_) {
-#pragma omp parallel for schedule(static)
-    for (int j = 0; j < n; ++j) {
-      double sum = 0.0;
-      for (int e = list.begin(j); e < list.end(j); ++e) {
-        const int k = list.neighbours[e], p = parent(k);
-        sum -= (m[p] / rho[p]) * (x[j] - x[k]).squaredNorm() * pair_f(j, k, e);
+    parallel_blocks(n, 0, [&](int begin, int end) {
+      for (int j = begin; j < end; ++j) {
+        double sum = 0.0;
+        for (int e = list.begin(j); e < list.end(j); ++e) {
+          const int k = list.neighbours[e], p = parent(k);
+          sum -= (m[p] / rho[p]) * (x[j] - x[k]).squaredNorm() * pair_f(j, k, e);
+        }
+        moment_[j] = sum > 0.0 ? sum / D : 1.0;
       }
-      moment_[j] = sum > 0.0 ? sum / D : 1.0;
-    }
+    });
   }
 
-#pragma omp parallel for schedule(static)
-  for (int j = 0; j < n; ++j) {
-    // Column j: entries (k, j) = L_kj = -a_kj, diagonal L_jj = sum_k a_jk.
-    double diag = 0.0, bj = 0.0;
-    std::int64_t pos = col_start[j];
-    for (int e = list.begin(j); e < list.end(j); ++e) {
-      const int k = list.neighbours[e];
-      const int kk = parent(k);
-      if (k >= n && !parent_in_pattern(j, kk)) continue;
-      const double f = pair_f(j, k, e) * 2.0 / (moment_[j] + moment_[kk]);
-      const double kj = k_cond[j], kk_cond = k_cond[kk];
-      const double kbar = mean_ == ConductivityMean::Harmonic
-                              ? (kj + kk_cond > 0 ? 4.0 * kj * kk_cond / (kj + kk_cond) : 0.0)
-                              : kj + kk_cond;
-      const double common = kbar * f / (rho[j] * rho[k < n ? k : kk]);
-      double ring_j = 1.0, ring_k = 1.0;  // rbar / r of each side (axisymmetric)
-      if (ring) {
-        const double rbar = 0.5 * ((*ring)[j] + (*ring)[kk]);
-        ring_j = rbar / (*ring)[j];
-        ring_k = rbar / (*ring)[kk];
+  parallel_blocks(n, 0, [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      // Column j: entries (k, j) = L_kj = -a_kj, diagonal L_jj = sum_k a_jk.
+      double diag = 0.0, bj = 0.0;
+      std::int64_t pos = col_start[j];
+      for (int e = list.begin(j); e < list.end(j); ++e) {
+        const int k = list.neighbours[e];
+        const int kk = parent(k);
+        if (k >= n && !parent_in_pattern(j, kk)) continue;
+        const double f = pair_f(j, k, e) * 2.0 / (moment_[j] + moment_[kk]);
+        const double kj = k_cond[j], kk_cond = k_cond[kk];
+        const double kbar = mean_ == ConductivityMean::Harmonic
+                                ? (kj + kk_cond > 0 ? 4.0 * kj * kk_cond / (kj + kk_cond) : 0.0)
+                                : kj + kk_cond;
+        const double common = kbar * f / (rho[j] * rho[k < n ? k : kk]);
+        double ring_j = 1.0, ring_k = 1.0;  // rbar / r of each side (axisymmetric)
+        if (ring) {
+          const double rbar = 0.5 * ((*ring)[j] + (*ring)[kk]);
+          ring_j = rbar / (*ring)[j];
+          ring_k = rbar / (*ring)[kk];
+        }
+        const double a_jk = ring_j * m[k < n ? k : kk] * common / c[j];
+        if (k < n) {
+          if (pos == diagonal_[j]) ++pos;  // the diagonal slot sits before the first k > j
+          const double a_kj = ring_k * m[j] * common / c[k];
+          values[pos++] = fixed(k) ? 0.0 : -a_kj;
+          diag += a_jk;
+        } else {
+          // Mirror particle, T_g = s T_p + o: a_jg (T_j - T_g) = a_jg T_j - s a_jg T_p
+          // - a_jg o. The T_p part is in column p (added below, after this pass);
+          // the offset goes to b (Dirichlet: s = -1, o = 2 T_w; insulated: s = 1, o = 0).
+          diag += a_jk;
+          bj -= a_jk * (*in.ghost_offset)[k - n];
+        }
       }
-      const double a_jk = ring_j * m[k < n ? k : kk] * common / c[j];
-      if (k < n) {
-        if (pos == diagonal_[j]) ++pos;  // the diagonal slot sits before the first k > j
-        const double a_kj = ring_k * m[j] * common / c[k];
-        values[pos++] = fixed(k) ? 0.0 : -a_kj;
-        diag += a_jk;
-      } else {
-        // Mirror particle, T_g = s T_p + o: a_jg (T_j - T_g) = a_jg T_j - s a_jg T_p
-        // - a_jg o. The T_p part is in column p (added below, after this pass);
-        // the offset goes to b (Dirichlet: s = -1, o = 2 T_w; insulated: s = 1, o = 0).
-        diag += a_jk;
-        bj -= a_jk * (*in.ghost_offset)[k - n];
+      if (bc) {
+        const double per_heat_capacity = bc->surface_length[j] / (m[j] * c[j]);
+        diag -= bc->convection_h[j] * per_heat_capacity;
+        bj += (bc->convection_h[j] * bc->convection_t_inf[j] + bc->flux[j]) * per_heat_capacity;
       }
+      if (in.source) bj += (*in.source)[j] / c[j];
+      values[diagonal_[j]] = fixed(j) ? 0.0 : diag;
+      b_[j] = fixed(j) ? 0.0 : bj;
     }
-    if (bc) {
-      const double per_heat_capacity = bc->surface_length[j] / (m[j] * c[j]);
-      diag -= bc->convection_h[j] * per_heat_capacity;
-      bj += (bc->convection_h[j] * bc->convection_t_inf[j] + bc->flux[j]) * per_heat_capacity;
-    }
-    if (in.source) bj += (*in.source)[j] / c[j];
-    values[diagonal_[j]] = fixed(j) ? 0.0 : diag;
-    b_[j] = fixed(j) ? 0.0 : bj;
-  }
+  });
 
   // Mirror-wall coupling to the parent: L_jp += a_jg. Serial: several ghosts of
   // one row may share a parent column entry.
@@ -183,12 +187,13 @@ void ConductionOperator<D>::apply(const double* temperature, double* rate) const
     const int* column = csr_.innerIndexPtr();
     const double* value = csr_.valuePtr();
     const double* b = b_.data();
-#pragma omp parallel for schedule(static)
-    for (int i = 0; i < n; ++i) {
-      double acc = 0.0;
-      for (int e = start[i]; e < start[i + 1]; ++e) acc += value[e] * temperature[column[e]];
-      rate[i] = acc + b[i];  // as the CSC path: product, then b
-    }
+    parallel_blocks(n, 0, [&](int begin, int end) {
+      for (int i = begin; i < end; ++i) {
+        double acc = 0.0;
+        for (int e = start[i]; e < start[i + 1]; ++e) acc += value[e] * temperature[column[e]];
+        rate[i] = acc + b[i];  // as the CSC path: product, then b
+      }
+    });
     return;
   }
   last_apply_version_ = values_version_;
