@@ -63,7 +63,20 @@ void ThreadTeam::dispatch(Trampoline fn, void* context) {
     if (!error_) error_ = std::current_exception();
   }
   inside_task() = false;
-  while (done_.load(std::memory_order_acquire) != size_ - 1) _mm_pause();
+  // Wait for the workers' parts as they wait for tasks: spinning up to the spin limit,
+  // then asleep (a caller that kept spinning on a busy machine took the core a woken
+  // worker needed: the test suite, two processes at once, 50 -> 324 s).
+  const auto until = std::chrono::steady_clock::now() + spin_limit_;
+  for (int polls = 1; done_.load(std::memory_order_acquire) != size_ - 1; ++polls) {
+    if (polls % 256 == 0 && std::chrono::steady_clock::now() >= until) {
+      caller_sleeping_.store(true, std::memory_order_seq_cst);
+      int done;
+      while ((done = done_.load(std::memory_order_seq_cst)) != size_ - 1) done_.wait(done);
+      caller_sleeping_.store(false, std::memory_order_relaxed);
+      break;
+    }
+    _mm_pause();
+  }
   if (error_) {
     std::exception_ptr e;
     std::swap(e, error_);
@@ -101,7 +114,9 @@ void ThreadTeam::work(int t) {
       std::lock_guard<std::mutex> lock(error_mutex_);
       if (!error_) error_ = std::current_exception();
     }
-    done_.fetch_add(1, std::memory_order_release);
+    // seq_cst pairs with the caller's flag and re-check, as the generation's with sleepers_.
+    done_.fetch_add(1, std::memory_order_seq_cst);
+    if (caller_sleeping_.load(std::memory_order_seq_cst)) done_.notify_all();
   }
 }
 

@@ -14,7 +14,7 @@
 // spinning (a pause per poll, no system call) for up to spin_limit after their last
 // task, then asleep in a futex wait (std::atomic::wait); the caller wakes sleepers with
 // a system call only when there are any. The caller runs part 0 of each task itself
-// and spins until the workers' parts are done. Where the threads spin is the runtime
+// and waits for the workers' parts the same way (spinning, then asleep). Where the threads spin is the runtime
 // policy's choice (sph/runtime_defaults.hpp: spin only if each thread has a core; else
 // the workers sleep at once, as OMP_WAIT_POLICY=passive).
 //
@@ -77,6 +77,7 @@ class ThreadTeam {
   alignas(64) std::atomic<unsigned> generation_{0};
   alignas(64) std::atomic<int> done_{0};
   alignas(64) std::atomic<int> sleepers_{0};
+  std::atomic<bool> caller_sleeping_{false};
   Trampoline fn_ = nullptr;
   void* context_ = nullptr;
   bool stop_ = false;
