@@ -2,7 +2,9 @@
 // When to parallelise a loop. A streaming O(N) loop (a kick, a drift, a min over
 // particles) costs ~1-10 ns per particle, a local per-particle update (the stress
 // update, the force pass's per-row stress terms) a few tens. What a fork costs
-// depends on how the threads wait between regions (sph/runtime_defaults.hpp):
+// depends on how the threads wait between tasks (sph/runtime_defaults.hpp; since
+// session 22 the team of sph/thread_team.hpp, whose spinning fork makes no system call:
+// the figures below are GNU OpenMP's, from before it):
 // - sleeping (OMP_WAIT_POLICY=passive): ~20 us per fork on these VMs (15-45 us on the
 //   Xeon VM of 2026-12-15, bench/), and a vCPU that slept comes back with its caches
 //   cold. Streaming loops run in parallel above 50 000 particles, local updates above

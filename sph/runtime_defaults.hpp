@@ -2,9 +2,10 @@
 // Process-level runtime settings that must be in the environment before the process
 // starts (GNU OpenMP and glibc read them at load time). Unless the user chose them,
 // restart the program once (execv of /proc/self/exe, same arguments) with
-//   the OpenMP wait policy (choose_wait_policy): threads that spin between parallel
-//                                 regions, if every thread has a core of its own at
-//                                 start; otherwise OMP_WAIT_POLICY=passive
+//   the wait policy (choose_wait_policy): THERMOSPH_TEAM_SPIN=200 (the per-step team's
+//                                 idle threads spin 200 us, sph/thread_team.hpp) if every
+//                                 thread has a core of its own at start, else 0; and
+//                                 OMP_WAIT_POLICY=passive for GNU OpenMP's threads either way
 //   GLIBC_TUNABLES=glibc.malloc.hugetlb=1
 //                                 malloc asks for transparent huge pages (madvise): the
 //                                 first touch of a large run's memory and its TLB misses
@@ -13,8 +14,8 @@
 //   OPENBLAS_THREAD_TIMEOUT=22    OpenBLAS's idle threads sleep after 2^22 cycles, not
 //                                 2^28: its pool no longer spins through the first
 //                                 0.1-0.2 s of every run on the OpenMP threads' cores
-// Settings the user made (OMP_WAIT_POLICY, GOMP_SPINCOUNT, OPENBLAS_THREAD_TIMEOUT,
-// GLIBC_TUNABLES) are kept.
+// Settings the user made (THERMOSPH_TEAM_SPIN, OMP_WAIT_POLICY, GOMP_SPINCOUNT,
+// OPENBLAS_THREAD_TIMEOUT, GLIBC_TUNABLES) are kept.
 // The choice and why are in THERMOSPH_WAIT_POLICY (wait_policy_report()) for the plan
 // print and summary.json.
 #include <string>
@@ -25,13 +26,15 @@ namespace thermosph {
 /// with the settings it has).
 void apply_runtime_defaults(char** argv);
 
-/// How the OpenMP threads wait between parallel regions, for a run of `threads`
+/// How the per-step threads wait between tasks, for a run of `threads`
 /// threads on `cores` cores while `others_running` other tasks are runnable.
 /// Measured on a 2-vCPU Xeon VM (bar_wall, 4800 particles, 2 threads, 2026-12-15):
 /// idle machine, passive 7.0-7.6 s against spinning 5.8-6.0 s (a sleeping vCPU
 /// wakes in 15-45 us and with its caches cold); one other busy process, passive
 /// 7.9 s against spinning 15.7 s (a spinning thread takes the core the working one
-/// needs). So: spin when each thread has a free core, else sleep at once.
+/// needs). So: spin when each thread has a free core, else sleep at once. (Those were
+/// GNU OpenMP's threads; since session 22 the per-step passes run on the team, whose
+/// threads follow the same choice.)
 struct WaitPolicy {
   bool spin = false;
   std::string variable, value;  ///< the environment setting that makes it
@@ -39,7 +42,8 @@ struct WaitPolicy {
 WaitPolicy choose_wait_policy(int others_running, int threads, int cores);
 
 /// What the run's threads do while they wait, and why (the restart's note), e.g.
-/// "spin (GOMP_SPINCOUNT=20000): 0 other running tasks at start, 2 threads, 2 cores".
+/// "spin (THERMOSPH_TEAM_SPIN=200 us, OMP_WAIT_POLICY=passive): 0 other running tasks at
+/// start, 2 threads, 2 cores".
 std::string wait_policy_report();
 
 /// True when the threads of the per-step passes spin while they wait:
