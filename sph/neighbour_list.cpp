@@ -1,12 +1,12 @@
 #include "sph/neighbour_list.hpp"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
+
+#include "sph/thread_team.hpp"
 
 namespace thermosph {
 
@@ -133,14 +133,18 @@ void index_half_list(NeighbourList& list) {
   const int rows = list.rows();
   list.upper.resize(rows);
   list.mirror.resize(list.entries());
-  int longest = 0;
-#pragma omp parallel for schedule(static) reduction(max : longest)
-  for (int j = 0; j < rows; ++j) {
-    const auto first = list.neighbours.begin() + list.begin(j), last = list.neighbours.begin() + list.end(j);
-    list.upper[j] = static_cast<int>(std::upper_bound(first, last, j) - list.neighbours.begin());
-    longest = std::max(longest, list.end(j) - list.upper[j]);
-  }
-  list.longest_upper = longest;
+  list.longest_upper = parallel_reduce<int>(
+      rows, 0,
+      [&](int begin, int end) {
+        int longest = 0;
+        for (int j = begin; j < end; ++j) {
+          const auto first = list.neighbours.begin() + list.begin(j), last = list.neighbours.begin() + list.end(j);
+          list.upper[j] = static_cast<int>(std::upper_bound(first, last, j) - list.neighbours.begin());
+          longest = std::max(longest, list.end(j) - list.upper[j]);
+        }
+        return longest;
+      },
+      [](int a, int b) { return std::max(a, b); });
   if (!mirror_by_sweep(list, list.scratch))
     throw std::logic_error("neighbour list is not symmetric: a pair (j, k) without its (k, j)");
 }
@@ -152,15 +156,16 @@ void build_neighbour_list(const Array<Vec<D>>& x, int rows, double radius, Neigh
   grid.build(x, radius);
   const double r2 = radius * radius;
   out.offsets.assign(rows + 1, 0);
-  out.thread_rows.resize(omp_get_max_threads());
-// One pass over the candidates: each thread lists a fixed block of rows into its own
-// buffer, then the blocks are copied into place. Rows are independent, so the result
-// does not depend on the thread count.
-#pragma omp parallel
-  {
-    const int threads = omp_get_num_threads(), t = omp_get_thread_num();
-    const int lo = static_cast<int>(static_cast<long>(rows) * t / threads);
-    const int hi = static_cast<int>(static_cast<long>(rows) * (t + 1) / threads);
+  ThreadTeam& team = ThreadTeam::get();
+  out.thread_rows.resize(team.size());
+  // One pass over the candidates: each part lists a fixed block of rows into its own
+  // buffer, then the blocks are copied into place. Rows are independent, so the result
+  // does not depend on the thread count. On the team, as every per-step pass (GNU
+  // OpenMP is passive): bar_wall's reference list took 4.0-5.3 ms as an OpenMP region
+  // with its barrier, 2.3-2.5 ms here (0.5-0.7 ms of it the team's start, which its first
+  // use pays wherever it is).
+  team.run([&](int t, int parts) {
+    const auto [lo, hi] = ThreadTeam::block(rows, t, parts);
     std::vector<int>& mine = out.thread_rows[t];  // kept: no fresh pages per rebuild
     mine.clear();
     for (int j = lo; j < hi; ++j) {
@@ -172,14 +177,14 @@ void build_neighbour_list(const Array<Vec<D>>& x, int rows, double radius, Neigh
       std::sort(mine.begin() + static_cast<std::ptrdiff_t>(first), mine.end());
       out.offsets[j + 1] = static_cast<int>(mine.size() - first);
     }
-#pragma omp barrier
-#pragma omp single
-    {
-      for (int j = 0; j < rows; ++j) out.offsets[j + 1] += out.offsets[j];
-      out.neighbours.resize(out.offsets[rows]);
-    }
+  });
+  for (int j = 0; j < rows; ++j) out.offsets[j + 1] += out.offsets[j];
+  out.neighbours.resize(out.offsets[rows]);
+  team.run([&](int t, int parts) {
+    const int lo = ThreadTeam::block(rows, t, parts).first;
+    const std::vector<int>& mine = out.thread_rows[t];
     std::copy(mine.begin(), mine.end(), out.neighbours.begin() + out.offsets[lo]);
-  }
+  });
   out.radius = radius;
   index_half_list(out);
   ++out.version;
