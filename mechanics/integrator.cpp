@@ -78,8 +78,7 @@ void compute_time_step(MechanicsState<D>& s) {
   const auto& c = p.template get<Field::SoundSpeed>();
   const auto& h = p.template get<Field::SmoothingLength>();
   const int n = p.real_count();
-  // Below the threading threshold a plain simd loop: the parallel region's serial
-  // fallback did not vectorise.
+  // A simd loop per block (below the threading threshold one block on the caller).
   const StableStep step{s.options.cfl, s.options.cfl_acceleration};
   const double* vd = v.data()->data();
   const double* ad = a.data()->data();
@@ -141,9 +140,9 @@ void check_health(MechanicsState<D>& s) {
     // thread's rows (their stress above all) went to its cache as shared lines, and that
     // thread's next stress update then waited on the invalidations (bar_wall, 2 threads:
     // the stress update 23 -> 11 ns per particle-step, the scan 3.9 -> 2.1 ns).
-    // Two loops, not one with if (parallel : ...): that still enters the OpenMP runtime
-    // for a team of one (measured: the time step 1.1 -> 2.7-3.6 ns per particle-step on
-    // 1 thread, this scan 2.9 -> 3.3-3.5).
+    // Below the threshold parallel_min runs the block on the caller, without the team
+    // (with OpenMP, one loop with if (parallel : ...) still entered the runtime for a
+    // team of one: the time step 1.1 -> 2.7-3.6 ns per particle-step on 1 thread).
     // Each block says 0 when all its rows are sound, -1 when any is not; the least is the verdict.
     const double verdict = parallel_min(n, streaming_parallel_min(), [&](int begin, int end) {
       double poison = 0.0;

@@ -73,11 +73,6 @@ bool neighbour_list_holds(const MechanicsState<D>& s) {
   const int n = p.real_count();
   const auto& x = p.template get<Field::Position>();
   const double skin = s.skin_distance;
-  double lo[D], hi[D];
-  for (int a = 0; a < D; ++a) {
-    lo[a] = 1e300;
-    hi[a] = -1e300;
-  }
   // The displacements' componentwise least and greatest since the build (exact: min, max).
   struct Bounds {
     double lo[D], hi[D];
@@ -105,17 +100,12 @@ bool neighbour_list_holds(const MechanicsState<D>& s) {
         }
         return a;
       });
-  for (int a = 0; a < D; ++a) {
-    lo[a] = bounds.lo[a];
-    hi[a] = bounds.hi[a];
-  }
   Vec<D> t;
-  for (int a = 0; a < D; ++a) t[a] = 0.5 * (lo[a] + hi[a]);
+  for (int a = 0; a < D; ++a) t[a] = 0.5 * (bounds.lo[a] + bounds.hi[a]);
   // D_t, and per ghost wall D_w.
   constexpr int kMaxWalls = 16;
   const int walls = std::min(static_cast<int>(s.walls.size()), kMaxWalls);
   const double reach = s.search_radius - s.skin_distance;  // support h_max at the build (h is fixed)
-  double dt2 = 0.0, all2 = 0.0, near2[kMaxWalls] = {};
   // The largest displacement from the mean translation, overall and per ghost wall (max: exact).
   struct Reach {
     double dt2, all2, near2[kMaxWalls];
@@ -140,10 +130,9 @@ bool neighbour_list_holds(const MechanicsState<D>& s) {
         for (int w = 0; w < walls; ++w) a.near2[w] = std::max(a.near2[w], b.near2[w]);
         return a;
       });
-  dt2 = reach_of.dt2;
-  all2 = reach_of.all2;
-  for (int w = 0; w < walls; ++w) near2[w] = reach_of.near2[w];
-  const double d_t = std::sqrt(dt2);
+  const double all2 = reach_of.all2;
+  const double* near2 = reach_of.near2;
+  const double d_t = std::sqrt(reach_of.dt2);
   if (!(2.0 * d_t < skin)) return false;
   auto holds = [&](const std::array<int, 3>& set) {
     double near_bound = 1e300, translation = 2.0 * d_t;

@@ -38,6 +38,7 @@ namespace thermosph {
 class ThreadTeam {
  public:
   /// The process's team, of omp_get_max_threads() threads (rebuilt when that changes).
+  /// One caller thread at a time (the run's own thread, and the team's tasks themselves).
   static ThreadTeam& get();
 
   int size() const { return size_; }
