@@ -353,22 +353,22 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
   // each (perf, two_bars writing every 0.05 us: renames 6% of the run). Every snapshot
   // file is complete when written; one not yet in the index is listed by the next flush.
   const auto flush_period = std::chrono::seconds(1);
-  auto tables_written = Clock::now() - flush_period;
+  auto outputs_written = Clock::now() - flush_period;  // the first snapshot flushes at once
   auto flush_tables = [&] {
     write_file_atomic(opt.out_dir + "/history.csv", history.str());
     write_file_atomic(opt.out_dir + "/energy.csv", energy.str());
-    tables_written = Clock::now();
   };
   auto flush_outputs = [&] {
     vtk.flush();
     flush_tables();
+    outputs_written = Clock::now();
   };
-  if (scene.output.vtk) vtk.set_index_interval(std::chrono::duration<double>(flush_period).count());
+  vtk.set_index_deferred(true);
   double last_snapshot_time = 0.0;
   auto snapshot = [&] {
     if (scene.output.vtk) vtk.write(state.particles, state.time);
     last_snapshot_time = state.time;
-    if (Clock::now() - tables_written >= flush_period) flush_tables();
+    if (Clock::now() - outputs_written >= flush_period) flush_outputs();
   };
 
   std::vector<double> step_seconds(plan.size(), 0.0);

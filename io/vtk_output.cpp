@@ -396,9 +396,7 @@ void VtkSeries::write(const ParticleStore<D>& p, double time) {
   }
   entries_.emplace_back(time, name);
   index_stale_ = true;
-  if (index_written_ &&
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - *index_written_).count() < index_interval_)
-    return;
+  if (index_deferred_) return;
   try {
     write_index();
   } catch (...) {
@@ -429,7 +427,6 @@ void VtkSeries::write_index() {
   write_file_atomic(pvd_, index(false));
   if (revolved_copies_ > 0) write_file_atomic(revolved_pvd_path(), index(true));
   index_stale_ = false;
-  index_written_ = std::chrono::steady_clock::now();
 }
 
 template void VtkSeries::write<2>(const ParticleStore<2>&, double);

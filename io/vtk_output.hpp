@@ -9,8 +9,6 @@
 // <stem>_revolved.pvd. Its vectors (v_r, v_z) become (v_r cos theta, v_z, v_r sin theta),
 // its stress tensors Q sigma Q^T with Q = [e_r e_z e_theta] (the (r, z) tensor's third
 // axis is the hoop direction); scalars are the ring's (ring_mass is the whole ring's).
-#include <chrono>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,20 +25,19 @@ class VtkSeries {
   VtkSeries(std::string dir, std::string stem, std::vector<std::pair<double, std::string>> entries);
   const std::vector<std::pair<double, std::string>>& entries() const { return entries_; }
 
-  /// Write the real particles of `p` at time t (s), then the .pvd index (unless one was
-  /// written less than the index interval ago: see set_index_interval).
+  /// Write the real particles of `p` at time t (s), then the .pvd index (unless the
+  /// index is deferred: see set_index_deferred).
   /// Point data: every allocated output field plus displacement, the full 3x3
   /// Cauchy stress sigma = -p I + S, and the von Mises stress.
   template <int D>
   void write(const ParticleStore<D>& p, double time);
 
-  /// Rewrite the .pvd index after a snapshot only if at least `seconds` of wall time
-  /// have passed since it was last written (0, the default: after every snapshot).
-  /// Each rewrite replaces the file (atomically), and on ext4 a rename over an existing
-  /// file flushes the new one to disk (perf: renames 6% of a run writing every 0.05 us).
-  /// A later index is written by flush(); the snapshots it does not list yet are
-  /// complete files.
-  void set_index_interval(double seconds) { index_interval_ = seconds; }
+  /// Deferred: write() leaves the .pvd index to flush(), which the caller runs on its own
+  /// schedule (the runner: with its tables, at most once a second and at the end). Each
+  /// rewrite replaces the file (atomically), and on ext4 a rename over an existing file
+  /// flushes the new one to disk (perf: renames 6% of a run writing every 0.05 us). The
+  /// snapshots the index does not list yet are complete files. Default: not deferred.
+  void set_index_deferred(bool deferred) { index_deferred_ = deferred; }
   /// Write the index if a snapshot is missing from it.
   void flush();
 
@@ -60,9 +57,8 @@ class VtkSeries {
   std::string dir_, stem_, pvd_;
   int revolved_copies_ = 0;
   std::vector<std::pair<double, std::string>> entries_;
-  double index_interval_ = 0.0;
+  bool index_deferred_ = false;
   bool index_stale_ = false;
-  std::optional<std::chrono::steady_clock::time_point> index_written_;  ///< none yet: the next is due
 };
 
 }  // namespace thermosph

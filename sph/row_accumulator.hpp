@@ -18,6 +18,8 @@
 #include <cstddef>
 #include <vector>
 
+#include "sph/thread_team.hpp"
+
 namespace thermosph {
 
 class RowAccumulator {
@@ -26,10 +28,11 @@ class RowAccumulator {
     int begin, end;
   };
 
-  /// Thread t's rows of `rows` split over `team` threads, in order.
+  /// Thread t's rows of `rows` split over `team` threads, in order: the team's partition
+  /// (ThreadTeam::block), the one every other pass uses.
   static Block block_of(int rows, int t, int team) {
-    const long long r = rows;
-    return {static_cast<int>(r * t / team), static_cast<int>(r * (t + 1) / team)};
+    const auto [begin, end] = ThreadTeam::block(rows, t, team);
+    return {begin, end};
   }
 
   /// Before a parallel region of at most `threads` threads: room for `rows` x `stride`

@@ -18,6 +18,26 @@ std::chrono::microseconds spin_limit() {
 
 }  // namespace
 
+template <class T, class Ready>
+void ThreadTeam::spin_then_sleep(std::atomic<T>& word, std::atomic<int>& sleepers, std::chrono::microseconds limit,
+                                 Ready ready) {
+  if (ready(word.load(std::memory_order_acquire))) return;
+  // Spin, polling the clock every 256 pauses, then sleep until ready. The sleepers count
+  // is raised before the re-check (seq_cst): the writer, which changes `word` (seq_cst)
+  // and then reads the count, either is seen here or sees the sleeper and wakes it.
+  const auto until = std::chrono::steady_clock::now() + limit;
+  for (int polls = 1; !ready(word.load(std::memory_order_acquire)); ++polls) {
+    if (polls % 256 == 0 && std::chrono::steady_clock::now() >= until) {
+      sleepers.fetch_add(1, std::memory_order_seq_cst);
+      T value;
+      while (!ready(value = word.load(std::memory_order_seq_cst))) word.wait(value);
+      sleepers.fetch_sub(1, std::memory_order_relaxed);
+      return;
+    }
+    _mm_pause();
+  }
+}
+
 bool& ThreadTeam::inside_task() {
   thread_local bool inside = false;
   return inside;
@@ -66,17 +86,8 @@ void ThreadTeam::dispatch(Trampoline fn, void* context) {
   // Wait for the workers' parts as they wait for tasks: spinning up to the spin limit,
   // then asleep (a caller that kept spinning on a busy machine took the core a woken
   // worker needed: the test suite, two processes at once, 50 -> 324 s).
-  const auto until = std::chrono::steady_clock::now() + spin_limit_;
-  for (int polls = 1; done_.load(std::memory_order_acquire) != size_ - 1; ++polls) {
-    if (polls % 256 == 0 && std::chrono::steady_clock::now() >= until) {
-      caller_sleeping_.store(true, std::memory_order_seq_cst);
-      int done;
-      while ((done = done_.load(std::memory_order_seq_cst)) != size_ - 1) done_.wait(done);
-      caller_sleeping_.store(false, std::memory_order_relaxed);
-      break;
-    }
-    _mm_pause();
-  }
+  const int workers = size_ - 1;
+  spin_then_sleep(done_, caller_sleepers_, spin_limit_, [workers](int done) { return done == workers; });
   if (error_) {
     std::exception_ptr e;
     std::swap(e, error_);
@@ -90,22 +101,8 @@ void ThreadTeam::work(int t) {
   // dispatched before this thread starts.
   unsigned seen = 0;
   for (;;) {
-    unsigned now = generation_.load(std::memory_order_acquire);
-    if (now == seen) {
-      // Spin, polling the clock every 256 pauses, then sleep until the generation moves.
-      const auto until = std::chrono::steady_clock::now() + spin_limit_;
-      for (int polls = 1;; ++polls) {
-        now = generation_.load(std::memory_order_acquire);
-        if (now != seen) break;
-        if (polls % 256 == 0 && std::chrono::steady_clock::now() >= until) {
-          sleepers_.fetch_add(1, std::memory_order_seq_cst);
-          while ((now = generation_.load(std::memory_order_seq_cst)) == seen) generation_.wait(seen);
-          sleepers_.fetch_sub(1, std::memory_order_relaxed);
-          break;
-        }
-        _mm_pause();
-      }
-    }
+    spin_then_sleep(generation_, sleepers_, spin_limit_, [seen](unsigned g) { return g != seen; });
+    const unsigned now = generation_.load(std::memory_order_acquire);  // moves only at the next dispatch
     seen = now;
     if (stop_) return;
     try {
@@ -114,9 +111,9 @@ void ThreadTeam::work(int t) {
       std::lock_guard<std::mutex> lock(error_mutex_);
       if (!error_) error_ = std::current_exception();
     }
-    // seq_cst pairs with the caller's flag and re-check, as the generation's with sleepers_.
+    // seq_cst pairs with the caller's sleepers count and re-check (spin_then_sleep).
     done_.fetch_add(1, std::memory_order_seq_cst);
-    if (caller_sleeping_.load(std::memory_order_seq_cst)) done_.notify_all();
+    if (caller_sleepers_.load(std::memory_order_seq_cst) > 0) done_.notify_all();
   }
 }
 

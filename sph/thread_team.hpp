@@ -54,8 +54,8 @@ class ThreadTeam {
     dispatch([](void* context, int t, int team) { (*static_cast<T*>(context))(t, team); }, static_cast<void*>(&task));
   }
 
-  /// Thread t's rows of [0, n) split over `team` threads in order (the partition every
-  /// pass uses, as RowAccumulator::block_of: a thread keeps the same rows in its cache).
+  /// Thread t's rows of [0, n) split over `team` threads in order: the partition every
+  /// pass uses (RowAccumulator::block_of too), so a thread keeps the same rows in its cache.
   static std::pair<int, int> block(int n, int t, int team) {
     const long long r = n;
     return {static_cast<int>(r * t / team), static_cast<int>(r * (t + 1) / team)};
@@ -70,6 +70,11 @@ class ThreadTeam {
   ThreadTeam(int size, std::chrono::microseconds spin_limit);
   void dispatch(Trampoline fn, void* context);
   void work(int t);
+  /// Wait until ready(word): spinning up to `limit`, then in a futex wait counted in
+  /// `sleepers` (whoever changes `word` wakes it when the count is above zero).
+  template <class T, class Ready>
+  static void spin_then_sleep(std::atomic<T>& word, std::atomic<int>& sleepers, std::chrono::microseconds limit,
+                              Ready ready);
   static bool& inside_task();
 
   int size_;
@@ -78,7 +83,7 @@ class ThreadTeam {
   alignas(64) std::atomic<unsigned> generation_{0};
   alignas(64) std::atomic<int> done_{0};
   alignas(64) std::atomic<int> sleepers_{0};
-  std::atomic<bool> caller_sleeping_{false};
+  std::atomic<int> caller_sleepers_{0};
   Trampoline fn_ = nullptr;
   void* context_ = nullptr;
   bool stop_ = false;

@@ -3,7 +3,7 @@
 // Read back through VTK's own reader and checked against the (r, z) snapshot: positions
 // on the ring's circle, v . e_r = v_r and v . e_theta = 0, the tensor's components in
 // (e_r, e_z, e_theta) the (r, z, theta) ones, its invariants unchanged.
-// The index on its schedule (set_index_interval, flush), and the ranges the writer
+// The index on the caller's schedule (set_index_deferred, flush), and the ranges the writer
 // records (given to VTK, not computed by it) against the arrays read back.
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -153,18 +153,19 @@ TEST(VtkOutput, IndexWrittenOnItsScheduleListsEverySnapshotAfterFlushAndRangesAr
   };
   {
     VtkSeries series(dir.string(), "particles");
-    series.set_index_interval(3600.0);
-    series.write(p, 0.0);  // the first index is written at once
+    series.set_index_deferred(true);
+    series.write(p, 0.0);
+    series.flush();  // the caller's schedule writes it
     EXPECT_EQ(listed(), 1);
     series.write(p, 1e-6);
     series.write(p, 2e-6);
-    EXPECT_EQ(listed(), 1);  // within the interval: not yet
+    EXPECT_EQ(listed(), 1);  // deferred: not yet
     EXPECT_TRUE(fs::exists(dir / "particles_00002.vtu"));
     series.flush();
     EXPECT_EQ(listed(), 3);
-    series.set_index_interval(0.0);
+    series.set_index_deferred(false);
     series.write(p, 3e-6);
-    EXPECT_EQ(listed(), 4);  // interval 0: after every snapshot
+    EXPECT_EQ(listed(), 4);  // not deferred: after every snapshot
   }
   // The RangeMin / RangeMax the writer recorded (given to it, not computed by VTK) are
   // those of the arrays as read back: the values' range for one component, the L2
