@@ -359,8 +359,8 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
     write_file_atomic(opt.out_dir + "/energy.csv", energy.str());
   };
   auto flush_outputs = [&] {
+    flush_tables();  // first: on a failure path an index that cannot be written must not cost the tables
     vtk.flush();
-    flush_tables();
     outputs_written = Clock::now();
   };
   vtk.set_index_deferred(true);
