@@ -425,6 +425,79 @@ double smallest_stretch(const Mat<D>& f) {
   }
 }
 
+/// Four doubles in one register (GCC/Clang vector extension; SSE pairs where AVX is absent).
+typedef double Lanes4 __attribute__((vector_size(32)));
+
+/// The 2D deformation pass on raw rows (column-major 2 x 2: a(r, c) = a[r + 2c]), per row j:
+///   F = (sum_k V_k (x_k - x_j) (x) grad_j W_jk) M^{-1} [+ offset],  Fdot = (sum_k V_k (v_k - v_j) (x) grad_j W_jk)
+///   M^{-1}, J = det F,  L = Fdot F^{-1} (0 if J <= 0),  rho = rho0 / J,  step = h0 sigma_min(F).
+/// Through Eigen's 2 x 2 expressions GCC ran the pair loop two lanes wide and kept the
+/// row's sums on the stack, reading them back 256 bits wide from two 128-bit stores
+/// (store-forwarding stalls: perf, 1 thread, half of the pass's samples in the row's end).
+/// Here the pair loop is four lanes wide and the row's end in registers: 1 thread 38.1 ->
+/// 33.2 ns per particle-step, 2 threads 19.5 -> 17.4 (bar_wall), the same bits out.
+void plane_deformation_rows(const NeighbourList& list, const ReferenceConfiguration<2>& ref, const Array<Vec<2>>& xs,
+                            const Array<Vec<2>>& vs, const Mat<2>* offset, Array<Mat<2>>& F_rows, Array<Mat<2>>& L_rows,
+                            std::vector<double>& rho_rows, std::vector<double>& step_rows, int n) {
+  const double* x = xs.data()->data();
+  const double* v = vs.data()->data();
+  const double* grad_w = ref.grad_w.data()->data();
+  const double* volume = ref.volume.data();
+  const int* neighbours = list.neighbours.data();
+  const int* offsets = list.offsets.data();
+  const double* shape_inverse = ref.shape_inverse.data()->data();
+  const double* off = offset ? offset->data() : nullptr;
+  const double* density = ref.density.data();
+  const double* h0 = ref.smoothing_length.data();
+  double* F_out = F_rows.data()->data();
+  double* L_out = L_rows.data()->data();
+  double* rho = rho_rows.data();
+  double* step = step_rows.data();
+  parallel_blocks(n, local_update_parallel_min(), [=](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      // Lanes (x_0, x_1, v_0, v_1): one 4-wide subtract, scale and two fused multiply-adds
+      // per pair; column c of both sums in sum_c = (f_0c, f_1c, g_0c, g_1c).
+      const Lanes4 at_j = {x[2 * j], x[2 * j + 1], v[2 * j], v[2 * j + 1]};
+      Lanes4 sum_0 = {0.0, 0.0, 0.0, 0.0}, sum_1 = {0.0, 0.0, 0.0, 0.0};
+      for (int e = offsets[j]; e < offsets[j + 1]; ++e) {
+        const int k = neighbours[e];
+        const Lanes4 at_k = {x[2 * k], x[2 * k + 1], v[2 * k], v[2 * k + 1]};
+        const Lanes4 d = volume[k] * (at_k - at_j);
+        sum_0 += d * grad_w[2 * e];
+        sum_1 += d * grad_w[2 * e + 1];
+      }
+      const double f[4] = {sum_0[0], sum_0[1], sum_1[0], sum_1[1]}, g[4] = {sum_0[2], sum_0[3], sum_1[2], sum_1[3]};
+      // The products' and determinant's multiply-adds fused as Eigen's 2 x 2 expressions
+      // are (the same bits as before: F, L and rho checked on 2e5 random rows).
+      const double* mi = shape_inverse + 4 * j;
+      double fj[4], fd[4];
+      for (int c = 0; c < 2; ++c)
+        for (int r = 0; r < 2; ++r) {
+          fj[r + 2 * c] = std::fma(f[r + 2], mi[1 + 2 * c], f[r] * mi[2 * c]);
+          fd[r + 2 * c] = std::fma(g[r + 2], mi[1 + 2 * c], g[r] * mi[2 * c]);
+        }
+      if (off)
+        for (int i = 0; i < 4; ++i) fj[i] += off[4 * j + i];
+      // det F <= 0 (a particle turned inside out) gives rho <= 0 or inf: check_health stops
+      // the run there with the particle; no inverse is taken of a singular F.
+      const double jac = std::fma(fj[0], fj[3], -(fj[1] * fj[2]));
+      double l[4] = {0.0, 0.0, 0.0, 0.0};
+      if (jac > 0.0) {
+        const double inv = 1.0 / jac;
+        const double fi[4] = {fj[3] * inv, -fj[1] * inv, -fj[2] * inv, fj[0] * inv};  // F^{-1}
+        for (int c = 0; c < 2; ++c)
+          for (int r = 0; r < 2; ++r) l[r + 2 * c] = std::fma(fd[r + 2], fi[1 + 2 * c], fd[r] * fi[2 * c]);
+      }
+      for (int i = 0; i < 4; ++i) {
+        F_out[4 * j + i] = fj[i];
+        L_out[4 * j + i] = l[i];
+      }
+      rho[j] = density[j] / jac;
+      step[j] = h0[j] * smallest_stretch<2>(Eigen::Map<const Mat<2>>(fj));
+    }
+  });
+}
+
 }  // namespace
 
 template <int D>
@@ -441,28 +514,32 @@ void total_lagrangian_deformation(MechanicsState<D>& s) {
   auto& step_length = s.reference.step_length;
   refresh_reference_ghosts(s);  // the images' x and v (after the drift)
   const Mat<D>* offset = ref.mirror.f_offset.empty() ? nullptr : ref.mirror.f_offset.data();
-  parallel_blocks(n, local_update_parallel_min(), [&](int begin, int end) {
-    for (int j = begin; j < end; ++j) {
-      Mat<D> f_sum = Mat<D>::Zero(), g_sum = Mat<D>::Zero();
-      for (int e = list.begin(j); e < list.end(j); ++e) {
-        const int k = list.neighbours[e];
-        const double vk = ref.volume[k];
-        const Vec<D>& g = ref.grad_w[e];
-        f_sum.noalias() += (vk * (x[k] - x[j])) * g.transpose();
-        g_sum.noalias() += (vk * (v[k] - v[j])) * g.transpose();
+  if constexpr (D == 2) {
+    plane_deformation_rows(list, ref, x, v, offset, F, L, rho, step_length, n);
+  } else {
+    parallel_blocks(n, local_update_parallel_min(), [&](int begin, int end) {
+      for (int j = begin; j < end; ++j) {
+        Mat<D> f_sum = Mat<D>::Zero(), g_sum = Mat<D>::Zero();
+        for (int e = list.begin(j); e < list.end(j); ++e) {
+          const int k = list.neighbours[e];
+          const double vk = ref.volume[k];
+          const Vec<D>& g = ref.grad_w[e];
+          f_sum.noalias() += (vk * (x[k] - x[j])) * g.transpose();
+          g_sum.noalias() += (vk * (v[k] - v[j])) * g.transpose();
+        }
+        const Mat<D> fj =
+            offset ? Mat<D>(f_sum * ref.shape_inverse[j] + offset[j]) : Mat<D>(f_sum * ref.shape_inverse[j]);
+        const Mat<D> fdot = g_sum * ref.shape_inverse[j];
+        F[j] = fj;
+        const double jac = fj.determinant();
+        // det F <= 0 (a particle turned inside out) gives rho <= 0 or inf: check_health stops
+        // the run there with the particle; no inverse is taken of a singular F.
+        L[j] = jac > 0.0 ? Mat<D>(fdot * fj.inverse()) : Mat<D>::Zero();
+        rho[j] = ref.density[j] / jac;
+        step_length[j] = ref.smoothing_length[j] * smallest_stretch<D>(fj);
       }
-      const Mat<D> fj =
-          offset ? Mat<D>(f_sum * ref.shape_inverse[j] + offset[j]) : Mat<D>(f_sum * ref.shape_inverse[j]);
-      const Mat<D> fdot = g_sum * ref.shape_inverse[j];
-      F[j] = fj;
-      const double jac = fj.determinant();
-      // det F <= 0 (a particle turned inside out) gives rho <= 0 or inf: check_health stops
-      // the run there with the particle; no inverse is taken of a singular F.
-      L[j] = jac > 0.0 ? Mat<D>(fdot * fj.inverse()) : Mat<D>::Zero();
-      rho[j] = ref.density[j] / jac;
-      step_length[j] = ref.smoothing_length[j] * smallest_stretch<D>(fj);
-    }
-  });
+    });
+  }
   for (int g = 0; g < ref.images; ++g) {  // an image's F: R F R^T
     const Mat<D>& reflection = ref.ghost_reflection[g];
     F[n + g] = reflection * F[s.ghost_parent[g]] * reflection.transpose();
