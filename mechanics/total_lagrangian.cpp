@@ -857,6 +857,48 @@ void update_mirror_contacts(MechanicsState<D>& s) {
   }
 }
 
+namespace {
+
+/// The 2D rows of A_j = V0_j P_j M_j^{-T}, P_j = J_j sigma_j F_j^{-T} (sigma = S - p I in
+/// the plane; P = 0 where J <= 0), on raw rows (column-major: a(r, c) = a[r + 2c]). Each
+/// 2 x 2 product's entry is fma(a(r,1), b(1,c), a(r,0) b(0,c)), as Eigen's products fuse
+/// (the same bits). Through Eigen, GCC assembled each A_j from two 128-bit halves on the
+/// stack and stored it 256 bits wide (a store-forwarding stall: perf, 58% of this loop).
+void plane_piola_rows(const Array<Mat3>& S_rows, const std::vector<double>& pressure_rows, const Array<Mat<2>>& F_rows,
+                      const ReferenceConfiguration<2>& ref, Array<Mat<2>>& A_rows, int n) {
+  const double* S = S_rows.data()->data();
+  const double* pressure = pressure_rows.data();
+  const double* F = F_rows.data()->data();
+  const double* volume = ref.volume.data();
+  const double* shape_inverse = ref.shape_inverse.data()->data();
+  double* A = A_rows.data()->data();
+  parallel_blocks(n, local_update_parallel_min(), [=](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      const double* s3 = S + 9 * j;  // 3 x 3, column-major
+      const double p = pressure[j];
+      const double sigma[4] = {s3[0] - p, s3[1], s3[3], s3[4] - p};
+      const double* f = F + 4 * j;
+      const double jac = std::fma(f[0], f[3], -(f[1] * f[2]));
+      double piola[4] = {0.0, 0.0, 0.0, 0.0};
+      if (jac > 0.0) {
+        const double inv = 1.0 / jac;
+        const double f_inv_t[4] = {f[3] * inv, -f[2] * inv, -f[1] * inv, f[0] * inv};  // F^{-T}
+        for (int c = 0; c < 2; ++c)
+          for (int r = 0; r < 2; ++r)
+            piola[r + 2 * c] = std::fma(jac * sigma[r + 2], f_inv_t[1 + 2 * c], (jac * sigma[r]) * f_inv_t[2 * c]);
+      }
+      const double* mi = shape_inverse + 4 * j;
+      const double vol = volume[j];
+      double* out = A + 4 * j;
+      for (int c = 0; c < 2; ++c)
+        for (int r = 0; r < 2; ++r)  // M^{-T}(k, c) = M^{-1}(c, k)
+          out[r + 2 * c] = std::fma(vol * piola[r + 2], mi[c + 2], (vol * piola[r]) * mi[c]);
+    }
+  });
+}
+
+}  // namespace
+
 template <int D>
 void total_lagrangian_forces(MechanicsState<D>& s) {
   auto& p = s.particles;
@@ -880,14 +922,18 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
   auto& power = p.template get<Field::WallPower>();
   auto& A = ref.piola_weighted;
   // Per row: A_j = V0_j P_j M_j^{-T}, P_j = det F_j sigma_j F_j^{-T} (sigma in the D x D plane).
-  parallel_blocks(n, local_update_parallel_min(), [&](int begin, int end) {
-    for (int j = begin; j < end; ++j) {
-      const Mat<D> sigma = S[j].template topLeftCorner<D, D>() - pressure[j] * Mat<D>::Identity();
-      const double jac = F[j].determinant();
-      const Mat<D> piola = jac > 0.0 ? Mat<D>(jac * sigma * F[j].inverse().transpose()) : Mat<D>::Zero();
-      A[j] = ref.volume[j] * piola * ref.shape_inverse[j].transpose();
-    }
-  });
+  if constexpr (D == 2) {
+    plane_piola_rows(S, pressure, F, ref, A, n);
+  } else {
+    parallel_blocks(n, local_update_parallel_min(), [&](int begin, int end) {
+      for (int j = begin; j < end; ++j) {
+        const Mat<D> sigma = S[j].template topLeftCorner<D, D>() - pressure[j] * Mat<D>::Identity();
+        const double jac = F[j].determinant();
+        const Mat<D> piola = jac > 0.0 ? Mat<D>(jac * sigma * F[j].inverse().transpose()) : Mat<D>::Zero();
+        A[j] = ref.volume[j] * piola * ref.shape_inverse[j].transpose();
+      }
+    });
+  }
   // The images: A_g = R A_k R^T (P and M mirror alike), density and sound speed their parent's.
   const int ghosts = ref.images;
   {
@@ -947,18 +993,31 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
                          : (per_row ? tl_force_pairs<D, false, true> : tl_force_pairs<D, false, false>);
   pairs(list, n, in, sums, threads);
   if (!ref.mirror.particle.empty()) mirror_push(s);
+  // Per row, from the sums: a = f / m, the heating rate and the works. Raw pointers taken
+  // by value and the optional hourglass work in a loop of its own, so the loop runs many
+  // lanes wide: its five divisions per row, one at a time, were 5% of bar_wall's run on
+  // 1 thread (perf). IEEE division: the same values in either form.
   const double dt = s.dt;
-  parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
+  const double* acc = sums.row(0);
+  const double* mass = m.data();
+  double* acceleration = a.data()->data();
+  double* heating = heat.data();
+  double* energy = e.data();
+  double* viscous_work = wv.data();
+  double* wall_power = power.data();
+  parallel_blocks(n, streaming_parallel_min(), [=](int begin, int end) {
+    constexpr int stride = D + 2;
+#pragma omp simd
     for (int j = begin; j < end; ++j) {
-      const double* acc = sums.row(j);
-      const double mj = m[j], visc_heat = acc[D], hg_heat = acc[D + 1];
-      for (int d = 0; d < D; ++d) a[j][d] = acc[d] / mj;
-      heat[j] = visc_heat / mj;
-      e[j] += dt * (visc_heat + hg_heat) / mj;
-      wv[j] += dt * visc_heat / mj;
-      if (whg) whg[j] -= dt * hg_heat / mj;  // its work on the motion, taken from e (as the artificial stress's)
-      power[j] = 0.0;                        // the walls (repulsive) add theirs after this pass
+      const double mj = mass[j], visc_heat = acc[stride * j + D], hg_heat = acc[stride * j + D + 1];
+      for (int d = 0; d < D; ++d) acceleration[D * j + d] = acc[stride * j + d] / mj;
+      heating[j] = visc_heat / mj;
+      energy[j] += dt * (visc_heat + hg_heat) / mj;
+      viscous_work[j] += dt * visc_heat / mj;
+      wall_power[j] = 0.0;  // the walls (repulsive) add theirs after this pass
     }
+    if (whg)  // its work on the motion, taken from e (as the artificial stress's)
+      for (int j = begin; j < end; ++j) whg[j] -= dt * acc[stride * j + D + 1] / mass[j];
   });
 }
 
