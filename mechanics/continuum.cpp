@@ -249,10 +249,9 @@ struct PlaneStrainResult {
 /// Thermal materials (temperature-dependent strength or EOS, at T) take the general
 /// return mapping, radial_return, on the trial deviator built from these components;
 /// it may throw (a Johnson-Cook return that does not converge).
-inline PlaneStrainResult plane_strain_update(PlaneStrainPoint& q, double lxx, double lxy, double lyx, double lyy,
-                                             double lzz, double rho, double dt, const Material& mat,
-                                             const PlaneStrainConstants& k, bool thermal_strength, bool thermal_eos,
-                                             double temperature) {
+[[gnu::always_inline]] inline PlaneStrainResult plane_strain_update(
+    PlaneStrainPoint& q, double lxx, double lxy, double lyx, double lyy, double lzz, double rho, double dt,
+    const Material& mat, const PlaneStrainConstants& k, bool thermal_strength, bool thermal_eos, double temperature) {
   const double dxy = 0.5 * (lxy + lyx), w = 0.5 * (lxy - lyx), third_tr = (lxx + lyy + lzz) / 3.0;
   const double g2 = 2.0 * k.shear_modulus;
   const double old_xx = q.sxx - q.pressure, old_yy = q.syy - q.pressure, old_zz = q.szz - q.pressure, old_xy = q.sxy;
@@ -305,6 +304,108 @@ inline PlaneStrainResult plane_strain_update(PlaneStrainPoint& q, double lxx, do
   return out;
 }
 
+/// The material of every body, or -1 where the bodies differ.
+template <int D>
+int shared_material(const MechanicsState<D>& s) {
+  if (s.bodies.empty()) return -1;
+  const int material = s.bodies[0].material;
+  for (const auto& b : s.bodies)
+    if (b.material != material) return -1;
+  return material;
+}
+
+/// update_stress in plane strain where every row has one isothermal material (bilinear
+/// strength, no thermal expansion): plane_strain_update many lanes wide. One row at a
+/// time it was division-bound (eight divisions and two square roots per row: 1 thread,
+/// 16 ns per particle-step on bar_wall). The rows go through a chunk of contiguous
+/// buffers (GCC's tuning here gathers no strided rows: copied in and out one by one)
+/// and the update runs on the buffers, its branches as lane masks. The same operations
+/// as the general loop, rounded differently in the last bit on a few rows from the
+/// second step on (GCC fuses multiply-adds by context: this loop and a scalar call of
+/// plane_strain_update outside it agree bit for bit, the general loop does not).
+template <bool WithFlow>
+void plane_strain_isothermal_block(MechanicsState<2>& s, const Material& mat, const PlaneStrainConstants& k,
+                                   double* flow, int begin, int end) {
+  auto& p = s.particles;
+  const double* rho = p.get<Field::Density>().data();
+  const double* grad = p.get<Field::VelocityGradient>().data()->data();
+  double* S = p.get<Field::DeviatoricStress>().data()->data();
+  double* pressure = p.get<Field::Pressure>().data();
+  double* eps_p = p.get<Field::EffectivePlasticStrain>().data();
+  double* wp = p.get<Field::PlasticWork>().data();
+  double* wp_rate = p.get<Field::PlasticWorkRate>().data();
+  double* e = p.get<Field::InternalEnergy>().data();
+  double* c = p.get<Field::SoundSpeed>().data();
+  const double dt = s.dt;
+  constexpr int chunk = 64;
+  struct Rows {
+    double sxx[chunk], syy[chunk], szz[chunk], sxy[chunk], pressure[chunk], plastic_strain[chunk], energy[chunk];
+    double lxx[chunk], lxy[chunk], lyx[chunk], lyy[chunk], rho[chunk], work[chunk], flow[chunk], sound[chunk];
+  } b;
+  for (int first = begin; first < end; first += chunk) {
+    const int count = std::min(chunk, end - first);
+    for (int i = 0; i < count; ++i) {
+      const int j = first + i;
+      const double* sj = S + 9 * j;    // 3 x 3, column-major
+      const double* l = grad + 4 * j;  // 2 x 2, column-major
+      b.sxx[i] = sj[0];
+      b.syy[i] = sj[4];
+      b.szz[i] = sj[8];
+      b.sxy[i] = sj[3];
+      b.pressure[i] = pressure[j];
+      b.plastic_strain[i] = eps_p[j];
+      b.energy[i] = e[j];
+      b.lxx[i] = l[0];
+      b.lyx[i] = l[1];
+      b.lxy[i] = l[2];
+      b.lyy[i] = l[3];
+      b.rho[i] = rho[j];
+    }
+#pragma omp simd
+    for (int i = 0; i < count; ++i) {
+      PlaneStrainPoint q{b.sxx[i], b.syy[i], b.szz[i], b.sxy[i], b.pressure[i], b.plastic_strain[i], b.energy[i]};
+      const PlaneStrainResult r =
+          plane_strain_update(q, b.lxx[i], b.lxy[i], b.lyx[i], b.lyy[i], 0.0, b.rho[i], dt, mat, k, false, false, 0.0);
+      b.sxx[i] = q.sxx;
+      b.syy[i] = q.syy;
+      b.szz[i] = q.szz;
+      b.sxy[i] = q.sxy;
+      b.pressure[i] = q.pressure;
+      b.plastic_strain[i] = q.plastic_strain;
+      b.energy[i] = q.energy;
+      b.work[i] = r.plastic_work_density;
+      b.flow[i] = r.flow_stress;
+      b.sound[i] = r.sound_speed;
+    }
+    for (int i = 0; i < count; ++i) {
+      const int j = first + i;
+      double* sj = S + 9 * j;
+      sj[0] = b.sxx[i];
+      sj[4] = b.syy[i];
+      sj[8] = b.szz[i];
+      sj[3] = sj[1] = b.sxy[i];
+      pressure[j] = b.pressure[i];
+      eps_p[j] = b.plastic_strain[i];
+      e[j] = b.energy[i];
+      wp[j] += b.work[i] / rho[j];
+      wp_rate[j] = b.work[i] / (rho[j] * dt);
+      if constexpr (WithFlow) flow[j] = b.flow[i];
+      c[j] = b.sound[i];
+    }
+  }
+}
+
+void plane_strain_isothermal_rows(MechanicsState<2>& s, const Material& mat, const PlaneStrainConstants& k,
+                                  std::vector<double>* flow) {
+  double* flow_rows = flow ? flow->data() : nullptr;
+  parallel_blocks(s.particles.real_count(), local_update_parallel_min(), [&s, &mat, &k, flow_rows](int begin, int end) {
+    if (flow_rows)
+      plane_strain_isothermal_block<true>(s, mat, k, flow_rows, begin, end);
+    else
+      plane_strain_isothermal_block<false>(s, mat, k, nullptr, begin, end);
+  });
+}
+
 }  // namespace
 
 template <int D>
@@ -344,6 +445,13 @@ void update_stress(MechanicsState<D>& s) {
   // The out-of-plane strain rate: 0 in plane strain, L_thth = v_r / r axisymmetric.
   const std::vector<double>* hoop = p.has(Field::HoopStrainRate) ? &p.template get<Field::HoopStrainRate>() : nullptr;
   for (std::size_t i = 0; i < s.materials.size(); ++i) plane[i] = plane_strain_constants(s.materials[i]);
+  if constexpr (D == 2) {
+    const int material = shared_material(s);
+    if (!hoop && material >= 0 && !thermal_strength[material] && !thermal_eos[material]) {
+      plane_strain_isothermal_rows(s, s.materials[material], plane[material], flow);
+      return;
+    }
+  }
   // The first row whose return mapping failed (n: none), the least over the blocks.
   const int failed_row = parallel_reduce<int>(
       n, local_update_parallel_min(),

@@ -88,17 +88,6 @@ double Material::plane_strain_bar_speed() const {
   return std::sqrt(youngs_modulus / (density * (1.0 - poisson_ratio * poisson_ratio)));
 }
 
-double eos_pressure(const Material& m, double rho, double e) {
-  const double mu = rho / m.density - 1.0;
-  if (m.eos == EosKind::Linear) return m.bulk_modulus() * mu;
-  const double rc2 = m.density * m.mg_sound_speed * m.mg_sound_speed;
-  if (mu > 0.0) {
-    const double denom = 1.0 - (m.mg_slope - 1.0) * mu;
-    return rc2 * mu * (1.0 + (1.0 - 0.5 * m.mg_gamma) * mu) / (denom * denom) + m.mg_gamma * m.density * e;
-  }
-  return rc2 * mu + m.mg_gamma * m.density * e;
-}
-
 double eos_pressure(const Material& m, double rho, double e, double temperature) {
   // Compression positive. The thermal volumetric strain 3 alpha (T - T_ref) is taken
   // off the volumetric strain mu = rho/rho0 - 1 (linearised in mu), so

@@ -87,7 +87,17 @@ struct Material {
 /// Mie-Gruneisen: mu = rho/rho0 - 1;
 ///   mu > 0: p = rho0 c0^2 mu (1 + (1 - Gamma0/2) mu) / (1 - (s - 1) mu)^2 + Gamma0 rho0 e
 ///   mu <= 0: p = rho0 c0^2 mu + Gamma0 rho0 e          (Libersky et al. 1993)
-double eos_pressure(const Material& m, double rho, double specific_energy);
+/// (Inline: the stress update's loop over particles runs it many lanes wide.)
+inline double eos_pressure(const Material& m, double rho, double e) {
+  const double mu = rho / m.density - 1.0;
+  if (m.eos == EosKind::Linear) return m.bulk_modulus() * mu;
+  const double rc2 = m.density * m.mg_sound_speed * m.mg_sound_speed;
+  if (mu > 0.0) {
+    const double denom = 1.0 - (m.mg_slope - 1.0) * mu;
+    return rc2 * mu * (1.0 + (1.0 - 0.5 * m.mg_gamma) * mu) / (denom * denom) + m.mg_gamma * m.density * e;
+  }
+  return rc2 * mu + m.mg_gamma * m.density * e;
+}
 
 /// Same, with thermal expansion: the volumetric thermal strain 3 alpha (T - T_ref)
 /// is subtracted from the volumetric strain, i.e. p += 3 K alpha (T - T_ref), so a

@@ -1,7 +1,7 @@
 // The speed paths against the general forms they replace (issue 9): the plane-strain
-// stress update in components against jaumann_trial_stress + j2_radial_return + the
-// EOS and eq 15's energy in 3x3 form, and the kernel values written by the fused
-// half-list velocity-gradient pass against the full cache.
+// stress update in components (the many-lane loop and the per-row one) against jaumann_trial_stress + j2_radial_return
+// + the EOS and eq 15's energy in 3x3 form, and the kernel values written by the fused half-list velocity-gradient pass
+// against the full cache.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -20,11 +20,19 @@ double relative(double a, double b) { return std::abs(a - b) / std::max(1.0, std
 // Random velocity gradients, in-plane deviatoric stresses near the yield surface, plastic
 // strains and pressures on every particle; one update_stress; each particle compared with
 // the general 3x3 update. Some particles yield (q* above sigma_y), some stay elastic.
-TEST(FastPaths, PlaneStrainStressUpdateEqualsTheGeneralForm) {
+// One isothermal material everywhere takes the many-lane loop; with a second body of
+// another material in the scene (no particles: it only makes the materials differ) the
+// update takes the per-row loop. Both are checked.
+void check_plane_strain_update(bool mixed_materials) {
   Simulation sim(testing::bar_on_wall(-50.0, testing::seed_aluminium_material()));
   auto& s = sim.state;
   auto& p = s.particles;
   const int n = p.real_count();
+  if (mixed_materials) {
+    s.materials.push_back(s.materials[0]);
+    s.bodies.push_back(s.bodies[0]);
+    s.bodies.back().material = 1;
+  }
   const Material& mat = s.materials[0];
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -78,6 +86,9 @@ TEST(FastPaths, PlaneStrainStressUpdateEqualsTheGeneralForm) {
   EXPECT_GT(yielded, n / 10);
   EXPECT_LT(yielded, n - n / 10);
 }
+
+TEST(FastPaths, PlaneStrainStressUpdateEqualsTheGeneralForm) { check_plane_strain_update(false); }
+TEST(FastPaths, PlaneStrainStressUpdateOfMixedMaterialsEqualsTheGeneralForm) { check_plane_strain_update(true); }
 
 // After a few steps of bar_wall's impact (ghost wall, artificial stress), the fused pass
 // has written the upper entries; completing the lower ones must give exactly the full
