@@ -39,10 +39,23 @@ struct EnergyAccounts {
 /// fixed neighbours and their kernel values at t = 0, never rebuilt.
 template <int D>
 struct ReferenceConfiguration {
-  NeighbourList list;                     ///< pairs within the support at t = 0, same body only, real rows
-  Array<Vec<D>> grad_w;                   ///< per entry (j, k): grad_j W(X_j - X_k, hbar0) (uncorrected), 1/m^(D+1)
-  std::vector<double> w;                  ///< per entry: W(|X_j - X_k|, hbar0), 1/m^D
-  std::vector<double> dw_dr;              ///< per entry: dW/dr at |X_j - X_k|, 1/m^(D+1)
+  NeighbourList list;    ///< pairs within the support at t = 0, same body only, real rows
+  Array<Vec<D>> grad_w;  ///< per entry (j, k): grad_j W(X_j - X_k, hbar0) (uncorrected), 1/m^(D+1)
+  /// The half list (each pair (j, k > j) once, row by row in entry order) in arrays of its
+  /// own for the force pass: streamed contiguously. Read through the full list's upper
+  /// entries, with the lower ones' gaps between rows, grad W missed the cache at large
+  /// sizes (perf at 307 200 particles: its load the force pass's hottest; 1 thread
+  /// 122 ns per particle-step there against 72 at 4800; 81-88 with these arrays). W and
+  /// dW/dr are read by the force pass only, so only its pairs keep them.
+  struct HalfList {
+    /// Per row j: its first pair; row j's pairs are [start[j], start[j + 1]), the pair of
+    /// its full-list upper entry e is start[j] + e - list.upper[j].
+    std::vector<int> start;
+    std::vector<int> partner;   ///< per pair: k
+    Array<Vec<D>> grad_w;       ///< per pair: grad_j W_jk (the full list's entry)
+    std::vector<double> w;      ///< per pair: W(|X_j - X_k|, hbar0), 1/m^D
+    std::vector<double> dw_dr;  ///< per pair: dW/dr at |X_j - X_k|, 1/m^(D+1)
+  } half;
   Array<Mat<D>> shape_inverse;            ///< per row: M_j^{-1}, M_j = sum_k V0_k (X_k - X_j) (x) grad_j W_jk
   std::vector<double> volume;             ///< per row: V0_j = m_j / rho0_j, m^D
   std::vector<double> density;            ///< per row: rho0_j, kg/m^3
@@ -84,6 +97,7 @@ struct ReferenceConfiguration {
     /// particle j and the image's parent are engaged; off, its kernel values are zero.
     struct Pairs {
       std::vector<int> entry;          ///< its list entry
+      std::vector<int> half_pair;      ///< its pair in the half list (an image is always an upper entry)
       std::vector<int> row_contact;    ///< row j's contact (-1: none; then the image's decides)
       std::vector<int> image_contact;  ///< the image parent's contact
       Array<Vec<D>> grad_w;            ///< its kernel values at t = 0, to restore

@@ -202,12 +202,14 @@ void build_mirror_contacts(MechanicsState<D>& s) {
     for (int e = ref.list.begin(j); e < ref.list.end(j); ++e) {
       const int k = ref.list.neighbours[e];
       if (k < n || ref.image_contact[k - n] < 0) continue;
+      const int pair = ref.half.start[j] + e - ref.list.upper[j];
       pairs.entry.push_back(e);
+      pairs.half_pair.push_back(pair);
       pairs.row_contact.push_back(contact_of_row[j]);
       pairs.image_contact.push_back(ref.image_contact[k - n]);
       pairs.grad_w.push_back(ref.grad_w[e]);
-      pairs.w.push_back(ref.w[e]);
-      pairs.dw_dr.push_back(ref.dw_dr[e]);
+      pairs.w.push_back(ref.half.w[pair]);
+      pairs.dw_dr.push_back(ref.half.dw_dr[pair]);
       listed = true;
     }
     if (listed) mc.rows.push_back(j);
@@ -303,8 +305,13 @@ void build_reference_configuration(MechanicsState<D>& s) {
   index_half_list(list);
   const std::size_t entries = list.entries();
   ref.grad_w.resize(entries);
-  ref.w.resize(entries);
-  ref.dw_dr.resize(entries);
+  auto& half = ref.half;
+  half.start.assign(n + 1, 0);
+  for (int j = 0; j < n; ++j) half.start[j + 1] = half.start[j] + (list.end(j) - list.upper[j]);
+  half.partner.resize(half.start[n]);
+  half.grad_w.resize(half.start[n]);
+  half.w.resize(half.start[n]);
+  half.dw_dr.resize(half.start[n]);
   ref.shape_inverse.resize(n);
   ref.piola_weighted.resize(all_rows);
   ref.step_length.assign(ref.smoothing_length.begin(), ref.smoothing_length.begin() + n);
@@ -315,9 +322,15 @@ void build_reference_configuration(MechanicsState<D>& s) {
         const int q = list.neighbours[e];
         const Vec<D> r = x0[j] - x0[q];
         const double dist = r.norm(), hbar = 0.5 * (ref.smoothing_length[j] + ref.smoothing_length[q]);
-        ref.w[e] = K::w(dist, hbar);
-        ref.dw_dr[e] = K::dw_dr(dist, hbar);
-        ref.grad_w[e] = (ref.dw_dr[e] / dist) * r;
+        const double dw_dr = K::dw_dr(dist, hbar);
+        ref.grad_w[e] = (dw_dr / dist) * r;
+        if (e >= list.upper[j]) {
+          const int pair = half.start[j] + e - list.upper[j];
+          half.partner[pair] = q;
+          half.grad_w[pair] = ref.grad_w[e];
+          half.w[pair] = K::w(dist, hbar);
+          half.dw_dr[pair] = dw_dr;
+        }
       }
   });
   build_mirror_contacts(s);
@@ -563,7 +576,8 @@ struct PairInputs {
 //   - alpha E V0_j V0_k W_jk / R^2 (gamma . d / r) d / r               (hourglass)
 // and the heat of each side, 1/2 f . dv (the pair's work on the motion is -f . dv).
 template <int D, bool Hourglass, bool PerRow>
-void tl_force_block(const NeighbourList& list, int n, const PairInputs<D>& in, RowAccumulator& sums, int t, int team) {
+void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, int n, const PairInputs<D>& in,
+                    RowAccumulator& sums, int t, int team) {
   constexpr int stride = D + 2, DD = D * D;
   {
     const RowAccumulator::Block block = sums.begin_block(t, team);
@@ -575,8 +589,8 @@ void tl_force_block(const NeighbourList& list, int n, const PairInputs<D>& in, R
     const double* __restrict F = in.F;
     const double* __restrict grad_w = in.grad_w;
     const double* __restrict dw_dr = in.dw_dr;
-    const int* __restrict neighbours = list.neighbours.data();
-    // Locals for every array the loop reads: through `in` (or `list`) each would reload
+    const int* __restrict neighbours = half.partner.data();
+    // Locals for every array the loop reads: through `in` (or `half`) each would reload
     // after the accumulator's (rare, out-of-line) overflow call.
     const double* __restrict volume = in.volume;
     const double* __restrict mass = in.m;
@@ -586,8 +600,7 @@ void tl_force_block(const NeighbourList& list, int n, const PairInputs<D>& in, R
     const double* __restrict visc_g = in.visc_g;
     const double* __restrict hg_modulus = in.hg_modulus;
     const double* __restrict w = in.w;
-    const int* __restrict upper = list.upper.data();
-    const int* __restrict offsets = list.offsets.data();
+    const int* __restrict start = half.start.data();
     const double alpha = in.alpha, beta = in.beta, eta2 = in.eta2;
     // Each row's viscosity factors first, in a loop of their own that vectorises (it
     // stores nothing but this buffer; its square root and division sat on the pair loop's
@@ -612,7 +625,7 @@ void tl_force_block(const NeighbourList& list, int n, const PairInputs<D>& in, R
       }
       const double vol_j = volume[j], m_j = mass[j], h_j = h0[j], c_j = sound[j], rho_j = density[j];
       const double g_j = PerRow ? visc_g[j] : 1.0, hg_j = Hourglass ? hg_modulus[j] : 0.0;
-      const int row_begin = upper[j], row_length = offsets[j + 1] - row_begin;
+      const int row_begin = start[j], row_length = start[j + 1] - row_begin;
       if (static_cast<int>(visc_of_entry.size()) < row_length) {
         visc_of_entry.resize(row_length);
         pending_buffer.resize(static_cast<std::size_t>(row_length) * stride);
@@ -642,7 +655,7 @@ void tl_force_block(const NeighbourList& list, int n, const PairInputs<D>& in, R
         const double inv = 1.0 / (den * den * 0.5 * (rho_j + density[k]) * r);
         visc_row[i] = m_j * mass[k] * g_jk * dw_dr[e] * u * (beta * u - alpha * 0.5 * (c_j + sound[k]) * den) * inv;
       }
-      for (int e = row_begin, row_end = offsets[j + 1]; e < row_end; ++e) {
+      for (int e = row_begin, row_end = start[j + 1]; e < row_end; ++e) {
         const int k = neighbours[e];
         const double vol_k = volume[k];
         double d[D], dv[D], f[D];
@@ -710,9 +723,10 @@ void tl_force_block(const NeighbourList& list, int n, const PairInputs<D>& in, R
 }
 
 template <int D, bool Hourglass, bool PerRow>
-void tl_force_pairs(const NeighbourList& list, int n, const PairInputs<D>& in, RowAccumulator& sums, int threads) {
+void tl_force_pairs(const typename ReferenceConfiguration<D>::HalfList& half, int n, const PairInputs<D>& in,
+                    RowAccumulator& sums, int threads) {
   sums.prepare(n, D + 2, threads);
-  ThreadTeam::get().run([&](int t, int team) { tl_force_block<D, Hourglass, PerRow>(list, n, in, sums, t, team); });
+  ThreadTeam::get().run([&](int t, int team) { tl_force_block<D, Hourglass, PerRow>(half, n, in, sums, t, team); });
   sums.add_overflow();
 }
 
@@ -750,11 +764,12 @@ void apply_mirror_engagement(MechanicsState<D>& s) {
   const auto& pairs = mc.pairs;
   const auto& x0 = s.particles.template get<Field::ReferencePosition>();
   for (std::size_t i = 0; i < pairs.entry.size(); ++i) {
-    const int e = pairs.entry[i], row = pairs.row_contact[i];
+    const int e = pairs.entry[i], pair = pairs.half_pair[i], row = pairs.row_contact[i];
     const bool on = mc.engaged[pairs.image_contact[i]] && (row < 0 || mc.engaged[row]);
     ref.grad_w[e] = on ? pairs.grad_w[i] : Vec<D>::Zero();
-    ref.w[e] = on ? pairs.w[i] : 0.0;
-    ref.dw_dr[e] = on ? pairs.dw_dr[i] : 0.0;
+    ref.half.grad_w[pair] = ref.grad_w[e];
+    ref.half.w[pair] = on ? pairs.w[i] : 0.0;
+    ref.half.dw_dr[pair] = on ? pairs.dw_dr[i] : 0.0;
   }
   // The rows that hold such a pair: their shape matrices over the partners they have now
   // (first-order consistent either way). A face row without its images keeps its
@@ -903,7 +918,6 @@ template <int D>
 void total_lagrangian_forces(MechanicsState<D>& s) {
   auto& p = s.particles;
   auto& ref = s.reference;
-  const auto& list = ref.list;
   const int n = p.real_count();
   const auto& x = p.template get<Field::Position>();
   const auto& x0 = p.template get<Field::ReferencePosition>();
@@ -982,16 +996,16 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
                    per_row ? visc_g.data() : nullptr,
                    A.data()->data(),
                    F.data()->data(),
-                   ref.grad_w.data()->data(),
-                   ref.w.data(),
-                   ref.dw_dr.data(),
+                   ref.half.grad_w.data()->data(),
+                   ref.half.w.data(),
+                   ref.half.dw_dr.data(),
                    alpha,
                    beta,
                    eta2};
   const bool hourglass = s.options.total_lagrangian.hourglass > 0.0;
   auto pairs = hourglass ? (per_row ? tl_force_pairs<D, true, true> : tl_force_pairs<D, true, false>)
                          : (per_row ? tl_force_pairs<D, false, true> : tl_force_pairs<D, false, false>);
-  pairs(list, n, in, sums, threads);
+  pairs(ref.half, n, in, sums, threads);
   if (!ref.mirror.particle.empty()) mirror_push(s);
   // Per row, from the sums: a = f / m, the heating rate and the works. Raw pointers taken
   // by value and the optional hourglass work in a loop of its own, so the loop runs many
