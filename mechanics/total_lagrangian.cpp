@@ -506,8 +506,12 @@ void plane_deformation_rows(const NeighbourList& list, const ReferenceConfigurat
         L_out[4 * j + i] = l[i];
       }
       rho[j] = density[j] / jac;
-      step[j] = h0[j] * smallest_stretch<2>(Eigen::Map<const Mat<2>>(fj));
     }
+    // h0 sigma_min(F) in a loop of its own: its two dependent square roots, at the end of
+    // each row's pair loop, were a quarter of this pass's samples (perf, 2 threads); here
+    // the rows' roots overlap (1 thread 32.8 -> 30.2, 2 threads 18.2 -> 16.2 ns per
+    // particle-step; the same bits).
+    for (int j = begin; j < end; ++j) step[j] = h0[j] * smallest_stretch<2>(Eigen::Map<const Mat<2>>(F_out + 4 * j));
   });
 }
 
