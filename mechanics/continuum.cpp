@@ -243,15 +243,19 @@ struct PlaneStrainResult {
 /// products on zeros. With D = sym L, w = (L_xy - L_yx)/2 (Omega = [[0, w], [-w, 0]]):
 ///   (Omega S - S Omega)_xx = 2 w S_xy,  _yy = -2 w S_xy,  _xy = w (S_yy - S_xx),  _zz = 0;
 ///   S* = S + dt (2 G (D - tr D/3 I) + Omega S - S Omega);
-///   q* = sqrt(3/2 S*:S*); above sigma_y = sigma_s + H eps_p the closed-form return
-///   deps = (q* - sigma_y)/(3G + H), S = S* (sigma_y + H deps)/q*;
+///   q* = sqrt(3/2 S*:S*); above sigma_y = (sigma_s + H eps_p) f(T) the closed-form return
+///   deps = (q* - sigma_y)/(3G + f H), S = S* (sigma_y + f H deps)/q*  (f = 1 at the
+///   reference temperature or without softening);
 ///   e += dt (sigma_old + sigma_new)/2 : D / rho;  c = sqrt((K + 4G/3)/rho).
-/// Thermal materials (temperature-dependent strength or EOS, at T) take the general
-/// return mapping, radial_return, on the trial deviator built from these components;
-/// it may throw (a Johnson-Cook return that does not converge).
-[[gnu::always_inline]] inline PlaneStrainResult plane_strain_update(
-    PlaneStrainPoint& q, double lxx, double lxy, double lyx, double lyy, double lzz, double rho, double dt,
-    const Material& mat, const PlaneStrainConstants& k, bool thermal_strength, bool thermal_eos, double temperature) {
+/// Johnson-Cook materials (johnson_cook) take the general return mapping, radial_return,
+/// on the trial deviator built from these components; it may throw (a return that does
+/// not converge).
+[[gnu::always_inline]] inline PlaneStrainResult plane_strain_update(PlaneStrainPoint& q, double lxx, double lxy,
+                                                                    double lyx, double lyy, double lzz, double rho,
+                                                                    double dt, const Material& mat,
+                                                                    const PlaneStrainConstants& k,
+                                                                    bool thermal_strength, bool thermal_eos,
+                                                                    double temperature, bool johnson_cook) {
   const double dxy = 0.5 * (lxy + lyx), w = 0.5 * (lxy - lyx), third_tr = (lxx + lyy + lzz) / 3.0;
   const double g2 = 2.0 * k.shear_modulus;
   const double old_xx = q.sxx - q.pressure, old_yy = q.syy - q.pressure, old_zz = q.szz - q.pressure, old_xy = q.sxy;
@@ -260,7 +264,7 @@ struct PlaneStrainResult {
   double tzz = q.szz + dt * (g2 * (lzz - third_tr));
   double txy = q.sxy + dt * (g2 * dxy + w * (q.syy - q.sxx));
   PlaneStrainResult out{0.0, 0.0, 0.0};
-  if (thermal_strength) {  // any strength law at T: the general return
+  if (johnson_cook) {  // Johnson-Cook at T: the general return
     Mat3 trial = Mat3::Zero();
     trial(0, 0) = txx;
     trial(1, 1) = tyy;
@@ -274,13 +278,25 @@ struct PlaneStrainResult {
     q.plastic_strain += r.plastic_strain_increment;
     out.plastic_work_density = r.plastic_work_density;
     out.flow_stress = r.flow_stress;
-  } else {  // isothermal bilinear: the closed form of j2_radial_return
+  } else {
+    // Bilinear: radial_return's closed form at T (j2_radial_return's operations where the
+    // strength does not depend on T: f = 1). sigma_y = (sigma_s + H eps_p) f(T); above it
+    // deps = (q* - sigma_y)/(3G + f H), S = S* (sigma_y + f H deps)/q*. Melted (T at or
+    // above melt_temperature): S = 0, deps = q*/(3G), the work q*^2/(6G), sigma_y = 0.
     const double qv = std::sqrt(1.5 * (txx * txx + tyy * tyy + tzz * tzz + 2.0 * txy * txy));
-    const double sigma_y = k.yield_stress + k.hardening_modulus * q.plastic_strain;
-    out.flow_stress = sigma_y;
-    if (qv > sigma_y) {
-      const double deps = (qv - sigma_y) / (3.0 * k.shear_modulus + k.hardening_modulus);
-      const double sigma_y_new = sigma_y + k.hardening_modulus * deps;
+    const double f = thermal_strength ? bilinear_thermal_factor(mat, temperature) : 1.0;
+    const bool melted = thermal_strength && mat.melt_temperature > 0.0 && temperature >= mat.melt_temperature;
+    const double fh = k.hardening_modulus * f;
+    const double sigma_y = (k.yield_stress + k.hardening_modulus * q.plastic_strain) * f;
+    out.flow_stress = melted ? 0.0 : sigma_y;
+    if (melted) {
+      const double deps = qv / (3.0 * k.shear_modulus);
+      txx = tyy = tzz = txy = 0.0;
+      q.plastic_strain += deps;
+      out.plastic_work_density = qv * qv / (6.0 * k.shear_modulus);
+    } else if (qv > sigma_y) {
+      const double deps = (qv - sigma_y) / (3.0 * k.shear_modulus + fh);
+      const double sigma_y_new = sigma_y + fh * deps;
       const double scale = sigma_y_new / qv;
       txx *= scale;
       tyy *= scale;
@@ -314,18 +330,19 @@ int shared_material(const MechanicsState<D>& s) {
   return material;
 }
 
-/// update_stress in plane strain where every row has one isothermal material (bilinear
-/// strength, no thermal expansion): plane_strain_update many lanes wide. One row at a
-/// time it was division-bound (eight divisions and two square roots per row: 1 thread,
-/// 16 ns per particle-step on bar_wall). The rows go through a chunk of contiguous
+/// update_stress in plane strain where every row has one bilinear material (at T where
+/// it softens, melts or expands: Thermal): plane_strain_update many lanes wide. One row
+/// at a time it was division-bound (eight divisions and two square roots per row: 1
+/// thread, 16 ns per particle-step on bar_wall; at T through radial_return's 3 x 3 form,
+/// 2 threads 18 ns on bar_wall_thermal). The rows go through a chunk of contiguous
 /// buffers (GCC's tuning here gathers no strided rows: copied in and out one by one)
 /// and the update runs on the buffers, its branches as lane masks. The same operations
 /// as the general loop, rounded differently in the last bit on a few rows from the
 /// second step on (GCC fuses multiply-adds by context: this loop and a scalar call of
 /// plane_strain_update outside it agree bit for bit, the general loop does not).
-template <bool WithFlow>
-void plane_strain_isothermal_block(MechanicsState<2>& s, const Material& mat, const PlaneStrainConstants& k,
-                                   double* flow, int begin, int end) {
+template <bool WithFlow, bool Thermal>
+void plane_strain_bilinear_block(MechanicsState<2>& s, const Material& mat, const PlaneStrainConstants& k, double* flow,
+                                 int begin, int end) {
   auto& p = s.particles;
   const double* rho = p.get<Field::Density>().data();
   const double* grad = p.get<Field::VelocityGradient>().data()->data();
@@ -337,10 +354,16 @@ void plane_strain_isothermal_block(MechanicsState<2>& s, const Material& mat, co
   double* e = p.get<Field::InternalEnergy>().data();
   double* c = p.get<Field::SoundSpeed>().data();
   const double dt = s.dt;
+  // At T: the temperature field (the material's reference temperature where the scene
+  // has none) and which of the strength and the EOS depend on it.
+  const double* temperature = Thermal && p.has(Field::Temperature) ? p.get<Field::Temperature>().data() : nullptr;
+  const bool thermal_strength = Thermal && mat.temperature_dependent_strength();
+  const bool thermal_eos = Thermal && mat.expansion_coefficient != 0.0;
   constexpr int chunk = 64;
   struct Rows {
     double sxx[chunk], syy[chunk], szz[chunk], sxy[chunk], pressure[chunk], plastic_strain[chunk], energy[chunk];
     double lxx[chunk], lxy[chunk], lyx[chunk], lyy[chunk], rho[chunk], work[chunk], flow[chunk], sound[chunk];
+    double temperature[chunk];
   } b;
   for (int first = begin; first < end; first += chunk) {
     const int count = std::min(chunk, end - first);
@@ -360,12 +383,16 @@ void plane_strain_isothermal_block(MechanicsState<2>& s, const Material& mat, co
       b.lxy[i] = l[2];
       b.lyy[i] = l[3];
       b.rho[i] = rho[j];
+      if constexpr (Thermal) b.temperature[i] = temperature ? temperature[j] : mat.reference_temperature;
     }
 #pragma omp simd
     for (int i = 0; i < count; ++i) {
       PlaneStrainPoint q{b.sxx[i], b.syy[i], b.szz[i], b.sxy[i], b.pressure[i], b.plastic_strain[i], b.energy[i]};
       const PlaneStrainResult r =
-          plane_strain_update(q, b.lxx[i], b.lxy[i], b.lyx[i], b.lyy[i], 0.0, b.rho[i], dt, mat, k, false, false, 0.0);
+          Thermal ? plane_strain_update(q, b.lxx[i], b.lxy[i], b.lyx[i], b.lyy[i], 0.0, b.rho[i], dt, mat, k,
+                                        thermal_strength, thermal_eos, b.temperature[i], false)
+                  : plane_strain_update(q, b.lxx[i], b.lxy[i], b.lyx[i], b.lyy[i], 0.0, b.rho[i], dt, mat, k, false,
+                                        false, 0.0, false);
       b.sxx[i] = q.sxx;
       b.syy[i] = q.syy;
       b.szz[i] = q.szz;
@@ -395,15 +422,18 @@ void plane_strain_isothermal_block(MechanicsState<2>& s, const Material& mat, co
   }
 }
 
-void plane_strain_isothermal_rows(MechanicsState<2>& s, const Material& mat, const PlaneStrainConstants& k,
-                                  std::vector<double>* flow) {
+void plane_strain_bilinear_rows(MechanicsState<2>& s, const Material& mat, const PlaneStrainConstants& k,
+                                std::vector<double>* flow, bool thermal) {
   double* flow_rows = flow ? flow->data() : nullptr;
-  parallel_blocks(s.particles.real_count(), local_update_parallel_min(), [&s, &mat, &k, flow_rows](int begin, int end) {
-    if (flow_rows)
-      plane_strain_isothermal_block<true>(s, mat, k, flow_rows, begin, end);
-    else
-      plane_strain_isothermal_block<false>(s, mat, k, nullptr, begin, end);
-  });
+  parallel_blocks(s.particles.real_count(), local_update_parallel_min(),
+                  [&s, &mat, &k, flow_rows, thermal](int begin, int end) {
+                    if (thermal)
+                      flow_rows ? plane_strain_bilinear_block<true, true>(s, mat, k, flow_rows, begin, end)
+                                : plane_strain_bilinear_block<false, true>(s, mat, k, nullptr, begin, end);
+                    else
+                      flow_rows ? plane_strain_bilinear_block<true, false>(s, mat, k, flow_rows, begin, end)
+                                : plane_strain_bilinear_block<false, false>(s, mat, k, nullptr, begin, end);
+                  });
 }
 
 }  // namespace
@@ -447,8 +477,9 @@ void update_stress(MechanicsState<D>& s) {
   for (std::size_t i = 0; i < s.materials.size(); ++i) plane[i] = plane_strain_constants(s.materials[i]);
   if constexpr (D == 2) {
     const int material = shared_material(s);
-    if (!hoop && material >= 0 && !thermal_strength[material] && !thermal_eos[material]) {
-      plane_strain_isothermal_rows(s, s.materials[material], plane[material], flow);
+    if (!hoop && material >= 0 && s.materials[material].strength == StrengthModel::Bilinear) {
+      plane_strain_bilinear_rows(s, s.materials[material], plane[material], flow,
+                                 thermal_strength[material] || thermal_eos[material]);
       return;
     }
   }
@@ -467,7 +498,8 @@ void update_stress(MechanicsState<D>& s) {
             try {
               r = plane_strain_update(q, grad[j](0, 0), grad[j](0, 1), grad[j](1, 0), grad[j](1, 1),
                                       hoop ? (*hoop)[j] : 0.0, rho[j], dt, mat, plane[material],
-                                      thermal_strength[material], thermal_eos[material], t_j);
+                                      thermal_strength[material], thermal_eos[material], t_j,
+                                      mat.strength == StrengthModel::JohnsonCook);
             } catch (...) {
               failed = std::min(failed, j);
               continue;

@@ -88,17 +88,6 @@ double Material::plane_strain_bar_speed() const {
   return std::sqrt(youngs_modulus / (density * (1.0 - poisson_ratio * poisson_ratio)));
 }
 
-double eos_pressure(const Material& m, double rho, double e, double temperature) {
-  // Compression positive. The thermal volumetric strain 3 alpha (T - T_ref) is taken
-  // off the volumetric strain mu = rho/rho0 - 1 (linearised in mu), so
-  //   p(rho, e, T) = p(rho, e) + 3 K alpha (T - T_ref),
-  // with K the small-strain bulk stiffness of the EOS: K = E/(3(1 - 2 nu)) for the
-  // linear EOS, rho0 c0^2 (dp/dmu at mu = 0) for Mie-Gruneisen. Heating a confined
-  // block raises p (compression); a free block expands until rho/rho0 = 1 - 3 alpha dT.
-  const double k = m.eos == EosKind::Linear ? m.bulk_modulus() : m.density * m.mg_sound_speed * m.mg_sound_speed;
-  return eos_pressure(m, rho, e) + 3.0 * k * m.expansion_coefficient * (temperature - m.reference_temperature);
-}
-
 Mat3 jaumann_trial_stress(const Mat3& s, const Mat3& l, double g, double dt) {
   const Mat3 d = 0.5 * (l + l.transpose());
   const Mat3 w = 0.5 * (l - l.transpose());
@@ -123,13 +112,6 @@ ReturnMapping j2_radial_return(const Mat3& trial, double eps_p, const Material& 
 }
 
 namespace {
-
-/// Bilinear thermal factor f(T) = max(0, 1 - thermal_softening (T - T_ref)), 0 at or
-/// above melt_temperature (when > 0).
-double bilinear_thermal_factor(const Material& m, double temperature) {
-  if (m.melt_temperature > 0.0 && temperature >= m.melt_temperature) return 0.0;
-  return std::max(0.0, 1.0 - m.thermal_softening * (temperature - m.reference_temperature));
-}
 
 /// Johnson-Cook thermal factor 1 - T*^m, T* = clamp((T - T_room)/(T_melt - T_room), 0, 1).
 double jc_thermal_factor(const JohnsonCookParameters& jc, double temperature) {

@@ -3,6 +3,7 @@
 // hypoelastic Jaumann stress rate, linear / Mie-Gruneisen equations of state, and
 // J2 (von Mises) plasticity with linear isotropic hardening by radial return.
 // Sign convention: tension positive, sigma = -p I + S, p > 0 in compression.
+#include <algorithm>
 #include <string>
 
 #include "sph/vec.hpp"
@@ -103,7 +104,24 @@ inline double eos_pressure(const Material& m, double rho, double e) {
 /// is subtracted from the volumetric strain, i.e. p += 3 K alpha (T - T_ref), so a
 /// free block heated by dT sits at zero pressure when rho/rho0 = 1 - 3 alpha dT (to
 /// first order), and a confined one carries p = 3 K alpha dT. alpha = 0: as above.
-double eos_pressure(const Material& m, double rho, double specific_energy, double temperature);
+/// (Inline, as the one above.)
+inline double eos_pressure(const Material& m, double rho, double e, double temperature) {
+  // Compression positive. The thermal volumetric strain 3 alpha (T - T_ref) is taken
+  // off the volumetric strain mu = rho/rho0 - 1 (linearised in mu), so
+  //   p(rho, e, T) = p(rho, e) + 3 K alpha (T - T_ref),
+  // with K the small-strain bulk stiffness of the EOS: K = E/(3(1 - 2 nu)) for the
+  // linear EOS, rho0 c0^2 (dp/dmu at mu = 0) for Mie-Gruneisen. Heating a confined
+  // block raises p (compression); a free block expands until rho/rho0 = 1 - 3 alpha dT.
+  const double k = m.eos == EosKind::Linear ? m.bulk_modulus() : m.density * m.mg_sound_speed * m.mg_sound_speed;
+  return eos_pressure(m, rho, e) + 3.0 * k * m.expansion_coefficient * (temperature - m.reference_temperature);
+}
+
+/// Bilinear thermal factor f(T) = max(0, 1 - thermal_softening (T - T_ref)), 0 at or
+/// above melt_temperature (when > 0): sigma_y = (sigma_s + H eps_p) f(T).
+inline double bilinear_thermal_factor(const Material& m, double temperature) {
+  if (m.melt_temperature > 0.0 && temperature >= m.melt_temperature) return 0.0;
+  return std::max(0.0, 1.0 - m.thermal_softening * (temperature - m.reference_temperature));
+}
 
 /// Jaumann-rate trial deviatoric stress after a step dt with velocity gradient
 /// L (L_ab = d v_a / d x_b, embedded in 3D; in plane strain L_zz = 0):

@@ -22,8 +22,10 @@ double relative(double a, double b) { return std::abs(a - b) / std::max(1.0, std
 // the general 3x3 update. Some particles yield (q* above sigma_y), some stay elastic.
 // One isothermal material everywhere takes the many-lane loop; with a second body of
 // another material in the scene (no particles: it only makes the materials differ) the
-// update takes the per-row loop. Both are checked.
-void check_plane_strain_update(bool mixed_materials) {
+// update takes the per-row loop. Both are checked, and the many-lane loop at T (a
+// softening, melting, expanding bilinear material: rows from 293 to 950 K, some above
+// the 900 K melt) against radial_return and the EOS at T.
+void check_plane_strain_update(bool mixed_materials, bool at_temperature = false) {
   Simulation sim(testing::bar_on_wall(-50.0, testing::seed_aluminium_material()));
   auto& s = sim.state;
   auto& p = s.particles;
@@ -32,6 +34,12 @@ void check_plane_strain_update(bool mixed_materials) {
     s.materials.push_back(s.materials[0]);
     s.bodies.push_back(s.bodies[0]);
     s.bodies.back().material = 1;
+  }
+  if (at_temperature) {
+    s.materials[0].thermal_softening = 1e-3;  // 1/K
+    s.materials[0].melt_temperature = 900.0;  // K
+    s.materials[0].expansion_coefficient = 23.6e-6;
+    p.allocate(Field::Temperature);
   }
   const Material& mat = s.materials[0];
   std::mt19937 rng(7);
@@ -55,6 +63,7 @@ void check_plane_strain_update(bool mixed_materials) {
     rho[j] = mat.density * (1.0 + 0.01 * u(rng));
     eps[j] = 0.1 * (1.0 + u(rng));
     e[j] = 1e4 * (1.0 + u(rng));
+    if (at_temperature) p.get<Field::Temperature>()[j] = 621.5 + 328.5 * u(rng);
   }
   s.dt = 1e-8;
   const auto S0 = S;
@@ -63,14 +72,17 @@ void check_plane_strain_update(bool mixed_materials) {
   const auto e0 = e;
   const auto wp0 = p.get<Field::PlasticWork>();
   update_stress(s);
-  int yielded = 0;
+  int yielded = 0, melted = 0;
   for (int j = 0; j < n; ++j) {
+    const double t_j = at_temperature ? p.get<Field::Temperature>()[j] : mat.reference_temperature;
     const Mat3 l = embed3<2>(grad[j]);
     const Mat3 d = 0.5 * (l + l.transpose());
     const Mat3 trial = jaumann_trial_stress(S0[j], l, mat.shear_modulus(), s.dt);
-    const ReturnMapping r = j2_radial_return(trial, eps0[j], mat);
+    const ReturnMapping r =
+        at_temperature ? radial_return(trial, eps0[j], t_j, s.dt, mat) : j2_radial_return(trial, eps0[j], mat);
     yielded += r.plastic_strain_increment > 0.0;
-    const double p_new = eos_pressure(mat, rho[j], e0[j]);
+    melted += r.melted;
+    const double p_new = at_temperature ? eos_pressure(mat, rho[j], e0[j], t_j) : eos_pressure(mat, rho[j], e0[j]);
     const Mat3 sigma_old = S0[j] - pr0[j] * Mat3::Identity(),
                sigma_new = r.deviatoric_stress - p_new * Mat3::Identity();
     const double e_new = e0[j] + s.dt * (0.5 * (sigma_old + sigma_new)).cwiseProduct(d).sum() / rho[j];
@@ -85,10 +97,14 @@ void check_plane_strain_update(bool mixed_materials) {
   // Both branches of the return were exercised.
   EXPECT_GT(yielded, n / 10);
   EXPECT_LT(yielded, n - n / 10);
+  if (at_temperature) {
+    EXPECT_GT(melted, n / 20);
+  }
 }
 
 TEST(FastPaths, PlaneStrainStressUpdateEqualsTheGeneralForm) { check_plane_strain_update(false); }
 TEST(FastPaths, PlaneStrainStressUpdateOfMixedMaterialsEqualsTheGeneralForm) { check_plane_strain_update(true); }
+TEST(FastPaths, PlaneStrainStressUpdateAtTemperatureEqualsTheGeneralForm) { check_plane_strain_update(false, true); }
 
 // After a few steps of bar_wall's impact (ghost wall, artificial stress), the fused pass
 // has written the upper entries; completing the lower ones must give exactly the full
