@@ -358,7 +358,7 @@ void plane_strain_bilinear_block(MechanicsState<2>& s, const Material& mat, cons
   // has none) and which of the strength and the EOS depend on it.
   const double* temperature = Thermal && p.has(Field::Temperature) ? p.get<Field::Temperature>().data() : nullptr;
   const bool thermal_strength = Thermal && mat.temperature_dependent_strength();
-  const bool thermal_eos = Thermal && mat.expansion_coefficient != 0.0;
+  const bool thermal_eos = Thermal && mat.temperature_dependent_eos();
   constexpr int chunk = 64;
   struct Rows {
     double sxx[chunk], syy[chunk], szz[chunk], sxy[chunk], pressure[chunk], plastic_strain[chunk], energy[chunk];
@@ -466,11 +466,13 @@ void update_stress(MechanicsState<D>& s) {
   for (std::size_t i = 0; i < s.materials.size(); ++i) {
     const Material& m = s.materials[i];
     thermal_strength[i] = m.temperature_dependent_strength();
-    thermal_eos[i] = m.expansion_coefficient != 0.0;
+    thermal_eos[i] = m.temperature_dependent_eos();
   }
-  // Plane strain takes a component-wise path (below), thermal materials included (their
-  // return mapping is radial_return); its constants per material: G, H, sigma_s, and the
-  // longitudinal modulus for c.
+  // Plane strain (and axisymmetric) takes a component-wise path, thermal materials
+  // included (bilinear at T in closed form, Johnson-Cook through radial_return): with one
+  // bilinear material everywhere in plane strain the many-lane loop, else one row at a
+  // time (below). Its constants per material: G, H, sigma_s, and the longitudinal modulus
+  // for c.
   std::vector<PlaneStrainConstants> plane(s.materials.size());
   // The out-of-plane strain rate: 0 in plane strain, L_thth = v_r / r axisymmetric.
   const std::vector<double>* hoop = p.has(Field::HoopStrainRate) ? &p.template get<Field::HoopStrainRate>() : nullptr;

@@ -60,6 +60,8 @@ struct Material {
   bool temperature_dependent_strength() const {
     return strength != StrengthModel::Bilinear || thermal_softening != 0.0 || melt_temperature > 0.0;
   }
+  /// Does the EOS depend on temperature (thermal expansion, eos_pressure at T)?
+  bool temperature_dependent_eos() const { return expansion_coefficient != 0.0; }
 
   /// Melting temperature of the active strength law, K (0: none).
   double melting_point() const {

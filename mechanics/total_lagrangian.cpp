@@ -438,6 +438,16 @@ double smallest_stretch(const Mat<D>& f) {
   }
 }
 
+/// 2 x 2 products and determinants on raw column-major arrays (a(r, c) = a[r + 2c]) with
+/// the multiply-adds fused as Eigen's fixed-size expressions fuse them (the same bits as
+/// those: checked on 2e5 random matrices and on the cases' outputs):
+///   (a b)(r, c) = fma(a(r, 1), b(1, c), a(r, 0) b(0, c)),  det a = fma(a00, a11, -(a10 a01)).
+inline void product_2x2(const double* a, const double* b, double* out) {
+  for (int c = 0; c < 2; ++c)
+    for (int r = 0; r < 2; ++r) out[r + 2 * c] = std::fma(a[r + 2], b[1 + 2 * c], a[r] * b[2 * c]);
+}
+inline double determinant_2x2(const double* a) { return std::fma(a[0], a[3], -(a[1] * a[2])); }
+
 /// Four doubles in one register (GCC/Clang vector extension; SSE pairs where AVX is absent).
 typedef double Lanes4 __attribute__((vector_size(32)));
 
@@ -480,26 +490,19 @@ void plane_deformation_rows(const NeighbourList& list, const ReferenceConfigurat
         sum_1 += d * grad_w[2 * e + 1];
       }
       const double f[4] = {sum_0[0], sum_0[1], sum_1[0], sum_1[1]}, g[4] = {sum_0[2], sum_0[3], sum_1[2], sum_1[3]};
-      // The products' and determinant's multiply-adds fused as Eigen's 2 x 2 expressions
-      // are (the same bits as before: F, L and rho checked on 2e5 random rows).
-      const double* mi = shape_inverse + 4 * j;
       double fj[4], fd[4];
-      for (int c = 0; c < 2; ++c)
-        for (int r = 0; r < 2; ++r) {
-          fj[r + 2 * c] = std::fma(f[r + 2], mi[1 + 2 * c], f[r] * mi[2 * c]);
-          fd[r + 2 * c] = std::fma(g[r + 2], mi[1 + 2 * c], g[r] * mi[2 * c]);
-        }
+      product_2x2(f, shape_inverse + 4 * j, fj);
+      product_2x2(g, shape_inverse + 4 * j, fd);
       if (off)
         for (int i = 0; i < 4; ++i) fj[i] += off[4 * j + i];
       // det F <= 0 (a particle turned inside out) gives rho <= 0 or inf: check_health stops
       // the run there with the particle; no inverse is taken of a singular F.
-      const double jac = std::fma(fj[0], fj[3], -(fj[1] * fj[2]));
+      const double jac = determinant_2x2(fj);
       double l[4] = {0.0, 0.0, 0.0, 0.0};
       if (jac > 0.0) {
         const double inv = 1.0 / jac;
         const double fi[4] = {fj[3] * inv, -fj[1] * inv, -fj[2] * inv, fj[0] * inv};  // F^{-1}
-        for (int c = 0; c < 2; ++c)
-          for (int r = 0; r < 2; ++r) l[r + 2 * c] = std::fma(fd[r + 2], fi[1 + 2 * c], fd[r] * fi[2 * c]);
+        product_2x2(fd, fi, l);
       }
       for (int i = 0; i < 4; ++i) {
         F_out[4 * j + i] = fj[i];
@@ -879,10 +882,10 @@ void update_mirror_contacts(MechanicsState<D>& s) {
 namespace {
 
 /// The 2D rows of A_j = V0_j P_j M_j^{-T}, P_j = J_j sigma_j F_j^{-T} (sigma = S - p I in
-/// the plane; P = 0 where J <= 0), on raw rows (column-major: a(r, c) = a[r + 2c]). Each
-/// 2 x 2 product's entry is fma(a(r,1), b(1,c), a(r,0) b(0,c)), as Eigen's products fuse
-/// (the same bits). Through Eigen, GCC assembled each A_j from two 128-bit halves on the
-/// stack and stored it 256 bits wide (a store-forwarding stall: perf, 58% of this loop).
+/// the plane; P = 0 where J <= 0), on raw rows (column-major: a(r, c) = a[r + 2c]), the
+/// products as Eigen's (product_2x2: the same bits). Through Eigen, GCC assembled each A_j
+/// from two 128-bit halves on the stack and stored it 256 bits wide (a store-forwarding
+/// stall: perf, 58% of this loop).
 void plane_piola_rows(const Array<Mat3>& S_rows, const std::vector<double>& pressure_rows, const Array<Mat<2>>& F_rows,
                       const ReferenceConfiguration<2>& ref, Array<Mat<2>>& A_rows, int n) {
   const double* S = S_rows.data()->data();
@@ -895,23 +898,20 @@ void plane_piola_rows(const Array<Mat3>& S_rows, const std::vector<double>& pres
     for (int j = begin; j < end; ++j) {
       const double* s3 = S + 9 * j;  // 3 x 3, column-major
       const double p = pressure[j];
-      const double sigma[4] = {s3[0] - p, s3[1], s3[3], s3[4] - p};
       const double* f = F + 4 * j;
-      const double jac = std::fma(f[0], f[3], -(f[1] * f[2]));
+      const double jac = determinant_2x2(f);
+      const double j_sigma[4] = {jac * (s3[0] - p), jac * s3[1], jac * s3[3], jac * (s3[4] - p)};
       double piola[4] = {0.0, 0.0, 0.0, 0.0};
       if (jac > 0.0) {
         const double inv = 1.0 / jac;
         const double f_inv_t[4] = {f[3] * inv, -f[2] * inv, -f[1] * inv, f[0] * inv};  // F^{-T}
-        for (int c = 0; c < 2; ++c)
-          for (int r = 0; r < 2; ++r)
-            piola[r + 2 * c] = std::fma(jac * sigma[r + 2], f_inv_t[1 + 2 * c], (jac * sigma[r]) * f_inv_t[2 * c]);
+        product_2x2(j_sigma, f_inv_t, piola);
       }
       const double* mi = shape_inverse + 4 * j;
       const double vol = volume[j];
-      double* out = A + 4 * j;
-      for (int c = 0; c < 2; ++c)
-        for (int r = 0; r < 2; ++r)  // M^{-T}(k, c) = M^{-1}(c, k)
-          out[r + 2 * c] = std::fma(vol * piola[r + 2], mi[c + 2], (vol * piola[r]) * mi[c]);
+      const double v_piola[4] = {vol * piola[0], vol * piola[1], vol * piola[2], vol * piola[3]};
+      const double mi_t[4] = {mi[0], mi[2], mi[1], mi[3]};  // M^{-T}
+      product_2x2(v_piola, mi_t, A + 4 * j);
     }
   });
 }
