@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Benchmarks and studies of the seed cases (never part of ctest).
 
-usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick] [--resolution-only] [--pysph-only] [--speed-only] [--tl | --ul]  -> bench/results/*.csv
+usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick] [--resolution-only] [--pysph-only] [--speed-only] [--tl | --ul | --two-bars] [--whole]  -> bench/results/*.csv
 
 - speed: both seed cases on 1 and 2 threads, OMP wait policy thermosph's default
   (passive) and active, best and median of 3,
@@ -16,6 +16,9 @@ usage: /usr/bin/python3 bench/seed_cases.py [--pysph] [--quick] [--resolution-on
   (its repulsive wall; pysph_side_by_side_tl.csv), with --ul against cases/bar_wall_ul.toml
   (the updated-Lagrangian scheme; pysph_side_by_side_ul.csv). The files up to session 20:
   pysph_side_by_side.csv was the updated-Lagrangian bar_wall, _tl_ghost.csv the ghost wall.
+  --two-bars: cases/two_bars.toml against ../shared/peers/pysph_twobars.py
+  (pysph_side_by_side_two_bars.csv); --whole: the case's whole simulated time instead of
+  the first 5 us (file name + _whole).
 """
 import csv
 import json
@@ -28,7 +31,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXE = os.path.join(ROOT, "build", "app", "thermosph")
 OUT = os.path.join(ROOT, "bench", "results")
-FLAGS = {"--pysph", "--quick", "--resolution-only", "--pysph-only", "--speed-only", "--tl", "--ul"}
+FLAGS = {"--pysph", "--quick", "--resolution-only", "--pysph-only", "--speed-only", "--tl", "--ul", "--two-bars", "--whole"}
 if "-h" in sys.argv[1:] or "--help" in sys.argv[1:]:
     print(__doc__)
     sys.exit(0)
@@ -102,9 +105,14 @@ if res:
         w.writerows(res)
 
 if "--pysph" in sys.argv or "--pysph-only" in sys.argv:
-    peer = os.path.join(ROOT, "..", "shared", "peers", "pysph_wall.py")
+    # --two-bars: seed case 3.1 against pysph_twobars.py (5400 particles; thermosph runs the
+    # left bar on the contact plane, 2700); --whole: the cases' whole simulated time (35 us,
+    # 20 us) instead of the first 5 us, whose set-up weighs in a short run.
+    two_bars = "--two-bars" in sys.argv
+    peer = os.path.join(ROOT, "..", "shared", "peers", "pysph_twobars.py" if two_bars else "pysph_wall.py")
+    peer_particles = 5400 if two_bars else 5017
     with tempfile.TemporaryDirectory() as d:
-        tf = "5e-6"
+        tf = ("20e-6" if two_bars else "35e-6") if "--whole" in sys.argv else "5e-6"
         # first call compiles (cached afterwards); then best of 3 timed runs, like ours
         times = []
         for attempt in range(4):
@@ -119,21 +127,25 @@ if "--pysph" in sys.argv or "--pysph-only" in sys.argv:
                 times.append(float(took[-1].split()[2]) if took else elapsed)
         secs = min(times)
         steps = round(float(tf) / 1e-8)
-        ps = 5017 * steps / secs
+        ps = peer_particles * steps / secs
     # like for like: PySPH runs with --disable-output, so thermosph writes no VTK here
     # (history/energy tables are still written); best of 3
     same = ["scene.end_time=" + tf, "output.vtk=false"]
     case = "bar_wall_ul" if "--ul" in sys.argv else "bar_wall_tl" if "--tl" in sys.argv else "bar_wall"
+    if two_bars:
+        case = "two_bars"
     ours = min((run_case(case, 1, "default", sets=same) for _ in range(3)), key=lambda r: r["wall_time_s"])
     ours2 = min((run_case(case, 2, "default", sets=same) for _ in range(3)), key=lambda r: r["wall_time_s"])
-    row = dict(pysph_particles=5017, pysph_steps=steps, pysph_s=round(secs, 2), pysph_particle_steps_per_s=round(ps),
+    row = dict(simulated_time_s=tf, pysph_particles=peer_particles, pysph_steps=steps, pysph_s=round(secs, 2), pysph_particle_steps_per_s=round(ps),
                thermosph_particles=ours["particles"], thermosph_steps=ours["steps"], thermosph_s=round(ours["wall_time_s"], 2),
                thermosph_particle_steps_per_s=round(ours["particle_steps_per_second"]),
                ratio_serial=round(ours["particle_steps_per_second"] / ps, 1),
                thermosph_2threads_particle_steps_per_s=round(ours2["particle_steps_per_second"]),
                ratio_2threads_vs_pysph_serial=round(ours2["particle_steps_per_second"] / ps, 1))
     print(row, flush=True)
-    with open(os.path.join(OUT, "pysph_side_by_side" + case[len("bar_wall"):] + ".csv"), "w", newline="") as f:
+    name = "pysph_side_by_side" + ("_two_bars" if two_bars else case[len("bar_wall"):])
+    name += "_whole" if "--whole" in sys.argv else ""
+    with open(os.path.join(OUT, name + ".csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=row.keys())
         w.writeheader()
         w.writerow(row)
