@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -31,6 +32,7 @@
 #include "mechanics/plan.hpp"
 #include "sph/errors.hpp"
 #include "sph/runtime_defaults.hpp"
+#include "sph/thread_team.hpp"
 #include "thermosph_version.hpp"
 
 namespace thermosph {
@@ -102,10 +104,13 @@ std::string bodies_note(const Scene& scene, const Bodies& built) {
   return out.str();
 }
 
+/// v with 10 significant digits, as printf's %.10g (and an ostream at setprecision(10))
+/// writes it; std::to_chars builds no stream: a history row of 21 numbers took ~30 us.
 std::string csv_number(double v) {
-  std::ostringstream s;
-  s << std::setprecision(10) << v;
-  return s.str();
+  char digits[32];
+  const auto [end, error] = std::to_chars(digits, digits + sizeof(digits), v, std::chars_format::general, 10);
+  if (error != std::errc()) throw std::runtime_error("csv_number: no room for a number");
+  return std::string(digits, end);
 }
 
 /// A mechanics or coupled scene in D dimensions (plane strain and axisymmetric are 2).
@@ -134,7 +139,6 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   }
-  if (opt.threads > 0) omp_set_num_threads(opt.threads);
   const int threads = omp_get_max_threads();
 
   namespace fs = std::filesystem;
@@ -780,6 +784,11 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
 }  // namespace
 
 int run_scene(const RunOptions& opt) {
+  // The thread count before anything runs on it (the scene's build too), and the step
+  // passes' team started here, while the scene is read and built: its first use in the
+  // timed run paid the workers' start (0.1-0.35 ms each run, bar_wall's reference list).
+  if (opt.threads > 0) omp_set_num_threads(opt.threads);
+  ThreadTeam::get();
   Scene scene;
   try {
     scene = load_scene(opt.scene_path, opt.overrides);

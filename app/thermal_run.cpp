@@ -39,7 +39,6 @@ int run_thermal(const Scene& scene, const RunOptions& opt) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   }
-  if (opt.threads > 0) omp_set_num_threads(opt.threads);
   std::error_code ec;
   const int n = problem.size();
   // Restart: continue from the folder's checkpoint; a fresh run claims its folder.

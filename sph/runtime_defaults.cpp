@@ -133,7 +133,8 @@ void apply_runtime_defaults(char** argv) {
     restart = true;
   }
   if (!std::getenv("GLIBC_TUNABLES")) {
-    setenv("GLIBC_TUNABLES", "glibc.malloc.hugetlb=1", 1);
+    // huge pages, the heap grown 64 MB at a time, one arena (runtime_defaults.hpp)
+    setenv("GLIBC_TUNABLES", "glibc.malloc.hugetlb=1:glibc.malloc.top_pad=67108864:glibc.malloc.arena_max=1", 1);
     restart = true;
   }
   if (!restart) return;

@@ -6,11 +6,23 @@
 //                                 idle threads spin 200 us, sph/thread_team.hpp) if every
 //                                 thread has a core of its own at start, else 0; and
 //                                 OMP_WAIT_POLICY=passive for GNU OpenMP's threads either way
-//   GLIBC_TUNABLES=glibc.malloc.hugetlb=1
+//   GLIBC_TUNABLES=glibc.malloc.hugetlb=1:glibc.malloc.top_pad=67108864:glibc.malloc.arena_max=1
 //                                 malloc asks for transparent huge pages (madvise): the
 //                                 first touch of a large run's memory and its TLB misses
 //                                 cost less (heat_plate at 1M particles: 49.9 / 46.0 s
-//                                 against 57.0 / 60-61 s, the same result bit for bit)
+//                                 against 57.0 / 60-61 s, the same result bit for bit).
+//                                 A first touch of a 4 KB page costs 8.2-8.6 us on these
+//                                 VMs (12 MB mapped and touched, 3 rounds), 0.11-0.16 us
+//                                 per 4 KB in huge pages. top_pad: the heap grows 64 MB
+//                                 at a time (address space, not memory), so huge pages
+//                                 cover a small run's arrays too, and what it frees stays
+//                                 with malloc for the next arrays. arena_max=1: the
+//                                 team's workers allocate from that heap, not from an
+//                                 arena of their own in 4 KB pages (a worker's first task,
+//                                 its part of a neighbour list, took 3.4 ms against the
+//                                 caller's 0.23). two_bars' 5 us window (2 threads, 10
+//                                 runs): the set-up before the first step 3.6-12.5 ->
+//                                 1.6-2.9 ms.
 //   OPENBLAS_THREAD_TIMEOUT=22    OpenBLAS's idle threads sleep after 2^22 cycles, not
 //                                 2^28: its pool no longer spins through the first
 //                                 0.1-0.2 s of every run on the OpenMP threads' cores
