@@ -12,12 +12,18 @@ namespace thermosph {
 
 template <int D>
 void half_kick(MechanicsState<D>& s) {
-  auto& v = s.particles.template get<Field::Velocity>();
-  const auto& a = s.particles.template get<Field::Acceleration>();
+  double* v = s.particles.template get<Field::Velocity>().data()->data();
+  const double* a = s.particles.template get<Field::Acceleration>().data()->data();
   const double half = 0.5 * s.dt;
   const int n = s.particles.real_count();
-  parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
-    for (int j = begin; j < end; ++j) v[j] += half * a[j];
+  // Raw pointers and dt by value (as compute_time_step): through references to the
+  // vectors the loop reloaded their data pointers and dt after every store, one row at a
+  // time.
+  parallel_blocks(n, streaming_parallel_min(), [=](int begin, int end) {
+    double* __restrict v_ = v;
+    const double* __restrict a_ = a;
+#pragma omp simd
+    for (int i = begin * D; i < end * D; ++i) v_[i] += half * a_[i];
   });
 }
 
@@ -46,13 +52,19 @@ void xsph_velocity(MechanicsState<D>& s) {
 
 template <int D>
 void drift(MechanicsState<D>& s) {
-  auto& x = s.particles.template get<Field::Position>();
+  double* x = s.particles.template get<Field::Position>().data()->data();
   const bool xsph = s.options.xsph_epsilon > 0.0;
-  const auto& v = xsph ? s.particles.template get<Field::XsphVelocity>() : s.particles.template get<Field::Velocity>();
+  const double* v =
+      (xsph ? s.particles.template get<Field::XsphVelocity>() : s.particles.template get<Field::Velocity>())
+          .data()
+          ->data();
   const int n = s.particles.real_count();
   const double dt = s.dt;
-  parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
-    for (int j = begin; j < end; ++j) x[j] += dt * v[j];
+  parallel_blocks(n, streaming_parallel_min(), [=](int begin, int end) {  // as half_kick
+    double* __restrict x_ = x;
+    const double* __restrict v_ = v;
+#pragma omp simd
+    for (int i = begin * D; i < end * D; ++i) x_[i] += dt * v_[i];
   });
   s.time += dt;
   ++s.step;
