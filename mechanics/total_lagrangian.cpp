@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -864,6 +865,24 @@ void update_mirror_contacts(MechanicsState<D>& s) {
   for (int w = 0; w < static_cast<int>(s.walls.size()); ++w) {
     const Wall<D>& wall = s.walls[w];
     if (wall.kind != WallKind::Ghost || wall.symmetry) continue;
+    // The nearest particle's distance first, in a loop many lanes wide (one row at a time,
+    // with its early exit, this search was most of this step: two_bars, 2 threads, 1.1 ns
+    // per particle-step); the exact test, in index order, only where one is within a
+    // nanometre (rounding is ~1e-18 m here; a face particle sits half a spacing away).
+    const double* xd = x.data()->data();
+    const Vec<D> point = wall.point, normal = wall.normal;
+    const double nearest = parallel_min(n, streaming_parallel_min(), [=](int begin, int end) {
+      const double* __restrict x_ = xd;
+      double least = std::numeric_limits<double>::infinity();
+#pragma omp simd reduction(min : least)
+      for (int j = begin; j < end; ++j) {
+        double distance = 0.0;
+        for (int a = 0; a < D; ++a) distance += (x_[j * D + a] - point[a]) * normal[a];
+        least = std::min(least, distance);
+      }
+      return least;
+    });
+    if (!(nearest < 1e-9)) continue;
     int crossed = -1;
     for (int j = 0; j < n && crossed < 0; ++j)
       if ((x[j] - wall.point).dot(wall.normal) < 0.0) crossed = j;

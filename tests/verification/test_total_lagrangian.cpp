@@ -842,6 +842,36 @@ TEST(RigidGhostWall, RefusesWhatItCannotModel) {
   }
 }
 
+TEST(RigidGhostWall, StopsNamingTheFirstParticleThroughIt) {
+  // A particle beyond the plane went through the wall within one step: the run stops
+  // with its id, the step and the time. The search takes the nearest distance first in a
+  // many-lane loop and the exact per-row test only within a nanometre of the plane: a
+  // crossing of 1e-15 m alone stops it, and of two crossings the first row in index
+  // order is named (not the deeper one).
+  struct Crossing {
+    double depth_first, depth_second;  ///< how far rows n/3 and 2n/3 are through (0: not)
+  };
+  for (const Crossing c : {Crossing{1e-15, 0.0}, Crossing{1e-4, 0.5}}) {
+    Simulation sim(tl_bar(-50.0, "", true, "", "ghost"));
+    sim.step();
+    ASSERT_NO_THROW(update_mirror_contacts(sim.state));  // nothing crossed yet
+    auto& x = sim.state.particles.get<Field::Position>();
+    const auto& id = sim.state.particles.get<Field::ParticleId>();
+    const int n = sim.state.particles.real_count();
+    const int first = n / 3, second = 2 * n / 3;
+    x[first][0] = -c.depth_first;
+    if (c.depth_second > 0.0) x[second][0] = -c.depth_second;
+    try {
+      update_mirror_contacts(sim.state);
+      FAIL() << "a particle " << c.depth_first << " m through the rigid ghost wall was not reported";
+    } catch (const InstabilityError& e) {
+      EXPECT_EQ(e.particle_id, id[first]) << e.what();
+      EXPECT_EQ(e.step, sim.state.step);
+      EXPECT_NE(std::string(e.what()).find("went through rigid ghost wall"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(RigidGhostWall, HoldsWhatHasNoImagesOffTheWallAsAKinematicWall) {
   // A body beyond the images' reach at t = 0 runs into the wall at 1000 m/s: the backstop
   // holds each of its particles at half a spacing, as a kinematic wall would (the capture
