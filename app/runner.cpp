@@ -31,6 +31,7 @@
 #include "mechanics/geometry.hpp"
 #include "mechanics/plan.hpp"
 #include "sph/errors.hpp"
+#include "sph/parallel.hpp"
 #include "sph/runtime_defaults.hpp"
 #include "sph/thread_team.hpp"
 #include "thermosph_version.hpp"
@@ -275,19 +276,18 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
     const auto& m = conserved_mass(state);
     const int n = state.particles.real_count();
     const Vec<D> normal = anvil->normal;
-    // Every step, so: P . n in four interleaved partial sums (they vectorise; a fixed
-    // order, the same on any thread count), and sum m |v| (a square root per particle)
-    // only until the contact has started, the one thing it is for. Serial as one sum
-    // and with the scale every step this took 2% of bar_wall's run.
-    double part[4] = {0.0, 0.0, 0.0, 0.0};
-    int j = 0;
-    for (; j + 4 <= n; j += 4)
-      for (int l = 0; l < 4; ++l) part[l] += m[j + l] * v[j + l].dot(normal);
-    for (; j < n; ++j) part[0] += m[j] * v[j].dot(normal);
-    const double momentum = (part[0] + part[1]) + (part[2] + part[3]);
-    double scale = 0.0;
-    if (contact_start < 0.0)
-      for (int i = 0; i < n; ++i) scale += m[i] * v[i].norm();
+    // Every step, so: P . n on the team in a fixed order (fixed_order_sums: the same on
+    // any thread count), and sum m |v| (a square root per particle) only until the
+    // contact has started, the one thing it is for. Serial as one sum and with the scale
+    // every step this took 2% of bar_wall's run; serial in four partial sums, its reads of
+    // the worker's rows slowed the worker's next kick (two_bars, 2 threads: ~1.5 ns per
+    // particle-step).
+    const double momentum = fixed_order_sums<1>(n, streaming_parallel_min(),
+                                                [&](int j, double* sum) { sum[0] += m[j] * v[j].dot(normal); })[0];
+    const double scale = contact_start < 0.0
+                             ? fixed_order_sums<1>(n, streaming_parallel_min(),
+                                                   [&](int j, double* sum) { sum[0] += m[j] * v[j].norm(); })[0]
+                             : 0.0;
     if (time_prev >= 0.0 && state.time > time_prev) {
       const double impulse = std::abs(momentum - momentum_prev);
       const double force = impulse / (state.time - time_prev);

@@ -6,6 +6,8 @@
 
 #include "mechanics/geometry.hpp"
 #include "mechanics/total_lagrangian.hpp"
+#include "sph/parallel.hpp"
+#include "sph/thread_team.hpp"
 
 namespace thermosph {
 
@@ -370,14 +372,23 @@ EnergyReport energy_report(const MechanicsState<D>& s) {
       p.has(Field::ArtificialStressWork) ? p.template get<Field::ArtificialStressWork>().data() : nullptr;
   const double* hw = p.has(Field::HourglassWork) ? p.template get<Field::HourglassWork>().data() : nullptr;
   EnergyReport r;
-  for (int j = 0; j < p.real_count(); ++j) {  // serial: independent of threads
-    r.kinetic += 0.5 * m[j] * v[j].squaredNorm();
-    r.internal += m[j] * e[j];
-    r.plastic += m[j] * wp[j];
-    r.viscous += m[j] * wv[j];
-    if (aw) r.artificial_stress_work += m[j] * aw[j];
-    if (hw) r.hourglass_work += m[j] * hw[j];
-  }
+  // On the team, in an order fixed by the particle count (fixed_order_sums: independent
+  // of threads). Serial, the history's rows (every third step of two_bars) pulled the
+  // worker's rows into the caller's cache.
+  const auto sums = fixed_order_sums<6>(p.real_count(), streaming_parallel_min(), [&](int j, double* sum) {
+    sum[0] += 0.5 * m[j] * v[j].squaredNorm();
+    sum[1] += m[j] * e[j];
+    sum[2] += m[j] * wp[j];
+    sum[3] += m[j] * wv[j];
+    if (aw) sum[4] += m[j] * aw[j];
+    if (hw) sum[5] += m[j] * hw[j];
+  });
+  r.kinetic = sums[0];
+  r.internal = sums[1];
+  r.plastic = sums[2];
+  r.viscous = sums[3];
+  r.artificial_stress_work = sums[4];
+  r.hourglass_work = sums[5];
   r.wall_work = s.energy.wall_work;
   r.heat_exchanged = s.energy.heat_exchanged;
   r.frozen_kinetic = s.energy.frozen_kinetic;

@@ -23,6 +23,7 @@
 // rethrown by run() on the caller after every part has ended; a run() from inside a task
 // runs inline, as a team of one.
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <exception>
@@ -133,6 +134,37 @@ T parallel_reduce(int n, int threshold, BlockValue&& block_value, Combine&& comb
 template <class BlockMin>
 double parallel_min(int n, int threshold, BlockMin&& block_min) {
   return parallel_reduce<double>(n, threshold, block_min, [](double a, double b) { return std::min(a, b); });
+}
+
+/// Sums of K row terms over [0, n), added in an order fixed by n alone (the same on any
+/// thread count): terms(j, sums) adds row j's K terms into sums; the rows go in chunks of
+/// 256, four interleaved partial sums in each (so the loop can run several rows at once),
+/// and the chunks' sums are added in chunk order on the caller. On the team (above
+/// `threshold` rows) in blocks of whole chunks, so each thread reads about the rows it
+/// holds: a per-step serial sum on the caller pulled the worker's rows into the caller's
+/// cache as shared lines, and the worker's next store to them waited on the invalidations.
+template <int K, class Terms>
+std::array<double, K> fixed_order_sums(int n, int threshold, Terms&& terms) {
+  constexpr int chunk = 256;
+  const int chunks = (n + chunk - 1) / chunk;
+  thread_local std::vector<std::array<double, K>> caller_parts;  // no allocation per call
+  std::vector<std::array<double, K>>& parts = caller_parts;      // (the caller's, in the task)
+  parts.resize(chunks);
+  parallel_blocks(chunks, threshold / chunk, [&](int first, int last) {
+    for (int c = first; c < last; ++c) {
+      double lane[4][K] = {};
+      const int begin = c * chunk, end = std::min(n, begin + chunk);
+      int j = begin;
+      for (; j + 4 <= end; j += 4)
+        for (int l = 0; l < 4; ++l) terms(j + l, lane[l]);
+      for (; j < end; ++j) terms(j, lane[0]);
+      for (int k = 0; k < K; ++k) parts[c][k] = (lane[0][k] + lane[1][k]) + (lane[2][k] + lane[3][k]);
+    }
+  });
+  std::array<double, K> total{};
+  for (int c = 0; c < chunks; ++c)
+    for (int k = 0; k < K; ++k) total[k] += parts[c][k];
+  return total;
 }
 
 }  // namespace thermosph

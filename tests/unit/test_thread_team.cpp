@@ -1,8 +1,9 @@
 // The per-step passes' fork-join team (sph/thread_team.hpp): every part runs once, on
 // its own thread; blocks cover the rows exactly once; reductions equal the serial ones
-// on any team size; an exception in a worker's part reaches the caller and leaves the
-// team usable; a nested run is inline; the team follows the thread count; sleeping
-// and spinning workers both take every task (thousands in a row, no lost wake-up).
+// on any team size, and fixed-order sums are the same bits on any; an exception in a
+// worker's part reaches the caller and leaves the team usable; a nested run is inline;
+// the team follows the thread count; sleeping and spinning workers both take every task
+// (thousands in a row, no lost wake-up).
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -85,6 +86,45 @@ TEST(ThreadTeam, BlocksCoverEveryRowOnceAndReductionsEqualTheSerialOnes) {
           },
           [](int a, int b) { return a + b; });
       EXPECT_EQ(count, std::count_if(values.begin(), values.end(), [](double v) { return v > 0.0; }));
+    }
+  }
+}
+
+TEST(ThreadTeam, FixedOrderSumsAreTheSameBitsOnAnyTeamSizeAndCloseToTheExactSums) {
+  // Terms of mixed sign and magnitude, so a different order of addition rounds
+  // differently: the sums must not depend on the team size or the threshold (the energy
+  // balance is written with them), and must be within rounding of a compensated sum.
+  for (const int n : {1, 3, 255, 257, 1024, 10007}) {
+    std::vector<double> a(n), b(n);
+    for (int j = 0; j < n; ++j) {
+      a[j] = std::sin(0.37 * j) * std::pow(10.0, j % 7);
+      b[j] = 1.0 / (1.0 + j);
+    }
+    const auto terms = [&](int j, double* sum) {
+      sum[0] += a[j];
+      sum[1] += a[j] * b[j];
+    };
+    ScopedThreads one(1);
+    const auto reference = fixed_order_sums<2>(n, n, terms);
+    // A compensated (Kahan) sum of each as the exact value.
+    for (int k = 0; k < 2; ++k) {
+      double sum = 0.0, carry = 0.0, magnitude = 0.0;
+      for (int j = 0; j < n; ++j) {
+        const double term = k == 0 ? a[j] : a[j] * b[j];
+        magnitude += std::abs(term);
+        const double y = term - carry, t = sum + y;
+        carry = (t - sum) - y;
+        sum = t;
+      }
+      EXPECT_NEAR(reference[k], sum, 1e-14 * magnitude) << "n = " << n << ", sum " << k;
+    }
+    for (int size : {1, 2, 3}) {
+      ScopedThreads threads(size);
+      for (int threshold : {0, 1000, n}) {
+        const auto sums = fixed_order_sums<2>(n, threshold, terms);
+        EXPECT_EQ(sums[0], reference[0]) << "n = " << n << ", " << size << " threads, threshold " << threshold;
+        EXPECT_EQ(sums[1], reference[1]) << "n = " << n << ", " << size << " threads, threshold " << threshold;
+      }
     }
   }
 }
