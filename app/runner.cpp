@@ -785,8 +785,8 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
 
 int run_scene(const RunOptions& opt) {
   // The thread count before anything runs on it (the scene's build too), and the step
-  // passes' team started here, while the scene is read and built: its first use in the
-  // timed run paid the workers' start (0.1-0.35 ms each run, bar_wall's reference list).
+  // passes' team started here, while the scene is read and built: at its first use, the
+  // reference list inside the timed run, it paid its threads' creation (0.1-0.35 ms).
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
   ThreadTeam::get();
   Scene scene;
