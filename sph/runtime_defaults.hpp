@@ -21,8 +21,8 @@
 //                                 arena of their own in 4 KB pages (a worker's first task,
 //                                 its part of a neighbour list, took 3.4 ms against the
 //                                 caller's 0.23). two_bars' 5 us window (2 threads): the
-//                                 set-up before the first step 3.6-8.4 ms in 15 runs ->
-//                                 1.6-3.7 ms in 40 (medians 1.7-2.1).
+//                                 set-up before the first step 3.6-8.4 ms in 14 runs ->
+//                                 1.6-3.7 ms in 64 (medians 1.7-2.1).
 //   OPENBLAS_THREAD_TIMEOUT=22    OpenBLAS's idle threads sleep after 2^22 cycles, not
 //                                 2^28: its pool no longer spins through the first
 //                                 0.1-0.2 s of every run on the OpenMP threads' cores
