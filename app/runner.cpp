@@ -244,8 +244,7 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
     const auto& id = state.particles.template get<Field::ParticleId>();
     int count = 0, first = -1;
     for (int j = 0; j < state.particles.real_count(); ++j) {
-      const double melt = state.materials[state.bodies[body[j]].material].melting_point();
-      if (melt > 0.0 && t[j] >= melt) {
+      if (state.materials[state.bodies[body[j]].material].melted_at(t[j])) {
         if (first < 0) first = j;
         ++count;
       }
@@ -277,17 +276,17 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
     const int n = state.particles.real_count();
     const Vec<D> normal = anvil->normal;
     // Every step, so: P . n on the team in a fixed order (fixed_order_sums: the same on
-    // any thread count), and sum m |v| (a square root per particle) only until the
-    // contact has started, the one thing it is for. Serial as one sum and with the scale
-    // every step this took 2% of bar_wall's run; serial in four partial sums, its reads of
-    // the worker's rows slowed the worker's next kick (two_bars, 2 threads: ~1.5 ns per
-    // particle-step).
-    const double momentum = fixed_order_sums<1>(n, streaming_parallel_min(),
-                                                [&](int j, double* sum) { sum[0] += m[j] * v[j].dot(normal); })[0];
-    const double scale = contact_start < 0.0
-                             ? fixed_order_sums<1>(n, streaming_parallel_min(),
-                                                   [&](int j, double* sum) { sum[0] += m[j] * v[j].norm(); })[0]
-                             : 0.0;
+    // any thread count), and in the same pass sum m |v| (a square root per particle) only
+    // until the contact has started, the one thing it is for. Serial as one sum and with
+    // the scale every step this took 2% of bar_wall's run; serial in four partial sums, its
+    // reads of the worker's rows slowed the worker's next kick (two_bars, 2 threads: ~1.5
+    // ns per particle-step).
+    const bool want_scale = contact_start < 0.0;
+    const auto sums = fixed_order_sums<2>(n, streaming_parallel_min(), [&](int j, double* sum) {
+      sum[0] += m[j] * v[j].dot(normal);
+      if (want_scale) sum[1] += m[j] * v[j].norm();
+    });
+    const double momentum = sums[0], scale = sums[1];
     if (time_prev >= 0.0 && state.time > time_prev) {
       const double impulse = std::abs(momentum - momentum_prev);
       const double force = impulse / (state.time - time_prev);
@@ -732,8 +731,7 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
     const auto& t = state.particles.template get<Field::Temperature>();
     const auto& body = state.particles.template get<Field::BodyId>();
     for (int j = 0; j < state.particles.real_count(); ++j) {
-      const double melt = state.materials[state.bodies[body[j]].material].melting_point();
-      if (melt > 0.0 && t[j] >= melt) ++melted;
+      if (state.materials[state.bodies[body[j]].material].melted_at(t[j])) ++melted;
     }
     summary["phases"] = phase_log;
     summary["thermal"] = {

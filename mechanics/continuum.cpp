@@ -285,7 +285,7 @@ struct PlaneStrainResult {
     // above melt_temperature): S = 0, deps = q*/(3G), the work q*^2/(6G), sigma_y = 0.
     const double qv = std::sqrt(1.5 * (txx * txx + tyy * tyy + tzz * tzz + 2.0 * txy * txy));
     const double f = thermal_strength ? bilinear_thermal_factor(mat, temperature) : 1.0;
-    const bool melted = thermal_strength && mat.melt_temperature > 0.0 && temperature >= mat.melt_temperature;
+    const bool melted = thermal_strength && mat.bilinear_melted_at(temperature);
     const double fh = k.hardening_modulus * f;
     const double sigma_y = (k.yield_stress + k.hardening_modulus * q.plastic_strain) * f;
     out.flow_stress = melted ? 0.0 : sigma_y;

@@ -177,8 +177,7 @@ double flow_stress(const Material& m, double eps_p, double rate, double temperat
 ReturnMapping radial_return(const Mat3& trial, double eps_p, double temperature, double dt, const Material& m) {
   const double q = von_mises(trial);  // q* = sqrt(3/2 S*:S*)
   const double g = m.shear_modulus();
-  const double melting = m.melting_point();
-  if (melting > 0.0 && temperature >= melting) {
+  if (m.melted_at(temperature)) {
     // Melted: no deviatoric strength, the trial deviator relaxes to zero in this step:
     // dgamma = q*/(3G). The energy dissipated is the elastic deviatoric energy it
     // releases, S*:S*/(4G) = q*^2/(6G) (not sigma_y,new dgamma, which is 0 here).

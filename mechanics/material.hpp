@@ -67,6 +67,17 @@ struct Material {
   double melting_point() const {
     return strength == StrengthModel::JohnsonCook ? johnson_cook.melt_temperature : melt_temperature;
   }
+  /// Has the bilinear law melted at T (melt_temperature > 0 and T at or above it)? Its
+  /// own test, without melting_point()'s choice of law: the many-lane stress loop calls
+  /// it (with the choice in it, GCC left the loop's at-T variants one row at a time).
+  bool bilinear_melted_at(double temperature) const {
+    return melt_temperature > 0.0 && temperature >= melt_temperature;
+  }
+  /// Has the active strength law melted at T (T at or above its melting point > 0)?
+  bool melted_at(double temperature) const {
+    if (strength != StrengthModel::JohnsonCook) return bilinear_melted_at(temperature);  // as melting_point()
+    return johnson_cook.melt_temperature > 0.0 && temperature >= johnson_cook.melt_temperature;
+  }
 
   /// Throws ConfigError if a value is non-physical (rho <= 0, E <= 0, nu outside
   /// (-1, 0.5), sigma_s <= 0 (bilinear only), E_T outside [0, E), missing Mie-Gruneisen
@@ -121,7 +132,7 @@ inline double eos_pressure(const Material& m, double rho, double e, double tempe
 /// Bilinear thermal factor f(T) = max(0, 1 - thermal_softening (T - T_ref)), 0 at or
 /// above melt_temperature (when > 0): sigma_y = (sigma_s + H eps_p) f(T).
 inline double bilinear_thermal_factor(const Material& m, double temperature) {
-  if (m.melt_temperature > 0.0 && temperature >= m.melt_temperature) return 0.0;
+  if (m.bilinear_melted_at(temperature)) return 0.0;
   return std::max(0.0, 1.0 - m.thermal_softening * (temperature - m.reference_temperature));
 }
 
