@@ -136,6 +136,9 @@ int run_mechanics_scene(const Scene& scene, const RunOptions& opt) {
       std::set<Field> initial = mechanics_initial_fields();
       validate_plan(plan, initial, [&](Field f) { return state.particles.has(f); });
     }
+    // The complete plan's runs of row-local steps, each as one sweep of the rows (the
+    // same results; each row's fields read from memory once per sweep, not once per step).
+    plan = fuse_row_steps(std::move(plan));
   } catch (const ConfigError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

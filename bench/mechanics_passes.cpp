@@ -4,10 +4,12 @@
 // blocks of its time per particle-step, which filters out a shared machine's
 // interruptions. Threads: OMP_NUM_THREADS. The wait policy is the one thermosph would
 // choose (sph/runtime_defaults.hpp: spin on an idle machine, else passive) unless
-// OMP_WAIT_POLICY or GOMP_SPINCOUNT is set; the first line says which.
+// OMP_WAIT_POLICY or GOMP_SPINCOUNT is set; the first line says which. The plan's
+// row-local steps are fused into sweeps as the program runs them (sph/step.hpp), unless
+// --fuse 0 (each step on its own, as listed in the plan); --fuse N sweeps in chunks of N rows.
 //
 //   ./build/bench/mechanics_passes cases/bar_wall.toml [--set k=v ...] [--warm 10e-6]
-//       [--blocks 10] [--steps 200]
+//       [--blocks 10] [--steps 200] [--fuse 256]
 #include <omp.h>
 
 #include <algorithm>
@@ -25,12 +27,12 @@ int main(int argc, char** argv) {
   using namespace thermosph;
   apply_runtime_defaults(argv);
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s SCENE [--set k=v] [--warm T] [--blocks B] [--steps S]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s SCENE [--set k=v] [--warm T] [--blocks B] [--steps S] [--fuse CHUNK]\n", argv[0]);
     return 2;
   }
   std::vector<std::string> overrides;
   double warm = 10e-6;
-  int blocks = 10, steps = 200;
+  int blocks = 10, steps = 200, fuse = 256;
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--set")
@@ -41,6 +43,8 @@ int main(int argc, char** argv) {
       blocks = std::stoi(argv[i + 1]);
     else if (a == "--steps")
       steps = std::stoi(argv[i + 1]);
+    else if (a == "--fuse")
+      fuse = std::stoi(argv[i + 1]);
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
@@ -50,6 +54,7 @@ int main(int argc, char** argv) {
   MechanicsState<2> state;
   build_mechanics_state(scene, state);
   auto plan = build_mechanics_plan(state);
+  if (fuse > 0) plan = fuse_row_steps(std::move(plan), fuse);
   initialise_mechanics(state);
   while (state.time < warm)
     for (auto& s : plan) s.run(state);

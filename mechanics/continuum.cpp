@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "mechanics/passes.hpp"
@@ -422,43 +423,13 @@ void plane_strain_bilinear_block(MechanicsState<2>& s, const Material& mat, cons
   }
 }
 
-void plane_strain_bilinear_rows(MechanicsState<2>& s, const Material& mat, const PlaneStrainConstants& k,
-                                std::vector<double>* flow, bool thermal) {
-  double* flow_rows = flow ? flow->data() : nullptr;
-  parallel_blocks(s.particles.real_count(), local_update_parallel_min(),
-                  [&s, &mat, &k, flow_rows, thermal](int begin, int end) {
-                    if (thermal)
-                      flow_rows ? plane_strain_bilinear_block<true, true>(s, mat, k, flow_rows, begin, end)
-                                : plane_strain_bilinear_block<false, true>(s, mat, k, nullptr, begin, end);
-                    else
-                      flow_rows ? plane_strain_bilinear_block<true, false>(s, mat, k, flow_rows, begin, end)
-                                : plane_strain_bilinear_block<false, false>(s, mat, k, nullptr, begin, end);
-                  });
-}
-
 }  // namespace
 
 template <int D>
-void update_stress(MechanicsState<D>& s) {
+RowSweep stress_sweep(MechanicsState<D>& s) {
   auto& p = s.particles;
-  const auto& rho = p.template get<Field::Density>();
-  const auto& body = p.template get<Field::BodyId>();
-  const auto& grad = p.template get<Field::VelocityGradient>();
-  auto& pressure = p.template get<Field::Pressure>();
-  auto& S = p.template get<Field::DeviatoricStress>();
-  auto& eps_p = p.template get<Field::EffectivePlasticStrain>();
-  auto& wp = p.template get<Field::PlasticWork>();
-  auto& wp_rate = p.template get<Field::PlasticWorkRate>();
-  auto& e = p.template get<Field::InternalEnergy>();
-  auto& c = p.template get<Field::SoundSpeed>();
-  // Temperature enters the strength law and the EOS (thermal expansion) only where
-  // the scene carries it; otherwise every material sits at its reference temperature.
-  const std::vector<double>* temperature = p.has(Field::Temperature) ? &p.template get<Field::Temperature>() : nullptr;
-  std::vector<double>* flow = p.has(Field::FlowStress) ? &p.template get<Field::FlowStress>() : nullptr;
   const int n = p.real_count();
   const double dt = s.dt;
-  // No exception may leave an OpenMP region: a failed return mapping is recorded
-  // (the first row in index order) and reported after the loop.
   // Per material: does the strength (or the EOS) depend on temperature? Isothermal
   // bilinear materials take the closed-form return and the plain EOS, as before the
   // coupling existed, so mechanics-only scenes pay nothing for it.
@@ -475,91 +446,132 @@ void update_stress(MechanicsState<D>& s) {
   // for c.
   std::vector<PlaneStrainConstants> plane(s.materials.size());
   // The out-of-plane strain rate: 0 in plane strain, L_thth = v_r / r axisymmetric.
-  const std::vector<double>* hoop = p.has(Field::HoopStrainRate) ? &p.template get<Field::HoopStrainRate>() : nullptr;
+  const bool hoop = p.has(Field::HoopStrainRate);
   for (std::size_t i = 0; i < s.materials.size(); ++i) plane[i] = plane_strain_constants(s.materials[i]);
   if constexpr (D == 2) {
     const int material = shared_material(s);
     if (!hoop && material >= 0 && s.materials[material].strength == StrengthModel::Bilinear) {
-      plane_strain_bilinear_rows(s, s.materials[material], plane[material], flow,
-                                 thermal_strength[material] || thermal_eos[material]);
-      return;
+      double* flow = p.has(Field::FlowStress) ? p.template get<Field::FlowStress>().data() : nullptr;
+      const Material* mat = &s.materials[material];
+      const bool thermal = thermal_strength[material] || thermal_eos[material];
+      return {n, local_update_parallel_min(),
+              [state = &s, mat, k = plane[material], flow, thermal](int begin, int end) {
+                if (thermal)
+                  flow ? plane_strain_bilinear_block<true, true>(*state, *mat, k, flow, begin, end)
+                       : plane_strain_bilinear_block<false, true>(*state, *mat, k, nullptr, begin, end);
+                else
+                  flow ? plane_strain_bilinear_block<true, false>(*state, *mat, k, flow, begin, end)
+                       : plane_strain_bilinear_block<false, false>(*state, *mat, k, nullptr, begin, end);
+                return std::numeric_limits<double>::infinity();
+              }};
     }
   }
-  // The first row whose return mapping failed (n: none), the least over the blocks.
-  const int failed_row = parallel_reduce<int>(
-      n, local_update_parallel_min(),
-      [&](int begin, int end) {
-        int failed = n;
-        for (int j = begin; j < end; ++j) {
-          const int material = s.bodies[body[j]].material;
-          const Material& mat = s.materials[material];
-          if constexpr (D == 2) {
-            PlaneStrainPoint q{S[j](0, 0), S[j](1, 1), S[j](2, 2), S[j](0, 1), pressure[j], eps_p[j], e[j]};
-            PlaneStrainResult r;
-            const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
-            try {
-              r = plane_strain_update(q, grad[j](0, 0), grad[j](0, 1), grad[j](1, 0), grad[j](1, 1),
-                                      hoop ? (*hoop)[j] : 0.0, rho[j], dt, mat, plane[material],
-                                      thermal_strength[material], thermal_eos[material], t_j,
-                                      mat.strength == StrengthModel::JohnsonCook);
-            } catch (...) {
-              failed = std::min(failed, j);
-              continue;
-            }
-            S[j](0, 0) = q.sxx;
-            S[j](1, 1) = q.syy;
-            S[j](2, 2) = q.szz;
-            S[j](0, 1) = S[j](1, 0) = q.sxy;
-            pressure[j] = q.pressure;
-            eps_p[j] = q.plastic_strain;
-            e[j] = q.energy;
-            wp[j] += r.plastic_work_density / rho[j];
-            wp_rate[j] = r.plastic_work_density / (rho[j] * dt);
-            if (flow) (*flow)[j] = r.flow_stress;
-            c[j] = r.sound_speed;
-            continue;
-          }
-          const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
-          const Mat3 l = embed3<D>(grad[j]);  // plane strain: L_zz = 0, s_zz still evolves
-          const Mat3 d = 0.5 * (l + l.transpose());
-          const Mat3 sigma_old = S[j] - pressure[j] * Mat3::Identity();
+  // No exception may leave the team: a failed return mapping is recorded (the first row
+  // in index order: the least over the rows) and reported by report_stress_failure.
+  return {n, local_update_parallel_min(),
+          [state = &s, dt, thermal_strength = std::move(thermal_strength), thermal_eos = std::move(thermal_eos),
+           plane = std::move(plane)](int begin, int end) {
+            MechanicsState<D>& s = *state;
+            auto& p = s.particles;
+            const auto& rho = p.template get<Field::Density>();
+            const auto& body = p.template get<Field::BodyId>();
+            const auto& grad = p.template get<Field::VelocityGradient>();
+            auto& pressure = p.template get<Field::Pressure>();
+            auto& S = p.template get<Field::DeviatoricStress>();
+            auto& eps_p = p.template get<Field::EffectivePlasticStrain>();
+            auto& wp = p.template get<Field::PlasticWork>();
+            auto& wp_rate = p.template get<Field::PlasticWorkRate>();
+            auto& e = p.template get<Field::InternalEnergy>();
+            auto& c = p.template get<Field::SoundSpeed>();
+            // Temperature enters the strength law and the EOS (thermal expansion) only where
+            // the scene carries it; otherwise every material sits at its reference temperature.
+            const std::vector<double>* temperature =
+                p.has(Field::Temperature) ? &p.template get<Field::Temperature>() : nullptr;
+            std::vector<double>* flow = p.has(Field::FlowStress) ? &p.template get<Field::FlowStress>() : nullptr;
+            const std::vector<double>* hoop =
+                p.has(Field::HoopStrainRate) ? &p.template get<Field::HoopStrainRate>() : nullptr;
+            int failed = p.real_count();
+            for (int j = begin; j < end; ++j) {
+              const int material = s.bodies[body[j]].material;
+              const Material& mat = s.materials[material];
+              if constexpr (D == 2) {
+                PlaneStrainPoint q{S[j](0, 0), S[j](1, 1), S[j](2, 2), S[j](0, 1), pressure[j], eps_p[j], e[j]};
+                PlaneStrainResult r;
+                const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
+                try {
+                  r = plane_strain_update(q, grad[j](0, 0), grad[j](0, 1), grad[j](1, 0), grad[j](1, 1),
+                                          hoop ? (*hoop)[j] : 0.0, rho[j], dt, mat, plane[material],
+                                          thermal_strength[material], thermal_eos[material], t_j,
+                                          mat.strength == StrengthModel::JohnsonCook);
+                } catch (...) {
+                  failed = std::min(failed, j);
+                  continue;
+                }
+                S[j](0, 0) = q.sxx;
+                S[j](1, 1) = q.syy;
+                S[j](2, 2) = q.szz;
+                S[j](0, 1) = S[j](1, 0) = q.sxy;
+                pressure[j] = q.pressure;
+                eps_p[j] = q.plastic_strain;
+                e[j] = q.energy;
+                wp[j] += r.plastic_work_density / rho[j];
+                wp_rate[j] = r.plastic_work_density / (rho[j] * dt);
+                if (flow) (*flow)[j] = r.flow_stress;
+                c[j] = r.sound_speed;
+                continue;
+              }
+              const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
+              const Mat3 l = embed3<D>(grad[j]);  // plane strain: L_zz = 0, s_zz still evolves
+              const Mat3 d = 0.5 * (l + l.transpose());
+              const Mat3 sigma_old = S[j] - pressure[j] * Mat3::Identity();
 
-          const Mat3 trial = jaumann_trial_stress(S[j], l, mat.shear_modulus(), dt);
-          ReturnMapping r;
-          if (!thermal_strength[material]) {
-            r = j2_radial_return(trial, eps_p[j], mat);
-          } else {
-            try {
-              r = radial_return(trial, eps_p[j], t_j, dt, mat);
-            } catch (...) {
-              failed = std::min(failed, j);
-              continue;
-            }
-          }
-          S[j] = r.deviatoric_stress;
-          eps_p[j] += r.plastic_strain_increment;
-          wp[j] += r.plastic_work_density / rho[j];
-          wp_rate[j] = r.plastic_work_density / (rho[j] * dt);
-          if (flow) (*flow)[j] = r.flow_stress;
+              const Mat3 trial = jaumann_trial_stress(S[j], l, mat.shear_modulus(), dt);
+              ReturnMapping r;
+              if (!thermal_strength[material]) {
+                r = j2_radial_return(trial, eps_p[j], mat);
+              } else {
+                try {
+                  r = radial_return(trial, eps_p[j], t_j, dt, mat);
+                } catch (...) {
+                  failed = std::min(failed, j);
+                  continue;
+                }
+              }
+              S[j] = r.deviatoric_stress;
+              eps_p[j] += r.plastic_strain_increment;
+              wp[j] += r.plastic_work_density / rho[j];
+              wp_rate[j] = r.plastic_work_density / (rho[j] * dt);
+              if (flow) (*flow)[j] = r.flow_stress;
 
-          // The EOS sees the energy (and temperature) at the start of the step (explicit).
-          pressure[j] = thermal_eos[material] ? eos_pressure(mat, rho[j], e[j], t_j) : eos_pressure(mat, rho[j], e[j]);
-          const Mat3 sigma_new = S[j] - pressure[j] * Mat3::Identity();
-          e[j] += dt * (0.5 * (sigma_old + sigma_new)).cwiseProduct(d).sum() / rho[j];
-          c[j] = mat.longitudinal_speed(rho[j]);
-        }
-        return failed;
-      },
-      [](int a, int b) { return std::min(a, b); });
-  if (failed_row < n) {
-    const int j = failed_row;
-    const auto& id = p.template get<Field::ParticleId>();
-    std::ostringstream msg;
-    msg << "unstable at step " << s.step << ", t = " << s.time << " s: the return mapping failed at particle id "
-        << id[j] << " (eps_p = " << eps_p[j] << ", T = " << (temperature ? (*temperature)[j] : 0.0) << " K, dt = " << dt
-        << " s)";
-    throw InstabilityError(msg.str(), s.step, s.time, id[j]);
-  }
+              // The EOS sees the energy (and temperature) at the start of the step (explicit).
+              pressure[j] =
+                  thermal_eos[material] ? eos_pressure(mat, rho[j], e[j], t_j) : eos_pressure(mat, rho[j], e[j]);
+              const Mat3 sigma_new = S[j] - pressure[j] * Mat3::Identity();
+              e[j] += dt * (0.5 * (sigma_old + sigma_new)).cwiseProduct(d).sum() / rho[j];
+              c[j] = mat.longitudinal_speed(rho[j]);
+            }
+            return static_cast<double>(failed);
+          }};
+}
+
+template <int D>
+void report_stress_failure(MechanicsState<D>& s, double failed_row) {
+  const auto& p = s.particles;
+  if (!(failed_row < p.real_count())) return;
+  const int j = static_cast<int>(failed_row);
+  const auto& id = p.template get<Field::ParticleId>();
+  const auto& eps_p = p.template get<Field::EffectivePlasticStrain>();
+  const std::vector<double>* temperature = p.has(Field::Temperature) ? &p.template get<Field::Temperature>() : nullptr;
+  std::ostringstream msg;
+  msg << "unstable at step " << s.step << ", t = " << s.time << " s: the return mapping failed at particle id " << id[j]
+      << " (eps_p = " << eps_p[j] << ", T = " << (temperature ? (*temperature)[j] : 0.0) << " K, dt = " << s.dt
+      << " s)";
+  throw InstabilityError(msg.str(), s.step, s.time, id[j]);
+}
+
+template <int D>
+void update_stress(MechanicsState<D>& s) {
+  report_stress_failure(s, sweep_least(stress_sweep(s)));
 }
 
 #define THERMOSPH_INSTANTIATE(D)                          \
@@ -567,7 +579,9 @@ void update_stress(MechanicsState<D>& s) {
   template void velocity_gradient<D>(MechanicsState<D>&); \
   template void integrate_density<D>(MechanicsState<D>&); \
   template void density_summation<D>(MechanicsState<D>&); \
-  template void update_stress<D>(MechanicsState<D>&);
+  template void update_stress<D>(MechanicsState<D>&);     \
+  template RowSweep stress_sweep<D>(MechanicsState<D>&);  \
+  template void report_stress_failure<D>(MechanicsState<D>&, double);
 THERMOSPH_INSTANTIATE(2)
 THERMOSPH_INSTANTIATE(3)
 #undef THERMOSPH_INSTANTIATE

@@ -11,20 +11,26 @@
 namespace thermosph {
 
 template <int D>
-void half_kick(MechanicsState<D>& s) {
+RowSweep half_kick_sweep(MechanicsState<D>& s) {
   double* v = s.particles.template get<Field::Velocity>().data()->data();
   const double* a = s.particles.template get<Field::Acceleration>().data()->data();
   const double half = 0.5 * s.dt;
-  const int n = s.particles.real_count();
-  // Raw pointers and dt by value (as compute_time_step): through references to the
-  // vectors the loop reloaded their data pointers and dt after every store, one row at a
-  // time.
-  parallel_blocks(n, streaming_parallel_min(), [=](int begin, int end) {
-    double* __restrict v_ = v;
-    const double* __restrict a_ = a;
+  // Raw pointers and dt by value, copied into __restrict locals (as compute_time_step):
+  // through references to the vectors the loop reloaded their data pointers and dt after
+  // every store, one row at a time.
+  return {s.particles.real_count(), streaming_parallel_min(), [=](int begin, int end) {
+            double* __restrict v_ = v;
+            const double* __restrict a_ = a;
+            const double half_ = half;
 #pragma omp simd
-    for (int i = begin * D; i < end * D; ++i) v_[i] += half * a_[i];
-  });
+            for (int i = begin * D; i < end * D; ++i) v_[i] += half_ * a_[i];
+            return std::numeric_limits<double>::infinity();
+          }};
+}
+
+template <int D>
+void half_kick(MechanicsState<D>& s) {
+  sweep_least(half_kick_sweep(s));
 }
 
 template <int D>
@@ -51,23 +57,33 @@ void xsph_velocity(MechanicsState<D>& s) {
 }
 
 template <int D>
-void drift(MechanicsState<D>& s) {
+RowSweep drift_sweep(MechanicsState<D>& s) {
   double* x = s.particles.template get<Field::Position>().data()->data();
   const bool xsph = s.options.xsph_epsilon > 0.0;
   const double* v =
       (xsph ? s.particles.template get<Field::XsphVelocity>() : s.particles.template get<Field::Velocity>())
           .data()
           ->data();
-  const int n = s.particles.real_count();
   const double dt = s.dt;
-  parallel_blocks(n, streaming_parallel_min(), [=](int begin, int end) {  // as half_kick
-    double* __restrict x_ = x;
-    const double* __restrict v_ = v;
+  return {s.particles.real_count(), streaming_parallel_min(), [=](int begin, int end) {  // as half_kick
+            double* __restrict x_ = x;
+            const double* __restrict v_ = v;
+            const double dt_ = dt;
 #pragma omp simd
-    for (int i = begin * D; i < end * D; ++i) x_[i] += dt * v_[i];
-  });
-  s.time += dt;
+            for (int i = begin * D; i < end * D; ++i) x_[i] += dt_ * v_[i];
+            return std::numeric_limits<double>::infinity();
+          }};
+}
+
+template <int D>
+void advance_clock(MechanicsState<D>& s, double) {
+  s.time += s.dt;
   ++s.step;
+}
+
+template <int D>
+void drift(MechanicsState<D>& s) {
+  advance_clock(s, sweep_least(drift_sweep(s)));
 }
 
 namespace {
@@ -83,7 +99,7 @@ struct StableStep {
 }  // namespace
 
 template <int D>
-void compute_time_step(MechanicsState<D>& s) {
+RowSweep time_step_sweep(MechanicsState<D>& s) {
   const auto& p = s.particles;
   const auto& v = p.template get<Field::Velocity>();
   const auto& a = p.template get<Field::Acceleration>();
@@ -103,26 +119,79 @@ void compute_time_step(MechanicsState<D>& s) {
   // The block's pointers copied into the block function (captured by value): read
   // through the enclosing frame, GCC ran this loop's scalar version (8.5 against 1.1 ns
   // per particle-step on 1 thread).
-  const double dt = parallel_min(n, streaming_parallel_min(), [=](int begin, int end) {
-    const double* __restrict v_ = vd, * __restrict a_ = ad, * __restrict h_ = hd, * __restrict c_ = cd;
-    const StableStep stable = step;
-    double least = std::numeric_limits<double>::infinity();
+  return {n, streaming_parallel_min(), [=](int begin, int end) {
+            const double* __restrict v_ = vd, * __restrict a_ = ad, * __restrict h_ = hd, * __restrict c_ = cd;
+            const StableStep stable = step;
+            double least = std::numeric_limits<double>::infinity();
 #pragma omp simd reduction(min : least)
-    for (int j = begin; j < end; ++j) {
-      double v2 = 0.0, a2 = 0.0;
-      for (int d = 0; d < D; ++d) {
-        v2 += v_[j * D + d] * v_[j * D + d];
-        a2 += a_[j * D + d] * a_[j * D + d];
-      }
-      least = std::min(least, stable(h_[j], c_[j], v2, a2));
-    }
-    return least;
-  });
-  s.dt = dt;  // min is order-independent: reproducible
+            for (int j = begin; j < end; ++j) {
+              double v2 = 0.0, a2 = 0.0;
+              for (int d = 0; d < D; ++d) {
+                v2 += v_[j * D + d] * v_[j * D + d];
+                a2 += a_[j * D + d] * a_[j * D + d];
+              }
+              least = std::min(least, stable(h_[j], c_[j], v2, a2));
+            }
+            return least;
+          }};
 }
 
 template <int D>
-void check_health(MechanicsState<D>& s) {
+void set_time_step(MechanicsState<D>& s, double least) {
+  s.dt = least;  // min is order-independent: reproducible
+}
+
+template <int D>
+void compute_time_step(MechanicsState<D>& s) {
+  set_time_step(s, sweep_least(time_step_sweep(s)));
+}
+
+template <int D>
+RowSweep health_sweep(MechanicsState<D>& s) {
+  const auto& p = s.particles;
+  const double* x = p.template get<Field::Position>().data()->data();
+  const double* v = p.template get<Field::Velocity>().data()->data();
+  const double* rho = p.template get<Field::Density>().data();
+  const double* pr = p.template get<Field::Pressure>().data();
+  const double* S = p.template get<Field::DeviatoricStress>().data()->data();
+  const int* body = p.template get<Field::BodyId>().data();
+  const double ratio = s.options.max_density_ratio;
+  // The common case without a branch per particle: 0 * value is 0 for every finite value
+  // and NaN for inf or NaN, so the sum below is 0 only if all are finite; with each
+  // density inside its bounds, nothing is wrong and report_health searches nothing.
+  std::vector<double> rho0_of_body(s.bodies.size());
+  for (std::size_t b = 0; b < s.bodies.size(); ++b) rho0_of_body[b] = s.materials[s.bodies[b].material].density;
+  // Threaded with the partition of every other pass: read by one thread, the other
+  // thread's rows (their stress above all) went to its cache as shared lines, and that
+  // thread's next stress update then waited on the invalidations (bar_wall, 2 threads:
+  // the stress update 23 -> 11 ns per particle-step, the scan 3.9 -> 2.1 ns).
+  // Below the threshold the block runs on the caller, without the team (with OpenMP, one
+  // loop with if (parallel : ...) still entered the runtime for a team of one: the time
+  // step 1.1 -> 2.7-3.6 ns per particle-step on 1 thread).
+  // Each block says 0 when all its rows are sound, -1 when any is not; the least is the verdict.
+  return {p.real_count(), streaming_parallel_min(), [=, rho0_of_body = std::move(rho0_of_body)](int begin, int end) {
+            const double *__restrict x_ = x, *__restrict v_ = v, *__restrict rho_ = rho, *__restrict pr_ = pr,
+                                     *__restrict S_ = S, *__restrict rho0 = rho0_of_body.data();
+            const int* __restrict body_ = body;
+            const double ratio_ = ratio;
+            double poison = 0.0;
+            int outside = 0;
+#pragma omp simd reduction(+ : poison, outside)
+            for (int j = begin; j < end; ++j) {
+              double sum = rho_[j] + pr_[j];
+              for (int a = 0; a < D; ++a) sum += x_[j * D + a] + v_[j * D + a];
+              for (int i = 0; i < 9; ++i) sum += S_[9 * j + i];
+              poison += 0.0 * sum;
+              const double ref = rho0[body_[j]];
+              outside += (rho_[j] > ratio_ * ref) | (rho_[j] * ratio_ < ref);
+            }
+            return poison == 0.0 && outside == 0 ? 0.0 : -1.0;
+          }};
+}
+
+template <int D>
+void report_health(MechanicsState<D>& s, double verdict) {
+  if (verdict == 0.0 && s.dt >= s.options.dt_floor) return;
   const auto& p = s.particles;
   const auto& x = p.template get<Field::Position>();
   const auto& v = p.template get<Field::Velocity>();
@@ -132,39 +201,6 @@ void check_health(MechanicsState<D>& s) {
   const auto& body = p.template get<Field::BodyId>();
   const auto& id = p.template get<Field::ParticleId>();
   const int n = p.real_count();
-  // The common case first, without a branch per particle: 0 * value is 0 for every
-  // finite value and NaN for inf or NaN, so the sum below is 0 only if all are finite;
-  // with each density inside its bounds, nothing is wrong and the search is skipped.
-  {
-    const double ratio = s.options.max_density_ratio;
-    std::vector<double> rho0_of_body(s.bodies.size());
-    for (std::size_t b = 0; b < s.bodies.size(); ++b) rho0_of_body[b] = s.materials[s.bodies[b].material].density;
-    const double* rho0 = rho0_of_body.data();
-    const auto scan = [&](int j, double& poison_sum, int& outside_count) {
-      double sum = rho[j] + pr[j];
-      for (int a = 0; a < D; ++a) sum += x[j][a] + v[j][a];
-      for (int i = 0; i < 9; ++i) sum += S[j].data()[i];
-      poison_sum += 0.0 * sum;
-      const double ref = rho0[body[j]];
-      outside_count += (rho[j] > ratio * ref) | (rho[j] * ratio < ref);
-    };
-    // Threaded with the partition of every other pass: read by one thread, the other
-    // thread's rows (their stress above all) went to its cache as shared lines, and that
-    // thread's next stress update then waited on the invalidations (bar_wall, 2 threads:
-    // the stress update 23 -> 11 ns per particle-step, the scan 3.9 -> 2.1 ns).
-    // Below the threshold parallel_min runs the block on the caller, without the team
-    // (with OpenMP, one loop with if (parallel : ...) still entered the runtime for a
-    // team of one: the time step 1.1 -> 2.7-3.6 ns per particle-step on 1 thread).
-    // Each block says 0 when all its rows are sound, -1 when any is not; the least is the verdict.
-    const double verdict = parallel_min(n, streaming_parallel_min(), [&](int begin, int end) {
-      double poison = 0.0;
-      int outside = 0;
-#pragma omp simd reduction(+ : poison, outside)
-      for (int j = begin; j < end; ++j) scan(j, poison, outside);
-      return poison == 0.0 && outside == 0 ? 0.0 : -1.0;
-    });
-    if (verdict == 0.0 && s.dt >= s.options.dt_floor) return;
-  }
   int bad = -1;
   std::string reason;
   for (int j = 0; j < n && bad < 0; ++j) {
@@ -210,12 +246,24 @@ void check_health(MechanicsState<D>& s) {
   }
 }
 
-#define THERMOSPH_INSTANTIATE(D)                          \
-  template void half_kick<D>(MechanicsState<D>&);         \
-  template void xsph_velocity<D>(MechanicsState<D>&);     \
-  template void drift<D>(MechanicsState<D>&);             \
-  template void compute_time_step<D>(MechanicsState<D>&); \
-  template void check_health<D>(MechanicsState<D>&);
+template <int D>
+void check_health(MechanicsState<D>& s) {
+  report_health(s, sweep_least(health_sweep(s)));
+}
+
+#define THERMOSPH_INSTANTIATE(D)                              \
+  template void half_kick<D>(MechanicsState<D>&);             \
+  template void xsph_velocity<D>(MechanicsState<D>&);         \
+  template void drift<D>(MechanicsState<D>&);                 \
+  template void compute_time_step<D>(MechanicsState<D>&);     \
+  template void check_health<D>(MechanicsState<D>&);          \
+  template RowSweep half_kick_sweep<D>(MechanicsState<D>&);   \
+  template RowSweep drift_sweep<D>(MechanicsState<D>&);       \
+  template void advance_clock<D>(MechanicsState<D>&, double); \
+  template RowSweep time_step_sweep<D>(MechanicsState<D>&);   \
+  template void set_time_step<D>(MechanicsState<D>&, double); \
+  template RowSweep health_sweep<D>(MechanicsState<D>&);      \
+  template void report_health<D>(MechanicsState<D>&, double);
 THERMOSPH_INSTANTIATE(2)
 THERMOSPH_INSTANTIATE(3)
 #undef THERMOSPH_INSTANTIATE

@@ -6,20 +6,28 @@
 // added in thread order); every global sum is taken serially in particle order. A run
 // is reproducible for a fixed thread count.
 #include "mechanics/state.hpp"
+#include "sph/step.hpp"
 
 namespace thermosph {
 
 /// v += dt/2 a (the two half kicks of the kick-drift-kick leapfrog).
 template <int D>
 void half_kick(MechanicsState<D>& s);
+template <int D>
+RowSweep half_kick_sweep(MechanicsState<D>& s);  ///< its row-local form (sph/step.hpp), the plan's
 
 /// XSPH transport velocity (Monaghan 1989): v^_j = v_j + eps sum_k m_k/rhobar_jk (v_k - v_j) W_jk.
 template <int D>
 void xsph_velocity(MechanicsState<D>& s);
 
-/// x += dt v (or dt v^ with XSPH).
+/// x += dt v (or dt v^ with XSPH), then t += dt and the step count.
 template <int D>
 void drift(MechanicsState<D>& s);
+/// Its row-local form: the sweep moves the rows, advance_clock (its finish) the clock.
+template <int D>
+RowSweep drift_sweep(MechanicsState<D>& s);
+template <int D>
+void advance_clock(MechanicsState<D>& s, double least);
 
 /// Rebuild the CSR neighbour list and ghost set when some particle moved more
 /// than half the skin since the last build (or on request); reorder along a
@@ -60,6 +68,8 @@ void velocity_gradient(MechanicsState<D>& s);
 /// (equations in ArtificialViscosity). Ghost rows take their parent's alpha.
 template <int D>
 void update_viscosity_switch(MechanicsState<D>& s);
+template <int D>
+RowSweep viscosity_switch_sweep(MechanicsState<D>& s);  ///< its row-local form
 
 /// Balsara (1995) shear limiter f = |div v| / (|div v| + |curl v| + 1e-4 c/h), in [0, 1).
 template <int D>
@@ -76,6 +86,12 @@ void density_summation(MechanicsState<D>& s);
 /// sigma_mid the average of the stresses before and after the step.
 template <int D>
 void update_stress(MechanicsState<D>& s);
+/// Its row-local form: the sweep's least is the first row whose return mapping failed
+/// (the row count or more: none); report_stress_failure, its finish, throws naming it.
+template <int D>
+RowSweep stress_sweep(MechanicsState<D>& s);
+template <int D>
+void report_stress_failure(MechanicsState<D>& s, double failed_row);
 
 /// Momentum (eq 14) with artificial viscosity and artificial stress:
 ///   dv_j/dt = sum_k m_k (sigma_j/rho_j^2 + sigma_k/rho_k^2 - Pi_jk I + f_jk^n (R_j + R_k)) . grad_j W_jk,
@@ -113,6 +129,12 @@ template <int D>
 void kinematic_wall_capture(MechanicsState<D>& s);
 template <int D>
 void kinematic_wall_reactions(MechanicsState<D>& s);
+/// The reaction's row-local form: the least is -1 where some held particle is near its
+/// wall (arm_kinematic_capture, the finish, then arms the next step's capture).
+template <int D>
+RowSweep kinematic_reaction_sweep(MechanicsState<D>& s);
+template <int D>
+void arm_kinematic_capture(MechanicsState<D>& s, double least);
 
 /// The default strength D of Monaghan's repulsive law, (0.1 c)^2 with c the fastest
 /// material's longitudinal speed at rho0, m^2/s^2: the repulsive walls' and the
@@ -132,9 +154,20 @@ void account_wall_work(MechanicsState<D>& s);
 /// dt = min(cfl h/(c + |v|), cfl_a sqrt(h/|a|)) over real particles.
 template <int D>
 void compute_time_step(MechanicsState<D>& s);
+/// Its row-local form: the sweep's least is the step, set_time_step its finish.
+template <int D>
+RowSweep time_step_sweep(MechanicsState<D>& s);
+template <int D>
+void set_time_step(MechanicsState<D>& s, double least);
 
 /// Throw InstabilityError on a non-finite value, a density collapse or dt below the floor.
 template <int D>
 void check_health(MechanicsState<D>& s);
+/// Its row-local form: the sweep's least is 0 when every row is sound (-1 when some row
+/// is not); report_health, its finish, finds the first bad row and throws.
+template <int D>
+RowSweep health_sweep(MechanicsState<D>& s);
+template <int D>
+void report_health(MechanicsState<D>& s, double verdict);
 
 }  // namespace thermosph

@@ -66,13 +66,40 @@ void allocate_mechanics_fields(MechanicsState<D>& s) {
 
 namespace {
 
+// The row-local steps (sph/step.hpp: row_step), which the runner fuses into sweeps.
 template <int D>
 MechanicsStep<D> viscosity_switch_step() {
   using F = Field;
-  return {"viscosity switch (Morris-Monaghan 1997)",
-          {F::VelocityGradient, F::SoundSpeed, F::SmoothingLength, F::ViscosityAlpha},
-          {F::ViscosityAlpha},
-          update_viscosity_switch<D>};
+  return row_step<MechanicsState<D>>("viscosity switch (Morris-Monaghan 1997)",
+                                     {F::VelocityGradient, F::SoundSpeed, F::SmoothingLength, F::ViscosityAlpha},
+                                     {F::ViscosityAlpha}, viscosity_switch_sweep<D>);
+}
+
+template <int D>
+MechanicsStep<D> half_kick_step(bool first) {
+  using F = Field;
+  return row_step<MechanicsState<D>>(first ? "half kick (v^n -> v^{n+1/2})" : "half kick (v^{n+1/2} -> v^{n+1})",
+                                     {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick_sweep<D>);
+}
+
+template <int D>
+MechanicsStep<D> drift_step(bool xsph) {
+  using F = Field;
+  return row_step<MechanicsState<D>>("drift (x^n -> x^{n+1})", {F::Position, xsph ? F::XsphVelocity : F::Velocity},
+                                     {F::Position}, drift_sweep<D>, advance_clock<D>);
+}
+
+template <int D>
+MechanicsStep<D> time_step_step(std::string name, std::vector<Field> reads) {
+  return row_step<MechanicsState<D>>(std::move(name), std::move(reads), {}, time_step_sweep<D>, set_time_step<D>);
+}
+
+template <int D>
+MechanicsStep<D> health_step() {
+  using F = Field;
+  return row_step<MechanicsState<D>>("health check",
+                                     {F::Position, F::Velocity, F::Density, F::Pressure, F::DeviatoricStress}, {},
+                                     health_sweep<D>, report_health<D>);
 }
 
 /// Whether the scene has a wall of this kind.
@@ -102,11 +129,10 @@ MechanicsStep<D> kinematic_capture_step(bool xsph, bool backstop_only = false) {
 template <int D>
 MechanicsStep<D> kinematic_reaction_step(bool backstop_only = false) {
   using F = Field;
-  return {std::string(backstop_only ? "rigid ghost walls' backstop" : "kinematic walls") +
-              ": reaction, a held particle's normal acceleration into the wall removed",
-          {F::Position, F::Acceleration, F::BodyId},
-          {F::Acceleration},
-          kinematic_wall_reactions<D>};
+  return row_step<MechanicsState<D>>(std::string(backstop_only ? "rigid ghost walls' backstop" : "kinematic walls") +
+                                         ": reaction, a held particle's normal acceleration into the wall removed",
+                                     {F::Position, F::Acceleration, F::BodyId}, {F::Acceleration},
+                                     kinematic_reaction_sweep<D>, arm_kinematic_capture<D>);
 }
 
 /// The constitutive update, the same in both formulations (it sees L and rho only).
@@ -122,8 +148,9 @@ MechanicsStep<D> stress_step(const MechanicsState<D>& s) {
   if (thermal) reads.push_back(F::Temperature);
   if (s.options.geometry == Geometry::Axisymmetric) reads.push_back(F::HoopStrainRate);
   if (s.particles.has(F::FlowStress)) writes.push_back(F::FlowStress);
-  return {std::string("stress: EOS + Jaumann + J2 radial return") + (thermal ? " at T" : "") + ", energy (eq 15)",
-          reads, writes, update_stress<D>};
+  return row_step<MechanicsState<D>>(
+      std::string("stress: EOS + Jaumann + J2 radial return") + (thermal ? " at T" : "") + ", energy (eq 15)", reads,
+      writes, stress_sweep<D>, report_stress_failure<D>);
 }
 
 /// The total-Lagrangian step (mechanics/total_lagrangian.hpp): no neighbour search, no
@@ -137,11 +164,11 @@ std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
   bool rigid_mirror = false;
   for (const auto& w : s.walls) rigid_mirror |= w.kind == WallKind::Ghost && !w.symmetry;
   const bool repulsive = has_wall(s, WallKind::Repulsive), kinematic = has_wall(s, WallKind::Kinematic);
-  plan.push_back({"half kick (v^n -> v^{n+1/2})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
+  plan.push_back(half_kick_step<D>(true));
   // A rigid ghost wall holds the particles that are not its contacts as a kinematic wall
   // does (their backstop, walls.cpp: kinematic_hold).
   if (kinematic || rigid_mirror) plan.push_back(kinematic_capture_step<D>(false, !kinematic));
-  plan.push_back({"drift (x^n -> x^{n+1})", {F::Position, F::Velocity}, {F::Position}, drift<D>});
+  plan.push_back(drift_step<D>(false));
   if (rigid_mirror)
     plan.push_back({"rigid ghost walls: a body lets go at lift-off, engages on return (unilateral mirror)",
                     {F::Position, F::Velocity, F::Mass, F::BodyId},
@@ -154,15 +181,25 @@ std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
   if (s.options.viscosity.switched()) plan.push_back(viscosity_switch_step<D>());
   plan.push_back(stress_step(s));
   const bool hourglass = s.options.total_lagrangian.hourglass > 0.0;
-  std::vector<F> force_reads{F::Position,         F::Velocity,           F::Mass,
-                             F::Density,          F::SoundSpeed,         F::Pressure,
-                             F::DeviatoricStress, F::DeformationGradient};
-  if (s.options.viscosity.switched()) force_reads.push_back(F::ViscosityAlpha);
+  // The momentum pass in three steps (total_lagrangian.hpp): the rows' inputs and the
+  // rows' results are row-local, so the runner sweeps them with their neighbours in the plan.
+  std::vector<F> input_reads{F::DeviatoricStress, F::Pressure, F::DeformationGradient, F::Density, F::SoundSpeed};
+  if (s.options.viscosity.switched()) input_reads.push_back(F::ViscosityAlpha);
+  if (s.options.viscosity.switched() || s.options.viscosity.balsara) input_reads.push_back(F::VelocityGradient);
+  plan.push_back(row_step<MechanicsState<D>>(
+      "total Lagrangian: per-row A = V0 P M^-T (first Piola-Kirchhoff) and viscosity scales", input_reads,
+      {},  // the reference's A rows and the viscosity scales
+      tl_row_inputs_sweep<D>, tl_row_inputs_images<D>));
+  plan.push_back({std::string("total Lagrangian: momentum pairs + artificial viscosity") +
+                      (hourglass ? " + hourglass control (Ganzenmueller 2015)" : ""),
+                  {F::Position, F::Velocity, F::Mass, F::Density, F::SoundSpeed, F::DeformationGradient},
+                  {},  // the pass's row sums
+                  total_lagrangian_force_pairs<D>});
   std::vector<F> force_writes{F::Acceleration, F::ViscousHeatingRate, F::ViscousWork, F::InternalEnergy, F::WallPower};
   if (hourglass) force_writes.push_back(F::HourglassWork);
-  plan.push_back({std::string("total Lagrangian: momentum (first Piola-Kirchhoff) + artificial viscosity") +
-                      (hourglass ? " + hourglass control (Ganzenmueller 2015)" : ""),
-                  force_reads, force_writes, total_lagrangian_forces<D>});
+  plan.push_back(row_step<MechanicsState<D>>("total Lagrangian: a = f / m, viscous heating and work",
+                                             {F::Mass, F::InternalEnergy, F::ViscousWork}, force_writes,
+                                             tl_force_rows_sweep<D>));
   if (s.bodies.size() > 1)
     plan.push_back({"contact between bodies (repulsive pairs, frictionless)",
                     {F::Position, F::Mass, F::BodyId},
@@ -173,13 +210,10 @@ std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
     plan.push_back({"wall work", {F::Position, F::Mass, F::WallPower}, {}, account_wall_work<D>});
   }
   if (kinematic || rigid_mirror) plan.push_back(kinematic_reaction_step<D>(!kinematic));
-  plan.push_back({"half kick (v^{n+1/2} -> v^{n+1})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
-  plan.push_back({"time step (CFL on h0 x smallest stretch of F + acceleration)",
-                  {F::Velocity, F::Acceleration, F::SoundSpeed},
-                  {},
-                  compute_time_step<D>});
-  plan.push_back(
-      {"health check", {F::Position, F::Velocity, F::Density, F::Pressure, F::DeviatoricStress}, {}, check_health<D>});
+  plan.push_back(half_kick_step<D>(false));
+  plan.push_back(time_step_step<D>("time step (CFL on h0 x smallest stretch of F + acceleration)",
+                                   {F::Velocity, F::Acceleration, F::SoundSpeed}));
+  plan.push_back(health_step<D>());
   std::set<Field> initial = mechanics_initial_fields();
   initial.insert(F::HourglassWork);  // accumulated from 0 (allocated with the control only)
   validate_plan(plan, initial, [&](Field f) { return s.particles.has(f); });
@@ -197,15 +231,12 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
   const bool ghost_walls = has_wall(s, WallKind::Ghost), repulsive = has_wall(s, WallKind::Repulsive),
              kinematic = has_wall(s, WallKind::Kinematic);
 
-  plan.push_back({"half kick (v^n -> v^{n+1/2})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
+  plan.push_back(half_kick_step<D>(true));
   if (o.xsph_epsilon > 0.0)
     plan.push_back(
         {"XSPH transport velocity", {F::Velocity, F::Mass, F::Density}, {F::XsphVelocity}, xsph_velocity<D>});
   if (kinematic) plan.push_back(kinematic_capture_step<D>(o.xsph_epsilon > 0.0));
-  plan.push_back({"drift (x^n -> x^{n+1})",
-                  {F::Position, o.xsph_epsilon > 0.0 ? F::XsphVelocity : F::Velocity},
-                  {F::Position},
-                  drift<D>});
+  plan.push_back(drift_step<D>(o.xsph_epsilon > 0.0));
   [[maybe_unused]] const bool axisymmetric = o.geometry == Geometry::Axisymmetric;
   if constexpr (D == 2)
     if (axisymmetric)
@@ -281,13 +312,10 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
   if (kinematic) plan.push_back(kinematic_reaction_step<D>());
   if (ghost_walls || repulsive)
     plan.push_back({"wall work", {F::Position, F::Mass, F::WallPower}, {}, account_wall_work<D>});
-  plan.push_back({"half kick (v^{n+1/2} -> v^{n+1})", {F::Velocity, F::Acceleration}, {F::Velocity}, half_kick<D>});
-  plan.push_back({"time step (CFL + acceleration)",
-                  {F::Velocity, F::Acceleration, F::SoundSpeed, F::SmoothingLength},
-                  {},
-                  compute_time_step<D>});
-  plan.push_back(
-      {"health check", {F::Position, F::Velocity, F::Density, F::Pressure, F::DeviatoricStress}, {}, check_health<D>});
+  plan.push_back(half_kick_step<D>(false));
+  plan.push_back(time_step_step<D>("time step (CFL + acceleration)",
+                                   {F::Velocity, F::Acceleration, F::SoundSpeed, F::SmoothingLength}));
+  plan.push_back(health_step<D>());
   validate_plan(plan, mechanics_initial_fields(), [&](Field f) { return s.particles.has(f); });
   return plan;
 }

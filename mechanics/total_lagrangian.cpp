@@ -900,45 +900,110 @@ void update_mirror_contacts(MechanicsState<D>& s) {
 
 namespace {
 
-/// The 2D rows of A_j = V0_j P_j M_j^{-T}, P_j = J_j sigma_j F_j^{-T} (sigma = S - p I in
+/// The 2D rows [begin, end) of A_j = V0_j P_j M_j^{-T}, P_j = J_j sigma_j F_j^{-T} (sigma = S - p I in
 /// the plane; P = 0 where J <= 0), on raw rows (column-major: a(r, c) = a[r + 2c]), the
 /// products as Eigen's (product_2x2: the same bits). Through Eigen, GCC assembled each A_j
 /// from two 128-bit halves on the stack and stored it 256 bits wide (a store-forwarding
 /// stall: perf, 58% of this loop).
-void plane_piola_rows(const Array<Mat3>& S_rows, const std::vector<double>& pressure_rows, const Array<Mat<2>>& F_rows,
-                      const ReferenceConfiguration<2>& ref, Array<Mat<2>>& A_rows, int n) {
-  const double* S = S_rows.data()->data();
-  const double* pressure = pressure_rows.data();
-  const double* F = F_rows.data()->data();
-  const double* volume = ref.volume.data();
-  const double* shape_inverse = ref.shape_inverse.data()->data();
-  double* A = A_rows.data()->data();
-  parallel_blocks(n, local_update_parallel_min(), [=](int begin, int end) {
-    for (int j = begin; j < end; ++j) {
-      const double* s3 = S + 9 * j;  // 3 x 3, column-major
-      const double p = pressure[j];
-      const double* f = F + 4 * j;
-      const double jac = determinant_2x2(f);
-      const double j_sigma[4] = {jac * (s3[0] - p), jac * s3[1], jac * s3[3], jac * (s3[4] - p)};
-      double piola[4] = {0.0, 0.0, 0.0, 0.0};
-      if (jac > 0.0) {
-        const double inv = 1.0 / jac;
-        const double f_inv_t[4] = {f[3] * inv, -f[2] * inv, -f[1] * inv, f[0] * inv};  // F^{-T}
-        product_2x2(j_sigma, f_inv_t, piola);
-      }
-      const double* mi = shape_inverse + 4 * j;
-      const double vol = volume[j];
-      const double v_piola[4] = {vol * piola[0], vol * piola[1], vol * piola[2], vol * piola[3]};
-      const double mi_t[4] = {mi[0], mi[2], mi[1], mi[3]};  // M^{-T}
-      product_2x2(v_piola, mi_t, A + 4 * j);
+void plane_piola_block(const double* __restrict S, const double* __restrict pressure, const double* __restrict F,
+                       const double* __restrict volume, const double* __restrict shape_inverse, double* __restrict A,
+                       int begin, int end) {
+  for (int j = begin; j < end; ++j) {
+    const double* s3 = S + 9 * j;  // 3 x 3, column-major
+    const double p = pressure[j];
+    const double* f = F + 4 * j;
+    const double jac = determinant_2x2(f);
+    const double j_sigma[4] = {jac * (s3[0] - p), jac * s3[1], jac * s3[3], jac * (s3[4] - p)};
+    double piola[4] = {0.0, 0.0, 0.0, 0.0};
+    if (jac > 0.0) {
+      const double inv = 1.0 / jac;
+      const double f_inv_t[4] = {f[3] * inv, -f[2] * inv, -f[1] * inv, f[0] * inv};  // F^{-T}
+      product_2x2(j_sigma, f_inv_t, piola);
     }
-  });
+    const double* mi = shape_inverse + 4 * j;
+    const double vol = volume[j];
+    const double v_piola[4] = {vol * piola[0], vol * piola[1], vol * piola[2], vol * piola[3]};
+    const double mi_t[4] = {mi[0], mi[2], mi[1], mi[3]};  // M^{-T}
+    product_2x2(v_piola, mi_t, A + 4 * j);
+  }
 }
 
 }  // namespace
 
 template <int D>
-void total_lagrangian_forces(MechanicsState<D>& s) {
+RowSweep tl_row_inputs_sweep(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  auto& ref = s.reference;
+  const int n = p.real_count();
+  const ArtificialViscosity& av = s.options.viscosity;
+  // Per-row viscosity scales, as compute_forces takes them: g_j = f_j alpha_j / alpha with
+  // the switch (f_j Balsara's factor or 1), f_j without; the pair takes (g_j + g_k)/2.
+  const bool switched = av.switched(), per_row = switched || av.balsara;
+  std::vector<double>& visc_g = s.scratch_viscosity_scale;
+  visc_g.resize(per_row ? n + ref.images : 0);  // every row written (the images in tl_row_inputs_images)
+  const double* S = p.template get<Field::DeviatoricStress>().data()->data();
+  const double* pressure = p.template get<Field::Pressure>().data();
+  const double* F = p.template get<Field::DeformationGradient>().data()->data();
+  const double* volume = ref.volume.data();
+  const double* shape_inverse = ref.shape_inverse.data()->data();
+  double* A = ref.piola_weighted.data()->data();
+  // The 3D rows through Eigen's forms, as the matrices they are.
+  const Mat3* S_rows = p.template get<Field::DeviatoricStress>().data();
+  const Mat<D>* F_rows = p.template get<Field::DeformationGradient>().data();
+  const Mat<D>* shape_inverse_rows = ref.shape_inverse.data();
+  Mat<D>* A_rows = ref.piola_weighted.data();
+  const Mat<D>* grad = per_row ? p.template get<Field::VelocityGradient>().data() : nullptr;
+  const double* c = p.template get<Field::SoundSpeed>().data();
+  const double* h0 = ref.smoothing_length.data();
+  const double* alpha_j = switched ? p.template get<Field::ViscosityAlpha>().data() : nullptr;
+  double* g = visc_g.data();
+  const double alpha = av.alpha;
+  const bool balsara = av.balsara;
+  return {n, local_update_parallel_min(), [=](int begin, int end) {
+            // Per row: A_j = V0_j P_j M_j^{-T}, P_j = det F_j sigma_j F_j^{-T} (sigma in the D x D plane).
+            if constexpr (D == 2) {
+              plane_piola_block(S, pressure, F, volume, shape_inverse, A, begin, end);
+            } else {
+              for (int j = begin; j < end; ++j) {
+                const Mat<D> sigma = S_rows[j].template topLeftCorner<D, D>() - pressure[j] * Mat<D>::Identity();
+                const double jac = F_rows[j].determinant();
+                const Mat<D> piola = jac > 0.0 ? Mat<D>(jac * sigma * F_rows[j].inverse().transpose()) : Mat<D>::Zero();
+                A_rows[j] = volume[j] * piola * shape_inverse_rows[j].transpose();
+              }
+            }
+            if (per_row)
+              for (int j = begin; j < end; ++j) {
+                const double f = balsara ? balsara_factor<D>(grad[j], c[j], h0[j]) : 1.0;
+                g[j] = switched ? f * alpha_j[j] / alpha : f;
+              }
+            return std::numeric_limits<double>::infinity();
+          }};
+}
+
+template <int D>
+void tl_row_inputs_images(MechanicsState<D>& s, double) {
+  auto& p = s.particles;
+  auto& ref = s.reference;
+  const int n = p.real_count();
+  auto& A = ref.piola_weighted;
+  auto& rho_rows = p.template get<Field::Density>();
+  auto& c_rows = p.template get<Field::SoundSpeed>();
+  std::vector<double>& visc_g = s.scratch_viscosity_scale;
+  const bool per_row = s.options.viscosity.switched() || s.options.viscosity.balsara;
+  // The images: A_g = R A_k R^T (P and M mirror alike), density and sound speed their
+  // parent's, and the viscosity scale (invariant under a mirror).
+  for (int g = 0; g < ref.images; ++g) {
+    const int k = s.ghost_parent[g];
+    const Mat<D>& reflection = ref.ghost_reflection[g];
+    A[n + g] = reflection * A[k] * reflection.transpose();
+    rho_rows[n + g] = rho_rows[k];
+    c_rows[n + g] = c_rows[k];
+    if (per_row) visc_g[n + g] = visc_g[k];
+  }
+}
+
+template <int D>
+void total_lagrangian_force_pairs(MechanicsState<D>& s) {
   auto& p = s.particles;
   auto& ref = s.reference;
   const int n = p.real_count();
@@ -948,60 +1013,10 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
   const auto& m = p.template get<Field::Mass>();
   const auto& rho = p.template get<Field::Density>();
   const auto& c = p.template get<Field::SoundSpeed>();
-  const auto& pressure = p.template get<Field::Pressure>();
-  const auto& S = p.template get<Field::DeviatoricStress>();
   const auto& F = p.template get<Field::DeformationGradient>();
-  auto& a = p.template get<Field::Acceleration>();
-  auto& heat = p.template get<Field::ViscousHeatingRate>();
-  auto& wv = p.template get<Field::ViscousWork>();
-  double* whg = p.has(Field::HourglassWork) ? p.template get<Field::HourglassWork>().data() : nullptr;
-  auto& e = p.template get<Field::InternalEnergy>();
-  auto& power = p.template get<Field::WallPower>();
-  auto& A = ref.piola_weighted;
-  // Per row: A_j = V0_j P_j M_j^{-T}, P_j = det F_j sigma_j F_j^{-T} (sigma in the D x D plane).
-  if constexpr (D == 2) {
-    plane_piola_rows(S, pressure, F, ref, A, n);
-  } else {
-    parallel_blocks(n, local_update_parallel_min(), [&](int begin, int end) {
-      for (int j = begin; j < end; ++j) {
-        const Mat<D> sigma = S[j].template topLeftCorner<D, D>() - pressure[j] * Mat<D>::Identity();
-        const double jac = F[j].determinant();
-        const Mat<D> piola = jac > 0.0 ? Mat<D>(jac * sigma * F[j].inverse().transpose()) : Mat<D>::Zero();
-        A[j] = ref.volume[j] * piola * ref.shape_inverse[j].transpose();
-      }
-    });
-  }
-  // The images: A_g = R A_k R^T (P and M mirror alike), density and sound speed their parent's.
-  const int ghosts = ref.images;
-  {
-    auto& rho_rows = p.template get<Field::Density>();
-    auto& c_rows = p.template get<Field::SoundSpeed>();
-    for (int g = 0; g < ghosts; ++g) {
-      const int k = s.ghost_parent[g];
-      const Mat<D>& reflection = ref.ghost_reflection[g];
-      A[n + g] = reflection * A[k] * reflection.transpose();
-      rho_rows[n + g] = rho_rows[k];
-      c_rows[n + g] = c_rows[k];
-    }
-  }
   const ArtificialViscosity& av = s.options.viscosity;
   const double alpha = av.alpha, beta = av.beta, eta2 = av.eta * av.eta;
-  // Per-row viscosity scales, as compute_forces takes them: g_j = f_j alpha_j / alpha with
-  // the switch (f_j Balsara's factor or 1), f_j without; the pair takes (g_j + g_k)/2.
-  const bool switched = av.switched(), per_row = switched || av.balsara;
-  std::vector<double>& visc_g = s.scratch_viscosity_scale;
-  visc_g.resize(per_row ? n + ghosts : 0);  // every row written below
-  if (per_row) {
-    const auto& grad = p.template get<Field::VelocityGradient>();
-    const std::vector<double>* alpha_j = switched ? &p.template get<Field::ViscosityAlpha>() : nullptr;
-    parallel_blocks(n, streaming_parallel_min(), [&](int begin, int end) {
-      for (int j = begin; j < end; ++j) {
-        const double f = av.balsara ? balsara_factor<D>(grad[j], c[j], ref.smoothing_length[j]) : 1.0;
-        visc_g[j] = switched ? f * (*alpha_j)[j] / alpha : f;
-      }
-    });
-    for (int g = 0; g < ghosts; ++g) visc_g[n + g] = visc_g[s.ghost_parent[g]];  // both invariant under a mirror
-  }
+  const bool per_row = av.switched() || av.balsara;
   // Half list: each reference pair (j, k > j) once, its force added to j and subtracted
   // from k (momentum exact pair by pair); row j in registers, row k in the pass's
   // RowAccumulator (reproducible for a thread count).
@@ -1016,8 +1031,8 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
                    ref.smoothing_length.data(),
                    ref.volume.data(),
                    ref.hourglass_modulus.data(),
-                   per_row ? visc_g.data() : nullptr,
-                   A.data()->data(),
+                   per_row ? s.scratch_viscosity_scale.data() : nullptr,
+                   ref.piola_weighted.data()->data(),
                    F.data()->data(),
                    ref.half.grad_w.data()->data(),
                    ref.half.w.data(),
@@ -1030,32 +1045,52 @@ void total_lagrangian_forces(MechanicsState<D>& s) {
                          : (per_row ? tl_force_pairs<D, false, true> : tl_force_pairs<D, false, false>);
   pairs(ref.half, n, in, sums, threads);
   if (!ref.mirror.particle.empty()) mirror_push(s);
-  // Per row, from the sums: a = f / m, the heating rate and the works. Raw pointers taken
-  // by value and the optional hourglass work in a loop of its own, so the loop runs many
-  // lanes wide: its five divisions per row, one at a time, were 5% of bar_wall's run on
-  // 1 thread (perf). IEEE division: the same values in either form.
+}
+
+template <int D>
+RowSweep tl_force_rows_sweep(MechanicsState<D>& s) {
+  auto& p = s.particles;
+  const int n = p.real_count();
+  // Per row, from the pair sums: a = f / m, the heating rate and the works. Raw pointers
+  // taken by value and the optional hourglass work in a loop of its own, so the loop runs
+  // many lanes wide: its five divisions per row, one at a time, were 5% of bar_wall's run
+  // on 1 thread (perf). IEEE division: the same values in either form.
   const double dt = s.dt;
-  const double* acc = sums.row(0);
-  const double* mass = m.data();
-  double* acceleration = a.data()->data();
-  double* heating = heat.data();
-  double* energy = e.data();
-  double* viscous_work = wv.data();
-  double* wall_power = power.data();
-  parallel_blocks(n, streaming_parallel_min(), [=](int begin, int end) {
-    constexpr int stride = D + 2;
+  const double* acc = s.scratch_rows.row(0);
+  const double* mass = p.template get<Field::Mass>().data();
+  double* acceleration = p.template get<Field::Acceleration>().data()->data();
+  double* heating = p.template get<Field::ViscousHeatingRate>().data();
+  double* energy = p.template get<Field::InternalEnergy>().data();
+  double* viscous_work = p.template get<Field::ViscousWork>().data();
+  double* wall_power = p.template get<Field::WallPower>().data();
+  double* whg = p.has(Field::HourglassWork) ? p.template get<Field::HourglassWork>().data() : nullptr;
+  return {
+      n, streaming_parallel_min(), [=](int begin, int end) {
+        constexpr int stride = D + 2;
+        const double* __restrict acc_ = acc;
+        const double* __restrict mass_ = mass;
+        double* __restrict acceleration_ = acceleration, * __restrict heating_ = heating, * __restrict energy_ = energy, * __restrict viscous_work_ = viscous_work, * __restrict wall_power_ = wall_power;
+        const double dt_ = dt;
 #pragma omp simd
-    for (int j = begin; j < end; ++j) {
-      const double mj = mass[j], visc_heat = acc[stride * j + D], hg_heat = acc[stride * j + D + 1];
-      for (int d = 0; d < D; ++d) acceleration[D * j + d] = acc[stride * j + d] / mj;
-      heating[j] = visc_heat / mj;
-      energy[j] += dt * (visc_heat + hg_heat) / mj;
-      viscous_work[j] += dt * visc_heat / mj;
-      wall_power[j] = 0.0;  // the walls (repulsive) add theirs after this pass
-    }
-    if (whg)  // its work on the motion, taken from e (as the artificial stress's)
-      for (int j = begin; j < end; ++j) whg[j] -= dt * acc[stride * j + D + 1] / mass[j];
-  });
+        for (int j = begin; j < end; ++j) {
+          const double mj = mass_[j], visc_heat = acc_[stride * j + D], hg_heat = acc_[stride * j + D + 1];
+          for (int d = 0; d < D; ++d) acceleration_[D * j + d] = acc_[stride * j + d] / mj;
+          heating_[j] = visc_heat / mj;
+          energy_[j] += dt_ * (visc_heat + hg_heat) / mj;
+          viscous_work_[j] += dt_ * visc_heat / mj;
+          wall_power_[j] = 0.0;  // the walls (repulsive) add theirs after this pass
+        }
+        if (whg)  // its work on the motion, taken from e (as the artificial stress's)
+          for (int j = begin; j < end; ++j) whg[j] -= dt_ * acc_[stride * j + D + 1] / mass_[j];
+        return std::numeric_limits<double>::infinity();
+      }};
+}
+
+template <int D>
+void total_lagrangian_forces(MechanicsState<D>& s) {
+  tl_row_inputs_images(s, sweep_least(tl_row_inputs_sweep(s)));
+  total_lagrangian_force_pairs(s);
+  sweep_least(tl_force_rows_sweep(s));
 }
 
 template <int D>
@@ -1125,6 +1160,10 @@ void current_configuration_kernels(MechanicsState<D>& s, bool restore) {
   template void append_current_images<D>(MechanicsState<D>&);               \
   template void total_lagrangian_deformation<D>(MechanicsState<D>&);        \
   template void total_lagrangian_forces<D>(MechanicsState<D>&);             \
+  template RowSweep tl_row_inputs_sweep<D>(MechanicsState<D>&);             \
+  template void tl_row_inputs_images<D>(MechanicsState<D>&, double);        \
+  template void total_lagrangian_force_pairs<D>(MechanicsState<D>&);        \
+  template RowSweep tl_force_rows_sweep<D>(MechanicsState<D>&);             \
   template void update_mirror_contacts<D>(MechanicsState<D>&);              \
   template void apply_mirror_engagement<D>(MechanicsState<D>&);
 THERMOSPH_INSTANTIATE(2)

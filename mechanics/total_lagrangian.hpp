@@ -27,6 +27,7 @@
 // time-continuous form (booked with v^{n+1/2}, the stiff hourglass force leaves the
 // leapfrog's first-order error: TotalLagrangianOptions).
 #include "mechanics/state.hpp"
+#include "sph/step.hpp"
 
 namespace thermosph {
 
@@ -88,6 +89,20 @@ void apply_mirror_engagement(MechanicsState<D>& s);
 /// control, on the reference pairs; the viscous and hourglass work into e.
 template <int D>
 void total_lagrangian_forces(MechanicsState<D>& s);
+/// The momentum pass in its three plan steps (total_lagrangian_forces runs them in order):
+/// - the per-row inputs of the pair loop, row-local (sph/step.hpp): A_j = V0_j P_j M_j^{-T}
+///   and the viscosity scales; tl_row_inputs_images, its finish, gives the images theirs
+///   (A_g = R A_k R^T, density, sound speed and scale their parent's);
+/// - the pair loop (and the rigid ghost walls' push), into the pass's row sums;
+/// - per row from the sums, row-local: a = f / m, the heating rate, the works.
+template <int D>
+RowSweep tl_row_inputs_sweep(MechanicsState<D>& s);
+template <int D>
+void tl_row_inputs_images(MechanicsState<D>& s, double least);
+template <int D>
+void total_lagrangian_force_pairs(MechanicsState<D>& s);
+template <int D>
+RowSweep tl_force_rows_sweep(MechanicsState<D>& s);
 
 /// Contact between bodies (more than one body): a central repulsive force on every pair of
 /// particles of different bodies nearer than r_c = (dp_j + dp_k)/2 (the sum of their half

@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "mechanics/geometry.hpp"
@@ -489,29 +490,70 @@ void kinematic_wall_capture(MechanicsState<D>& s) {
 }
 
 template <int D>
-void kinematic_wall_reactions(MechanicsState<D>& s) {
+RowSweep kinematic_reaction_sweep(MechanicsState<D>& s) {
   auto& p = s.particles;
   const int n = p.real_count();
-  const auto& x = p.template get<Field::Position>();
-  auto& a = p.template get<Field::Acceleration>();
-  const auto& body = p.template get<Field::BodyId>();
-  bool armed = false;
+  // Per wall that holds particles: its plane, its hold and its reach per body; the scan
+  // of any_near per chunk of rows. With no particle near (a held particle is within 1e-9
+  // of its reach, far nearer than the step can carry one: any_near), no particle of the
+  // chunk is held, and the chunk's reaction loop is skipped.
+  struct Held {
+    Wall<D> wall;
+    KinematicHold holds;
+    std::vector<double> reach;
+  };
+  std::vector<Held> walls;
   for (int wi = 0; wi < static_cast<int>(s.walls.size()); ++wi) {
-    const Wall<D>& w = s.walls[wi];
     const KinematicHold holds = kinematic_hold(s, wi);
-    if (!holds.any) continue;
-    const std::vector<double> reach = kinematic_reach(s, w);
-    // One scan: it arms the next step's capture (on the positions this step ends with: the
-    // drift comes after the capture) and, with no particle near, no particle is held.
-    const bool near = any_near(s, w, holds, reach);
-    armed = armed || near;
-    if (!near) continue;
-    for (int j = 0; j < n; ++j) {
-      const double an = a[j].dot(w.normal);
-      if (an < 0.0 && holds(j) && held((x[j] - w.point).dot(w.normal), reach[body[j]])) a[j] -= an * w.normal;
-    }
+    if (holds.any) walls.push_back({s.walls[wi], holds, kinematic_reach(s, s.walls[wi])});
   }
-  s.kinematic_capture_armed = armed;
+  const bool total_lagrangian = s.options.formulation == Formulation::TotalLagrangian;
+  const bool always_near = s.options.xsph_epsilon > 0.0 ||  // (any_near's cases)
+                           (total_lagrangian && static_cast<int>(s.reference.step_length.size()) < n);
+  const double* x = p.template get<Field::Position>().data()->data();
+  const double* h = always_near        ? nullptr
+                    : total_lagrangian ? s.reference.step_length.data()
+                                       : p.template get<Field::SmoothingLength>().data();
+  const int* body = p.template get<Field::BodyId>().data();
+  Vec<D>* a = p.template get<Field::Acceleration>().data();
+  const double carry = 1.01 * (s.options.cfl + 0.5 * s.options.cfl_acceleration * s.options.cfl_acceleration);
+  const Vec<D>* xv = p.template get<Field::Position>().data();
+  return {n, streaming_parallel_min(), [=, walls = std::move(walls)](int begin, int end) {
+            bool armed = false;
+            for (const Held& held_by : walls) {
+              const Wall<D>& w = held_by.wall;
+              const KinematicHold& holds = held_by.holds;
+              const double* r = held_by.reach.data();
+              bool near = always_near;
+              if (!near) {
+                const RawPlane<D> plane(w);
+                int count = 0;
+#pragma omp simd reduction(+ : count)
+                for (int j = begin; j < end; ++j)
+                  count += holds(j) & (plane.distance(x, j) - r[body[j]] < carry * h[j]);
+                near = count > 0;
+              }
+              // It arms the next step's capture (on the positions this step ends with: the
+              // drift comes after the capture).
+              armed = armed || near;
+              if (!near) continue;
+              for (int j = begin; j < end; ++j) {
+                const double an = a[j].dot(w.normal);
+                if (an < 0.0 && holds(j) && held((xv[j] - w.point).dot(w.normal), r[body[j]])) a[j] -= an * w.normal;
+              }
+            }
+            return armed ? -1.0 : std::numeric_limits<double>::infinity();
+          }};
+}
+
+template <int D>
+void arm_kinematic_capture(MechanicsState<D>& s, double least) {
+  s.kinematic_capture_armed = least < 0.0;
+}
+
+template <int D>
+void kinematic_wall_reactions(MechanicsState<D>& s) {
+  arm_kinematic_capture(s, sweep_least(kinematic_reaction_sweep(s)));
 }
 
 template <int D>
@@ -537,6 +579,8 @@ void account_wall_work(MechanicsState<D>& s) {
   template double default_repulsive_strength<D>(const MechanicsState<D>&); \
   template void kinematic_wall_capture<D>(MechanicsState<D>&);             \
   template void kinematic_wall_reactions<D>(MechanicsState<D>&);           \
+  template RowSweep kinematic_reaction_sweep<D>(MechanicsState<D>&);       \
+  template void arm_kinematic_capture<D>(MechanicsState<D>&, double);      \
   template void account_wall_work<D>(MechanicsState<D>&);
 THERMOSPH_INSTANTIATE(2)
 THERMOSPH_INSTANTIATE(3)

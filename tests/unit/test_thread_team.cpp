@@ -18,21 +18,14 @@
 #include <thread>
 #include <vector>
 
+#include "scoped_threads.hpp"
 #include "sph/thread_team.hpp"
 
 using namespace thermosph;
 
 namespace {
 
-// Sets the OpenMP thread count (which sizes the team) for one scope.
-class ScopedThreads {
- public:
-  explicit ScopedThreads(int n) : old_(omp_get_max_threads()) { omp_set_num_threads(n); }
-  ~ScopedThreads() { omp_set_num_threads(old_); }
-
- private:
-  int old_;
-};
+using thermosph::testing::ScopedThreads;
 
 }  // namespace
 

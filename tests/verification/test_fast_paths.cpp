@@ -1,13 +1,17 @@
 // The speed paths against the general forms they replace (issue 9): the plane-strain
 // stress update in components (the many-lane loop and the per-row one) against jaumann_trial_stress + j2_radial_return
 // + the EOS and eq 15's energy in 3x3 form, and the kernel values written by the fused half-list velocity-gradient pass
-// against the full cache.
+// against the full cache; the plan's row-local steps fused into sweeps (sph/step.hpp, as
+// the program runs them) against the plan step by step.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 
+#include "io/atomic_file.hpp"
 #include "mechanics/passes.hpp"
+#include "scoped_threads.hpp"
 #include "test_support.hpp"
 
 namespace thermosph {
@@ -137,6 +141,59 @@ TEST(FastPaths, FusedKernelValuesEqualTheFullCache) {
     ASSERT_EQ(full.w[m], full.w[e]);
     ASSERT_EQ(full.grad_w[m][0], -full.grad_w[e][0]);
   }
+}
+
+// Every allocated field of every row (ghosts included), byte for byte.
+template <int D>
+void expect_same_rows(const MechanicsState<D>& a, const MechanicsState<D>& b) {
+  ASSERT_EQ(a.particles.size(), b.particles.size());
+  ASSERT_EQ(a.step, b.step);
+  ASSERT_EQ(a.time, b.time);
+  ASSERT_EQ(a.dt, b.dt);
+  int compared = 0;
+  for (int f = 0; f < static_cast<int>(Field::Count); ++f) {
+    const Field field = static_cast<Field>(f);
+    if (!a.particles.has(field)) continue;
+    ASSERT_TRUE(b.particles.has(field));
+    auto& pa = const_cast<ParticleStore<D>&>(a.particles);
+    auto& pb = const_cast<ParticleStore<D>&>(b.particles);
+    const std::size_t bytes = pa.row_bytes(field) * static_cast<std::size_t>(pa.size());
+    EXPECT_EQ(std::memcmp(pa.row_data(field), pb.row_data(field), bytes), 0) << field_info(field).vtk_name;
+    ++compared;
+  }
+  EXPECT_GT(compared, 15);
+  EXPECT_EQ(a.energy.wall_work, b.energy.wall_work);
+}
+
+// Each shipped case (total Lagrangian on a rigid ghost wall, two bars in contact, the
+// updated-Lagrangian bar, the coupled bar) stepped through its impact with the plan as
+// built and with its row-local steps fused (chunks of 64 rows, so every thread's block
+// has several), on 2 threads: the same bytes in every field. With a part's rows swept
+// before the parts ahead of it (or a finish taken early) they differ at the first step.
+template <class Sim>
+void check_fused_plan(const std::string& case_file, double until) {
+  const testing::ScopedThreads two(2);
+  const std::string text = read_file_text(std::string(THERMOSPH_CASES_DIR) + "/" + case_file);
+  Sim plain(text, {"output.vtk=false"}), fused(text, {"output.vtk=false"});
+  const std::size_t steps = fused.plan.size();
+  fused.plan = fuse_row_steps(std::move(fused.plan), 64);
+  ASSERT_LT(fused.plan.size(), steps - 1) << "at least two sweeps of three or more steps";
+  while (plain.state.time < until) {
+    plain.step();
+    fused.step();
+  }
+  EXPECT_GT(plain.state.step, 50);
+  expect_same_rows(plain.state, fused.state);
+}
+
+TEST(FastPaths, FusedRowStepsAreThePlanStepByStepBitForBit) {
+  check_fused_plan<Simulation>("bar_wall.toml", 4e-6);
+  check_fused_plan<Simulation>("two_bars.toml", 2e-6);
+  check_fused_plan<Simulation>("bar_wall_ul.toml", 4e-6);
+}
+
+TEST(FastPaths, FusedRowStepsOfACoupledPlanAreThePlanStepByStepBitForBit) {
+  check_fused_plan<testing::CoupledSimulation>("bar_wall_thermal.toml", 4e-6);
 }
 
 }  // namespace
