@@ -146,32 +146,37 @@ void compute_time_step(MechanicsState<D>& s) {
   set_time_step(s, sweep_least(time_step_sweep(s)));
 }
 
+// The health scans: the common case without a branch per particle: 0 * value is 0 for
+// every finite value and NaN for inf or NaN, so a sum of them is 0 only if all are
+// finite; with each density inside its bounds too, nothing is wrong and the finish
+// searches nothing. Threaded with the partition of every other pass: read by one thread,
+// the other thread's rows (their stress above all) went to its cache as shared lines, and
+// that thread's next stress update then waited on the invalidations (bar_wall, 2 threads:
+// the stress update 23 -> 11 ns per particle-step, the scan 3.9 -> 2.1 ns). Below the
+// threshold the block runs on the caller, without the team (with OpenMP, one loop with
+// if (parallel : ...) still entered the runtime for a team of one: the time step 1.1 ->
+// 2.7-3.6 ns per particle-step on 1 thread). Each block says 0 when all its rows are
+// sound, -1 when any is not; the least is the verdict.
+//
+// Two scans: the material state (density, pressure, stress) right after the stress
+// update, in its sweep (the rows' stress still in cache: at 1e6 particles a scan at the
+// end of the step read it from memory again), and the motion (x, v) and dt at the end.
+// Nothing changes rho, p or S between the two, so together they see the state the step
+// ends with, and an unstable step still stops in that step.
+
 template <int D>
-RowSweep health_sweep(MechanicsState<D>& s) {
+RowSweep state_health_sweep(MechanicsState<D>& s) {
   const auto& p = s.particles;
-  const double* x = p.template get<Field::Position>().data()->data();
-  const double* v = p.template get<Field::Velocity>().data()->data();
   const double* rho = p.template get<Field::Density>().data();
   const double* pr = p.template get<Field::Pressure>().data();
   const double* S = p.template get<Field::DeviatoricStress>().data()->data();
   const int* body = p.template get<Field::BodyId>().data();
   const double ratio = s.options.max_density_ratio;
-  // The common case without a branch per particle: 0 * value is 0 for every finite value
-  // and NaN for inf or NaN, so the sum below is 0 only if all are finite; with each
-  // density inside its bounds, nothing is wrong and report_health searches nothing.
   std::vector<double> rho0_of_body(s.bodies.size());
   for (std::size_t b = 0; b < s.bodies.size(); ++b) rho0_of_body[b] = s.materials[s.bodies[b].material].density;
-  // Threaded with the partition of every other pass: read by one thread, the other
-  // thread's rows (their stress above all) went to its cache as shared lines, and that
-  // thread's next stress update then waited on the invalidations (bar_wall, 2 threads:
-  // the stress update 23 -> 11 ns per particle-step, the scan 3.9 -> 2.1 ns).
-  // Below the threshold the block runs on the caller, without the team (with OpenMP, one
-  // loop with if (parallel : ...) still entered the runtime for a team of one: the time
-  // step 1.1 -> 2.7-3.6 ns per particle-step on 1 thread).
-  // Each block says 0 when all its rows are sound, -1 when any is not; the least is the verdict.
   return {p.real_count(), streaming_parallel_min(), [=, rho0_of_body = std::move(rho0_of_body)](int begin, int end) {
-            const double *__restrict x_ = x, *__restrict v_ = v, *__restrict rho_ = rho, *__restrict pr_ = pr,
-                                     *__restrict S_ = S, *__restrict rho0 = rho0_of_body.data();
+            const double *__restrict rho_ = rho, *__restrict pr_ = pr, *__restrict S_ = S,
+                                     *__restrict rho0 = rho0_of_body.data();
             const int* __restrict body_ = body;
             const double ratio_ = ratio;
             double poison = 0.0;
@@ -179,7 +184,6 @@ RowSweep health_sweep(MechanicsState<D>& s) {
 #pragma omp simd reduction(+ : poison, outside)
             for (int j = begin; j < end; ++j) {
               double sum = rho_[j] + pr_[j];
-              for (int a = 0; a < D; ++a) sum += x_[j * D + a] + v_[j * D + a];
               for (int i = 0; i < 9; ++i) sum += S_[9 * j + i];
               poison += 0.0 * sum;
               const double ref = rho0[body_[j]];
@@ -189,40 +193,67 @@ RowSweep health_sweep(MechanicsState<D>& s) {
           }};
 }
 
+namespace {
+template <int D>
+[[noreturn]] void throw_unstable(const MechanicsState<D>& s, int bad, const std::string& reason) {
+  const auto& p = s.particles;
+  std::ostringstream msg;
+  msg << "unstable at step " << s.step << ", t = " << s.time << " s, particle id "
+      << p.template get<Field::ParticleId>()[bad] << " (body '" << s.bodies[p.template get<Field::BodyId>()[bad]].name
+      << "', x = " << p.template get<Field::Position>()[bad].transpose() << " m): " << reason;
+  throw InstabilityError(msg.str(), s.step, s.time, p.template get<Field::ParticleId>()[bad]);
+}
+}  // namespace
+
+template <int D>
+void report_state_health(MechanicsState<D>& s, double verdict) {
+  if (verdict == 0.0) return;
+  const auto& p = s.particles;
+  const auto& rho = p.template get<Field::Density>();
+  const auto& pr = p.template get<Field::Pressure>();
+  const auto& S = p.template get<Field::DeviatoricStress>();
+  const auto& body = p.template get<Field::BodyId>();
+  for (int j = 0; j < p.real_count(); ++j) {
+    const double rho0 = s.materials[s.bodies[body[j]].material].density;
+    if (!std::isfinite(rho[j]) || !std::isfinite(pr[j]) || !S[j].allFinite())
+      throw_unstable(s, j, "non-finite density or stress");
+    if (rho[j] > s.options.max_density_ratio * rho0 || rho[j] * s.options.max_density_ratio < rho0) {
+      std::ostringstream r;
+      r << "density collapse: rho/rho0 = " << rho[j] / rho0 << " outside [1/" << s.options.max_density_ratio << ", "
+        << s.options.max_density_ratio << "]";
+      throw_unstable(s, j, r.str());
+    }
+  }
+}
+
+template <int D>
+RowSweep health_sweep(MechanicsState<D>& s) {
+  const auto& p = s.particles;
+  const double* x = p.template get<Field::Position>().data()->data();
+  const double* v = p.template get<Field::Velocity>().data()->data();
+  return {p.real_count(), streaming_parallel_min(), [=](int begin, int end) {
+            const double* __restrict x_ = x, * __restrict v_ = v;
+            double poison = 0.0;
+#pragma omp simd reduction(+ : poison)
+            for (int j = begin; j < end; ++j) {
+              double sum = 0.0;
+              for (int a = 0; a < D; ++a) sum += x_[j * D + a] + v_[j * D + a];
+              poison += 0.0 * sum;
+            }
+            return poison == 0.0 ? 0.0 : -1.0;
+          }};
+}
+
 template <int D>
 void report_health(MechanicsState<D>& s, double verdict) {
   if (verdict == 0.0 && s.dt >= s.options.dt_floor) return;
   const auto& p = s.particles;
   const auto& x = p.template get<Field::Position>();
   const auto& v = p.template get<Field::Velocity>();
-  const auto& rho = p.template get<Field::Density>();
-  const auto& pr = p.template get<Field::Pressure>();
-  const auto& S = p.template get<Field::DeviatoricStress>();
-  const auto& body = p.template get<Field::BodyId>();
   const auto& id = p.template get<Field::ParticleId>();
   const int n = p.real_count();
-  int bad = -1;
-  std::string reason;
-  for (int j = 0; j < n && bad < 0; ++j) {
-    const double rho0 = s.materials[s.bodies[body[j]].material].density;
-    if (!x[j].allFinite() || !v[j].allFinite() || !std::isfinite(rho[j]) || !std::isfinite(pr[j]) ||
-        !S[j].allFinite()) {
-      bad = j;
-      reason = "non-finite position, velocity, density or stress";
-    } else if (rho[j] > s.options.max_density_ratio * rho0 || rho[j] * s.options.max_density_ratio < rho0) {
-      bad = j;
-      std::ostringstream r;
-      r << "density collapse: rho/rho0 = " << rho[j] / rho0 << " outside [1/" << s.options.max_density_ratio << ", "
-        << s.options.max_density_ratio << "]";
-      reason = r.str();
-    }
-  }
-  if (bad >= 0) {
-    std::ostringstream msg;
-    msg << "unstable at step " << s.step << ", t = " << s.time << " s, particle id " << id[bad] << " (body '"
-        << s.bodies[body[bad]].name << "', x = " << x[bad].transpose() << " m): " << reason;
-    throw InstabilityError(msg.str(), s.step, s.time, id[bad]);
-  }
+  for (int j = 0; j < n; ++j)
+    if (!x[j].allFinite() || !v[j].allFinite()) throw_unstable(s, j, "non-finite position or velocity");
   if (!(s.dt >= s.options.dt_floor)) {
     std::ostringstream msg;
     msg << "unstable at step " << s.step << ", t = " << s.time << " s: time step " << s.dt << " s fell below the floor "
@@ -248,21 +279,24 @@ void report_health(MechanicsState<D>& s, double verdict) {
 
 template <int D>
 void check_health(MechanicsState<D>& s) {
+  report_state_health(s, sweep_least(state_health_sweep(s)));
   report_health(s, sweep_least(health_sweep(s)));
 }
 
-#define THERMOSPH_INSTANTIATE(D)                              \
-  template void half_kick<D>(MechanicsState<D>&);             \
-  template void xsph_velocity<D>(MechanicsState<D>&);         \
-  template void drift<D>(MechanicsState<D>&);                 \
-  template void compute_time_step<D>(MechanicsState<D>&);     \
-  template void check_health<D>(MechanicsState<D>&);          \
-  template RowSweep half_kick_sweep<D>(MechanicsState<D>&);   \
-  template RowSweep drift_sweep<D>(MechanicsState<D>&);       \
-  template void advance_clock<D>(MechanicsState<D>&, double); \
-  template RowSweep time_step_sweep<D>(MechanicsState<D>&);   \
-  template void set_time_step<D>(MechanicsState<D>&, double); \
-  template RowSweep health_sweep<D>(MechanicsState<D>&);      \
+#define THERMOSPH_INSTANTIATE(D)                                    \
+  template void half_kick<D>(MechanicsState<D>&);                   \
+  template void xsph_velocity<D>(MechanicsState<D>&);               \
+  template void drift<D>(MechanicsState<D>&);                       \
+  template void compute_time_step<D>(MechanicsState<D>&);           \
+  template void check_health<D>(MechanicsState<D>&);                \
+  template RowSweep half_kick_sweep<D>(MechanicsState<D>&);         \
+  template RowSweep drift_sweep<D>(MechanicsState<D>&);             \
+  template void advance_clock<D>(MechanicsState<D>&, double);       \
+  template RowSweep time_step_sweep<D>(MechanicsState<D>&);         \
+  template void set_time_step<D>(MechanicsState<D>&, double);       \
+  template RowSweep health_sweep<D>(MechanicsState<D>&);            \
+  template RowSweep state_health_sweep<D>(MechanicsState<D>&);      \
+  template void report_state_health<D>(MechanicsState<D>&, double); \
   template void report_health<D>(MechanicsState<D>&, double);
 THERMOSPH_INSTANTIATE(2)
 THERMOSPH_INSTANTIATE(3)

@@ -163,8 +163,16 @@ void set_time_step(MechanicsState<D>& s, double least);
 /// Throw InstabilityError on a non-finite value, a density collapse or dt below the floor.
 template <int D>
 void check_health(MechanicsState<D>& s);
-/// Its row-local form: the sweep's least is 0 when every row is sound (-1 when some row
-/// is not); report_health, its finish, finds the first bad row and throws.
+/// Its row-local form, two scans (each sweep's least is 0 when every row is sound, -1
+/// when some row is not; its finish finds the first bad row and throws):
+/// - the material state, after the stress update: density, pressure and stress finite,
+///   rho/rho0 inside the bounds (state_health_sweep, report_state_health);
+/// - the motion at the end of the step: position and velocity finite, dt above the
+///   floor (health_sweep, report_health).
+template <int D>
+RowSweep state_health_sweep(MechanicsState<D>& s);
+template <int D>
+void report_state_health(MechanicsState<D>& s, double verdict);
 template <int D>
 RowSweep health_sweep(MechanicsState<D>& s);
 template <int D>

@@ -18,7 +18,8 @@ std::set<Field> mechanics_initial_fields() {
           Field::Position,         Field::ReferencePosition,      Field::Velocity,     Field::Mass,
           Field::Density,          Field::SmoothingLength,        Field::BodyId,       Field::ParticleId,
           Field::DeviatoricStress, Field::InternalEnergy,         Field::Acceleration, Field::SoundSpeed,
-          Field::Pressure,         Field::ViscosityAlpha,         Field::RingMass,     Field::ArtificialStressWork};
+          Field::Pressure,         Field::ViscosityAlpha,         Field::RingMass,     Field::ArtificialStressWork,
+          Field::WallPower};  // zero until a wall adds power (none does in the total-Lagrangian scheme)
 }
 
 template <int D>
@@ -94,12 +95,20 @@ MechanicsStep<D> time_step_step(std::string name, std::vector<Field> reads) {
   return row_step<MechanicsState<D>>(std::move(name), std::move(reads), {}, time_step_sweep<D>, set_time_step<D>);
 }
 
+/// The health check in two scans (passes.hpp): the material state after the stress
+/// update, the motion and dt at the end of the step.
+template <int D>
+MechanicsStep<D> state_health_step() {
+  using F = Field;
+  return row_step<MechanicsState<D>>("health check: density and stress finite, rho/rho0 in bounds",
+                                     {F::Density, F::Pressure, F::DeviatoricStress}, {}, state_health_sweep<D>,
+                                     report_state_health<D>);
+}
 template <int D>
 MechanicsStep<D> health_step() {
   using F = Field;
-  return row_step<MechanicsState<D>>("health check",
-                                     {F::Position, F::Velocity, F::Density, F::Pressure, F::DeviatoricStress}, {},
-                                     health_sweep<D>, report_health<D>);
+  return row_step<MechanicsState<D>>("health check: position and velocity finite, dt above its floor",
+                                     {F::Position, F::Velocity}, {}, health_sweep<D>, report_health<D>);
 }
 
 /// Whether the scene has a wall of this kind.
@@ -174,12 +183,15 @@ std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
                     {F::Position, F::Velocity, F::Mass, F::BodyId},
                     {},  // the reference pairs' kernel values, shape matrices and F offsets
                     update_mirror_contacts<D>});
-  plan.push_back({"total Lagrangian: F, L = Fdot F^-1, rho = rho0 / det F (reference pairs)",
-                  {F::Position, F::Velocity},
-                  {F::DeformationGradient, F::VelocityGradient, F::Density},
-                  total_lagrangian_deformation<D>});
+  // Row-local in what it writes; it reads its reference partners' x and v (after the
+  // drift), so it sweeps with the steps after it (which write neither), not with the drift.
+  plan.push_back(row_step<MechanicsState<D>>("total Lagrangian: F, L = Fdot F^-1, rho = rho0 / det F (reference pairs)",
+                                             {F::Position, F::Velocity},
+                                             {F::DeformationGradient, F::VelocityGradient, F::Density},
+                                             deformation_sweep<D>, deformation_images<D>, {F::Position, F::Velocity}));
   if (s.options.viscosity.switched()) plan.push_back(viscosity_switch_step<D>());
   plan.push_back(stress_step(s));
+  plan.push_back(state_health_step<D>());
   const bool hourglass = s.options.total_lagrangian.hourglass > 0.0;
   // The momentum pass in three steps (total_lagrangian.hpp): the rows' inputs and the
   // rows' results are row-local, so the runner sweeps them with their neighbours in the plan.
@@ -195,7 +207,9 @@ std::vector<MechanicsStep<D>> total_lagrangian_plan(MechanicsState<D>& s) {
                   {F::Position, F::Velocity, F::Mass, F::Density, F::SoundSpeed, F::DeformationGradient},
                   {},  // the pass's row sums
                   total_lagrangian_force_pairs<D>});
-  std::vector<F> force_writes{F::Acceleration, F::ViscousHeatingRate, F::ViscousWork, F::InternalEnergy, F::WallPower};
+  // (No wall power: no total-Lagrangian wall has any; the repulsive walls' work is the
+  // change of their stored energy, account_wall_work. The field stays at its zeros.)
+  std::vector<F> force_writes{F::Acceleration, F::ViscousHeatingRate, F::ViscousWork, F::InternalEnergy};
   if (hourglass) force_writes.push_back(F::HourglassWork);
   plan.push_back(row_step<MechanicsState<D>>("total Lagrangian: a = f / m, viscous heating and work",
                                              {F::Mass, F::InternalEnergy, F::ViscousWork}, force_writes,
@@ -276,6 +290,7 @@ std::vector<MechanicsStep<D>> build_mechanics_plan(MechanicsState<D>& s) {
   else
     plan.push_back({"density (summation)", {F::Mass}, {F::Density}, density_summation<D>});
   plan.push_back(stress_step(s));
+  plan.push_back(state_health_step<D>());
   if (ghost_walls)
     plan.push_back(
         {"ghost particles: mirror state", {F::Position, F::Velocity, F::DeviatoricStress}, {}, refresh_ghosts<D>});

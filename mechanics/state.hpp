@@ -55,6 +55,9 @@ struct ReferenceConfiguration {
     Array<Vec<D>> grad_w;       ///< per pair: grad_j W_jk (the full list's entry)
     std::vector<double> w;      ///< per pair: W(|X_j - X_k|, hbar0), 1/m^D
     std::vector<double> dw_dr;  ///< per pair: dW/dr at |X_j - X_k|, 1/m^(D+1)
+    /// The largest k - j of a pair with k a real row: the rows a row's pairs reach ahead
+    /// (the force pass zeroes its sums that far ahead of the row it is at).
+    int reach = 0;
   } half;
   Array<Mat<D>> shape_inverse;            ///< per row: M_j^{-1}, M_j = sum_k V0_k (X_k - X_j) (x) grad_j W_jk
   std::vector<double> volume;             ///< per row: V0_j = m_j / rho0_j, m^D

@@ -334,6 +334,10 @@ void build_reference_configuration(MechanicsState<D>& s) {
         }
       }
   });
+  half.reach = 0;
+  for (int j = 0; j < n; ++j)
+    for (int pair = half.start[j]; pair < half.start[j + 1]; ++pair)
+      if (half.partner[pair] < n) half.reach = std::max(half.reach, half.partner[pair] - j);
   build_mirror_contacts(s);
   int singular = -1;
   for (int j = 0; j < n; ++j) {
@@ -452,7 +456,8 @@ inline double determinant_2x2(const double* a) { return std::fma(a[0], a[3], -(a
 /// Four doubles in one register (GCC/Clang vector extension; SSE pairs where AVX is absent).
 typedef double Lanes4 __attribute__((vector_size(32)));
 
-/// The 2D deformation pass on raw rows (column-major 2 x 2: a(r, c) = a[r + 2c]), per row j:
+/// The 2D deformation pass on raw rows (column-major 2 x 2: a(r, c) = a[r + 2c]), as the
+/// work of a row sweep (rows [begin, end)), per row j:
 ///   F = (sum_k V_k (x_k - x_j) (x) grad_j W_jk) M^{-1} [+ offset],  Fdot = (sum_k V_k (v_k - v_j) (x) grad_j W_jk)
 ///   M^{-1}, J = det F,  L = Fdot F^{-1} (0 if J <= 0),  rho = rho0 / J,  step = h0 sigma_min(F).
 /// Through Eigen's 2 x 2 expressions GCC ran the pair loop two lanes wide and kept the
@@ -460,9 +465,11 @@ typedef double Lanes4 __attribute__((vector_size(32)));
 /// (store-forwarding stalls: perf, 1 thread, half of the pass's samples in the row's end).
 /// Here the pair loop is four lanes wide and the row's end in registers: 1 thread 38.1 ->
 /// 33.2 ns per particle-step, 2 threads 19.5 -> 17.4 (bar_wall), the same bits out.
-void plane_deformation_rows(const NeighbourList& list, const ReferenceConfiguration<2>& ref, const Array<Vec<2>>& xs,
-                            const Array<Vec<2>>& vs, const Mat<2>* offset, Array<Mat<2>>& F_rows, Array<Mat<2>>& L_rows,
-                            std::vector<double>& rho_rows, std::vector<double>& step_rows, int n) {
+std::function<double(int, int)> plane_deformation_rows(const NeighbourList& list, const ReferenceConfiguration<2>& ref,
+                                                       const Array<Vec<2>>& xs, const Array<Vec<2>>& vs,
+                                                       const Mat<2>* offset, Array<Mat<2>>& F_rows,
+                                                       Array<Mat<2>>& L_rows, std::vector<double>& rho_rows,
+                                                       std::vector<double>& step_rows) {
   const double* x = xs.data()->data();
   const double* v = vs.data()->data();
   const double* grad_w = ref.grad_w.data()->data();
@@ -477,7 +484,7 @@ void plane_deformation_rows(const NeighbourList& list, const ReferenceConfigurat
   double* L_out = L_rows.data()->data();
   double* rho = rho_rows.data();
   double* step = step_rows.data();
-  parallel_blocks(n, local_update_parallel_min(), [=](int begin, int end) {
+  return [=](int begin, int end) {
     for (int j = begin; j < end; ++j) {
       // Lanes (x_0, x_1, v_0, v_1): one 4-wide subtract, scale and two fused multiply-adds
       // per pair; column c of both sums in sum_c = (f_0c, f_1c, g_0c, g_1c).
@@ -516,13 +523,14 @@ void plane_deformation_rows(const NeighbourList& list, const ReferenceConfigurat
     // the rows' roots overlap (1 thread 32.8 -> 30.2, 2 threads 18.2 -> 16.2 ns per
     // particle-step; the same bits).
     for (int j = begin; j < end; ++j) step[j] = h0[j] * smallest_stretch<2>(Eigen::Map<const Mat<2>>(F_out + 4 * j));
-  });
+    return std::numeric_limits<double>::infinity();
+  };
 }
 
 }  // namespace
 
 template <int D>
-void total_lagrangian_deformation(MechanicsState<D>& s) {
+RowSweep deformation_sweep(MechanicsState<D>& s) {
   auto& p = s.particles;
   auto& ref = s.reference;
   const auto& list = ref.list;
@@ -533,38 +541,56 @@ void total_lagrangian_deformation(MechanicsState<D>& s) {
   auto& L = p.template get<Field::VelocityGradient>();
   auto& rho = p.template get<Field::Density>();
   auto& step_length = s.reference.step_length;
-  refresh_reference_ghosts(s);  // the images' x and v (after the drift)
+  // The images' x and v (after the drift), before any row reads them as partners: ghost
+  // rows, which no row sweep writes or reads as its own.
+  refresh_reference_ghosts(s);
   const Mat<D>* offset = ref.mirror.f_offset.empty() ? nullptr : ref.mirror.f_offset.data();
   if constexpr (D == 2) {
-    plane_deformation_rows(list, ref, x, v, offset, F, L, rho, step_length, n);
+    return {n, local_update_parallel_min(), plane_deformation_rows(list, ref, x, v, offset, F, L, rho, step_length)};
   } else {
-    parallel_blocks(n, local_update_parallel_min(), [&](int begin, int end) {
-      for (int j = begin; j < end; ++j) {
-        Mat<D> f_sum = Mat<D>::Zero(), g_sum = Mat<D>::Zero();
-        for (int e = list.begin(j); e < list.end(j); ++e) {
-          const int k = list.neighbours[e];
-          const double vk = ref.volume[k];
-          const Vec<D>& g = ref.grad_w[e];
-          f_sum.noalias() += (vk * (x[k] - x[j])) * g.transpose();
-          g_sum.noalias() += (vk * (v[k] - v[j])) * g.transpose();
-        }
-        const Mat<D> fj =
-            offset ? Mat<D>(f_sum * ref.shape_inverse[j] + offset[j]) : Mat<D>(f_sum * ref.shape_inverse[j]);
-        const Mat<D> fdot = g_sum * ref.shape_inverse[j];
-        F[j] = fj;
-        const double jac = fj.determinant();
-        // det F <= 0 (a particle turned inside out) gives rho <= 0 or inf: check_health stops
-        // the run there with the particle; no inverse is taken of a singular F.
-        L[j] = jac > 0.0 ? Mat<D>(fdot * fj.inverse()) : Mat<D>::Zero();
-        rho[j] = ref.density[j] / jac;
-        step_length[j] = ref.smoothing_length[j] * smallest_stretch<D>(fj);
-      }
-    });
+    // The 3D rows through Eigen's forms, as the matrices they are.
+    return {n, local_update_parallel_min(),
+            [&ref, &list, offset, x = x.data(), v = v.data(), F = F.data(), L = L.data(), rho = rho.data(),
+             step_length = step_length.data()](int begin, int end) {
+              for (int j = begin; j < end; ++j) {
+                Mat<D> f_sum = Mat<D>::Zero(), g_sum = Mat<D>::Zero();
+                for (int e = list.begin(j); e < list.end(j); ++e) {
+                  const int k = list.neighbours[e];
+                  const double vk = ref.volume[k];
+                  const Vec<D>& g = ref.grad_w[e];
+                  f_sum.noalias() += (vk * (x[k] - x[j])) * g.transpose();
+                  g_sum.noalias() += (vk * (v[k] - v[j])) * g.transpose();
+                }
+                const Mat<D> fj =
+                    offset ? Mat<D>(f_sum * ref.shape_inverse[j] + offset[j]) : Mat<D>(f_sum * ref.shape_inverse[j]);
+                const Mat<D> fdot = g_sum * ref.shape_inverse[j];
+                F[j] = fj;
+                const double jac = fj.determinant();
+                // det F <= 0 (a particle turned inside out) gives rho <= 0 or inf: check_health stops
+                // the run there with the particle; no inverse is taken of a singular F.
+                L[j] = jac > 0.0 ? Mat<D>(fdot * fj.inverse()) : Mat<D>::Zero();
+                rho[j] = ref.density[j] / jac;
+                step_length[j] = ref.smoothing_length[j] * smallest_stretch<D>(fj);
+              }
+              return std::numeric_limits<double>::infinity();
+            }};
   }
+}
+
+template <int D>
+void deformation_images(MechanicsState<D>& s, double) {
+  auto& ref = s.reference;
+  const int n = s.particles.real_count();
+  auto& F = s.particles.template get<Field::DeformationGradient>();
   for (int g = 0; g < ref.images; ++g) {  // an image's F: R F R^T
     const Mat<D>& reflection = ref.ghost_reflection[g];
     F[n + g] = reflection * F[s.ghost_parent[g]] * reflection.transpose();
   }
+}
+
+template <int D>
+void total_lagrangian_deformation(MechanicsState<D>& s) {
+  deformation_images(s, sweep_least(deformation_sweep(s)));
 }
 
 namespace {
@@ -588,8 +614,13 @@ void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, in
                     RowAccumulator& sums, int t, int team) {
   constexpr int stride = D + 2, DD = D * D;
   {
-    const RowAccumulator::Block block = sums.begin_block(t, team);
+    // The block's sums zeroed just ahead of the rows that add to them (half.reach rows
+    // past the row at hand, in pieces of 256 rows), not all at the start: at 1e6
+    // particles a block zeroed at once left the cache before its rows were reached, and
+    // every row's sums came from memory twice.
+    const RowAccumulator::Block block = sums.claim_block(t, team);
     const auto mine = sums.view<stride>(t, block);
+    int zeroed = block.begin;  // rows [block.begin, zeroed) are zero or hold their sums
     const double* __restrict x = in.x;
     const double* __restrict x0 = in.x0;
     const double* __restrict v = in.v;
@@ -621,6 +652,11 @@ void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, in
     std::vector<double> visc_of_entry, pending_buffer;
     std::vector<int> pending_row_buffer;
     for (int j = block.begin; j < block.end; ++j) {
+      if (j + half.reach >= zeroed) {
+        const int to = std::min(block.end, j + half.reach + 256);
+        std::fill(mine.row(zeroed), mine.row(to), 0.0);
+        zeroed = to;
+      }
       double x_j[D], x0_j[D], v_j[D], A_j[DD], F_j[DD], acc[stride] = {};
       for (int a = 0; a < D; ++a) {
         x_j[a] = x[j * D + a];
@@ -1062,28 +1098,28 @@ RowSweep tl_force_rows_sweep(MechanicsState<D>& s) {
   double* heating = p.template get<Field::ViscousHeatingRate>().data();
   double* energy = p.template get<Field::InternalEnergy>().data();
   double* viscous_work = p.template get<Field::ViscousWork>().data();
-  double* wall_power = p.template get<Field::WallPower>().data();
   double* whg = p.has(Field::HourglassWork) ? p.template get<Field::HourglassWork>().data() : nullptr;
-  return {
-      n, streaming_parallel_min(), [=](int begin, int end) {
-        constexpr int stride = D + 2;
-        const double* __restrict acc_ = acc;
-        const double* __restrict mass_ = mass;
-        double* __restrict acceleration_ = acceleration, * __restrict heating_ = heating, * __restrict energy_ = energy, * __restrict viscous_work_ = viscous_work, * __restrict wall_power_ = wall_power;
-        const double dt_ = dt;
+  return {n, streaming_parallel_min(), [=](int begin, int end) {
+            constexpr int stride = D + 2;
+            const double* __restrict acc_ = acc;
+            const double* __restrict mass_ = mass;
+            double* __restrict acceleration_ = acceleration;
+            double* __restrict heating_ = heating;
+            double* __restrict energy_ = energy;
+            double* __restrict viscous_work_ = viscous_work;
+            const double dt_ = dt;
 #pragma omp simd
-        for (int j = begin; j < end; ++j) {
-          const double mj = mass_[j], visc_heat = acc_[stride * j + D], hg_heat = acc_[stride * j + D + 1];
-          for (int d = 0; d < D; ++d) acceleration_[D * j + d] = acc_[stride * j + d] / mj;
-          heating_[j] = visc_heat / mj;
-          energy_[j] += dt_ * (visc_heat + hg_heat) / mj;
-          viscous_work_[j] += dt_ * visc_heat / mj;
-          wall_power_[j] = 0.0;  // the walls (repulsive) add theirs after this pass
-        }
-        if (whg)  // its work on the motion, taken from e (as the artificial stress's)
-          for (int j = begin; j < end; ++j) whg[j] -= dt_ * acc_[stride * j + D + 1] / mass_[j];
-        return std::numeric_limits<double>::infinity();
-      }};
+            for (int j = begin; j < end; ++j) {
+              const double mj = mass_[j], visc_heat = acc_[stride * j + D], hg_heat = acc_[stride * j + D + 1];
+              for (int d = 0; d < D; ++d) acceleration_[D * j + d] = acc_[stride * j + d] / mj;
+              heating_[j] = visc_heat / mj;
+              energy_[j] += dt_ * (visc_heat + hg_heat) / mj;
+              viscous_work_[j] += dt_ * visc_heat / mj;
+            }
+            if (whg)  // its work on the motion, taken from e (as the artificial stress's)
+              for (int j = begin; j < end; ++j) whg[j] -= dt_ * acc_[stride * j + D + 1] / mass_[j];
+            return std::numeric_limits<double>::infinity();
+          }};
 }
 
 template <int D>
@@ -1159,6 +1195,8 @@ void current_configuration_kernels(MechanicsState<D>& s, bool restore) {
   template void build_reference_configuration<D>(MechanicsState<D>&);       \
   template void append_current_images<D>(MechanicsState<D>&);               \
   template void total_lagrangian_deformation<D>(MechanicsState<D>&);        \
+  template RowSweep deformation_sweep<D>(MechanicsState<D>&);               \
+  template void deformation_images<D>(MechanicsState<D>&, double);          \
   template void total_lagrangian_forces<D>(MechanicsState<D>&);             \
   template RowSweep tl_row_inputs_sweep<D>(MechanicsState<D>&);             \
   template void tl_row_inputs_images<D>(MechanicsState<D>&, double);        \

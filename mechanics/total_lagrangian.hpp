@@ -44,6 +44,13 @@ void build_reference_configuration(MechanicsState<D>& s);
 /// length h0 times F's smallest singular value (h in the most compressed direction).
 template <int D>
 void total_lagrangian_deformation(MechanicsState<D>& s);
+/// Its row-local form (each row's F, L, rho and step length from its partners' x and v,
+/// which no step of its sweep may write: Step::neighbour_reads); the sweep's preparation
+/// refreshes the images' x and v, deformation_images (its finish) gives them F.
+template <int D>
+RowSweep deformation_sweep(MechanicsState<D>& s);
+template <int D>
+void deformation_images(MechanicsState<D>& s, double least);
 
 /// Symmetry planes: each image row (ghost n + g, the reference images and any a conduction
 /// list appended) takes its parent's position and velocity, mirrored (x_g = the mirror point, v_g = R v_k). F, A,

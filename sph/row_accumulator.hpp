@@ -58,6 +58,13 @@ class RowAccumulator {
     return b;
   }
 
+  /// Inside the region, thread t of `team`: its block, not zeroed (the pass zeroes each
+  /// row before its first term lands: RowAccumulator's rows are then its own to clear).
+  Block claim_block(int t, int team) {
+    if (t == 0) team_ = team;
+    return block_of(rows_, t, team);
+  }
+
   /// Row j's sums (j in the calling thread's block, or after the region).
   double* row(int j) { return sums_.data() + static_cast<std::size_t>(j) * stride_; }
   const double* row(int j) const { return sums_.data() + static_cast<std::size_t>(j) * stride_; }

@@ -54,15 +54,23 @@ struct Step {
   /// every part before the first row runs and finishes them in order after the last).
   std::function<RowSweep(State&)> sweep{};
   std::function<void(State&, double least)> finish{};
+  /// A row-local step's fields read from other rows than its own (its partners' positions
+  /// in a sum over neighbours; every other access is to its own rows). No step of the
+  /// same sweep may write them (fuse_row_steps starts a new sweep there): a chunk would
+  /// see partners some steps ahead of it or behind.
+  std::vector<Field> neighbour_reads{};
   /// A fused sweep's parts, in order (fuse_row_steps; describe_plan lists them).
   std::vector<Step> parts{};
 };
 
 /// A row-local step: run = its sweep over the team's blocks, then its finish.
+/// `neighbour_reads`: the fields it reads from rows other than its own (Step::neighbour_reads).
 template <class State>
 Step<State> row_step(std::string name, std::vector<Field> reads, std::vector<Field> writes,
-                     std::function<RowSweep(State&)> sweep, std::function<void(State&, double)> finish = nullptr) {
+                     std::function<RowSweep(State&)> sweep, std::function<void(State&, double)> finish = nullptr,
+                     std::vector<Field> neighbour_reads = {}) {
   Step<State> step{std::move(name), std::move(reads), std::move(writes), nullptr};
+  step.neighbour_reads = std::move(neighbour_reads);
   step.run = [sweep, finish](State& s) {
     const double least = sweep_least(sweep(s));
     if (finish) finish(s, least);
@@ -146,10 +154,32 @@ Step<State> fused_row_step(std::vector<Step<State>> parts, int chunk) {
 }
 }  // namespace detail
 
+namespace detail {
+/// Whether `next` may join a sweep of `run`'s steps: no field one reads from other rows
+/// is written by another (nor by itself: a step that writes what it reads from its
+/// partners is no row-local step).
+template <class State>
+bool may_join(const std::vector<const Step<State>*>& run, const Step<State>& next) {
+  const auto writes = [](const Step<State>& s, Field f) {
+    return std::find(s.writes.begin(), s.writes.end(), f) != s.writes.end();
+  };
+  for (Field f : next.neighbour_reads) {
+    if (writes(next, f)) return false;
+    for (const Step<State>* s : run)
+      if (writes(*s, f)) return false;
+  }
+  for (const Step<State>* s : run)
+    for (Field f : s->neighbour_reads)
+      if (writes(next, f)) return false;
+  return true;
+}
+}  // namespace detail
+
 /// The plan with every run of two or more consecutive row-local steps (at most 8 at a
-/// time) replaced by one step that sweeps the rows once (detail::fused_row_step); the
-/// other steps as they were. Call after the plan is complete and validated (a step
-/// inserted between two row-local steps later would run after both).
+/// time, and none writing what another reads from its partners: Step::neighbour_reads)
+/// replaced by one step that sweeps the rows once (detail::fused_row_step); the other
+/// steps as they were. Call after the plan is complete and validated (a step inserted
+/// between two row-local steps later would run after both).
 /// `chunk`: rows per chunk, 256 by default (a chunk's fields for bar_wall's sweeps, about
 /// 0.5 kB a row, stay in the core's L2).
 template <class State>
@@ -158,7 +188,9 @@ std::vector<Step<State>> fuse_row_steps(std::vector<Step<State>> plan, int chunk
   std::vector<Step<State>> fused;
   for (std::size_t i = 0; i < plan.size();) {
     std::size_t end = i;
-    while (end < plan.size() && plan[end].sweep && end - i < 8) ++end;
+    std::vector<const Step<State>*> run;
+    while (end < plan.size() && plan[end].sweep && end - i < 8 && detail::may_join(run, plan[end]))
+      run.push_back(&plan[end++]);
     if (end - i >= 2) {
       fused.push_back(detail::fused_row_step(
           std::vector<Step<State>>(std::make_move_iterator(plan.begin() + static_cast<long>(i)),

@@ -77,6 +77,28 @@ Step<Toy> shift() {
   return step;
 }
 
+// y_j <- x_{j+1} - x_{j-1} (the ends: 0): reads x from its neighbours' rows (declared).
+Step<Toy> difference() {
+  return row_step<Toy>("difference", {}, {},
+                       [](Toy& s) {
+                         const double* x = s.x.data();
+                         double* y = s.y.data();
+                         const int n = static_cast<int>(s.x.size());
+                         return RowSweep{n, 0, [=](int begin, int end) {
+                                           for (int j = begin; j < end; ++j)
+                                             y[j] = j > 0 && j + 1 < n ? x[j + 1] - x[j - 1] : 0.0;
+                                           return inf;
+                                         }};
+                       },
+                       nullptr, {Field::Position});
+}
+
+// The toy's x as Field::Position for neighbour_reads (the other steps declare their writes).
+Step<Toy> writing_x(Step<Toy> step) {
+  step.writes = {Field::Position};
+  return step;
+}
+
 Toy make_toy(int n) {
   Toy t;
   for (int j = 0; j < n; ++j) {
@@ -143,6 +165,40 @@ TEST(RowSteps, OnlyConsecutiveRowStepsAreFusedAndTheFusedStepNamesItsParts) {
   auto split = fuse_row_steps(std::move(nine));
   ASSERT_EQ(split.size(), 2u);
   EXPECT_EQ(split[1].name, "add");
+}
+
+// A step that reads x from its neighbours sweeps with steps that leave x alone, never
+// with one that writes it (before it or after it): the rows ahead of a chunk would not
+// yet have moved, those behind it would have moved twice.
+TEST(RowSteps, AStepReadingItsNeighboursIsNotSweptWithOneWritingWhatItReads) {
+  const auto plan = [] {
+    return std::vector<Step<Toy>>{writing_x(add_scale()), difference(), square_minus(), writing_x(add_scale())};
+  };
+  auto fused = fuse_row_steps(plan(), 16);
+  ASSERT_EQ(fused.size(), 3u);
+  EXPECT_EQ(fused[0].name, "add");
+  EXPECT_EQ(fused[1].name, "one sweep of the rows: difference | square");
+  EXPECT_EQ(fused[2].name, "add");
+  // The rows themselves, had the four been one sweep: the chunk's neighbours ahead not yet
+  // moved by the first add (the differences at chunk ends wrong).
+  auto all_in_one = plan();
+  std::vector<Step<Toy>> one{detail::fused_row_step(std::move(all_in_one), 16)};
+  {
+    Toy a = make_toy(1000), b = make_toy(1000);
+    auto plain = plan();
+    run(plain, a, 1);
+    run(one, b, 1);
+    EXPECT_NE(a.y, b.y);
+  }
+  ScopedThreads scoped(2);
+  Toy a = make_toy(3001), b = make_toy(3001);
+  auto plain = plan();
+  run(plain, a, 2);
+  run(fused, b, 2);
+  for (int j = 0; j < 3001; ++j) {
+    ASSERT_EQ(a.x[j], b.x[j]) << j;
+    ASSERT_EQ(a.y[j], b.y[j]) << j;
+  }
 }
 
 TEST(RowSteps, AFinishThatThrowsStopsTheFusedStepAfterTheSweep) {

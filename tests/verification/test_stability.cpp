@@ -6,9 +6,11 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <sstream>
 
+#include "io/atomic_file.hpp"
 #include "mechanics/passes.hpp"
 #include "sph/errors.hpp"
 #include "test_support.hpp"
@@ -406,4 +408,75 @@ TEST(Stability, RubberRingsBounceWholeWithTheArtificialStressAndTearWithout) {
   const auto without = run_rings("0.0", 6e-3);  // torn by then (10 pieces at 4 ms at full resolution)
   EXPECT_GT(without.pieces, 2);
   EXPECT_LT(without.o.min_pair, 0.2 * spacing);
+}
+
+namespace {
+
+// The shipped bar_wall (total Lagrangian) after 20 steps, its plan fused as the program
+// runs it.
+Simulation bar_wall_after_20_steps() {
+  Simulation sim(read_file_text(std::string(THERMOSPH_CASES_DIR) + "/bar_wall.toml"));
+  sim.plan = fuse_row_steps(std::move(sim.plan));
+  for (int i = 0; i < 20; ++i) sim.step();
+  return sim;
+}
+
+}  // namespace
+
+// The health check (mechanics/passes.hpp) in its two scans: the first bad row in index
+// order is named, with the reason; a NaN stress stops the run in the step it appears.
+TEST(Stability, TheHealthCheckNamesTheFirstBadParticleAndTheStepItWentBadIn) {
+  {
+    Simulation sim = bar_wall_after_20_steps();
+    auto& p = sim.state.particles;
+    const auto& id = p.get<Field::ParticleId>();
+    EXPECT_NO_THROW(check_health(sim.state));
+    p.get<Field::Velocity>()[10][1] = std::numeric_limits<double>::quiet_NaN();
+    p.get<Field::DeviatoricStress>()[50](2, 2) = std::numeric_limits<double>::infinity();
+    try {
+      check_health(sim.state);
+      FAIL() << "no throw";
+    } catch (const InstabilityError& e) {  // the material state is scanned first
+      EXPECT_EQ(e.particle_id, id[50]);
+      EXPECT_NE(std::string(e.what()).find("non-finite density or stress"), std::string::npos) << e.what();
+    }
+    p.get<Field::DeviatoricStress>()[50](2, 2) = 0.0;
+    try {
+      check_health(sim.state);
+      FAIL() << "no throw";
+    } catch (const InstabilityError& e) {
+      EXPECT_EQ(e.particle_id, id[10]);
+      EXPECT_NE(std::string(e.what()).find("non-finite position or velocity"), std::string::npos) << e.what();
+    }
+    p.get<Field::Velocity>()[10][1] = 0.0;
+    p.get<Field::Density>()[7] *= 100.0;
+    p.get<Field::Density>()[9] /= 100.0;
+    try {
+      check_health(sim.state);
+      FAIL() << "no throw";
+    } catch (const InstabilityError& e) {
+      EXPECT_EQ(e.particle_id, id[7]);
+      EXPECT_NE(std::string(e.what()).find("density collapse: rho/rho0 = "), std::string::npos) << e.what();
+    }
+  }
+  {
+    // Through the plan: a NaN in row 50's stress before step 21 is in the state after the
+    // stress update; the step stops there (step 21, before its forces spread it to the
+    // neighbours), naming that particle.
+    Simulation sim = bar_wall_after_20_steps();
+    auto& p = sim.state.particles;
+    const int id_50 = p.get<Field::ParticleId>()[50];
+    p.get<Field::DeviatoricStress>()[50](0, 1) = p.get<Field::DeviatoricStress>()[50](1, 0) =
+        std::numeric_limits<double>::quiet_NaN();
+    const Vec<2> a_before = p.get<Field::Acceleration>()[49];
+    try {
+      sim.step();
+      FAIL() << "no throw";
+    } catch (const InstabilityError& e) {
+      EXPECT_EQ(e.step, 21);
+      EXPECT_EQ(e.particle_id, id_50);
+      EXPECT_NE(std::string(e.what()).find("unstable at step 21"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(p.get<Field::Acceleration>()[49], a_before);  // no force pass ran on the NaN
+  }
 }
