@@ -30,7 +30,8 @@ namespace thermosph {
 /// the sweep: work(begin, end) updates rows [begin, end) of [0, rows) and returns the least
 /// of a per-row number over them (the stable time step, a failed row's index, ...; +inf
 /// where the step has none). It must not throw (it runs on the team: a failure is a
-/// number the step's finish reports), and reads and writes only rows [begin, end).
+/// number the step's finish reports), and reads and writes only rows [begin, end) (but
+/// the fields its step declares as Step::neighbour_reads, which it reads from any row).
 struct RowSweep {
   int rows = 0;
   int threshold = 0;  ///< rows above which the sweep runs on the team (sph/parallel.hpp)
@@ -86,8 +87,8 @@ namespace detail {
 /// in the core's cache from one part to the next), then the parts' finishes in order.
 /// Each part sees every row of the chunk already through the parts before it, as in the
 /// unfused plan; a part's rows are the same rows updated by the same code, so the result
-/// is the unfused plan's, bit for bit (tests/unit/test_step.cpp, and the mechanics cases
-/// in tests/regression).
+/// is the unfused plan's, bit for bit (tests/unit/test_step.cpp; for the shipped cases
+/// tests/verification/test_fast_paths.cpp, FastPaths.FusedRowSteps*).
 template <class State>
 Step<State> fused_row_step(std::vector<Step<State>> parts, int chunk) {
   constexpr int max_parts = 8;
@@ -152,9 +153,7 @@ Step<State> fused_row_step(std::vector<Step<State>> parts, int chunk) {
   };
   return fused;
 }
-}  // namespace detail
 
-namespace detail {
 /// Whether `next` may join a sweep of `run`'s steps: no field one reads from other rows
 /// is written by another (nor by itself: a step that writes what it reads from its
 /// partners is no row-local step).
@@ -180,8 +179,9 @@ bool may_join(const std::vector<const Step<State>*>& run, const Step<State>& nex
 /// replaced by one step that sweeps the rows once (detail::fused_row_step); the other
 /// steps as they were. Call after the plan is complete and validated (a step inserted
 /// between two row-local steps later would run after both).
-/// `chunk`: rows per chunk, 256 by default (a chunk's fields for bar_wall's sweeps, about
-/// 0.5 kB a row, stay in the core's L2).
+/// `chunk`: rows per chunk, 256 by default (bar_wall's sweeps touch under 1 kB of a row,
+/// lists included: a chunk stays in the core's 1 MB L2; 1024 measured the same at 4800
+/// particles).
 template <class State>
 std::vector<Step<State>> fuse_row_steps(std::vector<Step<State>> plan, int chunk = 256) {
   if (chunk < 1) throw std::logic_error("fuse_row_steps: chunk must be >= 1");
