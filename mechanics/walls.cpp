@@ -425,29 +425,41 @@ int capture_count(const MechanicsState<D>& s, const Wall<D>& w, const KinematicH
   });
 }
 
-/// Whether some particle wall w holds is nearer its reach than the next step can carry it
+/// Whether some particle a wall holds is nearer its reach than the next step can carry it
 /// (then the next capture may act, and this step's reaction may: a held particle is within
 /// 1e-9 of its reach). The step (compute_time_step) bounds each particle's next displacement:
 /// dt <= cfl h_j / (c_j + |v_j|) and dt^2 |a_j| <= cfl_a^2 h_j, so |v_j + dt/2 a_j| dt <=
 /// (cfl + cfl_a^2 / 2) h_j (h_j: its step length, h0 times F's smallest stretch in the
 /// total-Lagrangian scheme); 1% is added. With XSPH the transport velocity is not bounded so:
-/// always near.
+/// always near. Per block of rows (the reaction's sweep takes it chunk by chunk).
 template <int D>
-bool any_near(const MechanicsState<D>& s, const Wall<D>& w, const KinematicHold& holds,
-              const std::vector<double>& reach) {
-  if (s.options.xsph_epsilon > 0.0) return true;
-  const auto& p = s.particles;
-  const int n = p.real_count();
-  const bool total_lagrangian = s.options.formulation == Formulation::TotalLagrangian;
-  if (total_lagrangian && static_cast<int>(s.reference.step_length.size()) < n) return true;
-  const double* x = p.template get<Field::Position>().data()->data();
-  const double* h = total_lagrangian ? s.reference.step_length.data() : p.template get<Field::SmoothingLength>().data();
-  const int* body = p.template get<Field::BodyId>().data();
-  const double* r = reach.data();
-  const double carry = 1.01 * (s.options.cfl + 0.5 * s.options.cfl_acceleration * s.options.cfl_acceleration);
-  const RawPlane<D> plane(w);
-  return count_rows(n, [=](int j) -> int { return holds(j) & (plane.distance(x, j) - r[body[j]] < carry * h[j]); }) > 0;
-}
+struct NearTest {
+  bool always = false;
+  const double *x = nullptr, *h = nullptr;
+  const int* body = nullptr;
+  double carry = 0.0;
+  explicit NearTest(const MechanicsState<D>& s) {
+    const auto& p = s.particles;
+    const bool total_lagrangian = s.options.formulation == Formulation::TotalLagrangian;
+    always = s.options.xsph_epsilon > 0.0 ||
+             (total_lagrangian && static_cast<int>(s.reference.step_length.size()) < p.real_count());
+    x = p.template get<Field::Position>().data()->data();
+    h = total_lagrangian ? s.reference.step_length.data() : p.template get<Field::SmoothingLength>().data();
+    body = p.template get<Field::BodyId>().data();
+    carry = 1.01 * (s.options.cfl + 0.5 * s.options.cfl_acceleration * s.options.cfl_acceleration);
+  }
+  /// Some row of [begin, end) that wall w holds is near (reach: per body).
+  bool any(const Wall<D>& w, const KinematicHold& holds, const double* reach, int begin, int end) const {
+    if (always) return true;
+    const RawPlane<D> plane(w);
+    const double* __restrict x_ = x, * __restrict h_ = h;
+    const int* __restrict body_ = body;
+    int count = 0;
+#pragma omp simd reduction(+ : count)
+    for (int j = begin; j < end; ++j) count += holds(j) & (plane.distance(x_, j) - reach[body_[j]] < carry * h_[j]);
+    return count > 0;
+  }
+};
 
 }  // namespace
 
@@ -493,10 +505,10 @@ template <int D>
 RowSweep kinematic_reaction_sweep(MechanicsState<D>& s) {
   auto& p = s.particles;
   const int n = p.real_count();
-  // Per wall that holds particles: its plane, its hold and its reach per body; the scan
-  // of any_near per chunk of rows. With no particle near (a held particle is within 1e-9
-  // of its reach, far nearer than the step can carry one: any_near), no particle of the
-  // chunk is held, and the chunk's reaction loop is skipped.
+  // Per wall that holds particles: its hold and its reach per body; NearTest per chunk
+  // of rows. With no particle of the chunk near (a held particle is within 1e-9 of its
+  // reach, far nearer than the step can carry one), none of them is held, and the chunk's
+  // reaction loop is skipped.
   struct Held {
     Wall<D> wall;
     KinematicHold holds;
@@ -507,39 +519,24 @@ RowSweep kinematic_reaction_sweep(MechanicsState<D>& s) {
     const KinematicHold holds = kinematic_hold(s, wi);
     if (holds.any) walls.push_back({s.walls[wi], holds, kinematic_reach(s, s.walls[wi])});
   }
-  const bool total_lagrangian = s.options.formulation == Formulation::TotalLagrangian;
-  const bool always_near = s.options.xsph_epsilon > 0.0 ||  // (any_near's cases)
-                           (total_lagrangian && static_cast<int>(s.reference.step_length.size()) < n);
-  const double* x = p.template get<Field::Position>().data()->data();
-  const double* h = always_near        ? nullptr
-                    : total_lagrangian ? s.reference.step_length.data()
-                                       : p.template get<Field::SmoothingLength>().data();
+  const NearTest<D> near_test(s);
+  const Vec<D>* x = p.template get<Field::Position>().data();
   const int* body = p.template get<Field::BodyId>().data();
   Vec<D>* a = p.template get<Field::Acceleration>().data();
-  const double carry = 1.01 * (s.options.cfl + 0.5 * s.options.cfl_acceleration * s.options.cfl_acceleration);
-  const Vec<D>* xv = p.template get<Field::Position>().data();
   return {n, streaming_parallel_min(), [=, walls = std::move(walls)](int begin, int end) {
             bool armed = false;
             for (const Held& held_by : walls) {
               const Wall<D>& w = held_by.wall;
               const KinematicHold& holds = held_by.holds;
               const double* r = held_by.reach.data();
-              bool near = always_near;
-              if (!near) {
-                const RawPlane<D> plane(w);
-                int count = 0;
-#pragma omp simd reduction(+ : count)
-                for (int j = begin; j < end; ++j)
-                  count += holds(j) & (plane.distance(x, j) - r[body[j]] < carry * h[j]);
-                near = count > 0;
-              }
               // It arms the next step's capture (on the positions this step ends with: the
               // drift comes after the capture).
+              const bool near = near_test.any(w, holds, r, begin, end);
               armed = armed || near;
               if (!near) continue;
               for (int j = begin; j < end; ++j) {
                 const double an = a[j].dot(w.normal);
-                if (an < 0.0 && holds(j) && held((xv[j] - w.point).dot(w.normal), r[body[j]])) a[j] -= an * w.normal;
+                if (an < 0.0 && holds(j) && held((x[j] - w.point).dot(w.normal), r[body[j]])) a[j] -= an * w.normal;
               }
             }
             return armed ? -1.0 : std::numeric_limits<double>::infinity();
