@@ -468,39 +468,46 @@ RowSweep stress_sweep(MechanicsState<D>& s) {
   }
   // No exception may leave the team: a failed return mapping is recorded (the first row
   // in index order: the least over the rows) and reported by report_stress_failure.
+  // The fields, looked up once per step (not once per chunk of the sweep).
+  struct Rows {
+    const double* rho;
+    const int* body;
+    const Mat<D>* grad;
+    double *pressure, *eps_p, *wp, *wp_rate, *e, *c;
+    Mat3* S;
+    // Temperature enters the strength law and the EOS (thermal expansion) only where the
+    // scene carries it; otherwise every material sits at its reference temperature.
+    const double *temperature, *hoop;
+    double* flow;
+  } rows{p.template get<Field::Density>().data(),
+         p.template get<Field::BodyId>().data(),
+         p.template get<Field::VelocityGradient>().data(),
+         p.template get<Field::Pressure>().data(),
+         p.template get<Field::EffectivePlasticStrain>().data(),
+         p.template get<Field::PlasticWork>().data(),
+         p.template get<Field::PlasticWorkRate>().data(),
+         p.template get<Field::InternalEnergy>().data(),
+         p.template get<Field::SoundSpeed>().data(),
+         p.template get<Field::DeviatoricStress>().data(),
+         p.has(Field::Temperature) ? p.template get<Field::Temperature>().data() : nullptr,
+         hoop ? p.template get<Field::HoopStrainRate>().data() : nullptr,
+         p.has(Field::FlowStress) ? p.template get<Field::FlowStress>().data() : nullptr};
   return {n, local_update_parallel_min(),
-          [state = &s, dt, thermal_strength = std::move(thermal_strength), thermal_eos = std::move(thermal_eos),
-           plane = std::move(plane)](int begin, int end) {
-            MechanicsState<D>& s = *state;
-            auto& p = s.particles;
-            const auto& rho = p.template get<Field::Density>();
-            const auto& body = p.template get<Field::BodyId>();
-            const auto& grad = p.template get<Field::VelocityGradient>();
-            auto& pressure = p.template get<Field::Pressure>();
-            auto& S = p.template get<Field::DeviatoricStress>();
-            auto& eps_p = p.template get<Field::EffectivePlasticStrain>();
-            auto& wp = p.template get<Field::PlasticWork>();
-            auto& wp_rate = p.template get<Field::PlasticWorkRate>();
-            auto& e = p.template get<Field::InternalEnergy>();
-            auto& c = p.template get<Field::SoundSpeed>();
-            // Temperature enters the strength law and the EOS (thermal expansion) only where
-            // the scene carries it; otherwise every material sits at its reference temperature.
-            const std::vector<double>* temperature =
-                p.has(Field::Temperature) ? &p.template get<Field::Temperature>() : nullptr;
-            std::vector<double>* flow = p.has(Field::FlowStress) ? &p.template get<Field::FlowStress>() : nullptr;
-            const std::vector<double>* hoop =
-                p.has(Field::HoopStrainRate) ? &p.template get<Field::HoopStrainRate>() : nullptr;
-            int failed = p.real_count();
+          [state = &s, dt, n, rows, thermal_strength = std::move(thermal_strength),
+           thermal_eos = std::move(thermal_eos), plane = std::move(plane)](int begin, int end) {
+            const MechanicsState<D>& s = *state;
+            const auto [rho, body, grad, pressure, eps_p, wp, wp_rate, e, c, S, temperature, hoop, flow] = rows;
+            int failed = n;
             for (int j = begin; j < end; ++j) {
               const int material = s.bodies[body[j]].material;
               const Material& mat = s.materials[material];
               if constexpr (D == 2) {
                 PlaneStrainPoint q{S[j](0, 0), S[j](1, 1), S[j](2, 2), S[j](0, 1), pressure[j], eps_p[j], e[j]};
                 PlaneStrainResult r;
-                const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
+                const double t_j = temperature ? temperature[j] : mat.reference_temperature;
                 try {
                   r = plane_strain_update(q, grad[j](0, 0), grad[j](0, 1), grad[j](1, 0), grad[j](1, 1),
-                                          hoop ? (*hoop)[j] : 0.0, rho[j], dt, mat, plane[material],
+                                          hoop ? hoop[j] : 0.0, rho[j], dt, mat, plane[material],
                                           thermal_strength[material], thermal_eos[material], t_j,
                                           mat.strength == StrengthModel::JohnsonCook);
                 } catch (...) {
@@ -516,11 +523,11 @@ RowSweep stress_sweep(MechanicsState<D>& s) {
                 e[j] = q.energy;
                 wp[j] += r.plastic_work_density / rho[j];
                 wp_rate[j] = r.plastic_work_density / (rho[j] * dt);
-                if (flow) (*flow)[j] = r.flow_stress;
+                if (flow) flow[j] = r.flow_stress;
                 c[j] = r.sound_speed;
                 continue;
               }
-              const double t_j = temperature ? (*temperature)[j] : mat.reference_temperature;
+              const double t_j = temperature ? temperature[j] : mat.reference_temperature;
               const Mat3 l = embed3<D>(grad[j]);  // plane strain: L_zz = 0, s_zz still evolves
               const Mat3 d = 0.5 * (l + l.transpose());
               const Mat3 sigma_old = S[j] - pressure[j] * Mat3::Identity();
@@ -541,7 +548,7 @@ RowSweep stress_sweep(MechanicsState<D>& s) {
               eps_p[j] += r.plastic_strain_increment;
               wp[j] += r.plastic_work_density / rho[j];
               wp_rate[j] = r.plastic_work_density / (rho[j] * dt);
-              if (flow) (*flow)[j] = r.flow_stress;
+              if (flow) flow[j] = r.flow_stress;
 
               // The EOS sees the energy (and temperature) at the start of the step (explicit).
               pressure[j] =

@@ -51,8 +51,7 @@ class RowAccumulator {
 
   /// Inside the region, thread t of `team`: its block, zeroed.
   Block begin_block(int t, int team) {
-    if (t == 0) team_ = team;
-    const Block b = block_of(rows_, t, team);
+    const Block b = claim_block(t, team);
     std::fill(sums_.data() + static_cast<std::size_t>(b.begin) * stride_,
               sums_.data() + static_cast<std::size_t>(b.end) * stride_, 0.0);
     return b;
