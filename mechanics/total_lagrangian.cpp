@@ -13,6 +13,7 @@
 #include "mechanics/repulsive_law.hpp"
 #include "sph/errors.hpp"
 #include "sph/parallel.hpp"
+#include "sph/partner_prefetch.hpp"
 #include "sph/thread_team.hpp"
 
 namespace thermosph {
@@ -651,12 +652,29 @@ void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, in
     // bytes out (IEEE square root and division in either form).
     std::vector<double> visc_of_entry, pending_buffer;
     std::vector<int> pending_row_buffer;
+    // The partners' fields at the list's leading edge (sph/partner_prefetch.hpp).
+    constexpr int row_bytes = sizeof(double);
+    const PartnerPrefetch<8> prefetch(half.reach, n,
+                                      {{{x, D * row_bytes},
+                                        {v, D * row_bytes},
+                                        {A, DD * row_bytes},
+                                        {volume, row_bytes},
+                                        {mass, row_bytes},
+                                        {h0, row_bytes},
+                                        {sound, row_bytes},
+                                        {density, row_bytes}}});
+    const PartnerPrefetch<1> prefetch_switch(half.reach, n, {{{visc_g, row_bytes}}});
+    const PartnerPrefetch<3> prefetch_hourglass(half.reach, n,
+                                                {{{F, DD * row_bytes}, {x0, D * row_bytes}, {hg_modulus, row_bytes}}});
     for (int j = block.begin; j < block.end; ++j) {
       if (j + half.reach >= zeroed) {
         const int to = std::min(block.end, j + half.reach + 256);
         std::fill(mine.row(zeroed), mine.row(to), 0.0);
         zeroed = to;
       }
+      prefetch(j);
+      if constexpr (PerRow) prefetch_switch(j);
+      if constexpr (Hourglass) prefetch_hourglass(j);
       double x_j[D], x0_j[D], v_j[D], A_j[DD], F_j[DD], acc[stride] = {};
       for (int a = 0; a < D; ++a) {
         x_j[a] = x[j * D + a];
