@@ -10,6 +10,7 @@ target_compile_definitions(heat_scaling PRIVATE THERMOSPH_SOURCE_DIR="${PROJECT_
 add_executable(amg_cycle amg_cycle.cpp)
 target_link_libraries(amg_cycle PRIVATE thermosph_thermal)
 target_include_directories(amg_cycle PRIVATE ${PROJECT_SOURCE_DIR})
+target_include_directories(heat_work_precision PRIVATE ${PROJECT_SOURCE_DIR})
 
 add_executable(mechanics_passes mechanics_passes.cpp)
 target_link_libraries(mechanics_passes PRIVATE thermosph_runner)

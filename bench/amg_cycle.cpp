@@ -9,14 +9,22 @@
 #include <cstdlib>
 #include <vector>
 
+#include "bench/bench_args.hpp"
 #include "thermal/solver/amg_preconditioner.hpp"
 
 using namespace thermosph;
 
 int main(int argc, char** argv) {
-  const int side = argc > 1 ? std::atoi(argv[1]) : 1000;
-  const int dimension = argc > 2 ? std::atoi(argv[2]) : 2;
-  const int cycles = argc > 3 ? std::atoi(argv[3]) : 40;
+  int side = 1000, dimension = 2, cycles = 40;
+  try {
+    if (argc > 4) throw bench::UsageError("at most three arguments");
+    if (argc > 1) side = static_cast<int>(bench::integer_argument("side", argv[1], 2, 100000));
+    if (argc > 2) dimension = static_cast<int>(bench::integer_argument("dimension", argv[2], 2, 3));
+    if (argc > 3) cycles = static_cast<int>(bench::integer_argument("cycles", argv[3], 1, 1000000));
+  } catch (const bench::UsageError& e) {
+    std::fprintf(stderr, "amg_cycle: %s\nusage: %s [side=1000] [dimension=2|3] [cycles=40]\n", e.what(), argv[0]);
+    return 2;
+  }
   const int nz = dimension == 3 ? side : 1;
   const long n = static_cast<long>(side) * side * nz;
   std::vector<Eigen::Triplet<double>> t;

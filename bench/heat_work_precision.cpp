@@ -11,12 +11,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <string>
 
+#include "bench/bench_args.hpp"
 #include "thermal/conduction_problem.hpp"
 #include "thermal/solver/klu_timing.hpp"
 
@@ -71,10 +71,22 @@ ConductionProblem<2> strip(int nx, int ny, std::vector<double>& t) {
 int main(int argc, char** argv) {
   long scaling_max = 1'000'000, klu_max = 100'000;
   bool skip_wp = false;
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--scaling-max") && i + 1 < argc) scaling_max = std::atol(argv[i + 1]);
-    if (!std::strcmp(argv[i], "--klu-max") && i + 1 < argc) klu_max = std::atol(argv[i + 1]);
-    if (!std::strcmp(argv[i], "--scaling-only")) skip_wp = true;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      if (a == "--scaling-max")
+        scaling_max = bench::integer_argument(a, bench::option_value(argc, argv, i), 0);
+      else if (a == "--klu-max")
+        klu_max = bench::integer_argument(a, bench::option_value(argc, argv, i), 0);
+      else if (a == "--scaling-only")
+        skip_wp = true;
+      else
+        throw bench::UsageError("unknown option " + a);
+    }
+  } catch (const bench::UsageError& e) {
+    std::fprintf(stderr, "heat_work_precision: %s\nusage: %s [--klu-max N] [--scaling-max N] [--scaling-only]\n",
+                 e.what(), argv[0]);
+    return 2;
   }
   const std::string out_dir = std::string(THERMOSPH_SOURCE_DIR) + "/bench/results";
   std::filesystem::create_directories(out_dir);

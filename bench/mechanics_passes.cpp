@@ -14,41 +14,73 @@
 
 #include <algorithm>
 #include <chrono>
+#include <climits>
 #include <cstdio>
 #include <string>
 #include <vector>
 
+#include "bench/bench_args.hpp"
 #include "io/scene.hpp"
 #include "io/scene_builder.hpp"
 #include "mechanics/plan.hpp"
 #include "sph/runtime_defaults.hpp"
 
+namespace {
+
+constexpr const char* usage =
+    "usage: %s SCENE [--set k=v ...] [--warm T] [--blocks B] [--steps S] [--fuse CHUNK]\n"
+    "  --warm T      run the scene to T seconds before timing (default 10e-6)\n"
+    "  --blocks B    timed blocks, each step's least over them (default 10)\n"
+    "  --steps S     steps per block (default 200)\n"
+    "  --fuse CHUNK  rows per chunk of the fused sweeps; 0 runs each step on its own (default 256)\n"
+    "threads: OMP_NUM_THREADS\n";
+
+int run(int argc, char** argv);
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  using namespace thermosph;
-  apply_runtime_defaults(argv);
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: %s SCENE [--set k=v] [--warm T] [--blocks B] [--steps S] [--fuse CHUNK]\n", argv[0]);
+  thermosph::apply_runtime_defaults(argv);
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
+      std::printf(usage, argv[0]);
+      return 0;
+    }
+  try {
+    return run(argc, argv);
+  } catch (const thermosph::bench::UsageError& e) {
+    std::fprintf(stderr, "mechanics_passes: %s\n", e.what());
+    std::fprintf(stderr, usage, argv[0]);
+    return 2;
+  } catch (const std::exception& e) {  // a scene's error names its file, line and key
+    std::fprintf(stderr, "mechanics_passes: %s\n", e.what());
     return 2;
   }
+}
+
+namespace {
+
+int run(int argc, char** argv) {
+  using namespace thermosph;
+  using namespace thermosph::bench;
+  if (argc < 2 || argv[1][0] == '-') throw UsageError("the first argument is the scene file");
   std::vector<std::string> overrides;
   double warm = 10e-6;
   int blocks = 10, steps = 200, fuse = 256;
-  for (int i = 2; i + 1 < argc; i += 2) {
+  for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--set")
-      overrides.emplace_back(argv[i + 1]);
+      overrides.emplace_back(option_value(argc, argv, i));
     else if (a == "--warm")
-      warm = std::stod(argv[i + 1]);
+      warm = number_argument(a, option_value(argc, argv, i));
     else if (a == "--blocks")
-      blocks = std::stoi(argv[i + 1]);
+      blocks = static_cast<int>(integer_argument(a, option_value(argc, argv, i), 1, INT_MAX));
     else if (a == "--steps")
-      steps = std::stoi(argv[i + 1]);
+      steps = static_cast<int>(integer_argument(a, option_value(argc, argv, i), 1, INT_MAX));
     else if (a == "--fuse")
-      fuse = std::stoi(argv[i + 1]);
-    else {
-      std::fprintf(stderr, "unknown option %s\n", a.c_str());
-      return 2;
-    }
+      fuse = static_cast<int>(integer_argument(a, option_value(argc, argv, i), 0, INT_MAX));
+    else
+      throw UsageError("unknown option " + a);
   }
   Scene scene = load_scene(argv[1], overrides);
   MechanicsState<2> state;
@@ -85,3 +117,5 @@ int main(int argc, char** argv) {
               1e9 / (best_total * per));
   return 0;
 }
+
+}  // namespace
