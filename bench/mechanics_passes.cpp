@@ -9,7 +9,7 @@
 // --fuse 0 (each step on its own, as listed in the plan); --fuse N sweeps in chunks of N rows.
 //
 //   ./build/bench/mechanics_passes cases/bar_wall.toml [--set k=v ...] [--warm 10e-6]
-//       [--blocks 10] [--steps 200] [--fuse 256]
+//       [--blocks 10] [--steps 200] [--fuse 1024]
 #include <omp.h>
 
 #include <algorithm>
@@ -32,7 +32,7 @@ constexpr const char* usage =
     "  --warm T      run the scene to T seconds before timing (default 10e-6)\n"
     "  --blocks B    timed blocks, each step's least over them (default 10)\n"
     "  --steps S     steps per block (default 200)\n"
-    "  --fuse CHUNK  rows per chunk of the fused sweeps; 0 runs each step on its own (default 256)\n"
+    "  --fuse CHUNK  rows per chunk of the fused sweeps; 0 runs each step on its own (default 1024)\n"
     "threads: OMP_NUM_THREADS\n";
 
 int run(int argc, char** argv);
@@ -66,7 +66,7 @@ int run(int argc, char** argv) {
   if (argc < 2 || argv[1][0] == '-') throw UsageError("the first argument is the scene file");
   std::vector<std::string> overrides;
   double warm = 10e-6;
-  int blocks = 10, steps = 200, fuse = 256;
+  int blocks = 10, steps = 200, fuse = 1024;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--set")

@@ -179,11 +179,14 @@ bool may_join(const std::vector<const Step<State>*>& run, const Step<State>& nex
 /// replaced by one step that sweeps the rows once (detail::fused_row_step); the other
 /// steps as they were. Call after the plan is complete and validated (a step inserted
 /// between two row-local steps later would run after both).
-/// `chunk`: rows per chunk, 256 by default (bar_wall's sweeps touch under 1 kB of a row,
-/// lists included: a chunk stays in the core's 1 MB L2; 1024 measured the same at 4800
-/// particles).
+/// `chunk`: rows per chunk, 1024 by default. bar_wall's sweeps touch under 1 kB of a row,
+/// lists included, so a chunk stays in the core's 1 MB L2; each part's loop starts its
+/// dozen field streams again at every chunk. bar_wall's first sweep, 2 threads, 6
+/// alternated runs (session 26): at 999 364 particles 32.8-35.6 ns per particle-step with
+/// 256-row chunks against 30.2-33.3 with 1024 (32 and 64 rows slower still, 2048 no
+/// better); at 4800 and 307 200 the same within 1 ns.
 template <class State>
-std::vector<Step<State>> fuse_row_steps(std::vector<Step<State>> plan, int chunk = 256) {
+std::vector<Step<State>> fuse_row_steps(std::vector<Step<State>> plan, int chunk = 1024) {
   if (chunk < 1) throw std::logic_error("fuse_row_steps: chunk must be >= 1");
   std::vector<Step<State>> fused;
   for (std::size_t i = 0; i < plan.size();) {
