@@ -15,8 +15,9 @@
 // Measured (bar_wall, 2 threads, session 26, alternated with the build before, per-pass
 // minima): the momentum pair pass at 999 364 particles 35.8 -> 30.3 and 37.6 -> 32.0 ns
 // per particle-step, at 307 200 35.1 -> 30.9, at 4800 27.9 -> 27.9 (all in cache there).
-// A prefetch changes no value. Tried in the deformation pass (x, v, V0 of the partners):
-// no gain (34.6 without, 35.7 with), that sweep waits on its own rows' streams.
+// A prefetch changes no value. Tried in the deformation pass (x, v, V0 of the partners,
+// read through the full list): no gain measured there (its sweep 34.6 ns without, 35.7
+// with), so it is not used there.
 
 #include <array>
 #include <cstddef>
@@ -34,8 +35,9 @@ struct PrefetchField {
 template <std::size_t N>
 class PartnerPrefetch {
  public:
-  /// How many rows past the leading edge the prefetch runs: at ~90 ns a row a thread
-  /// (1e6 particles) 16 rows are over a microsecond, several memory latencies.
+  /// How many rows past the leading edge the prefetch runs: at ~60-90 ns a row a thread
+  /// (1e6 particles) 16 rows are about a microsecond, several memory latencies; 6 and 40
+  /// measured the same as 16 within 1 ns (the pair pass at 1e6, 3 alternated rounds).
   static constexpr int ahead = 16;
 
   PartnerPrefetch(int reach, int rows, const std::array<PrefetchField, N>& fields)
