@@ -431,33 +431,25 @@ TEST(Stability, TheHealthCheckNamesTheFirstBadParticleAndTheStepItWentBadIn) {
     auto& p = sim.state.particles;
     const auto& id = p.get<Field::ParticleId>();
     EXPECT_NO_THROW(check_health(sim.state));
+    // check_health must stop, naming the particle of row `row` and `reason`.
+    const auto expect_stop = [&](int row, const char* reason) {
+      try {
+        check_health(sim.state);
+        ADD_FAILURE() << "no throw (expected: " << reason << ")";
+      } catch (const InstabilityError& e) {
+        EXPECT_EQ(e.particle_id, id[row]) << reason;
+        EXPECT_NE(std::string(e.what()).find(reason), std::string::npos) << e.what();
+      }
+    };
     p.get<Field::Velocity>()[10][1] = std::numeric_limits<double>::quiet_NaN();
     p.get<Field::DeviatoricStress>()[50](2, 2) = std::numeric_limits<double>::infinity();
-    try {
-      check_health(sim.state);
-      FAIL() << "no throw";
-    } catch (const InstabilityError& e) {  // the material state is scanned first
-      EXPECT_EQ(e.particle_id, id[50]);
-      EXPECT_NE(std::string(e.what()).find("non-finite density or stress"), std::string::npos) << e.what();
-    }
+    expect_stop(50, "non-finite density or stress");  // the material state is scanned first
     p.get<Field::DeviatoricStress>()[50](2, 2) = 0.0;
-    try {
-      check_health(sim.state);
-      FAIL() << "no throw";
-    } catch (const InstabilityError& e) {
-      EXPECT_EQ(e.particle_id, id[10]);
-      EXPECT_NE(std::string(e.what()).find("non-finite position or velocity"), std::string::npos) << e.what();
-    }
+    expect_stop(10, "non-finite position or velocity");
     p.get<Field::Velocity>()[10][1] = 0.0;
     p.get<Field::Density>()[7] *= 100.0;
     p.get<Field::Density>()[9] /= 100.0;
-    try {
-      check_health(sim.state);
-      FAIL() << "no throw";
-    } catch (const InstabilityError& e) {
-      EXPECT_EQ(e.particle_id, id[7]);
-      EXPECT_NE(std::string(e.what()).find("density collapse: rho/rho0 = "), std::string::npos) << e.what();
-    }
+    expect_stop(7, "density collapse: rho/rho0 = ");
   }
   {
     // Through the plan: a NaN in row 50's stress before step 21 is in the state after the
