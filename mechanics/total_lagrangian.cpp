@@ -610,10 +610,17 @@ struct PairInputs {
 //   + m_j m_k Pi_jk dW/dr(R) d / r                                    (viscosity; dW/dr < 0)
 //   - alpha E V0_j V0_k W_jk / R^2 (gamma . d / r) d / r               (hourglass)
 // and the heat of each side, 1/2 f . dv (the pair's work on the motion is -f . dv).
+//
+// The pass's row sums: f (D), the viscous heat and, with the hourglass control only, its
+// heat: D + 1 or D + 2 doubles a row. Without the control its column held zeros that the
+// pair loop zeroed and added to and the rows' sweep read back, 8 bytes a row each way.
+template <int D, bool Hourglass>
+constexpr int tl_sum_stride = D + 1 + (Hourglass ? 1 : 0);
+
 template <int D, bool Hourglass, bool PerRow>
 void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, int n, const PairInputs<D>& in,
                     RowAccumulator& sums, int t, int team) {
-  constexpr int stride = D + 2, DD = D * D;
+  constexpr int stride = tl_sum_stride<D, Hourglass>, DD = D * D;
   {
     // The block's sums zeroed just ahead of the rows that add to them (half.reach rows
     // past the row at hand, in pieces of 256 rows), not all at the start: at 1e6
@@ -758,7 +765,7 @@ void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, in
           acc[a] += f[a];
         }
         acc[D] += 0.5 * visc_heat;
-        acc[D + 1] += 0.5 * hg_heat;
+        if constexpr (Hourglass) acc[D + 1] += 0.5 * hg_heat;
         if (k < n) {  // an image's reaction goes to its symmetry plane
           // A partner in a later thread's block: its terms wait in this row's list, and
           // go to the accumulator's overflow after the row, in pair order (no call in
@@ -771,7 +778,7 @@ void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, in
           }
           for (int a = 0; a < D; ++a) out_k[a] -= f[a];
           out_k[D] += 0.5 * visc_heat;
-          out_k[D + 1] += 0.5 * hg_heat;
+          if constexpr (Hourglass) out_k[D + 1] += 0.5 * hg_heat;
         }
       }
       double* row = mine.row(j);
@@ -787,7 +794,7 @@ void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, in
 template <int D, bool Hourglass, bool PerRow>
 void tl_force_pairs(const typename ReferenceConfiguration<D>::HalfList& half, int n, const PairInputs<D>& in,
                     RowAccumulator& sums, int threads) {
-  sums.prepare(n, D + 2, threads);
+  sums.prepare(n, tl_sum_stride<D, Hourglass>, threads);
   ThreadTeam::get().run([&](int t, int team) { tl_force_block<D, Hourglass, PerRow>(half, n, in, sums, t, team); });
   sums.add_overflow();
 }
@@ -1117,27 +1124,38 @@ RowSweep tl_force_rows_sweep(MechanicsState<D>& s) {
   double* energy = p.template get<Field::InternalEnergy>().data();
   double* viscous_work = p.template get<Field::ViscousWork>().data();
   double* whg = p.has(Field::HourglassWork) ? p.template get<Field::HourglassWork>().data() : nullptr;
-  return {n, streaming_parallel_min(), [=](int begin, int end) {
-            constexpr int stride = D + 2;
-            const double* __restrict acc_ = acc;
-            const double* __restrict mass_ = mass;
-            double* __restrict acceleration_ = acceleration;
-            double* __restrict heating_ = heating;
-            double* __restrict energy_ = energy;
-            double* __restrict viscous_work_ = viscous_work;
-            const double dt_ = dt;
+  // The sums' stride: the hourglass heat's column with the control only (tl_sum_stride;
+  // its work field is allocated with it).
+  const auto rows = [=]<bool Hourglass>(int begin, int end) {
+    constexpr int stride = tl_sum_stride<D, Hourglass>;
+    const double* __restrict acc_ = acc;
+    const double* __restrict mass_ = mass;
+    double* __restrict acceleration_ = acceleration;
+    double* __restrict heating_ = heating;
+    double* __restrict energy_ = energy;
+    double* __restrict viscous_work_ = viscous_work;
+    const double dt_ = dt;
 #pragma omp simd
-            for (int j = begin; j < end; ++j) {
-              const double mj = mass_[j], visc_heat = acc_[stride * j + D], hg_heat = acc_[stride * j + D + 1];
-              for (int d = 0; d < D; ++d) acceleration_[D * j + d] = acc_[stride * j + d] / mj;
-              heating_[j] = visc_heat / mj;
-              energy_[j] += dt_ * (visc_heat + hg_heat) / mj;
-              viscous_work_[j] += dt_ * visc_heat / mj;
-            }
-            if (whg)  // its work on the motion, taken from e (as the artificial stress's)
-              for (int j = begin; j < end; ++j) whg[j] -= dt_ * acc_[stride * j + D + 1] / mass_[j];
-            return std::numeric_limits<double>::infinity();
-          }};
+    for (int j = begin; j < end; ++j) {
+      const double mj = mass_[j], visc_heat = acc_[stride * j + D];
+      const double hg_heat = Hourglass ? acc_[stride * j + D + 1] : 0.0;
+      for (int d = 0; d < D; ++d) acceleration_[D * j + d] = acc_[stride * j + d] / mj;
+      heating_[j] = visc_heat / mj;
+      energy_[j] += dt_ * (visc_heat + hg_heat) / mj;
+      viscous_work_[j] += dt_ * visc_heat / mj;
+    }
+    if constexpr (Hourglass)  // its work on the motion, taken from e (as the artificial stress's)
+      for (int j = begin; j < end; ++j) whg[j] -= dt_ * acc_[stride * j + D + 1] / mass_[j];
+    return std::numeric_limits<double>::infinity();
+  };
+  if (s.scratch_rows.stride() != (whg ? tl_sum_stride<D, true> : tl_sum_stride<D, false>))
+    throw std::logic_error("tl_force_rows_sweep: the row sums are not the momentum pairs' (stride " +
+                           std::to_string(s.scratch_rows.stride()) + ")");
+  if (whg)
+    return {n, streaming_parallel_min(),
+            [rows](int begin, int end) { return rows.template operator()<true>(begin, end); }};
+  return {n, streaming_parallel_min(),
+          [rows](int begin, int end) { return rows.template operator()<false>(begin, end); }};
 }
 
 template <int D>

@@ -64,6 +64,9 @@ class RowAccumulator {
     return block_of(rows_, t, team);
   }
 
+  /// Doubles per row of the last prepare().
+  int stride() const { return stride_; }
+
   /// Row j's sums (j in the calling thread's block, or after the region).
   double* row(int j) { return sums_.data() + static_cast<std::size_t>(j) * stride_; }
   const double* row(int j) const { return sums_.data() + static_cast<std::size_t>(j) * stride_; }
