@@ -12,6 +12,7 @@
 #include "sph/pair_kernel.hpp"
 #include "sph/particle_store.hpp"
 #include "sph/row_accumulator.hpp"
+#include "sph/row_stencils.hpp"
 
 namespace thermosph {
 
@@ -58,7 +59,13 @@ struct ReferenceConfiguration {
     /// The largest k - j of a pair with k a real row: the rows a row's pairs reach ahead
     /// (the force pass zeroes its sums that far ahead of the row it is at).
     int reach = 0;
+    /// The pairs as the force pass reads them: per entry k - j, then grad_j W_jk (D),
+    /// dW/dr and W (sph/row_stencils.hpp; the same values as the arrays above).
+    RowStencils stencils;
   } half;
+  /// The full list as the deformation pass reads it: per entry k - j and grad_j W_jk (D)
+  /// (sph/row_stencils.hpp; the same values as list and grad_w).
+  RowStencils stencils;
   Array<Mat<D>> shape_inverse;            ///< per row: M_j^{-1}, M_j = sum_k V0_k (X_k - X_j) (x) grad_j W_jk
   std::vector<double> volume;             ///< per row: V0_j = m_j / rho0_j, m^D
   std::vector<double> density;            ///< per row: rho0_j, kg/m^3

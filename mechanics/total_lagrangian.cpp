@@ -225,6 +225,28 @@ void build_mirror_contacts(MechanicsState<D>& s) {
 
 }  // namespace
 
+/// A half-list pair's stencil values, c = 0 .. D + 1: grad_j W_jk (D), dW/dr, W.
+template <int D>
+double half_pair_value(const typename ReferenceConfiguration<D>::HalfList& half, int pair, int c) {
+  return c < D ? half.grad_w[pair][c] : c == D ? half.dw_dr[pair] : half.w[pair];
+}
+
+/// The reference lists' stencils (sph/row_stencils.hpp), from list, grad_w and the half
+/// list's arrays: the rows that hold a rigid ghost wall's image pair (their kernel values
+/// follow the engagement: apply_mirror_engagement) each with a stencil of its own.
+template <int D>
+void build_reference_stencils(ReferenceConfiguration<D>& ref, int n) {
+  const auto& list = ref.list;
+  const auto& half = ref.half;
+  ref.stencils.build(
+      n, D, [&](int j) { return list.begin(j); }, [&](int j) { return list.end(j); },
+      [&](int e) { return list.neighbours[e]; }, [&](int e, int c) { return ref.grad_w[e][c]; }, ref.mirror.rows);
+  ref.half.stencils.build(
+      n, D + 2, [&](int j) { return half.start[j]; }, [&](int j) { return half.start[j + 1]; },
+      [&](int pair) { return half.partner[pair]; }, [&](int pair, int c) { return half_pair_value<D>(half, pair, c); },
+      ref.mirror.rows);
+}
+
 template <int D>
 void build_reference_configuration(MechanicsState<D>& s) {
   auto& p = s.particles;
@@ -340,6 +362,7 @@ void build_reference_configuration(MechanicsState<D>& s) {
     for (int pair = half.start[j]; pair < half.start[j + 1]; ++pair)
       if (half.partner[pair] < n) half.reach = std::max(half.reach, half.partner[pair] - j);
   build_mirror_contacts(s);
+  build_reference_stencils(ref, n);
   int singular = -1;
   for (int j = 0; j < n; ++j) {
     const Mat<D> shape = partner_sum(ref, x0, j);
@@ -466,17 +489,19 @@ typedef double Lanes4 __attribute__((vector_size(32)));
 /// (store-forwarding stalls: perf, 1 thread, half of the pass's samples in the row's end).
 /// Here the pair loop is four lanes wide and the row's end in registers: 1 thread 38.1 ->
 /// 33.2 ns per particle-step, 2 threads 19.5 -> 17.4 (bar_wall), the same bits out.
-std::function<double(int, int)> plane_deformation_rows(const NeighbourList& list, const ReferenceConfiguration<2>& ref,
-                                                       const Array<Vec<2>>& xs, const Array<Vec<2>>& vs,
-                                                       const Mat<2>* offset, Array<Mat<2>>& F_rows,
-                                                       Array<Mat<2>>& L_rows, std::vector<double>& rho_rows,
-                                                       std::vector<double>& step_rows) {
+std::function<double(int, int)> plane_deformation_rows(const ReferenceConfiguration<2>& ref, const Array<Vec<2>>& xs,
+                                                       const Array<Vec<2>>& vs, const Mat<2>* offset,
+                                                       Array<Mat<2>>& F_rows, Array<Mat<2>>& L_rows,
+                                                       std::vector<double>& rho_rows, std::vector<double>& step_rows) {
   const double* x = xs.data()->data();
   const double* v = vs.data()->data();
-  const double* grad_w = ref.grad_w.data()->data();
+  // The list through its rows' stencils (sph/row_stencils.hpp): per entry k - j and
+  // grad W, the values of list and grad_w in their order.
+  const double* grad_x = ref.stencils.values(0);
+  const double* grad_y = ref.stencils.values(1);
   const double* volume = ref.volume.data();
-  const int* neighbours = list.neighbours.data();
-  const int* offsets = list.offsets.data();
+  const int* partner_offset = ref.stencils.offset();
+  const int* span = ref.stencils.span();
   const double* shape_inverse = ref.shape_inverse.data()->data();
   const double* off = offset ? offset->data() : nullptr;
   const double* density = ref.density.data();
@@ -491,12 +516,12 @@ std::function<double(int, int)> plane_deformation_rows(const NeighbourList& list
       // per pair; column c of both sums in sum_c = (f_0c, f_1c, g_0c, g_1c).
       const Lanes4 at_j = {x[2 * j], x[2 * j + 1], v[2 * j], v[2 * j + 1]};
       Lanes4 sum_0 = {0.0, 0.0, 0.0, 0.0}, sum_1 = {0.0, 0.0, 0.0, 0.0};
-      for (int e = offsets[j]; e < offsets[j + 1]; ++e) {
-        const int k = neighbours[e];
+      for (int e = span[2 * j]; e < span[2 * j + 1]; ++e) {
+        const int k = j + partner_offset[e];
         const Lanes4 at_k = {x[2 * k], x[2 * k + 1], v[2 * k], v[2 * k + 1]};
         const Lanes4 d = volume[k] * (at_k - at_j);
-        sum_0 += d * grad_w[2 * e];
-        sum_1 += d * grad_w[2 * e + 1];
+        sum_0 += d * grad_x[e];
+        sum_1 += d * grad_y[e];
       }
       const double f[4] = {sum_0[0], sum_0[1], sum_1[0], sum_1[1]}, g[4] = {sum_0[2], sum_0[3], sum_1[2], sum_1[3]};
       double fj[4], fd[4];
@@ -547,7 +572,7 @@ RowSweep deformation_sweep(MechanicsState<D>& s) {
   refresh_reference_ghosts(s);
   const Mat<D>* offset = ref.mirror.f_offset.empty() ? nullptr : ref.mirror.f_offset.data();
   if constexpr (D == 2) {
-    return {n, local_update_parallel_min(), plane_deformation_rows(list, ref, x, v, offset, F, L, rho, step_length)};
+    return {n, local_update_parallel_min(), plane_deformation_rows(ref, x, v, offset, F, L, rho, step_length)};
   } else {
     // The 3D rows through Eigen's forms, as the matrices they are.
     return {n, local_update_parallel_min(),
@@ -599,7 +624,7 @@ namespace {
 /// Raw inputs of the total-Lagrangian force loop (rows: real particles).
 template <int D>
 struct PairInputs {
-  const double *x, *x0, *v, *m, *rho, *c, *h0, *volume, *hg_modulus, *visc_g, *A, *F, *grad_w, *w, *dw_dr;
+  const double *x, *x0, *v, *m, *rho, *c, *h0, *volume, *hg_modulus, *visc_g, *A, *F;
   double alpha, beta, eta2;
 };
 
@@ -634,9 +659,15 @@ void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, in
     const double* __restrict v = in.v;
     const double* __restrict A = in.A;
     const double* __restrict F = in.F;
-    const double* __restrict grad_w = in.grad_w;
-    const double* __restrict dw_dr = in.dw_dr;
-    const int* __restrict neighbours = half.partner.data();
+    // The half list through its rows' stencils (sph/row_stencils.hpp): per pair k - j,
+    // then grad_j W_jk (D), dW/dr and W, the values of the half list's arrays.
+    const double* __restrict grad_0 = half.stencils.values(0);
+    const double* __restrict grad_1 = half.stencils.values(1);
+    const double* __restrict grad_2 = D > 2 ? half.stencils.values(2) : nullptr;
+    const double* __restrict dw_dr = half.stencils.values(D);
+    const double* __restrict w = half.stencils.values(D + 1);
+    const int* __restrict partner_offset = half.stencils.offset();
+    const int* __restrict span = half.stencils.span();
     // Locals for every array the loop reads: through `in` (or `half`) each would reload
     // after the accumulator's (rare, out-of-line) overflow call.
     const double* __restrict volume = in.volume;
@@ -646,8 +677,6 @@ void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, in
     const double* __restrict density = in.rho;
     const double* __restrict visc_g = in.visc_g;
     const double* __restrict hg_modulus = in.hg_modulus;
-    const double* __restrict w = in.w;
-    const int* __restrict start = half.start.data();
     const double alpha = in.alpha, beta = in.beta, eta2 = in.eta2;
     // Each row's viscosity factors first, in a loop of their own that vectorises (it
     // stores nothing but this buffer; its square root and division sat on the pair loop's
@@ -694,7 +723,7 @@ void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, in
       }
       const double vol_j = volume[j], m_j = mass[j], h_j = h0[j], c_j = sound[j], rho_j = density[j];
       const double g_j = PerRow ? visc_g[j] : 1.0, hg_j = Hourglass ? hg_modulus[j] : 0.0;
-      const int row_begin = start[j], row_length = start[j + 1] - row_begin;
+      const int row_begin = span[2 * j], row_length = span[2 * j + 1] - row_begin;
       if (static_cast<int>(visc_of_entry.size()) < row_length) {
         visc_of_entry.resize(row_length);
         pending_buffer.resize(static_cast<std::size_t>(row_length) * stride);
@@ -710,7 +739,7 @@ void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, in
       //   m_j m_k g_jk dW/dr u (beta u - alpha cbar den) / (den^2 rhobar r).
 #pragma omp simd simdlen(4)
       for (int i = 0; i < row_length; ++i) {
-        const int e = row_begin + i, k = neighbours[e];
+        const int e = row_begin + i, k = j + partner_offset[e];
         double r2 = 0.0, vd = 0.0;
         for (int a = 0; a < D; ++a) {
           const double d = x[k * D + a] - x_j[a], dv = v[k * D + a] - v_j[a];
@@ -724,8 +753,8 @@ void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, in
         const double inv = 1.0 / (den * den * 0.5 * (rho_j + density[k]) * r);
         visc_row[i] = m_j * mass[k] * g_jk * dw_dr[e] * u * (beta * u - alpha * 0.5 * (c_j + sound[k]) * den) * inv;
       }
-      for (int e = row_begin, row_end = start[j + 1]; e < row_end; ++e) {
-        const int k = neighbours[e];
+      for (int e = row_begin, row_end = row_begin + row_length; e < row_end; ++e) {
+        const int k = j + partner_offset[e];
         const double vol_k = volume[k];
         double d[D], dv[D], f[D];
         for (int a = 0; a < D; ++a) {
@@ -736,7 +765,9 @@ void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, in
         for (int a = 0; a < D; ++a) {
           double sum = 0.0;
           for (int b = 0; b < D; ++b)
-            sum += (vol_k * A_j[a + b * D] + vol_j * A[k * DD + a + b * D]) * grad_w[e * D + b];
+            sum += (vol_k * A_j[a + b * D] + vol_j * A[k * DD + a + b * D]) * (b == 0   ? grad_0
+                                                                               : b == 1 ? grad_1
+                                                                                        : grad_2)[e];
           f[a] = sum;
         }
         const double visc = visc_row[e - row_begin];
@@ -839,6 +870,12 @@ void apply_mirror_engagement(MechanicsState<D>& s) {
     ref.half.grad_w[pair] = ref.grad_w[e];
     ref.half.w[pair] = on ? pairs.w[i] : 0.0;
     ref.half.dw_dr[pair] = on ? pairs.dw_dr[i] : 0.0;
+  }
+  // Their rows' stencils (each row its own: build_reference_stencils).
+  for (int j : mc.rows) {
+    ref.stencils.refresh_row(j, ref.list.begin(j), [&](int e, int c) { return ref.grad_w[e][c]; });
+    ref.half.stencils.refresh_row(j, ref.half.start[j],
+                                  [&](int pair, int c) { return half_pair_value<D>(ref.half, pair, c); });
   }
   // The rows that hold such a pair: their shape matrices over the partners they have now
   // (first-order consistent either way). A face row without its images keeps its
@@ -1095,9 +1132,6 @@ void total_lagrangian_force_pairs(MechanicsState<D>& s) {
                    per_row ? s.scratch_viscosity_scale.data() : nullptr,
                    ref.piola_weighted.data()->data(),
                    F.data()->data(),
-                   ref.half.grad_w.data()->data(),
-                   ref.half.w.data(),
-                   ref.half.dw_dr.data(),
                    alpha,
                    beta,
                    eta2};
