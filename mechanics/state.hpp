@@ -42,25 +42,22 @@ template <int D>
 struct ReferenceConfiguration {
   NeighbourList list;    ///< pairs within the support at t = 0, same body only, real rows
   Array<Vec<D>> grad_w;  ///< per entry (j, k): grad_j W(X_j - X_k, hbar0) (uncorrected), 1/m^(D+1)
-  /// The half list (each pair (j, k > j) once, row by row in entry order) in arrays of its
-  /// own for the force pass: streamed contiguously. Read through the full list's upper
-  /// entries, with the lower ones' gaps between rows, grad W missed the cache at large
-  /// sizes (perf at 307 200 particles: its load the force pass's hottest; 1 thread
-  /// 122 ns per particle-step there against 72 at 4800; 81-88 with these arrays). W and
-  /// dW/dr are read by the force pass only, so only its pairs keep them.
+  /// The half list (each pair (j, k > j) once, row by row in entry order) for the force
+  /// pass, in stencils of its own (sph/row_stencils.hpp). Read through the full list's
+  /// upper entries, with the lower ones' gaps between rows, grad W missed the cache at
+  /// large sizes (perf at 307 200 particles: its load the force pass's hottest; 1 thread
+  /// 122 ns per particle-step there against 72 at 4800; 81-88 with arrays of its own).
+  /// W and dW/dr are read by the force pass only, so only its pairs keep them.
   struct HalfList {
     /// Per row j: its first pair; row j's pairs are [start[j], start[j + 1]), the pair of
     /// its full-list upper entry e is start[j] + e - list.upper[j].
     std::vector<int> start;
-    std::vector<int> partner;   ///< per pair: k
-    Array<Vec<D>> grad_w;       ///< per pair: grad_j W_jk (the full list's entry)
-    std::vector<double> w;      ///< per pair: W(|X_j - X_k|, hbar0), 1/m^D
-    std::vector<double> dw_dr;  ///< per pair: dW/dr at |X_j - X_k|, 1/m^(D+1)
     /// The largest k - j of a pair with k a real row: the rows a row's pairs reach ahead
     /// (the force pass zeroes its sums that far ahead of the row it is at).
     int reach = 0;
-    /// The pairs as the force pass reads them: per entry k - j, then grad_j W_jk (D),
-    /// dW/dr and W (sph/row_stencils.hpp; the same values as the arrays above).
+    /// The pairs: per row j its stencil, entry i of it row j's pair start[j] + i, with
+    /// k - j, then grad_j W_jk (D; the full list's entry), dW/dr at |X_j - X_k| (1/m^(D+1))
+    /// and W(|X_j - X_k|, hbar0) (1/m^D). The rigid ghost walls' rows have their own.
     RowStencils stencils;
   } half;
   /// The full list as the deformation pass reads it: per entry k - j and grad_j W_jk (D)
@@ -106,6 +103,7 @@ struct ReferenceConfiguration {
     /// The reference pairs (j, image) of a rigid wall: a pair is a partner while both
     /// particle j and the image's parent are engaged; off, its kernel values are zero.
     struct Pairs {
+      std::vector<int> row;            ///< its row j
       std::vector<int> entry;          ///< its list entry
       std::vector<int> half_pair;      ///< its pair in the half list (an image is always an upper entry)
       std::vector<int> row_contact;    ///< row j's contact (-1: none; then the image's decides)

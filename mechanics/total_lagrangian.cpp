@@ -91,13 +91,23 @@ Mat<D> partner_sum(const ReferenceConfiguration<D>& ref, const Array<Vec<D>>& y,
   return sum;
 }
 
+/// The half list's pairs as the build computes them, before they go into its stencils
+/// (ReferenceConfiguration::HalfList).
+template <int D>
+struct HalfPairs {
+  std::vector<int> partner;   ///< per pair: k
+  Array<Vec<D>> grad_w;       ///< per pair: grad_j W_jk (the full list's entry)
+  std::vector<double> w;      ///< per pair: W(|X_j - X_k|, hbar0)
+  std::vector<double> dw_dr;  ///< per pair: dW/dr at |X_j - X_k|
+};
+
 /// The rigid ghost walls' bookkeeping at the build: each image's contact entry (the
 /// parent's with the one rigid wall among its planes), one entry per (particle, wall),
 /// every entry engaged, the rows that hold such an image. Throws naming the particle if
 /// an image mirrors through two rigid walls, and naming the body if one lies behind a
 /// rigid wall or near it without touching it.
 template <int D>
-void build_mirror_contacts(MechanicsState<D>& s) {
+void build_mirror_contacts(MechanicsState<D>& s, const HalfPairs<D>& half) {
   auto& ref = s.reference;
   auto& mc = ref.mirror;
   const auto& p = s.particles;
@@ -205,13 +215,14 @@ void build_mirror_contacts(MechanicsState<D>& s) {
       const int k = ref.list.neighbours[e];
       if (k < n || ref.image_contact[k - n] < 0) continue;
       const int pair = ref.half.start[j] + e - ref.list.upper[j];
+      pairs.row.push_back(j);
       pairs.entry.push_back(e);
       pairs.half_pair.push_back(pair);
       pairs.row_contact.push_back(contact_of_row[j]);
       pairs.image_contact.push_back(ref.image_contact[k - n]);
       pairs.grad_w.push_back(ref.grad_w[e]);
-      pairs.w.push_back(ref.half.w[pair]);
-      pairs.dw_dr.push_back(ref.half.dw_dr[pair]);
+      pairs.w.push_back(half.w[pair]);
+      pairs.dw_dr.push_back(half.dw_dr[pair]);
       listed = true;
     }
     if (listed) mc.rows.push_back(j);
@@ -225,25 +236,23 @@ void build_mirror_contacts(MechanicsState<D>& s) {
 
 }  // namespace
 
-/// A half-list pair's stencil values, c = 0 .. D + 1: grad_j W_jk (D), dW/dr, W.
-template <int D>
-double half_pair_value(const typename ReferenceConfiguration<D>::HalfList& half, int pair, int c) {
-  return c < D ? half.grad_w[pair][c] : c == D ? half.dw_dr[pair] : half.w[pair];
-}
-
 /// The reference lists' stencils (sph/row_stencils.hpp), from list, grad_w and the half
-/// list's arrays: the rows that hold a rigid ghost wall's image pair (their kernel values
+/// list's pairs: the rows that hold a rigid ghost wall's image pair (their kernel values
 /// follow the engagement: apply_mirror_engagement) each with a stencil of its own.
 template <int D>
-void build_reference_stencils(ReferenceConfiguration<D>& ref, int n) {
+void build_reference_stencils(ReferenceConfiguration<D>& ref, int n, const HalfPairs<D>& pairs) {
   const auto& list = ref.list;
-  const auto& half = ref.half;
+  const auto& start = ref.half.start;
   ref.stencils.build(
       n, D, [&](int j) { return list.begin(j); }, [&](int j) { return list.end(j); },
       [&](int e) { return list.neighbours[e]; }, [&](int e, int c) { return ref.grad_w[e][c]; }, ref.mirror.rows);
+  // Per pair: grad_j W_jk (D), dW/dr, W.
   ref.half.stencils.build(
-      n, D + 2, [&](int j) { return half.start[j]; }, [&](int j) { return half.start[j + 1]; },
-      [&](int pair) { return half.partner[pair]; }, [&](int pair, int c) { return half_pair_value<D>(half, pair, c); },
+      n, D + 2, [&](int j) { return start[j]; }, [&](int j) { return start[j + 1]; },
+      [&](int pair) { return pairs.partner[pair]; },
+      [&](int pair, int c) { return c < D    ? pairs.grad_w[pair][c]
+                                    : c == D ? pairs.dw_dr[pair]
+                                             : pairs.w[pair]; },
       ref.mirror.rows);
 }
 
@@ -332,10 +341,11 @@ void build_reference_configuration(MechanicsState<D>& s) {
   auto& half = ref.half;
   half.start.assign(n + 1, 0);
   for (int j = 0; j < n; ++j) half.start[j + 1] = half.start[j] + (list.end(j) - list.upper[j]);
-  half.partner.resize(half.start[n]);
-  half.grad_w.resize(half.start[n]);
-  half.w.resize(half.start[n]);
-  half.dw_dr.resize(half.start[n]);
+  HalfPairs<D> pairs;
+  pairs.partner.resize(half.start[n]);
+  pairs.grad_w.resize(half.start[n]);
+  pairs.w.resize(half.start[n]);
+  pairs.dw_dr.resize(half.start[n]);
   ref.shape_inverse.resize(n);
   ref.piola_weighted.resize(all_rows);
   ref.step_length.assign(ref.smoothing_length.begin(), ref.smoothing_length.begin() + n);
@@ -350,19 +360,19 @@ void build_reference_configuration(MechanicsState<D>& s) {
         ref.grad_w[e] = (dw_dr / dist) * r;
         if (e >= list.upper[j]) {
           const int pair = half.start[j] + e - list.upper[j];
-          half.partner[pair] = q;
-          half.grad_w[pair] = ref.grad_w[e];
-          half.w[pair] = K::w(dist, hbar);
-          half.dw_dr[pair] = dw_dr;
+          pairs.partner[pair] = q;
+          pairs.grad_w[pair] = ref.grad_w[e];
+          pairs.w[pair] = K::w(dist, hbar);
+          pairs.dw_dr[pair] = dw_dr;
         }
       }
   });
   half.reach = 0;
   for (int j = 0; j < n; ++j)
     for (int pair = half.start[j]; pair < half.start[j + 1]; ++pair)
-      if (half.partner[pair] < n) half.reach = std::max(half.reach, half.partner[pair] - j);
-  build_mirror_contacts(s);
-  build_reference_stencils(ref, n);
+      if (pairs.partner[pair] < n) half.reach = std::max(half.reach, pairs.partner[pair] - j);
+  build_mirror_contacts(s, pairs);
+  build_reference_stencils(ref, n, pairs);
   int singular = -1;
   for (int j = 0; j < n; ++j) {
     const Mat<D> shape = partner_sum(ref, x0, j);
@@ -864,19 +874,16 @@ void apply_mirror_engagement(MechanicsState<D>& s) {
   const auto& pairs = mc.pairs;
   const auto& x0 = s.particles.template get<Field::ReferencePosition>();
   for (std::size_t i = 0; i < pairs.entry.size(); ++i) {
-    const int e = pairs.entry[i], pair = pairs.half_pair[i], row = pairs.row_contact[i];
+    const int j = pairs.row[i], e = pairs.entry[i], row = pairs.row_contact[i];
+    const int i_half = pairs.half_pair[i] - ref.half.start[j];  // its entry in row j's half stencil
     const bool on = mc.engaged[pairs.image_contact[i]] && (row < 0 || mc.engaged[row]);
     ref.grad_w[e] = on ? pairs.grad_w[i] : Vec<D>::Zero();
-    ref.half.grad_w[pair] = ref.grad_w[e];
-    ref.half.w[pair] = on ? pairs.w[i] : 0.0;
-    ref.half.dw_dr[pair] = on ? pairs.dw_dr[i] : 0.0;
+    for (int a = 0; a < D; ++a) ref.half.stencils.own_value(j, i_half, a) = ref.grad_w[e][a];
+    ref.half.stencils.own_value(j, i_half, D) = on ? pairs.dw_dr[i] : 0.0;
+    ref.half.stencils.own_value(j, i_half, D + 1) = on ? pairs.w[i] : 0.0;
   }
-  // Their rows' stencils (each row its own: build_reference_stencils).
-  for (int j : mc.rows) {
-    ref.stencils.refresh_row(j, ref.list.begin(j), [&](int e, int c) { return ref.grad_w[e][c]; });
-    ref.half.stencils.refresh_row(j, ref.half.start[j],
-                                  [&](int pair, int c) { return half_pair_value<D>(ref.half, pair, c); });
-  }
+  // The full list's stencils of their rows (each row its own: build_reference_stencils).
+  for (int j : mc.rows) ref.stencils.refresh_row(j, ref.list.begin(j), [&](int e, int c) { return ref.grad_w[e][c]; });
   // The rows that hold such a pair: their shape matrices over the partners they have now
   // (first-order consistent either way). A face row without its images keeps its
   // free-surface neighbourhood (det M about 1/2): never singular.

@@ -76,6 +76,9 @@ class RowStencils {
       for (int c = 0; c < values_; ++c) columns_[c][i] = value(first + i - from, c);
   }
 
+  /// Value c of entry i of row j's stencil, to rewrite (a row of its own: built in own_rows).
+  double& own_value(int j, int i, int c) { return columns_[c][span_[2 * j] + i]; }
+
   int values_per_entry() const { return values_; }
   /// Distinct stencils.
   int count() const { return count_; }

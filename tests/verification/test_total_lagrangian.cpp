@@ -13,6 +13,7 @@
 #include "mechanics/passes.hpp"
 #include "mechanics/total_lagrangian.hpp"
 #include "sph/errors.hpp"
+#include "sph/kernels.hpp"
 #include "test_support.hpp"
 
 using namespace thermosph;
@@ -704,36 +705,46 @@ int engaged_contacts(const MechanicsState<2>& s) {
 }  // namespace
 
 // The reference lists' stencils (sph/row_stencils.hpp), which the deformation and force
-// passes read in place of the lists, hold each row's entries bit for bit: the full list
-// (k, grad W) and the half list (k, grad W, dW/dr, W), at the build and after the rigid
-// ghost wall's image pairs are switched off and on again; and the lattice rows share
-// them (few distinct stencils).
-void expect_stencils_are_the_lists(const ReferenceConfiguration<2>& ref, int n) {
+// passes read in place of the lists, hold each row's entries bit for bit: the full list's
+// (k, grad W), and the half list's pairs (its upper entries' k and grad W, with dW/dr
+// and W of the kernel at |X_j - X_k|, zero where the pair is switched off), at the build
+// and after the rigid ghost wall's image pairs are switched off and on again; and the
+// lattice rows share them (few distinct stencils).
+void expect_stencils_are_the_lists(const MechanicsState<2>& s) {
+  const auto& ref = s.reference;
+  const int n = s.particles.real_count();
+  const auto& x0 = s.particles.get<Field::ReferencePosition>();
   const auto& full = ref.stencils;
   const auto& half = ref.half.stencils;
-  for (int j = 0; j < n; ++j) {
-    ASSERT_EQ(full.span()[2 * j + 1] - full.span()[2 * j], ref.list.end(j) - ref.list.begin(j)) << j;
-    for (int i = full.span()[2 * j], e = ref.list.begin(j); e < ref.list.end(j); ++i, ++e) {
-      ASSERT_EQ(j + full.offset()[i], ref.list.neighbours[e]) << j;
-      ASSERT_EQ(full.values(0)[i], ref.grad_w[e][0]) << j;
-      ASSERT_EQ(full.values(1)[i], ref.grad_w[e][1]) << j;
+  with_kernel<2>(s.options.kernel, [&](auto kernel) {
+    using K = decltype(kernel);
+    for (int j = 0; j < n; ++j) {
+      ASSERT_EQ(full.span()[2 * j + 1] - full.span()[2 * j], ref.list.end(j) - ref.list.begin(j)) << j;
+      for (int i = full.span()[2 * j], e = ref.list.begin(j); e < ref.list.end(j); ++i, ++e) {
+        ASSERT_EQ(j + full.offset()[i], ref.list.neighbours[e]) << j;
+        ASSERT_EQ(full.values(0)[i], ref.grad_w[e][0]) << j;
+        ASSERT_EQ(full.values(1)[i], ref.grad_w[e][1]) << j;
+      }
+      ASSERT_EQ(half.span()[2 * j + 1] - half.span()[2 * j], ref.list.end(j) - ref.list.upper[j]) << j;
+      for (int i = half.span()[2 * j], e = ref.list.upper[j]; e < ref.list.end(j); ++i, ++e) {
+        const int k = ref.list.neighbours[e];
+        ASSERT_EQ(j + half.offset()[i], k) << j;
+        ASSERT_EQ(half.values(0)[i], ref.grad_w[e][0]) << j;
+        ASSERT_EQ(half.values(1)[i], ref.grad_w[e][1]) << j;
+        const bool on = !ref.grad_w[e].isZero();
+        const double dist = (x0[j] - x0[k]).norm(), hbar = 0.5 * (ref.smoothing_length[j] + ref.smoothing_length[k]);
+        ASSERT_EQ(half.values(2)[i], on ? K::dw_dr(dist, hbar) : 0.0) << j;
+        ASSERT_EQ(half.values(3)[i], on ? K::w(dist, hbar) : 0.0) << j;
+      }
     }
-    ASSERT_EQ(half.span()[2 * j + 1] - half.span()[2 * j], ref.half.start[j + 1] - ref.half.start[j]) << j;
-    for (int i = half.span()[2 * j], pair = ref.half.start[j]; pair < ref.half.start[j + 1]; ++i, ++pair) {
-      ASSERT_EQ(j + half.offset()[i], ref.half.partner[pair]) << j;
-      ASSERT_EQ(half.values(0)[i], ref.half.grad_w[pair][0]) << j;
-      ASSERT_EQ(half.values(1)[i], ref.half.grad_w[pair][1]) << j;
-      ASSERT_EQ(half.values(2)[i], ref.half.dw_dr[pair]) << j;
-      ASSERT_EQ(half.values(3)[i], ref.half.w[pair]) << j;
-    }
-  }
+  });
 }
 
 TEST(RigidGhostWall, ReferenceStencilsHoldTheListsRowByRowAsTheImagePairsSwitch) {
   Simulation sim(read_file_text(std::string(THERMOSPH_CASES_DIR) + "/bar_wall.toml"), {"output.vtk=false"});
   auto& s = sim.state;
   const int n = s.particles.real_count();
-  expect_stencils_are_the_lists(s.reference, n);
+  expect_stencils_are_the_lists(s);
   EXPECT_LT(s.reference.stencils.count(), n / 4);
   EXPECT_LT(s.reference.half.stencils.count(), n / 4);
   auto& mc = s.reference.mirror;
@@ -745,10 +756,10 @@ TEST(RigidGhostWall, ReferenceStencilsHoldTheListsRowByRowAsTheImagePairsSwitch)
     for (int e = s.reference.list.begin(j); e < s.reference.list.end(j); ++e)
       zero_pairs += s.reference.list.neighbours[e] >= n && s.reference.grad_w[e].isZero();
   EXPECT_GT(zero_pairs, 0);  // the release reached the lists
-  expect_stencils_are_the_lists(s.reference, n);
+  expect_stencils_are_the_lists(s);
   std::fill(mc.engaged.begin(), mc.engaged.end(), 1);
   apply_mirror_engagement(s);
-  expect_stencils_are_the_lists(s.reference, n);
+  expect_stencils_are_the_lists(s);
 }
 
 TEST(RigidGhostWall, HoldsTheFaceExactlyAsTheSymmetryPlaneUntilLiftOff) {
