@@ -234,8 +234,6 @@ void build_mirror_contacts(MechanicsState<D>& s, const HalfPairs<D>& half) {
   }
 }
 
-}  // namespace
-
 /// The reference lists' stencils (sph/row_stencils.hpp), from list, grad_w and the half
 /// list's pairs: the rows that hold a rigid ghost wall's image pair (their kernel values
 /// follow the engagement: apply_mirror_engagement) each with a stencil of its own.
@@ -255,6 +253,8 @@ void build_reference_stencils(ReferenceConfiguration<D>& ref, int n, const HalfP
                                              : pairs.w[pair]; },
       ref.mirror.rows);
 }
+
+}  // namespace
 
 template <int D>
 void build_reference_configuration(MechanicsState<D>& s) {
@@ -669,13 +669,14 @@ void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, in
     const double* __restrict v = in.v;
     const double* __restrict A = in.A;
     const double* __restrict F = in.F;
-    // The half list through its rows' stencils (sph/row_stencils.hpp): per pair k - j,
-    // then grad_j W_jk (D), dW/dr and W, the values of the half list's arrays.
+    // The half list through its rows' stencils (ReferenceConfiguration::HalfList): per
+    // pair k - j, then grad_j W_jk (D), dW/dr and W.
     const double* __restrict grad_0 = half.stencils.values(0);
     const double* __restrict grad_1 = half.stencils.values(1);
     const double* __restrict grad_2 = D > 2 ? half.stencils.values(2) : nullptr;
     const double* __restrict dw_dr = half.stencils.values(D);
     const double* __restrict w = half.stencils.values(D + 1);
+    const auto grad_w = [=](int b, int e) { return b == 0 ? grad_0[e] : b == 1 ? grad_1[e] : grad_2[e]; };
     const int* __restrict partner_offset = half.stencils.offset();
     const int* __restrict span = half.stencils.span();
     // Locals for every array the loop reads: through `in` (or `half`) each would reload
@@ -774,10 +775,7 @@ void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, in
         // Stress (Eigen's column-major D x D: element (a, b) at a + b D).
         for (int a = 0; a < D; ++a) {
           double sum = 0.0;
-          for (int b = 0; b < D; ++b)
-            sum += (vol_k * A_j[a + b * D] + vol_j * A[k * DD + a + b * D]) * (b == 0   ? grad_0
-                                                                               : b == 1 ? grad_1
-                                                                                        : grad_2)[e];
+          for (int b = 0; b < D; ++b) sum += (vol_k * A_j[a + b * D] + vol_j * A[k * DD + a + b * D]) * grad_w(b, e);
           f[a] = sum;
         }
         const double visc = visc_row[e - row_begin];

@@ -6,13 +6,13 @@
 // for bit: bar_wall at 999 364 particles has 1540 distinct rows of its full list (the
 // largest shared by 49 042 rows; 25 distinct offset patterns). A pair loop that takes
 // k = j + offset and the values from its row's stencil, a table small enough to stay in
-// cache, streams two ints a row (its span) instead of the row's own entries (20 bytes an entry in
-// the full list with grad W, 28 in the half list with dW/dr and W) and does the same
-// arithmetic on the same values in the same order: the same bits.
+// cache, streams two ints a row (its span) instead of the row's own entries (20 bytes
+// an entry in the full list with grad W, 28 in the half list with dW/dr and W) and does
+// the same arithmetic on the same values in the same order: the same bits.
 //
 // Rows whose values change during a run (the rigid ghost walls' image pairs, switched on
 // and off) get a stencil of their own, rewritten in place by refresh_row.
-#include <cstring>
+#include <stdexcept>
 #include <string>
 #include <unordered_map>
 #include <utility>
@@ -33,8 +33,8 @@ class RowStencils {
     count_ = 0;
     offset_.clear();
     columns_.assign(values, {});
-    std::vector<char> own(rows, 0);
-    for (int j : own_rows) own[j] = 1;
+    own_.assign(rows, 0);
+    for (int j : own_rows) own_[j] = 1;
     std::unordered_map<std::string, std::pair<int, int>> seen;  // a stencil's entries
     std::string key;
     for (int j = 0; j < rows; ++j) {
@@ -47,7 +47,7 @@ class RowStencils {
           key.append(reinterpret_cast<const char*>(&v), sizeof v);
         }
       }
-      if (!own[j]) {
+      if (!own_[j]) {
         const auto it = seen.find(key);
         if (it != seen.end()) {
           span_[2 * j] = it->second.first;
@@ -62,7 +62,7 @@ class RowStencils {
       }
       span_[2 * j] = first;
       span_[2 * j + 1] = static_cast<int>(offset_.size());
-      if (!own[j]) seen.emplace(key, std::make_pair(first, span_[2 * j + 1]));
+      if (!own_[j]) seen.emplace(key, std::make_pair(first, span_[2 * j + 1]));
       ++count_;
     }
   }
@@ -71,15 +71,18 @@ class RowStencils {
   /// entries e = first, first + 1, ... in stencil order.
   template <class Value>
   void refresh_row(int j, int first, Value&& value) {
+    require_own(j);
     const int from = span_[2 * j];
     for (int i = from; i < span_[2 * j + 1]; ++i)
       for (int c = 0; c < values_; ++c) columns_[c][i] = value(first + i - from, c);
   }
 
   /// Value c of entry i of row j's stencil, to rewrite (a row of its own: built in own_rows).
-  double& own_value(int j, int i, int c) { return columns_[c][span_[2 * j] + i]; }
+  double& own_value(int j, int i, int c) {
+    require_own(j);
+    return columns_[c][span_[2 * j] + i];
+  }
 
-  int values_per_entry() const { return values_; }
   /// Distinct stencils.
   int count() const { return count_; }
   /// Per row j: its stencil's entries i in [span()[2j], span()[2j + 1]). (Through a
@@ -91,17 +94,19 @@ class RowStencils {
   /// (so a loop over a row's entries reads each contiguously).
   const int* offset() const { return offset_.data(); }
   const double* values(int c) const { return columns_[c].data(); }
-  /// Bytes held (the per-row index and the tables).
-  std::size_t bytes() const {
-    std::size_t bytes = (span_.size() + offset_.size()) * sizeof(int);
-    for (const auto& c : columns_) bytes += c.size() * sizeof(double);
-    return bytes;
-  }
 
  private:
+  /// A shared stencil rewritten would change every row that shares it.
+  void require_own(int j) const {
+    if (!own_[j])
+      throw std::logic_error("RowStencils: row " + std::to_string(j) +
+                             " shares its stencil; only a row built as its own may be rewritten");
+  }
+
   int values_ = 0;
   int count_ = 0;
   std::vector<int> span_, offset_;
+  std::vector<char> own_;
   std::vector<std::vector<double>> columns_;
 };
 

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
 #include <vector>
 
 #include "sph/row_stencils.hpp"
@@ -88,6 +89,10 @@ TEST(RowStencils, ARowOfItsOwnIsRewrittenAlone) {
   stencils.refresh_row(1, list.start[1], [&](int e, int c) { return list.value(e, c); });
   expect_rows_read_back(list, stencils);
   EXPECT_EQ(stencils.values(0)[stencils.span()[2 * 3]], 1.0);  // row 3 kept its own
+  // A shared row is refused: rewriting it would rewrite row 2's too.
+  EXPECT_THROW(stencils.refresh_row(0, list.start[0], [&](int e, int c) { return list.value(e, c); }),
+               std::logic_error);
+  EXPECT_THROW(stencils.own_value(2, 0, 0), std::logic_error);
 }
 
 }  // namespace
