@@ -49,15 +49,13 @@ struct ReferenceConfiguration {
   /// 122 ns per particle-step there against 72 at 4800; 81-88 with arrays of its own).
   /// W and dW/dr are read by the force pass only, so only its pairs keep them.
   struct HalfList {
-    /// Per row j: its first pair; row j's pairs are [start[j], start[j + 1]), the pair of
-    /// its full-list upper entry e is start[j] + e - list.upper[j].
-    std::vector<int> start;
     /// The largest k - j of a pair with k a real row: the rows a row's pairs reach ahead
     /// (the force pass zeroes its sums that far ahead of the row it is at).
     int reach = 0;
-    /// The pairs: per row j its stencil, entry i of it row j's pair start[j] + i, with
-    /// k - j, then grad_j W_jk (D; the full list's entry), dW/dr at |X_j - X_k| (1/m^(D+1))
-    /// and W(|X_j - X_k|, hbar0) (1/m^D). The rigid ghost walls' rows have their own.
+    /// The pairs: per row j its stencil, entry i of it row j's full-list upper entry
+    /// list.upper[j] + i, with k - j, then grad_j W_jk (D; that entry's), dW/dr at
+    /// |X_j - X_k| (1/m^(D+1)) and W(|X_j - X_k|, hbar0) (1/m^D). The rigid ghost walls'
+    /// rows have their own.
     RowStencils stencils;
   } half;
   /// The full list as the deformation pass reads it: per entry k - j and grad_j W_jk (D)
@@ -105,7 +103,6 @@ struct ReferenceConfiguration {
     struct Pairs {
       std::vector<int> row;            ///< its row j
       std::vector<int> entry;          ///< its list entry
-      std::vector<int> half_pair;      ///< its pair in the half list (an image is always an upper entry)
       std::vector<int> row_contact;    ///< row j's contact (-1: none; then the image's decides)
       std::vector<int> image_contact;  ///< the image parent's contact
       Array<Vec<D>> grad_w;            ///< its kernel values at t = 0, to restore

@@ -91,14 +91,12 @@ Mat<D> partner_sum(const ReferenceConfiguration<D>& ref, const Array<Vec<D>>& y,
   return sum;
 }
 
-/// The half list's pairs as the build computes them, before they go into its stencils
-/// (ReferenceConfiguration::HalfList).
-template <int D>
-struct HalfPairs {
-  std::vector<int> partner;   ///< per pair: k
-  Array<Vec<D>> grad_w;       ///< per pair: grad_j W_jk (the full list's entry)
-  std::vector<double> w;      ///< per pair: W(|X_j - X_k|, hbar0)
-  std::vector<double> dw_dr;  ///< per pair: dW/dr at |X_j - X_k|
+/// W and dW/dr of the full list's upper entries (the half list's pairs) as the build
+/// computes them, before they go into the half list's stencils (ReferenceConfiguration::
+/// HalfList); per entry, the lower entries' unused.
+struct UpperKernelValues {
+  std::vector<double> w;      ///< W(|X_j - X_k|, hbar0)
+  std::vector<double> dw_dr;  ///< dW/dr at |X_j - X_k|
 };
 
 /// The rigid ghost walls' bookkeeping at the build: each image's contact entry (the
@@ -107,7 +105,7 @@ struct HalfPairs {
 /// an image mirrors through two rigid walls, and naming the body if one lies behind a
 /// rigid wall or near it without touching it.
 template <int D>
-void build_mirror_contacts(MechanicsState<D>& s, const HalfPairs<D>& half) {
+void build_mirror_contacts(MechanicsState<D>& s, const UpperKernelValues& upper) {
   auto& ref = s.reference;
   auto& mc = ref.mirror;
   const auto& p = s.particles;
@@ -214,15 +212,13 @@ void build_mirror_contacts(MechanicsState<D>& s, const HalfPairs<D>& half) {
     for (int e = ref.list.begin(j); e < ref.list.end(j); ++e) {
       const int k = ref.list.neighbours[e];
       if (k < n || ref.image_contact[k - n] < 0) continue;
-      const int pair = ref.half.start[j] + e - ref.list.upper[j];
       pairs.row.push_back(j);
       pairs.entry.push_back(e);
-      pairs.half_pair.push_back(pair);
       pairs.row_contact.push_back(contact_of_row[j]);
       pairs.image_contact.push_back(ref.image_contact[k - n]);
       pairs.grad_w.push_back(ref.grad_w[e]);
-      pairs.w.push_back(half.w[pair]);
-      pairs.dw_dr.push_back(half.dw_dr[pair]);
+      pairs.w.push_back(upper.w[e]);
+      pairs.dw_dr.push_back(upper.dw_dr[e]);
       listed = true;
     }
     if (listed) mc.rows.push_back(j);
@@ -234,24 +230,22 @@ void build_mirror_contacts(MechanicsState<D>& s, const HalfPairs<D>& half) {
   }
 }
 
-/// The reference lists' stencils (sph/row_stencils.hpp), from list, grad_w and the half
-/// list's pairs: the rows that hold a rigid ghost wall's image pair (their kernel values
+/// The reference lists' stencils (sph/row_stencils.hpp), from list and grad_w (the half
+/// list: its upper entries, with W and dW/dr): the rows that hold a rigid ghost wall's image pair (their kernel values
 /// follow the engagement: apply_mirror_engagement) each with a stencil of its own.
 template <int D>
-void build_reference_stencils(ReferenceConfiguration<D>& ref, int n, const HalfPairs<D>& pairs) {
+void build_reference_stencils(ReferenceConfiguration<D>& ref, int n, const UpperKernelValues& upper) {
   const auto& list = ref.list;
-  const auto& start = ref.half.start;
   ref.stencils.build(
       n, D, [&](int j) { return list.begin(j); }, [&](int j) { return list.end(j); },
       [&](int e) { return list.neighbours[e]; }, [&](int e, int c) { return ref.grad_w[e][c]; }, ref.mirror.rows);
   // Per pair: grad_j W_jk (D), dW/dr, W.
   ref.half.stencils.build(
-      n, D + 2, [&](int j) { return start[j]; }, [&](int j) { return start[j + 1]; },
-      [&](int pair) { return pairs.partner[pair]; },
-      [&](int pair, int c) { return c < D    ? pairs.grad_w[pair][c]
-                                    : c == D ? pairs.dw_dr[pair]
-                                             : pairs.w[pair]; },
-      ref.mirror.rows);
+      n, D + 2, [&](int j) { return list.upper[j]; }, [&](int j) { return list.end(j); },
+      [&](int e) { return list.neighbours[e]; },
+      [&](int e, int c) { return c < D    ? ref.grad_w[e][c]
+                                 : c == D ? upper.dw_dr[e]
+                                          : upper.w[e]; }, ref.mirror.rows);
 }
 
 }  // namespace
@@ -339,13 +333,9 @@ void build_reference_configuration(MechanicsState<D>& s) {
   const std::size_t entries = list.entries();
   ref.grad_w.resize(entries);
   auto& half = ref.half;
-  half.start.assign(n + 1, 0);
-  for (int j = 0; j < n; ++j) half.start[j + 1] = half.start[j] + (list.end(j) - list.upper[j]);
-  HalfPairs<D> pairs;
-  pairs.partner.resize(half.start[n]);
-  pairs.grad_w.resize(half.start[n]);
-  pairs.w.resize(half.start[n]);
-  pairs.dw_dr.resize(half.start[n]);
+  UpperKernelValues upper;
+  upper.w.resize(entries);
+  upper.dw_dr.resize(entries);
   ref.shape_inverse.resize(n);
   ref.piola_weighted.resize(all_rows);
   ref.step_length.assign(ref.smoothing_length.begin(), ref.smoothing_length.begin() + n);
@@ -359,20 +349,17 @@ void build_reference_configuration(MechanicsState<D>& s) {
         const double dw_dr = K::dw_dr(dist, hbar);
         ref.grad_w[e] = (dw_dr / dist) * r;
         if (e >= list.upper[j]) {
-          const int pair = half.start[j] + e - list.upper[j];
-          pairs.partner[pair] = q;
-          pairs.grad_w[pair] = ref.grad_w[e];
-          pairs.w[pair] = K::w(dist, hbar);
-          pairs.dw_dr[pair] = dw_dr;
+          upper.w[e] = K::w(dist, hbar);
+          upper.dw_dr[e] = dw_dr;
         }
       }
   });
   half.reach = 0;
   for (int j = 0; j < n; ++j)
-    for (int pair = half.start[j]; pair < half.start[j + 1]; ++pair)
-      if (pairs.partner[pair] < n) half.reach = std::max(half.reach, pairs.partner[pair] - j);
-  build_mirror_contacts(s, pairs);
-  build_reference_stencils(ref, n, pairs);
+    for (int e = list.upper[j]; e < list.end(j); ++e)
+      if (list.neighbours[e] < n) half.reach = std::max(half.reach, list.neighbours[e] - j);
+  build_mirror_contacts(s, upper);
+  build_reference_stencils(ref, n, upper);
   int singular = -1;
   for (int j = 0; j < n; ++j) {
     const Mat<D> shape = partner_sum(ref, x0, j);
@@ -652,6 +639,13 @@ struct PairInputs {
 template <int D, bool Hourglass>
 constexpr int tl_sum_stride = D + 1 + (Hourglass ? 1 : 0);
 
+/// Whether the scene's momentum pass has the hourglass control (the pair loop's and the
+/// rows' sweep's one test: the two agree on the sums' stride).
+template <int D>
+bool tl_hourglass(const MechanicsState<D>& s) {
+  return s.options.total_lagrangian.hourglass > 0.0;
+}
+
 template <int D, bool Hourglass, bool PerRow>
 void tl_force_block(const typename ReferenceConfiguration<D>::HalfList& half, int n, const PairInputs<D>& in,
                     RowAccumulator& sums, int t, int team) {
@@ -873,7 +867,7 @@ void apply_mirror_engagement(MechanicsState<D>& s) {
   const auto& x0 = s.particles.template get<Field::ReferencePosition>();
   for (std::size_t i = 0; i < pairs.entry.size(); ++i) {
     const int j = pairs.row[i], e = pairs.entry[i], row = pairs.row_contact[i];
-    const int i_half = pairs.half_pair[i] - ref.half.start[j];  // its entry in row j's half stencil
+    const int i_half = e - ref.list.upper[j];  // its entry in row j's half stencil (an upper entry)
     const bool on = mc.engaged[pairs.image_contact[i]] && (row < 0 || mc.engaged[row]);
     ref.grad_w[e] = on ? pairs.grad_w[i] : Vec<D>::Zero();
     for (int a = 0; a < D; ++a) ref.half.stencils.own_value(j, i_half, a) = ref.grad_w[e][a];
@@ -1140,7 +1134,7 @@ void total_lagrangian_force_pairs(MechanicsState<D>& s) {
                    alpha,
                    beta,
                    eta2};
-  const bool hourglass = s.options.total_lagrangian.hourglass > 0.0;
+  const bool hourglass = tl_hourglass(s);
   auto pairs = hourglass ? (per_row ? tl_force_pairs<D, true, true> : tl_force_pairs<D, true, false>)
                          : (per_row ? tl_force_pairs<D, false, true> : tl_force_pairs<D, false, false>);
   pairs(ref.half, n, in, sums, threads);
@@ -1162,9 +1156,9 @@ RowSweep tl_force_rows_sweep(MechanicsState<D>& s) {
   double* heating = p.template get<Field::ViscousHeatingRate>().data();
   double* energy = p.template get<Field::InternalEnergy>().data();
   double* viscous_work = p.template get<Field::ViscousWork>().data();
-  double* whg = p.has(Field::HourglassWork) ? p.template get<Field::HourglassWork>().data() : nullptr;
-  // The sums' stride: the hourglass heat's column with the control only (tl_sum_stride;
-  // its work field is allocated with it).
+  const bool hourglass = tl_hourglass(s);  // its work field is allocated with it
+  double* whg = hourglass ? p.template get<Field::HourglassWork>().data() : nullptr;
+  // The sums' stride: the hourglass heat's column with the control only (tl_sum_stride).
   const auto rows = [=]<bool Hourglass>(int begin, int end) {
     constexpr int stride = tl_sum_stride<D, Hourglass>;
     const double* __restrict acc_ = acc;
@@ -1187,10 +1181,10 @@ RowSweep tl_force_rows_sweep(MechanicsState<D>& s) {
       for (int j = begin; j < end; ++j) whg[j] -= dt_ * acc_[stride * j + D + 1] / mass_[j];
     return std::numeric_limits<double>::infinity();
   };
-  if (s.scratch_rows.stride() != (whg ? tl_sum_stride<D, true> : tl_sum_stride<D, false>))
+  if (s.scratch_rows.stride() != (hourglass ? tl_sum_stride<D, true> : tl_sum_stride<D, false>))
     throw std::logic_error("tl_force_rows_sweep: the row sums are not the momentum pairs' (stride " +
                            std::to_string(s.scratch_rows.stride()) + ")");
-  if (whg)
+  if (hourglass)
     return {n, streaming_parallel_min(),
             [rows](int begin, int end) { return rows.template operator()<true>(begin, end); }};
   return {n, streaming_parallel_min(),
